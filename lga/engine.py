@@ -1,0 +1,415 @@
+"""The engine's Python side: geometry, packing between bytes and bit planes, and running.
+
+The engine never imports pandas or pyarrow; it takes and returns NumPy arrays.
+"""
+
+from __future__ import annotations
+
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import kernels
+from .bitops import threshold
+from .lattice import MOVING, SOLID_BIT, neighbour, opposite
+from .rules import mirror_direction
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """Static shape of a scene.
+
+    Attributes
+    ----------
+    solid : bool array, shape (H, W)
+        Wall cells.
+    fill : bool array, shape (H, W)
+        Cells the initial particles are placed in (a subset of the fluid cells).
+    friction_region : bool array, shape (H, W)
+        Fluid cells that may lock by friction.
+    periodic_y, periodic_x : bool
+        Wrap top-bottom (rows) and left-right (columns; needs an even number of columns).
+    """
+
+    solid: np.ndarray
+    fill: np.ndarray
+    friction_region: np.ndarray
+    periodic_y: bool = False
+    periodic_x: bool = False
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.solid.shape
+
+    @property
+    def fluid(self) -> np.ndarray:
+        return ~self.solid
+
+    @property
+    def n_fluid(self) -> int:
+        return int(self.fluid.sum())
+
+    def exit_directions(self) -> np.ndarray:
+        """bool (7, H, W): ``[d, r, c]`` is set when fluid cell (r, c) opens off the grid in ``d``."""
+        if "exits" not in self._cache:
+            H, W = self.shape
+            ex = np.zeros((7, H, W), dtype=bool)
+            for r, c in zip(*np.nonzero(self.fluid), strict=True):
+                for d in MOVING:
+                    if neighbour(r, c, d, H, W, self.periodic_y, self.periodic_x) is None:
+                        ex[d, r, c] = True
+            self._cache["exits"] = ex
+        return self._cache["exits"]
+
+    def outlet_cells(self) -> np.ndarray:
+        """bool (H, W): fluid cells from which a particle can leave the system."""
+        return self.exit_directions().any(axis=0)
+
+    def wall_neighbours(self) -> np.ndarray:
+        """bool (7, H, W): ``[d, r, c]`` is set when the neighbour of (r, c) in ``d`` is a wall."""
+        if "nbwall" not in self._cache:
+            H, W = self.shape
+            nb = np.zeros((7, H, W), dtype=bool)
+            for r in range(H):
+                for c in range(W):
+                    for d in MOVING:
+                        n = neighbour(r, c, d, H, W, self.periodic_y, self.periodic_x)
+                        if n is not None and self.solid[n]:
+                            nb[d, r, c] = True
+            self._cache["nbwall"] = nb
+        return self._cache["nbwall"]
+
+    def mirror_map(self) -> np.ndarray:
+        """int8 (7, H, W): direction after mirror deflection of a particle blocked by a wall.
+
+        Entries equal ``opposite(d)`` where the mirror degenerates to bounce-back, 0 where
+        direction ``d`` is not blocked by a wall.
+        """
+        if "mirror" not in self._cache:
+            H, W = self.shape
+            nb = self.wall_neighbours()
+            out = np.zeros((7, H, W), dtype=np.int8)
+            for r, c in zip(*np.nonzero(self.fluid & nb.any(axis=0)), strict=True):
+                solid = frozenset(d for d in MOVING if nb[d, r, c])
+                for d in solid:
+                    out[d, r, c] = mirror_direction(d, solid)
+            self._cache["mirror"] = out
+        return self._cache["mirror"]
+
+
+# ----------------------------------------------------------------------------- packing
+def words_per_column(H: int) -> int:
+    return (H + 63) // 64
+
+
+def pack_plane(mask: np.ndarray) -> np.ndarray:
+    """bool (..., H, W) -> uint64 (..., W, NW), bit ``r % 64`` of word ``r // 64`` = row r."""
+    mask = np.asarray(mask, dtype=bool)
+    H, W = mask.shape[-2:]
+    nw = words_per_column(H)
+    pad = np.zeros(mask.shape[:-2] + (nw * 64, W), dtype=bool)
+    pad[..., :H, :] = mask
+    cols = np.swapaxes(pad, -1, -2)  # (..., W, NW*64)
+    packed = np.packbits(cols, axis=-1, bitorder="little")  # (..., W, NW*8)
+    return np.ascontiguousarray(packed).view("<u8").astype(np.uint64)
+
+
+def unpack_plane(words: np.ndarray, H: int) -> np.ndarray:
+    """uint64 (..., W, NW) -> bool (..., H, W); inverse of :func:`pack_plane`."""
+    words = np.ascontiguousarray(words, dtype="<u8")
+    as_bytes = words.view(np.uint8)
+    cols = np.unpackbits(as_bytes, axis=-1, bitorder="little").astype(bool)
+    return np.swapaxes(cols[..., :H], -1, -2)
+
+
+def pack_cells(cells: np.ndarray) -> np.ndarray:
+    """Byte grid uint8 (..., H, W) -> channel planes uint64 (..., 7, W, NW)."""
+    cells = np.asarray(cells, dtype=np.uint8)
+    planes = [pack_plane((cells >> d) & 1) for d in range(7)]
+    return np.stack(planes, axis=-3)
+
+
+def unpack_cells(planes: np.ndarray, H: int, solid: np.ndarray | None = None) -> np.ndarray:
+    """Channel planes uint64 (..., 7, W, NW) -> byte grid uint8 (..., H, W).
+
+    Bit 7 is set where ``solid`` is (walls, and locked cells if the caller includes them).
+    """
+    out = np.zeros(planes.shape[:-3] + (H, planes.shape[-2]), dtype=np.uint8)
+    for d in range(7):
+        out |= unpack_plane(planes[..., d, :, :], H).astype(np.uint8) << d
+    if solid is not None:
+        out |= np.asarray(solid, dtype=np.uint8) << SOLID_BIT
+    return out
+
+
+# ----------------------------------------------------------------------------- running
+@dataclass(frozen=True)
+class Probabilities:
+    """Rule probabilities as realised with ``bits`` random bits (``t / 2**bits``)."""
+
+    g: float
+    p: float
+    mu: float
+    wall_roughness: float
+    bits: int = 16
+
+    def thresholds(self) -> dict[str, int]:
+        b = self.bits
+        return {
+            "tg": threshold(self.g, b),
+            "tp": threshold(self.p, b),
+            "tmu": threshold(self.mu, b),
+            "trough": threshold(self.wall_roughness, b),
+            "t3": threshold(1.0 / 3.0, b),
+        }
+
+    def realised(self) -> dict[str, float]:
+        """The probabilities the kernel actually uses."""
+        t = self.thresholds()
+        scale = float(1 << self.bits)
+        return {
+            "g": t["tg"] / scale,
+            "p": t["tp"] / scale,
+            "mu": t["tmu"] / scale,
+            "wall_roughness": t["trough"] / scale,
+            "third": t["t3"] / scale,
+        }
+
+
+def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kernels.Rules:
+    """The specialised rule set: parts whose probability is realised as 0 are left out."""
+    t = probs.thresholds()
+    full = 1 << probs.bits
+    return kernels.Rules(
+        gravity=t["tg"] > 0,
+        collisions=True,
+        dissipation=t["tp"] > 0,
+        friction=bool(friction) and t["tmu"] > 0,
+        walls_random=0 < t["trough"] < full,
+        outlets=bool(geometry.exit_directions().any()),
+        periodic_y=geometry.periodic_y,
+        periodic_x=geometry.periodic_x,
+    )
+
+
+@dataclass
+class Output:
+    """Raw arrays of one batch of replicas (see :func:`simulate`)."""
+
+    final: np.ndarray  # uint8 (R, H, W) final byte grids (locked cells flagged solid)
+    locked: np.ndarray  # bool (R, H, W)
+    rec_step: np.ndarray  # int64 (R, n)
+    rec_out: np.ndarray
+    rec_part: np.ndarray
+    rec_mov: np.ndarray
+    n_rec: np.ndarray  # int64 (R,)
+    stop_step: np.ndarray
+    exits: np.ndarray
+    last_exit: np.ndarray
+    initial: np.ndarray  # int64 (R,) particles placed
+    snap_steps: np.ndarray | None = None
+    snaps: np.ndarray | None = None  # uint8 (R, S, H, W)
+    snap_locked: np.ndarray | None = None  # bool (R, S, H, W)
+    occ_steps: np.ndarray | None = None
+    occupancy: np.ndarray | None = None  # bool (R, n, H, W)
+    rows_steps: np.ndarray | None = None
+    rows: np.ndarray | None = None  # int32 (R, n, H)
+
+
+def _static_arrays(geometry: Geometry):
+    if "static" in geometry._cache:
+        return geometry._cache["static"]
+    H, W = geometry.shape
+    wall = pack_plane(geometry.solid)
+    valid = pack_plane(np.ones((H, W), dtype=bool))
+    region = pack_plane(geometry.friction_region & geometry.fluid)
+    nbwall = pack_plane(geometry.wall_neighbours() & geometry.fluid)
+    exitm = pack_plane(geometry.exit_directions())
+    mirror = geometry.mirror_map()
+    pairs = []
+    masks = []
+    for i in MOVING:
+        for o in MOVING:
+            if o == opposite(i):
+                continue
+            m = mirror[i] == o
+            if m.any():
+                pairs.append((i, o))
+                masks.append(pack_plane(m))
+    mir_i = np.array([a for a, _ in pairs], dtype=np.int64)
+    mir_o = np.array([b for _, b in pairs], dtype=np.int64)
+    nw = words_per_column(H)
+    mir_mask = np.stack(masks) if masks else np.zeros((0, W, nw), dtype=np.uint64)
+    er, ec = np.nonzero(geometry.outlet_cells())
+    static = (wall, valid, region, nbwall, exitm, mir_i, mir_o, mir_mask, er.astype(np.int64),
+              ec.astype(np.int64))  # fmt: skip
+    geometry._cache["static"] = static
+    return static
+
+
+def simulate(
+    geometry: Geometry,
+    cells: np.ndarray,
+    rng_states: np.ndarray,
+    steps: int,
+    probs: Probabilities,
+    friction: bool = False,
+    record_every: int = 1,
+    snap_every: int = 0,
+    occ_every: int = 0,
+    rows_every: int = 0,
+    threads: int = 1,
+    rules: kernels.Rules | None = None,
+    decisions: np.ndarray | None = None,
+    progress: bool = False,
+    chunk: int | None = None,
+) -> Output:
+    """Run replicas of one scene point from their initial byte grids.
+
+    Parameters
+    ----------
+    geometry : Geometry
+    cells : uint8 array (R, H, W)
+        Initial byte grids (bits 0..6 = channels; bit 7 is ignored, walls come from geometry).
+    rng_states : uint64 array (R,)
+        SplitMix64 state of each replica's random stream.
+    steps : int
+    probs : Probabilities
+    friction : bool
+        Enable the friction rule.
+    record_every, snap_every, occ_every, rows_every : int
+        Intervals of the trace, snapshots, occupancy planes and row counts (0 = off).
+    threads : int
+        Worker threads; replicas are distributed over them, results do not depend on it.
+    rules : kernels.Rules, optional
+        Override the specialisation (tests: the generic kernel with a rule at probability 0).
+    decisions : uint64 array (steps, N_KINDS, W, NW), optional
+        Random decisions to use instead of the generator (tests only).
+    progress : bool
+        Draw a progress bar on stderr.
+    chunk : int, optional
+        Steps per kernel call (progress granularity).
+    """
+    cells = np.asarray(cells, dtype=np.uint8)
+    R, H, W = cells.shape
+    if (H, W) != geometry.shape:
+        raise ValueError(f"cells have shape {(H, W)}, geometry {geometry.shape}")
+    if np.any((cells & 0x7F)[:, geometry.solid]):
+        raise ValueError("particles placed in solid cells")
+    if rules is None:
+        rules = rules_for(geometry, probs, friction)
+    if decisions is not None:
+        rules = rules._replace(given=True)
+        decisions = np.ascontiguousarray(decisions, dtype=np.uint64)
+    else:
+        decisions = np.zeros((1, 1, 1, 1), dtype=np.uint64)
+    run = kernels.make_runner(rules)
+    static = _static_arrays(geometry)
+    t = probs.thresholds()
+    nw = words_per_column(H)
+
+    states = np.ascontiguousarray(pack_cells(cells & 0x7F))
+    locks = np.zeros((R, W, nw), dtype=np.uint64)
+    rngs = np.array(rng_states, dtype=np.uint64).copy()
+    n_rec_max = (steps // record_every + 1) if record_every > 0 else 1
+    rec_step = np.zeros((R, n_rec_max), dtype=np.int64)
+    rec_out = np.zeros_like(rec_step)
+    rec_part = np.zeros_like(rec_step)
+    rec_mov = np.zeros_like(rec_step)
+    n_rec = np.zeros(R, dtype=np.int64)
+    acc = np.zeros(R, dtype=np.int64)
+    n_snap = steps // snap_every + 1 if snap_every > 0 else 1
+    snaps = np.zeros((R, n_snap if snap_every > 0 else 1, 8, W, nw), dtype=np.uint64)
+    n_occ = steps // occ_every + 1 if occ_every > 0 else 1
+    occs = np.zeros((R, n_occ, W, nw), dtype=np.uint64)
+    n_rows = steps // rows_every + 1 if rows_every > 0 else 1
+    rows = np.zeros((R, n_rows, H), dtype=np.int32)
+    stopped = np.zeros(R, dtype=np.uint8)
+    stop_step = np.zeros(R, dtype=np.int64)
+    exits = np.zeros(R, dtype=np.int64)
+    last_exit = np.zeros(R, dtype=np.int64)
+    initial = np.array([int(np.unpackbits(c & 0x7F).sum()) for c in cells], dtype=np.int64)
+
+    if chunk is None:
+        chunk = max(1, steps // 100) if progress else max(steps, 1)
+    bar = _Progress(steps, R) if progress else None
+    groups = np.array_split(np.arange(R), max(1, min(threads, R)))
+    groups = [(int(g[0]), int(g[-1]) + 1) for g in groups if len(g)]
+
+    def advance(a: int, b: int, done: int, n: int) -> None:
+        run(states[a:b], locks[a:b], rngs[a:b], decisions, *static, H, done, n, steps,
+            probs.bits, t["tg"], t["tp"], t["t3"], t["tmu"], t["trough"], record_every,
+            rec_step[a:b], rec_out[a:b], rec_part[a:b], rec_mov[a:b], n_rec[a:b], acc[a:b],
+            snap_every, snaps[a:b], occ_every, occs[a:b], rows_every, rows[a:b], stopped[a:b],
+            stop_step[a:b], exits[a:b], last_exit[a:b])  # fmt: skip
+
+    pool = ThreadPoolExecutor(len(groups)) if len(groups) > 1 else None
+    done = 0
+    try:
+        while done < steps and not stopped.all():
+            n = min(chunk, steps - done)
+            if pool is None:
+                advance(0, R, done, n)
+            else:
+                for f in [pool.submit(advance, a, b, done, n) for a, b in groups]:
+                    f.result()
+            done += n
+            if bar:
+                bar.update(done, int(stopped.sum()))
+    finally:
+        if pool is not None:
+            pool.shutdown()
+        if bar:
+            bar.close()
+
+    locked = unpack_plane(locks, H)
+    out = Output(
+        final=unpack_cells(states, H, solid=geometry.solid[None] | locked),
+        locked=locked,
+        rec_step=rec_step,
+        rec_out=rec_out,
+        rec_part=rec_part,
+        rec_mov=rec_mov,
+        n_rec=n_rec,
+        stop_step=stop_step,
+        exits=exits,
+        last_exit=last_exit,
+        initial=initial,
+    )
+    if snap_every > 0:
+        sl = unpack_plane(snaps[:, :, 7], H)
+        out.snap_steps = np.arange(n_snap, dtype=np.int64) * snap_every
+        out.snaps = unpack_cells(snaps[:, :, :7], H, solid=geometry.solid[None, None] | sl)
+        out.snap_locked = sl
+    if occ_every > 0:
+        out.occ_steps = np.arange(n_occ, dtype=np.int64) * occ_every
+        out.occupancy = unpack_plane(occs, H)
+    if rows_every > 0:
+        out.rows_steps = np.arange(n_rows, dtype=np.int64) * rows_every
+        out.rows = rows
+    return out
+
+
+class _Progress:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, steps: int, replicas: int):
+        self.steps = steps
+        self.replicas = replicas
+        self.width = 30
+
+    def update(self, done: int, stopped: int) -> None:
+        frac = done / max(self.steps, 1)
+        n = int(self.width * frac)
+        bar = "#" * n + "-" * (self.width - n)
+        sys.stderr.write(
+            f"\r[{bar}] {done}/{self.steps} steps, {self.replicas} runs, {stopped} stopped early"
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        sys.stderr.write("\n")
+        sys.stderr.flush()

@@ -1,0 +1,830 @@
+"""Confidence intervals for sweep summaries.
+
+A sweep runs many replicate simulations ("runs") of a scene at several densities. Each run is one
+row of a summary table with at least the columns ``density``, ``seed``, ``flow_rate`` and
+``jammed``. This module turns such a table into estimates with honest 95 % confidence intervals:
+
+* :func:`mean_ci` and :func:`proportion_ci` for one group of runs;
+* :func:`point_stats` for every density (or any grouping) at once;
+* :func:`fit_logistic` and :func:`critical_density` for the jamming transition
+  ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))``;
+* :func:`peak_flow_density` for the density of maximum mean flow.
+
+Every bootstrap is reproducible: the same ``seed`` gives the same numbers. Degenerate data (all
+values equal, one run, perfectly separated outcomes, ...) never give NaN, exceptions or warnings;
+the ``method`` / ``status`` fields say how each interval was made.
+
+Only numpy, scipy and pandas are imported, so this module loads without the simulator.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+from scipy import optimize, special, stats
+
+__all__ = [
+    "CI",
+    "LogisticFit",
+    "critical_density",
+    "fit_logistic",
+    "mean_ci",
+    "peak_flow_density",
+    "point_stats",
+    "proportion_ci",
+]
+
+#: Logistic-fit status codes used internally by the vectorised classifier.
+_STATUS = (
+    "ok",
+    "separated",
+    "quasi-separated",
+    "all-jammed",
+    "never-jammed",
+    "single-density",
+    "no-trend",
+)
+_OK, _SEP, _QUASI, _ALL, _NEVER, _SINGLE, _NOTREND = range(len(_STATUS))
+
+#: Smallest fitted slope (in standardised density units) still read as an increasing trend.
+_MIN_SLOPE = 1e-9
+
+
+class CI(NamedTuple):
+    """A point estimate with a confidence interval.
+
+    Attributes
+    ----------
+    estimate : float
+        The point estimate (sample mean or sample proportion).
+    low, high : float
+        Interval bounds; always ``low <= estimate <= high``.
+    method : str
+        How the interval was made: ``"bootstrap-bca"``, ``"bootstrap-percentile"``,
+        ``"degenerate"`` (all values identical, zero width), ``"single"`` (one value, zero
+        width) or ``"clopper-pearson"`` (exact binomial interval).
+    """
+
+    estimate: float
+    low: float
+    high: float
+    method: str
+
+
+class LogisticFit(NamedTuple):
+    """Result of :func:`fit_logistic`.
+
+    Attributes
+    ----------
+    rho_c : float
+        Critical density (``P = 1/2``); always finite.
+    width : float
+        Transition width ``w``. For ``status == "ok"`` the maximum-likelihood estimate; otherwise
+        the bracket width ``high - low``, a placeholder scale (not an estimate: for separated data
+        the likelihood is maximal as ``w -> 0``).
+    status : str
+        ``"ok"``, ``"separated"``, ``"quasi-separated"``, ``"all-jammed"``, ``"never-jammed"``,
+        ``"single-density"`` or ``"no-trend"``; see :func:`fit_logistic`.
+    low, high : float
+        For ``status != "ok"`` the bracket that ``rho_c`` is known to lie in; for ``"ok"`` both
+        equal ``rho_c`` (use :func:`critical_density` for a bootstrap interval).
+    """
+
+    rho_c: float
+    width: float
+    status: str
+    low: float
+    high: float
+
+
+# --------------------------------------------------------------------------------------------
+# input checking
+
+
+def _as_finite_1d(values, name: str) -> np.ndarray:
+    """Return ``values`` as a 1-D float array, raising ValueError if empty or not finite."""
+    try:
+        x = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name} must be numeric: {err}") from None
+    if x.size == 0:
+        raise ValueError(f"{name} is empty: need at least one value")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return x
+
+
+def _as_bool_1d(values, name: str) -> np.ndarray:
+    """Return ``values`` as a 1-D bool array; accepts bools or 0/1 numbers."""
+    a = np.asarray(values).ravel()
+    if a.size == 0:
+        raise ValueError(f"{name} is empty: need at least one outcome")
+    if a.dtype == bool:
+        return a
+    try:
+        f = a.astype(float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be booleans (or 0/1); got dtype {a.dtype}") from None
+    if not np.all((f == 0.0) | (f == 1.0)):
+        raise ValueError(f"{name} must be booleans (or 0/1); found other values or NaN")
+    return f == 1.0
+
+
+def _check_confidence(confidence: float) -> float:
+    c = float(confidence)
+    if not 0.0 < c < 1.0:
+        raise ValueError(f"confidence must be in (0, 1); got {confidence!r}")
+    return c
+
+
+def _check_resamples(n_resamples: int) -> int:
+    if int(n_resamples) != n_resamples or n_resamples < 1:
+        raise ValueError(f"n_resamples must be a positive integer; got {n_resamples!r}")
+    return int(n_resamples)
+
+
+def _column(summary: pd.DataFrame, name: str) -> np.ndarray:
+    if name not in summary.columns:
+        raise KeyError(f"summary has no column {name!r}; columns are {list(summary.columns)}")
+    return summary[name].to_numpy()
+
+
+# --------------------------------------------------------------------------------------------
+# one group: mean and proportion
+
+
+def _bootstrap(x: np.ndarray, confidence: float, n_resamples: int, seed, method: str):
+    """scipy bootstrap of the mean; returns (low, high), NaN if the method failed."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", stats.DegenerateDataWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = stats.bootstrap(
+            (x,),
+            np.mean,
+            n_resamples=n_resamples,
+            confidence_level=confidence,
+            method=method,
+            vectorized=True,
+            rng=np.random.default_rng(seed),
+        )
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def mean_ci(values, confidence=0.95, n_resamples=2000, seed=0) -> CI:
+    """Bootstrap confidence interval of a mean.
+
+    Parameters
+    ----------
+    values : array_like
+        Finite numbers (e.g. the flow rates of the runs at one density).
+    confidence : float, optional
+        Confidence level in (0, 1).
+    n_resamples : int, optional
+        Bootstrap resamples.
+    seed : int, numpy.random.Generator or numpy.random.SeedSequence, optional
+        Seed for ``numpy.random.default_rng``; the same seed gives the same interval.
+
+    Returns
+    -------
+    CI
+        ``method`` is ``"bootstrap-bca"`` (bias-corrected and accelerated, from
+        ``scipy.stats.bootstrap``), ``"bootstrap-percentile"`` when BCa is undefined (NaN),
+        ``"degenerate"`` when all values are identical (zero width, no warnings) or ``"single"``
+        for one value. The interval is widened, if needed, to contain the estimate (BCa can in
+        rare skewed cases exclude it), so ``low <= estimate <= high``.
+
+    Raises
+    ------
+    ValueError
+        If ``values`` is empty or contains NaN/inf, or the parameters are out of range.
+    """
+    x = _as_finite_1d(values, "values")
+    confidence = _check_confidence(confidence)
+    n_resamples = _check_resamples(n_resamples)
+    if x.size == 1:
+        v = float(x[0])
+        return CI(v, v, v, "single")
+    if np.all(x == x[0]):
+        v = float(x[0])
+        return CI(v, v, v, "degenerate")
+    est = float(np.mean(x))
+    low, high = _bootstrap(x, confidence, n_resamples, seed, "BCa")
+    method = "bootstrap-bca"
+    if not (np.isfinite(low) and np.isfinite(high)):
+        low, high = _bootstrap(x, confidence, n_resamples, seed, "percentile")
+        method = "bootstrap-percentile"
+    return CI(est, min(low, est), max(high, est), method)
+
+
+def _clopper_pearson(k: int, n: int, confidence: float) -> tuple[float, float]:
+    ci = stats.binomtest(k, n).proportion_ci(confidence_level=confidence, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+def proportion_ci(outcomes, confidence=0.95, n_resamples=2000, seed=0) -> CI:
+    """Confidence interval of a proportion (e.g. the jam probability at one density).
+
+    Parameters
+    ----------
+    outcomes : array_like of bool
+        One outcome per run (bools or 0/1).
+    confidence : float, optional
+        Confidence level in (0, 1).
+    n_resamples : int, optional
+        Bootstrap resamples.
+    seed : int, numpy.random.Generator or numpy.random.SeedSequence, optional
+        Seed for ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    CI
+        Percentile bootstrap (``"bootstrap-percentile"``) when the outcomes are mixed and there
+        are at least two; otherwise (all outcomes identical, where the bootstrap has zero width,
+        or a single outcome) the exact Clopper-Pearson interval (``"clopper-pearson"``), computed
+        with ``scipy.stats.binomtest(k, n).proportion_ci(method="exact")``.
+
+    Notes
+    -----
+    The percentile bootstrap undercovers when ``k`` or ``n - k`` is very small; the exact
+    interval is only used where the bootstrap collapses completely.
+
+    Raises
+    ------
+    ValueError
+        If ``outcomes`` is empty or not boolean.
+    """
+    y = _as_bool_1d(outcomes, "outcomes")
+    confidence = _check_confidence(confidence)
+    n_resamples = _check_resamples(n_resamples)
+    n = int(y.size)
+    k = int(np.count_nonzero(y))
+    est = k / n
+    if n < 2 or k == 0 or k == n:
+        low, high = _clopper_pearson(k, n, confidence)
+        return CI(est, min(low, est), max(high, est), "clopper-pearson")
+    low, high = _bootstrap(y.astype(float), confidence, n_resamples, seed, "percentile")
+    return CI(est, min(low, est), max(high, est), "bootstrap-percentile")
+
+
+# --------------------------------------------------------------------------------------------
+# logistic fit of the jamming transition
+
+
+def _group(density: np.ndarray, y: np.ndarray):
+    """Distinct densities, run index -> density index, runs and jammed runs per density."""
+    dens, inv = np.unique(density, return_inverse=True)
+    n = np.bincount(inv, minlength=dens.size).astype(np.int64)
+    k = np.bincount(inv, weights=y.astype(float), minlength=dens.size).round().astype(np.int64)
+    return dens, inv, n, k
+
+
+def _classify(dens: np.ndarray, n: np.ndarray, k: np.ndarray):
+    """Classify grouped outcomes, vectorised over replicates.
+
+    ``dens`` has shape (D,), ``n`` and ``k`` shape (B, D) (``n`` may contain zeros: absent
+    densities). Returns ``status`` (B,) int codes, and ``rho``, ``low``, ``high`` (B,) for the
+    degenerate cases (``status == _OK`` rows are placeholders that need a fit).
+    """
+    present = n > 0
+    big = np.inf
+    dmin = np.where(present, dens, big).min(axis=1)
+    dmax = np.where(present, dens, -big).max(axis=1)
+    lower = np.minimum(0.0, dmin)
+    upper = np.maximum(1.0, dmax)
+    n_tot = n.sum(axis=1)
+    k_tot = k.sum(axis=1)
+    n_present = present.sum(axis=1)
+    # a: highest density with a non-jammed run; b: lowest density with a jammed run
+    a = np.where(n - k > 0, dens, -big).max(axis=1)
+    b = np.where(k > 0, dens, big).min(axis=1)
+    # neighbours of a (used when a == b, quasi-separation at a single density)
+    prev = np.where(present & (dens < a[:, None]), dens, -big).max(axis=1)
+    nxt = np.where(present & (dens > a[:, None]), dens, big).min(axis=1)
+    prev = np.where(np.isfinite(prev), prev, lower)
+    nxt = np.where(np.isfinite(nxt), nxt, upper)
+
+    shape = n_tot.shape
+    status = np.full(shape, _OK, dtype=np.int64)
+    rho = np.zeros(shape)
+    low = np.zeros(shape)
+    high = np.zeros(shape)
+
+    def put(mask, code, r, lo, hi):
+        sel = mask & (status == _OK)
+        status[sel] = code
+        rho[sel] = np.broadcast_to(r, shape)[sel]
+        low[sel] = np.broadcast_to(lo, shape)[sel]
+        high[sel] = np.broadcast_to(hi, shape)[sel]
+
+    with np.errstate(invalid="ignore"):
+        put(k_tot == n_tot, _ALL, dmin, lower, dmin)
+        put(k_tot == 0, _NEVER, dmax, dmax, upper)
+        put(n_present == 1, _SINGLE, dmin, lower, upper)
+        put(a < b, _SEP, 0.5 * (a + b), a, b)
+        put(a == b, _QUASI, a, prev, nxt)
+    return status, rho, low, high
+
+
+def _standardise(dens: np.ndarray):
+    """Centre and half-range used to standardise densities for the fit."""
+    c = 0.5 * (dens.min() + dens.max())
+    s = 0.5 * (dens.max() - dens.min())
+    return c, (s if s > 0 else 1.0)
+
+
+def _nll(b0, b1, z, n, k):
+    """Negative log-likelihood of grouped binomial data under logit P = b0 + b1 z."""
+    with np.errstate(over="ignore", invalid="ignore"):  # inf/NaN trial points are rejected
+        eta = np.asarray(b0)[..., None] + np.asarray(b1)[..., None] * z
+        return np.sum(n * np.logaddexp(0.0, eta) - k * eta, axis=-1)
+
+
+def _newton_batch(z, n, k, max_iter=100, tol=1e-10):
+    """Vectorised damped Newton fit of logit P = b0 + b1 z for B replicates at once.
+
+    The negative log-likelihood is convex in (b0, b1), so Newton with backtracking converges
+    to the unique minimum whenever it exists (i.e. the outcomes overlap). Returns ``b0``,
+    ``b1`` and a ``converged`` mask.
+    """
+    n = n.astype(float)
+    k = k.astype(float)
+    frac = np.clip(k.sum(axis=1) / n.sum(axis=1), 1e-6, 1 - 1e-6)
+    b0 = np.log(frac / (1 - frac))
+    b1 = np.zeros_like(b0)
+    f = _nll(b0, b1, z, n, k)
+    done = np.zeros(b0.shape, dtype=bool)
+    for _ in range(max_iter):
+        idx = np.flatnonzero(~done)
+        if idx.size == 0:
+            break
+        nn, kk = n[idx], k[idx]
+        eta = b0[idx, None] + b1[idx, None] * z
+        p = special.expit(eta)
+        r = nn * p - kk
+        w = nn * p * (1.0 - p)
+        g0, g1 = r.sum(axis=1), (r * z).sum(axis=1)
+        h00, h01, h11 = w.sum(axis=1), (w * z).sum(axis=1), (w * z * z).sum(axis=1)
+        det = h00 * h11 - h01 * h01
+        good = det > 1e-12 * (h00 * h11 + 1e-300)
+        safe = np.where(good, det, 1.0)
+        s0 = np.where(good, (h11 * g0 - h01 * g1) / safe, g0 / (h00 + h11 + 1.0))
+        s1 = np.where(good, (h00 * g1 - h01 * g0) / safe, g1 / (h00 + h11 + 1.0))
+        t = np.ones(idx.size)
+        f_old = f[idx]
+        f_new = _nll(b0[idx] - s0, b1[idx] - s1, z, nn, kk)
+        for _ in range(60):
+            bad = ~(f_new <= f_old + 1e-12 * np.abs(f_old))
+            if not bad.any():
+                break
+            t[bad] *= 0.5
+            f_new[bad] = _nll(
+                b0[idx[bad]] - t[bad] * s0[bad],
+                b1[idx[bad]] - t[bad] * s1[bad],
+                z,
+                nn[bad],
+                kk[bad],
+            )
+        b0[idx] -= t * s0
+        b1[idx] -= t * s1
+        f[idx] = f_new
+        done[idx] = np.maximum(np.abs(t * s0), np.abs(t * s1)) < tol * (1.0 + np.abs(b1[idx]))
+    return b0, b1, done
+
+
+def _minimize_one(z, n, k):
+    """Maximum-likelihood (b0, b1) for one data set with scipy.optimize.minimize."""
+    n = n.astype(float)
+    k = k.astype(float)
+
+    def fun(b):
+        return float(_nll(b[0], b[1], z, n, k))
+
+    def jac(b):
+        r = n * special.expit(b[0] + b[1] * z) - k
+        return np.array([r.sum(), (r * z).sum()])
+
+    def hess(b):
+        p = special.expit(b[0] + b[1] * z)
+        w = n * p * (1.0 - p)
+        h01 = (w * z).sum()
+        return np.array([[w.sum(), h01], [h01, (w * z * z).sum()]])
+
+    frac = np.clip(k.sum() / n.sum(), 1e-6, 1 - 1e-6)
+    x0 = np.array([np.log(frac / (1 - frac)), 0.0])
+    res = optimize.minimize(
+        fun, x0, jac=jac, hess=hess, method="trust-exact", options={"gtol": 1e-10}
+    )
+    return res.x, bool(res.success) or np.max(np.abs(jac(res.x))) < 1e-6 * (1 + n.sum())
+
+
+def _from_slope(b0, b1, c, s):
+    """Convert (b0, b1) on standardised densities to (rho_c, w, ok-mask)."""
+    b0 = np.asarray(b0, dtype=float)
+    b1 = np.asarray(b1, dtype=float)
+    ok = np.isfinite(b0) & np.isfinite(b1) & (b1 > _MIN_SLOPE)
+    b1s = np.where(ok, b1, 1.0)
+    rho = np.where(ok, c - s * b0 / b1s, np.nan)
+    w = np.where(ok, s / b1s, np.nan)
+    return rho, w, ok
+
+
+def _fit_grouped(dens: np.ndarray, n: np.ndarray, k: np.ndarray) -> LogisticFit:
+    """fit_logistic on grouped data (distinct densities, runs, jammed runs)."""
+    status, rho, low, high = _classify(dens, n[None, :], k[None, :])
+    code = int(status[0])
+    if code != _OK:
+        lo, hi = float(low[0]), float(high[0])
+        return LogisticFit(float(rho[0]), hi - lo, _STATUS[code], lo, hi)
+    c, s = _standardise(dens)
+    z = (dens - c) / s
+    x, success = _minimize_one(z, n, k)
+    if not success:  # e.g. the unconstrained optimum runs off to b1 -> -inf (no trend)
+        b0, b1, _ = _newton_batch(z, n[None, :], k[None, :])
+        x = np.array([b0[0], b1[0]])
+    r, w, ok = _from_slope(x[0], x[1], c, s)
+    if not ok:
+        lo, hi = min(0.0, float(dens.min())), max(1.0, float(dens.max()))
+        mid = 0.5 * (float(dens.min()) + float(dens.max()))
+        return LogisticFit(mid, hi - lo, "no-trend", lo, hi)
+    return LogisticFit(float(r), float(w), "ok", float(r), float(r))
+
+
+def fit_logistic(density, jammed) -> LogisticFit:
+    """Maximum-likelihood logistic fit of the jam probability against density.
+
+    Fits ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` with ``w > 0`` to per-run outcomes,
+    by minimising the binomial negative log-likelihood (written with ``np.logaddexp``, so it is
+    stable for any parameters) with ``scipy.optimize.minimize``. The likelihood is convex in the
+    parametrisation ``logit P = b0 + b1 z`` (``z`` = standardised density), which is what is
+    minimised; ``rho_c`` and ``w`` are computed from ``(b0, b1)``.
+
+    Parameters
+    ----------
+    density : array_like of float
+        Density of each run.
+    jammed : array_like of bool
+        Whether each run jammed.
+
+    Returns
+    -------
+    LogisticFit
+        ``status`` is one of (checked in this order):
+
+        ``"all-jammed"``
+            Every run jammed: ``rho_c`` is at or below the lowest density. Bracket
+            ``[min(0, d_min), d_min]``, ``rho_c = d_min``.
+        ``"never-jammed"``
+            No run jammed. Bracket ``[d_max, max(1, d_max)]``, ``rho_c = d_max``.
+        ``"single-density"``
+            Mixed outcomes at a single density ``d0``: the jam probability there is known but
+            ``rho_c`` and ``w`` are not identifiable. Bracket ``[min(0, d0), max(1, d0)]`` (the
+            physical density range), ``rho_c = d0``.
+        ``"separated"``
+            Every jammed run is at a higher density than every non-jammed run. The likelihood is
+            maximal as ``w -> 0`` with ``rho_c`` anywhere between ``a`` (highest density with a
+            non-jammed run) and ``b`` (lowest density with a jammed run). Bracket ``[a, b]``,
+            ``rho_c = (a + b) / 2``.
+        ``"quasi-separated"``
+            Outcomes are mixed at exactly one density ``d*``, never jammed below and always
+            jammed above. The MLE of ``rho_c`` exists (``rho_c -> d*``) but ``w -> 0`` (the
+            likelihood has no interior maximum), so ``rho_c = d*`` and the bracket is the
+            neighbouring densities ``[d_prev, d_next]`` (``min(0, d*)`` / ``max(1, d*)`` when
+            there is no neighbour): with any small ``w > 0`` the data are equally well explained
+            by ``rho_c`` anywhere near ``d*``, so a zero-width answer would overstate precision.
+        ``"no-trend"``
+            Outcomes overlap but the unconstrained MLE slope is not positive (the jam
+            probability does not increase with density over the sampled range); the
+            constrained MLE is at ``w -> inf``. Bracket ``[min(0, d_min), max(1, d_max)]``,
+            ``rho_c`` = midpoint of the sampled range.
+        ``"ok"``
+            Outcomes overlap (some non-jammed run is at a higher density than some jammed run)
+            with an increasing trend: a finite interior MLE. ``low = high = rho_c``.
+
+        For every status other than ``"ok"``, ``width`` is the bracket width ``high - low``: a
+        placeholder scale, not an estimate of ``w``. ``rho_c`` and ``width`` are always finite,
+        and ``low <= rho_c <= high``.
+
+    Raises
+    ------
+    ValueError
+        If the inputs are empty, of different lengths, non-finite or not boolean.
+    """
+    d = _as_finite_1d(density, "density")
+    y = _as_bool_1d(jammed, "jammed")
+    if d.size != y.size:
+        raise ValueError(f"density and jammed differ in length ({d.size} vs {y.size})")
+    dens, _, n, k = _group(d, y)
+    return _fit_grouped(dens, n, k)
+
+
+def _replicate_sets(dens: np.ndarray, nb: np.ndarray, kb: np.ndarray):
+    """rho_c intervals for bootstrap replicates (B, D): a point for "ok", else the bracket."""
+    status, rho, low, high = _classify(dens, nb, kb)
+    fit = np.flatnonzero(status == _OK)
+    if fit.size:
+        c, s = _standardise(dens)
+        z = (dens - c) / s
+        b0, b1, done = _newton_batch(z, nb[fit], kb[fit])
+        for j in np.flatnonzero(~done):  # rare: polish unconverged replicates one by one
+            x, _ = _minimize_one(z, nb[fit[j]], kb[fit[j]])
+            b0[j], b1[j] = x
+        r, _, ok = _from_slope(b0, b1, c, s)
+        rho[fit[ok]] = low[fit[ok]] = high[fit[ok]] = r[ok]
+        nt = fit[~ok]
+        if nt.size:
+            present = nb[nt] > 0
+            dmin = np.where(present, dens, np.inf).min(axis=1)
+            dmax = np.where(present, dens, -np.inf).max(axis=1)
+            status[nt] = _NOTREND
+            rho[nt] = 0.5 * (dmin + dmax)
+            low[nt] = np.minimum(0.0, dmin)
+            high[nt] = np.maximum(1.0, dmax)
+    return status, rho, low, high
+
+
+def _case_resample(inv: np.ndarray, y: np.ndarray, n_groups: int, n_resamples: int, rng):
+    """Resample runs with replacement from all runs; grouped counts (B, D)."""
+    n_runs = inv.size
+    nb = np.empty((n_resamples, n_groups), dtype=np.int64)
+    kb = np.empty((n_resamples, n_groups), dtype=np.int64)
+    chunk = max(1, 2_000_000 // n_runs)
+    yi = y.astype(np.int64)
+    for start in range(0, n_resamples, chunk):
+        stop = min(n_resamples, start + chunk)
+        idx = rng.integers(0, n_runs, size=(stop - start, n_runs))
+        flat = (np.arange(stop - start)[:, None] * n_groups + inv[idx]).ravel()
+        size = (stop - start) * n_groups
+        nb[start:stop] = np.bincount(flat, minlength=size).reshape(-1, n_groups)
+        kb[start:stop] = np.bincount(flat, weights=yi[idx].ravel(), minlength=size).reshape(
+            -1, n_groups
+        )
+    return nb, kb
+
+
+def critical_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dict:
+    """Critical density of the jamming transition with a bootstrap confidence interval.
+
+    Fits :func:`fit_logistic` to all runs, then bootstraps: each replicate resamples the runs
+    with replacement within each density (stratified; the number of jammed runs at a density
+    with ``n`` runs of which ``k`` jammed is drawn as Binomial(n, k/n), which is the same
+    distribution) and refits on the grouped counts.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run, with columns ``density`` and ``jammed``.
+    n_resamples : int, optional
+        Bootstrap replicates.
+    confidence : float, optional
+        Confidence level in (0, 1).
+    seed : int, numpy.random.Generator or numpy.random.SeedSequence, optional
+        Seed for ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    dict
+        ``rho_c``, ``width``, ``status``: from the fit on all runs (see :func:`fit_logistic`).
+        ``low``, ``high``: the interval (always finite, ``low <= rho_c <= high``).
+        ``method``: how it was made (below). ``n_runs``, ``n_densities``.
+        ``separated_fraction``: fraction of bootstrap replicates whose refit was not ``"ok"``
+        (separated, quasi-separated, all/never jammed, single density or no trend).
+
+    Notes
+    -----
+    Each replicate contributes an interval: a point for an ``"ok"`` refit, its bracket
+    otherwise. ``low`` is the ``(1 - confidence) / 2`` quantile of the replicate lower ends and
+    ``high`` the ``(1 + confidence) / 2`` quantile of the upper ends; with no degenerate
+    replicates this is the plain percentile interval. It is widened if needed to contain
+    ``rho_c``.
+
+    If the fit on all runs is not ``"ok"``, the interval is the union (hull) of the fit's bracket
+    and that bootstrap interval: the bootstrap alone can be degenerate there (resampling
+    separated data reproduces it exactly), the bracket alone ignores sampling noise. ``method``
+    is then ``"bracket"`` if the bootstrap did not widen the bracket, else
+    ``"bracket+<bootstrap method>"``.
+
+    The bootstrap is ``"stratified-bootstrap-percentile"`` when every density has at least two
+    runs. If some density has a single run, stratified resampling would hold it fixed and
+    understate the spread, so runs are resampled from the whole table instead (case
+    resampling, ``"case-bootstrap-percentile"``).
+
+    Raises
+    ------
+    KeyError
+        If a column is missing.
+    ValueError
+        If the table is empty or holds invalid values.
+    """
+    confidence = _check_confidence(confidence)
+    n_resamples = _check_resamples(n_resamples)
+    d = _as_finite_1d(_column(summary, "density"), "density")
+    y = _as_bool_1d(_column(summary, "jammed"), "jammed")
+    dens, inv, n, k = _group(d, y)
+    fit = _fit_grouped(dens, n, k)
+
+    rng = np.random.default_rng(seed)
+    if np.all(n >= 2):
+        kb = rng.binomial(n, k / n, size=(n_resamples, dens.size))
+        nb = np.broadcast_to(n, kb.shape)
+        boot = "stratified-bootstrap-percentile"
+    else:
+        nb, kb = _case_resample(inv, y, dens.size, n_resamples, rng)
+        boot = "case-bootstrap-percentile"
+    status_b, _, low_b, high_b = _replicate_sets(dens, np.ascontiguousarray(nb), kb)
+    alpha = 1.0 - confidence
+    b_low = float(np.quantile(low_b, alpha / 2))
+    b_high = float(np.quantile(high_b, 1 - alpha / 2))
+
+    if fit.status == "ok":
+        low, high, method = min(b_low, fit.rho_c), max(b_high, fit.rho_c), boot
+    else:
+        low, high = min(fit.low, b_low), max(fit.high, b_high)
+        method = "bracket" if (low, high) == (fit.low, fit.high) else f"bracket+{boot}"
+    return {
+        "rho_c": float(fit.rho_c),
+        "low": float(low),
+        "high": float(high),
+        "width": float(fit.width),
+        "status": fit.status,
+        "method": method,
+        "n_runs": int(d.size),
+        "n_densities": int(dens.size),
+        "separated_fraction": float(np.mean(status_b != _OK)),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# peak of the flow curve
+
+
+def peak_flow_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dict:
+    """Density of maximum mean flow rate, with bootstrap confidence intervals.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run, with columns ``density`` and ``flow_rate``.
+    n_resamples : int, optional
+        Bootstrap replicates.
+    confidence : float, optional
+        Confidence level in (0, 1).
+    seed : int, numpy.random.Generator or numpy.random.SeedSequence, optional
+        Seed for ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    dict
+        ``rho_peak``: the density whose mean flow rate is largest (the lowest such density on
+        ties). ``low``, ``high``: percentile interval of the bootstrap argmax densities (taken
+        as observed grid densities, ``inverted_cdf`` quantiles). ``flow_peak``: the largest mean
+        flow rate; ``flow_low``, ``flow_high``: percentile interval of the bootstrap maximum
+        mean flow. Both intervals are widened if needed to contain the estimate. ``method``,
+        ``n_runs``, ``n_densities``.
+
+    Notes
+    -----
+    Each replicate resamples runs with replacement within each density (stratified) and
+    recomputes the mean flow per density. ``method`` is ``"stratified-bootstrap-percentile"``;
+    ``"stratified-bootstrap-percentile-partial"`` when some (not all) densities have a single
+    run (those are held fixed, so the spread is understated); ``"single-run-per-density"`` when
+    every density has one run: no resampling is possible, and the intervals have zero width.
+
+    Raises
+    ------
+    KeyError
+        If a column is missing.
+    ValueError
+        If the table is empty or holds invalid values.
+    """
+    confidence = _check_confidence(confidence)
+    n_resamples = _check_resamples(n_resamples)
+    d = _as_finite_1d(_column(summary, "density"), "density")
+    f = _as_finite_1d(_column(summary, "flow_rate"), "flow_rate")
+    if d.size != f.size:  # pragma: no cover - columns of one table
+        raise ValueError("density and flow_rate differ in length")
+    dens, inv = np.unique(d, return_inverse=True)
+    n = np.bincount(inv, minlength=dens.size)
+    means = np.bincount(inv, weights=f, minlength=dens.size) / n
+    i = int(np.argmax(means))
+    rho_peak, flow_peak = float(dens[i]), float(means[i])
+    out = {
+        "rho_peak": rho_peak,
+        "low": rho_peak,
+        "high": rho_peak,
+        "flow_peak": flow_peak,
+        "flow_low": flow_peak,
+        "flow_high": flow_peak,
+        "method": "single-run-per-density",
+        "n_runs": int(d.size),
+        "n_densities": int(dens.size),
+    }
+    if np.all(n == 1):
+        return out
+
+    rng = np.random.default_rng(seed)
+    order = np.argsort(inv, kind="stable")
+    starts = np.concatenate(([0], np.cumsum(n)[:-1]))
+    boot = np.empty((n_resamples, dens.size))
+    for j in range(dens.size):
+        vals = f[order[starts[j] : starts[j] + n[j]]]
+        if n[j] == 1:
+            boot[:, j] = vals[0]
+        else:
+            boot[:, j] = vals[rng.integers(0, n[j], size=(n_resamples, n[j]))].mean(axis=1)
+    jb = np.argmax(boot, axis=1)
+    rho_b = dens[jb]
+    flow_b = boot[np.arange(n_resamples), jb]
+    alpha = 1.0 - confidence
+    low = float(np.quantile(rho_b, alpha / 2, method="inverted_cdf"))
+    high = float(np.quantile(rho_b, 1 - alpha / 2, method="inverted_cdf"))
+    flow_low = float(np.quantile(flow_b, alpha / 2))
+    flow_high = float(np.quantile(flow_b, 1 - alpha / 2))
+    out.update(
+        low=min(low, rho_peak),
+        high=max(high, rho_peak),
+        flow_low=min(flow_low, flow_peak),
+        flow_high=max(flow_high, flow_peak),
+        method=(
+            "stratified-bootstrap-percentile"
+            if np.all(n >= 2)
+            else "stratified-bootstrap-percentile-partial"
+        ),
+    )
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# per-group table
+
+
+def point_stats(
+    summary, by=("density",), confidence=0.95, n_resamples=2000, seed=0
+) -> pd.DataFrame:
+    """Mean flow rate and jam probability with confidence intervals, per group of runs.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run; uses ``flow_rate`` and ``jammed`` if present.
+    by : str or sequence of str, optional
+        Grouping columns.
+    confidence : float, optional
+        Confidence level in (0, 1).
+    n_resamples : int, optional
+        Bootstrap resamples per interval.
+    seed : int, optional
+        Master seed; each group and quantity gets its own stream spawned from
+        ``numpy.random.SeedSequence(seed)`` in group order, so results are reproducible.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group, sorted by ``by``, with the ``by`` columns, ``n_runs``, and (if
+        ``flow_rate`` is present) ``flow_mean``, ``flow_low``, ``flow_high``, ``flow_method``
+        from :func:`mean_ci`, and (if ``jammed`` is present) ``jam_prob``, ``jam_low``,
+        ``jam_high``, ``jam_method`` from :func:`proportion_ci`. Always
+        ``low <= estimate <= high``.
+
+    Raises
+    ------
+    KeyError
+        If a ``by`` column is missing.
+    ValueError
+        If a group holds invalid values (NaN flow rates, non-boolean ``jammed``).
+    """
+    confidence = _check_confidence(confidence)
+    n_resamples = _check_resamples(n_resamples)
+    by = [by] if isinstance(by, str) else list(by)
+    missing = [c for c in by if c not in summary.columns]
+    if missing:
+        raise KeyError(f"summary has no column(s) {missing}; columns are {list(summary.columns)}")
+    has_flow = "flow_rate" in summary.columns
+    has_jam = "jammed" in summary.columns
+    columns = [*by, "n_runs"]
+    if has_flow:
+        columns += ["flow_mean", "flow_low", "flow_high", "flow_method"]
+    if has_jam:
+        columns += ["jam_prob", "jam_low", "jam_high", "jam_method"]
+
+    groups = summary.groupby(by, sort=True, dropna=False)
+    streams = np.random.SeedSequence(seed).spawn(groups.ngroups)
+    rows = []
+    for (key, g), stream in zip(groups, streams, strict=True):
+        flow_seed, jam_seed = stream.spawn(2)
+        row = dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True))
+        row["n_runs"] = len(g)
+        if has_flow:
+            ci = mean_ci(g["flow_rate"].to_numpy(), confidence, n_resamples, flow_seed)
+            row.update(flow_mean=ci.estimate, flow_low=ci.low, flow_high=ci.high)
+            row["flow_method"] = ci.method
+        if has_jam:
+            ci = proportion_ci(g["jammed"].to_numpy(), confidence, n_resamples, jam_seed)
+            row.update(jam_prob=ci.estimate, jam_low=ci.low, jam_high=ci.high)
+            row["jam_method"] = ci.method
+        rows.append(row)
+    out = pd.DataFrame(rows, columns=columns)
+    out["n_runs"] = out["n_runs"].astype(np.int64)
+    return out

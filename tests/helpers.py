@@ -1,0 +1,53 @@
+"""Small scenes and decision arrays shared by the engine tests."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lga import kernels
+from lga.engine import Geometry, pack_plane, words_per_column
+
+from . import reference
+
+
+def walled_geometry(H, W, outlet=(), region_rows=None, periodic_y=False, periodic_x=False,
+                    walls=True, extra_solid=()):  # fmt: skip
+    """A box with walls on all sides (unless periodic), optional bottom outlet columns."""
+    solid = np.zeros((H, W), bool)
+    if walls:
+        if not periodic_y:
+            solid[0] = solid[-1] = True
+        if not periodic_x:
+            solid[:, 0] = solid[:, -1] = True
+    for c in outlet:
+        solid[-1, c] = False
+    for r, c in extra_solid:
+        solid[r, c] = True
+    region = np.zeros((H, W), bool)
+    if region_rows is not None:
+        region[region_rows[0] : region_rows[1]] = True
+    region &= ~solid
+    return Geometry(solid=solid, fill=~solid, friction_region=region,
+                    periodic_y=periodic_y, periodic_x=periodic_x)  # fmt: skip
+
+
+def random_cells(rng, geometry, n, density=0.4):
+    """n random byte grids with each channel occupied with probability ``density``."""
+    H, W = geometry.shape
+    cells = np.zeros((n, H, W), np.uint8)
+    for d in range(7):
+        cells |= (rng.random((n, H, W)) < density).astype(np.uint8) << d
+    cells[:, geometry.solid] = 0
+    return cells
+
+
+def random_decisions(rng, steps, geometry, g=0.3, p=0.3, mu=0.3, roughness=0.5):
+    """Per-step decision dicts for the reference and the same decisions packed for the kernel."""
+    H, W = geometry.shape
+    per_step = [reference.decisions_from_rng(rng, (H, W), g, p, mu, roughness)
+                for _ in range(steps)]  # fmt: skip
+    packed = np.zeros((steps, kernels.N_KINDS, W, words_per_column(H)), np.uint64)
+    for s, dec in enumerate(per_step):
+        for name, kind in reference.KINDS.items():
+            packed[s, kind] = pack_plane(dec[name])
+    return per_step, packed

@@ -1,0 +1,212 @@
+"""A plain NumPy implementation of one LGA step: the reference the fast kernel is tested against.
+
+It works on the one-byte-per-cell format, builds its collision table directly from the rules as
+written in the model document (not from the kernel's boolean formulas), and takes the random
+decisions as boolean arrays, so the kernel, fed the same decisions, must agree bit for bit.
+It is also the baseline of the speed benchmark (``decisions_from_rng`` draws its own).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lga import kernels as K
+from lga.engine import Geometry
+from lga.lattice import MOVING, neighbour, opposite, rotate
+
+# ----------------------------------------------------------------------------- tables
+
+
+def _collide_one(state: int, dissipate: bool, axis_first: bool, axis_coin: bool) -> int:
+    """Collision of one cell for given decisions, read straight from the rules.
+
+    ``dissipate``: the p-event; ``axis_first``: the 1/3 event choosing axis {1,4}; otherwise
+    ``axis_coin`` picks {2,5} (True) or {3,6} (False).
+    """
+    rest = state & 1
+    mov = [d for d in MOVING if state >> d & 1]
+
+    def axis():
+        a = 1 if axis_first else (2 if axis_coin else 3)
+        return (1 << a) | (1 << opposite(a))
+
+    if len(mov) == 2 and mov[1] == opposite(mov[0]):
+        return rest | axis()
+    if len(mov) == 2 and not rest:
+        for a in mov:
+            if rotate(a, 2) in mov and dissipate:
+                return 1 | (1 << rotate(a, 1))
+        return state
+    if len(mov) == 3 and all(rotate(mov[0], 2 * k) in mov for k in range(3)):
+        if not dissipate:
+            return rest | sum(1 << rotate(d, 1) for d in mov)
+        if rest:
+            return state
+        return 1 | axis()
+    return state
+
+
+#: COLLIDE[state, dissipate, axis_first, axis_coin]
+COLLIDE = np.zeros((128, 2, 2, 2), dtype=np.uint8)
+for _s in range(128):
+    for _a in range(2):
+        for _b in range(2):
+            for _c in range(2):
+                COLLIDE[_s, _a, _b, _c] = _collide_one(_s, bool(_a), bool(_b), bool(_c))
+
+
+def neighbour_maps(geometry: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column of each cell's neighbour in each direction; -1 off the grid."""
+    H, W = geometry.shape
+    nr = -np.ones((7, H, W), dtype=np.int64)
+    nc = -np.ones((7, H, W), dtype=np.int64)
+    for d in MOVING:
+        for r in range(H):
+            for c in range(W):
+                n = neighbour(r, c, d, H, W, geometry.periodic_y, geometry.periodic_x)
+                if n is not None:
+                    nr[d, r, c], nc[d, r, c] = n
+    return nr, nc
+
+
+# ----------------------------------------------------------------------------- decisions
+KINDS = {
+    "g2": K.K_G2, "g6": K.K_G6, "g1": K.K_G1, "side": K.K_SIDE, "g0": K.K_G0, "g3": K.K_G3,
+    "g5": K.K_G5, "h4": K.K_H4, "t4": K.K_T4, "diss": K.K_CD, "axis_first": K.K_CT,
+    "axis_coin": K.K_CH, "mu": K.K_MU,
+}  # fmt: skip
+for _i in MOVING:
+    KINDS[f"rough{_i}"] = K.K_ROUGH + _i - 1
+
+
+def decisions_from_rng(rng: np.random.Generator, shape, g, p, mu, roughness) -> dict:
+    """Independent random decisions for one step, as boolean arrays of ``shape``."""
+    prob = {"g2": g, "g6": g, "g1": g, "side": 0.5, "g0": g, "g3": g, "g5": g, "h4": 0.5,
+            "t4": 1 / 3, "diss": p, "axis_first": 1 / 3, "axis_coin": 0.5, "mu": mu}  # fmt: skip
+    for i in MOVING:
+        prob[f"rough{i}"] = roughness
+    return {k: rng.random(shape) < v for k, v in prob.items()}
+
+
+# ----------------------------------------------------------------------------- the step
+
+
+def step(
+    cells: np.ndarray,
+    locked: np.ndarray,
+    geometry: Geometry,
+    dec: dict,
+    maps: tuple[np.ndarray, np.ndarray],
+    gravity: bool = True,
+    friction: bool = True,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """One step: gravity, collisions, friction, streaming. Returns (cells, locked, outflow)."""
+    nr, nc = maps
+    H, W = geometry.shape
+    solid = geometry.solid
+    s = cells & 0x7F
+    n = [(s >> d) & 1 == 1 for d in range(7)]
+    mob = ~locked
+
+    if gravity:
+        w2 = dec["g2"] & n[2] & ~n[3] & mob
+        w6 = dec["g6"] & n[6] & ~n[5] & mob
+        w1 = dec["g1"] & n[1] & mob
+        to_right = w1 & dec["side"] & ~n[2]
+        to_left = w1 & ~dec["side"] & ~n[6]
+        free4 = ~n[4] & mob
+        want = {d: dec[f"g{d}"] & n[d] & free4 for d in (0, 3, 5)}
+        # one winner for channel 4: a uniform choice among the wanting particles
+        count = want[0].astype(int) + want[3] + want[5]
+        win = {d: np.zeros((H, W), bool) for d in (0, 3, 5)}
+        for d in (0, 3, 5):
+            win[d] |= want[d] & (count == 1)
+        two = count == 2
+        for a, b in ((0, 3), (0, 5), (3, 5)):
+            pair = two & want[a] & want[b]
+            win[a] |= pair & dec["h4"]
+            win[b] |= pair & ~dec["h4"]
+        three = count == 3
+        win[0] |= three & dec["t4"]
+        win[3] |= three & ~dec["t4"] & dec["h4"]
+        win[5] |= three & ~dec["t4"] & ~dec["h4"]
+        new = [x.copy() for x in n]
+        new[0] &= ~win[0]
+        new[1] &= ~(to_right | to_left)
+        new[2] = (n[2] & ~w2) | to_right
+        new[3] = (n[3] & ~win[3]) | w2
+        new[4] = n[4] | win[0] | win[3] | win[5]
+        new[5] = (n[5] & ~win[5]) | w6
+        new[6] = (n[6] & ~w6) | to_left
+        n = new
+    s = sum(n[d].astype(np.uint8) << d for d in range(7)).astype(np.uint8)
+
+    # collisions (locked cells are frozen)
+    collided = COLLIDE[s, dec["diss"].astype(int), dec["axis_first"].astype(int),
+                       dec["axis_coin"].astype(int)]  # fmt: skip
+    s = np.where(mob, collided, s).astype(np.uint8)
+
+    # friction: L/R sweeps over columns (each column at once)
+    if friction:
+        occ = (s != 0) & ~solid
+        hard = solid | locked
+
+        def sweep(columns, dirs):
+            chain = np.zeros((H, W), bool)
+            for c in columns:
+                support = np.zeros(H, bool)
+                for d in dirs:
+                    rr, cc = nr[d, :, c], nc[d, :, c]
+                    ok = rr >= 0
+                    support[ok] |= hard[rr[ok], cc[ok]] | chain[rr[ok], cc[ok]]
+                chain[:, c] = occ[:, c] & support
+            return chain
+
+        comp = sweep(range(W), (5, 6)) & sweep(range(W - 1, -1, -1), (2, 3))
+        newly = comp & ~locked & geometry.friction_region & dec["mu"]
+        locked = (locked & comp) | newly
+        mob = ~locked
+
+    # streaming with reflection
+    mirror = geometry.mirror_map()
+    n = [(s >> d) & 1 == 1 for d in range(7)]
+    out = [n[d] & locked for d in range(7)]
+    out[0] = n[0].copy()
+    valid = nr >= 0
+    safe_r, safe_c = np.where(valid, nr, 0), np.where(valid, nc, 0)
+    t_solid = valid & solid[safe_r, safe_c]
+    t_lock = valid & locked[safe_r, safe_c]
+    outflow = 0
+    bounce = {}
+    mcand = {}
+    for i in MOVING:
+        p_i = n[i] & mob
+        outflow += int((p_i & ~valid[i]).sum())
+        blocked = p_i & (t_solid[i] | t_lock[i])
+        moving = p_i & valid[i] & ~blocked
+        out[i][nr[i][moving], nc[i][moving]] = True
+        mcand[i] = blocked & t_solid[i] & ~dec[f"rough{i}"] & (mirror[i] != opposite(i))
+        bounce[i] = blocked & ~mcand[i]
+    # a mirror is replaced by bounce-back where a bounced particle takes its channel
+    bounced_into = {opposite(i): bounce[i] for i in MOVING}
+    for i in MOVING:
+        for o in MOVING:
+            sel = mcand[i] & (mirror[i] == o)
+            conflict = sel & bounced_into[o]
+            out[o] |= sel & ~conflict
+            out[opposite(i)] |= conflict
+    for i in MOVING:
+        out[opposite(i)] |= bounce[i]
+    cells = sum(out[d].astype(np.uint8) << d for d in range(7)).astype(np.uint8)
+    return cells, locked, outflow
+
+
+def run(cells, geometry, decisions_per_step, gravity=True, friction=True):
+    """Apply :func:`step` for each decisions dict; returns final cells, locked, total outflow."""
+    maps = neighbour_maps(geometry)
+    locked = np.zeros(geometry.shape, dtype=bool)
+    total = 0
+    for dec in decisions_per_step:
+        cells, locked, out = step(cells, locked, geometry, dec, maps, gravity, friction)
+        total += out
+    return cells, locked, total
