@@ -264,6 +264,7 @@ def simulate(
     threads: int = 1,
     rules: kernels.Rules | None = None,
     decisions: np.ndarray | None = None,
+    locked: np.ndarray | None = None,
     progress: bool = False,
     chunk: int | None = None,
 ) -> Output:
@@ -288,6 +289,8 @@ def simulate(
         Override the specialisation (tests: the generic kernel with a rule at probability 0).
     decisions : uint64 array (steps, N_KINDS, W, NW), optional
         Random decisions to use instead of the generator (tests only).
+    locked : bool array (R, H, W), optional
+        Cells locked at the start (to continue a run from its final state).
     progress : bool
         Draw a progress bar on stderr.
     chunk : int, optional
@@ -313,6 +316,8 @@ def simulate(
 
     states = np.ascontiguousarray(pack_cells(cells & 0x7F))
     locks = np.zeros((R, W, nw), dtype=np.uint64)
+    if locked is not None:
+        locks[:] = pack_plane(np.asarray(locked, dtype=bool) & geometry.fluid)
     rngs = np.array(rng_states, dtype=np.uint64).copy()
     n_rec_max = (steps // record_every + 1) if record_every > 0 else 1
     rec_step = np.zeros((R, n_rec_max), dtype=np.int64)
@@ -365,10 +370,10 @@ def simulate(
         if bar:
             bar.close()
 
-    locked = unpack_plane(locks, H)
+    locked_final = unpack_plane(locks, H)
     out = Output(
-        final=unpack_cells(states, H, solid=geometry.solid[None] | locked),
-        locked=locked,
+        final=unpack_cells(states, H, solid=geometry.solid[None] | locked_final),
+        locked=locked_final,
         rec_step=rec_step,
         rec_out=rec_out,
         rec_part=rec_part,

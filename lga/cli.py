@@ -1,0 +1,227 @@
+"""The ``lga`` command line: ``lga scenes``, ``lga run``, ``lga animate``.
+
+Bad input exits with status 2 and one line on stderr naming the key and the allowed range.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from . import __version__
+from .scenes import SCENES, ParameterError
+
+
+class UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, no usage dump
+        raise UsageError(message)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``0-29``, ``0,3,7`` or combinations like ``0-4,10`` -> list of ints."""
+    seeds: list[int] = []
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if "-" in part:
+                a, b = part.split("-", 1)
+                lo, hi = int(a), int(b)
+                if hi < lo:
+                    raise ValueError
+                seeds.extend(range(lo, hi + 1))
+            else:
+                seeds.append(int(part))
+    except ValueError:
+        raise ParameterError(
+            f"seeds={text!r}: must be ints >= 0 as a list or ranges, e.g. 0-29 or 0,3,7"
+        ) from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise ParameterError(f"seeds={text!r}: must be distinct ints >= 0, e.g. 0-29 or 0,3,7")
+    return seeds
+
+
+def parse_sets(items: list[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for item in items:
+        if "=" not in item:
+            raise ParameterError(f"--set {item!r}: must be KEY=VALUE")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="lga", description="Hexagonal lattice-gas automaton for granular flow.")
+    ap.add_argument("--version", action="version", version=f"lga {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sc = sub.add_parser("scenes", help="list scenes and their parameters")
+    sc.add_argument("--json", action="store_true", help="machine-readable output")
+
+    run = sub.add_parser("run", help="run replicas of one scene point")
+    run.add_argument("scene", help=f"one of {', '.join(SCENES)}")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a scene parameter (repeatable)")  # fmt: skip
+    run.add_argument("--seeds", default="0", help="replicates, e.g. 0-29 or 0,3,7")
+    run.add_argument("--steps", type=int, help="steps per run (default: the scene's)")
+    run.add_argument("--master-seed", type=int, default=0)
+    run.add_argument("--precision-bits", type=int, default=16,
+                     help="random bits per probability (realised as t / 2**bits)")  # fmt: skip
+    run.add_argument("--record-every", type=int, default=1, help="trace interval")
+    run.add_argument("--quiet-steps", type=int, default=500,
+                     help="a run is jammed when no particle left in its last N steps")  # fmt: skip
+    run.add_argument("--threads", type=int, default=1)
+    run.add_argument("--out", help="trace Parquet file")
+    run.add_argument("--summary", help="per-seed summary Parquet file")
+    run.add_argument("--snapshots", help="snapshot .npz file")
+    run.add_argument("--every", type=int, default=0, help="snapshot interval")
+    run.add_argument("--entropy", help="ensemble entropy Parquet file (Fig. 7)")
+    run.add_argument("--spacetime", help="row density per step Parquet file (Fig. 11)")
+    run.add_argument("--no-progress", action="store_true", help="never draw a progress bar")
+
+    an = sub.add_parser("animate", help="turn a snapshot file into a GIF")
+    an.add_argument("snapshots")
+    an.add_argument("--out", required=True)
+    an.add_argument("--seed", type=int, help="replicate to show (default: the first)")
+    an.add_argument("--fps", type=float, default=10.0)
+    an.add_argument("--scale", type=int, default=3)
+    return ap
+
+
+def cmd_scenes(args) -> int:
+    rows = {}
+    for name, scene in SCENES.items():
+        rows[name] = {
+            "description": scene.description,
+            "steps": scene.steps,
+            "params": {
+                p.name: {
+                    "type": p.kind.__name__,
+                    "default": p.default,
+                    "allowed": p.allowed(),
+                    "help": p.help,
+                }  # fmt: skip
+                for p in scene.params
+            },
+        }
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    for name, info in rows.items():
+        print(f"{name}: {info['description']} (default steps {info['steps']})")
+        for pname, p in info["params"].items():
+            print(f"  {pname:<16} {p['default']!s:<8} {p['allowed']:<22} {p['help']}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .sim import RunOptions
+
+    scene = SCENES.get(args.scene)
+    if scene is None:
+        raise ParameterError(f"scene={args.scene!r}: must be one of {', '.join(SCENES)}")
+    overrides = parse_sets(args.set)
+    seeds = parse_seeds(args.seeds)
+    if args.snapshots and args.every < 1:
+        raise ParameterError(f"every={args.every}: must be int in [1, inf] with --snapshots")
+    if not (args.out or args.summary or args.snapshots or args.entropy or args.spacetime):
+        print("lga: note: no output file given; printing the summary only", file=sys.stderr)
+    opts = RunOptions(
+        steps=args.steps if args.steps is not None else scene.steps,
+        seeds=seeds,
+        master_seed=args.master_seed,
+        bits=args.precision_bits,
+        record_every=args.record_every if args.out else 0,
+        snap_every=args.every if args.snapshots else 0,
+        entropy=bool(args.entropy),
+        spacetime=bool(args.spacetime),
+        quiet_steps=args.quiet_steps,
+        threads=args.threads,
+        progress=sys.stderr.isatty() and not args.no_progress,
+    )
+    if args.out and opts.record_every < 1:
+        raise ParameterError(f"record_every={args.record_every}: must be int in [1, inf]")
+    # validation happens in full before any simulation starts
+    from .scenes import resolve
+    from .sim import run_scene
+
+    resolve(args.scene, overrides)
+    opts.check()
+
+    from . import io
+
+    t0 = time.perf_counter()
+    res = run_scene(args.scene, overrides, opts)
+    wall = time.perf_counter() - t0
+    meta = res.meta
+    summary = res.summary()
+    if args.out:
+        io.write_parquet(res.trace(), args.out, meta)
+    if args.summary:
+        io.write_parquet(io.with_params(summary, args.scene, res.params), args.summary, meta)
+    if args.entropy:
+        io.write_parquet(res.entropy(), args.entropy, meta)
+    if args.spacetime:
+        io.write_parquet(res.spacetime(), args.spacetime, meta)
+    if args.snapshots:
+        o = res.output
+        io.write_npz(args.snapshots, cells=o.snaps, locked=o.snap_locked, steps=o.snap_steps,
+                     seeds=res.seeds, meta=json.dumps(meta, sort_keys=True))  # fmt: skip
+    for j, seed in enumerate(res.seeds):
+        print(
+            f"{args.scene} seed {seed}: {summary['initial_particles'][j]} particles, "
+            f"{summary['exits'][j]} left (flow {summary['flow_rate'][j]:.4f}/step), "
+            f"last exit {summary['last_exit_step'][j]}, stopped at {summary['stop_step'][j]}, "
+            f"jammed {bool(summary['jammed'][j])}"
+        )
+    H, W = res.params["H"], res.params["W"]
+    simulated = int(summary["stop_step"].sum())
+    print(f"{len(res.seeds)} runs in {wall:.2f} s ({H * W * simulated / max(wall, 1e-9) / 1e6:.0f} M "
+          "site updates/s including start-up)", file=sys.stderr)  # fmt: skip
+    return 0
+
+
+def cmd_animate(args) -> int:
+    from .io import read_npz
+    from .render import raster, write_gif
+
+    data = read_npz(args.snapshots)
+    seeds = list(data["seeds"])
+    j = 0
+    if args.seed is not None:
+        if args.seed not in seeds:
+            raise ParameterError(f"seed={args.seed}: must be one of {seeds}")
+        j = seeds.index(args.seed)
+    frames = [
+        raster(data["cells"][j, t], data["locked"][j, t]) for t in range(data["cells"].shape[1])
+    ]
+    write_gif(frames, args.out, fps=args.fps, scale=args.scale)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = _parser().parse_args(argv)
+        if args.command == "scenes":
+            return cmd_scenes(args)
+        if args.command == "run":
+            return cmd_run(args)
+        if args.command == "animate":
+            return cmd_animate(args)
+    except (ParameterError, UsageError) as err:
+        print(f"lga: error: {err}", file=sys.stderr)
+        return 2
+    except FileNotFoundError as err:
+        print(f"lga: error: {err}", file=sys.stderr)
+        return 2
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""Observables computed from recorded arrays: ensemble entropy and row densities."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import binom
+
+
+def _xlogx(p: np.ndarray) -> np.ndarray:
+    """p ln p with 0 ln 0 = 0."""
+    p = np.asarray(p, dtype=float)
+    out = np.zeros_like(p)
+    pos = p > 0
+    out[pos] = p[pos] * np.log(p[pos])
+    return out
+
+
+def ensemble_entropy(occupancy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shannon entropy of the occupancy across runs, per recorded step.
+
+    Parameters
+    ----------
+    occupancy : bool array (R, T, H, W)
+        Cell occupied in run r at record t.
+
+    Returns
+    -------
+    entropy, binary_entropy : float arrays (T,)
+        ``-sum_i P_i ln P_i`` (the paper's Eq. 1) and
+        ``-sum_i [P_i ln P_i + (1 - P_i) ln(1 - P_i)]``, P_i = fraction of runs with cell i
+        occupied; 0 ln 0 = 0.
+    """
+    prob = occupancy.mean(axis=0)  # (T, H, W)
+    a = -_xlogx(prob).sum(axis=(1, 2))
+    b = a - _xlogx(1 - prob).sum(axis=(1, 2))
+    return a, b
+
+
+def expected_entropy(q: np.ndarray | float, runs: int, cells: int | None = None):
+    """Expected ensemble entropies for ``runs`` runs when each cell is occupied with prob. q.
+
+    At equilibrium the number of runs K in which a cell is occupied is Binomial(runs, q), and
+    the estimate P = K / runs; the expectation of -P ln P (and of the binary term) follows from
+    that distribution exactly. ``q`` may be one value per cell (array) or a scalar applied to
+    ``cells`` cells.
+
+    Returns
+    -------
+    (expected entropy, expected binary entropy) as floats.
+    """
+    k = np.arange(runs + 1)
+    p = k / runs
+    h1 = -_xlogx(p)
+    h2 = h1 - _xlogx(1 - p)
+    q = np.atleast_1d(np.asarray(q, dtype=float))
+    pmf = binom.pmf(k[None, :], runs, q[:, None])  # (cells, runs+1)
+    e1 = (pmf * h1).sum(axis=1)
+    e2 = (pmf * h2).sum(axis=1)
+    if cells is not None and q.size == 1:
+        return float(e1[0] * cells), float(e2[0] * cells)
+    return float(e1.sum()), float(e2.sum())
+
+
+def equilibrium_occupancy(particles: int, fluid_cells: int, channels: int = 6) -> float:
+    """Probability that a cell is occupied at equilibrium with independent channels.
+
+    With g = p = 0 no rest particles are created, so ``particles`` spread uniformly over the
+    ``channels`` moving channels of the fluid cells: each channel is full with probability
+    f = particles / (channels * fluid_cells), and a cell is occupied with 1 - (1 - f)^channels.
+    """
+    f = particles / (channels * fluid_cells)
+    return 1.0 - (1.0 - f) ** channels
+
+
+def row_density(rows: np.ndarray, fluid_per_row: np.ndarray) -> np.ndarray:
+    """Particles per fluid cell in each row: rows (..., H) counts -> float (..., H)."""
+    fluid = np.asarray(fluid_per_row, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dens = np.where(fluid > 0, rows / np.where(fluid > 0, fluid, 1), 0.0)
+    return dens

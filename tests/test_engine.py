@@ -1,0 +1,247 @@
+"""The fast kernel against the NumPy reference, conservation laws, realised rates, determinism."""
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from lga import kernels, rules
+from lga.engine import (
+    Probabilities,
+    pack_cells,
+    pack_plane,
+    rules_for,
+    simulate,
+    unpack_cells,
+    unpack_plane,
+)
+from lga.lattice import MOVING, neighbour
+from lga.sim import RunOptions, run_scene
+
+from . import helpers, reference
+
+RULES_ALL = dict(gravity=True, collisions=True, dissipation=True, walls_random=True)
+
+
+def test_pack_unpack_roundtrip():
+    rng = np.random.default_rng(3)
+    for H in (3, 64, 65, 130):
+        cells = rng.integers(0, 128, size=(2, H, 6), dtype=np.uint8)
+        assert np.array_equal(unpack_cells(pack_cells(cells), H), cells)
+        mask = rng.random((H, 5)) < 0.5
+        assert np.array_equal(unpack_plane(pack_plane(mask), H), mask)
+
+
+GEOMETRIES = {
+    "walls, outlet, obstacles, friction": lambda: helpers.walled_geometry(
+        70, 12, outlet=(5, 6, 7), region_rows=(30, 70),
+        extra_solid=[(40, 3), (41, 4), (50, 8), (30, 6)]),
+    "periodic top-bottom": lambda: helpers.walled_geometry(66, 10, periodic_y=True),
+    "periodic both ways": lambda: helpers.walled_geometry(
+        20, 8, periodic_y=True, periodic_x=True, walls=False),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(GEOMETRIES))
+def test_kernel_matches_reference_bit_for_bit(name):
+    """Fed the same random decisions, the bit-plane kernel and the NumPy reference agree."""
+    geo = GEOMETRIES[name]()
+    rng = np.random.default_rng(7)
+    cells = helpers.random_cells(rng, geo, 1, 0.35)
+    steps = 25
+    per_step, packed = helpers.random_decisions(rng, steps, geo)
+    fric = bool(geo.friction_region.any())
+    rls = kernels.Rules(**RULES_ALL, friction=fric, outlets=bool(geo.exit_directions().any()),
+                        periodic_y=geo.periodic_y, periodic_x=geo.periodic_x)  # fmt: skip
+    out = simulate(geo, cells, np.ones(1, np.uint64), steps, Probabilities(0.3, 0.3, 0.3, 0.5),
+                   friction=fric, rules=rls, decisions=packed)  # fmt: skip
+    ref, locked, exits = reference.run(cells[0], geo, per_step, friction=fric)
+    assert np.array_equal(out.final[0] & 0x7F, ref & 0x7F)
+    assert np.array_equal(out.locked[0], locked)
+    assert out.exits[0] == exits
+    if fric:
+        assert locked.any()  # the friction path was exercised
+    if geo.exit_directions().any():
+        assert exits > 0
+
+
+def test_kernel_agrees_with_reference_statistically():
+    """With independent random streams, the mean moving fraction after 30 steps agrees.
+
+    40 replicas each; the tolerance is 5 standard errors of the difference of the two means.
+    """
+    geo = helpers.walled_geometry(40, 16)
+    rng = np.random.default_rng(11)
+    cells = helpers.random_cells(rng, geo, 40, 0.25)
+    probs = Probabilities(0.3, 0.3, 0.0, 0.5)
+    out = simulate(geo, cells, np.arange(1, 41, dtype=np.uint64), 30, probs)
+    fast = out.rec_mov[:, 29] / out.initial
+    maps = reference.neighbour_maps(geo)
+    ref = []
+    for j in range(40):
+        c = cells[j]
+        locked = np.zeros(geo.shape, bool)
+        for _ in range(30):
+            dec = reference.decisions_from_rng(rng, geo.shape, 0.3, 0.3, 0.0, 0.5)
+            c, locked, _ = reference.step(c, locked, geo, dec, maps, friction=False)
+        ch = c & 0x7F
+        ref.append(np.unpackbits(ch & 0x7E).sum() / np.unpackbits(ch).sum())
+    ref = np.array(ref)
+    se = np.sqrt(fast.var(ddof=1) / 40 + ref.var(ddof=1) / 40)
+    assert abs(fast.mean() - ref.mean()) < 5 * se
+
+
+def test_closed_and_periodic_scenes_conserve_particles_every_step():
+    """10^4 steps with every rule on (closed, with friction) and in the periodic pipe."""
+    geo = helpers.walled_geometry(40, 16, region_rows=(20, 40))
+    rng = np.random.default_rng(5)
+    cells = helpers.random_cells(rng, geo, 2, 0.2)
+    out = simulate(geo, cells, np.array([3, 4], np.uint64), 10_000,
+                   Probabilities(0.2, 0.1, 0.05, 0.5), friction=True)  # fmt: skip
+    assert (out.n_rec == 10_000).all()
+    assert (out.rec_part[:, :10_000] == out.initial[:, None]).all()
+    assert out.locked.any()
+    res = run_scene("pipe", {"H": 64}, RunOptions(steps=10_000, seeds=[0, 1]))
+    o = res.output
+    assert (o.rec_part[:, :10_000] == o.initial[:, None]).all()
+    assert (o.rec_out == 0).all()
+
+
+def _momentum(cells):
+    total = np.zeros(2, dtype=np.int64)
+    for s, n in zip(*np.unique(cells & 0x7F, return_counts=True), strict=True):
+        total += np.array(rules.momentum(int(s))) * n
+    return total
+
+
+def test_momentum_conserved_in_periodic_box_without_gravity_and_dissipation():
+    res = run_scene("box", {"H": 32, "W": 32, "periodic": True, "density": 0.3, "fill_h": 32,
+                            "fill_w": 32}, RunOptions(steps=1, seeds=[0]))  # fmt: skip
+    geo_cells = res.output.final
+    from lga.scenes import build
+
+    geo = build("box", res.params)
+    p0 = _momentum(geo_cells[0])
+    cells = geo_cells
+    for k in range(5):
+        out = simulate(geo, cells & 0x7F, np.array([k + 1], np.uint64), 200,
+                       Probabilities(0, 0, 0, 0.5))  # fmt: skip
+        cells = out.final
+        assert (_momentum(cells[0]) == p0).all()
+        assert (out.rec_part[0, :200] == out.initial[0]).all()
+        assert (out.rec_mov[0, :200] == out.initial[0]).all()  # p = 0: no rest particles made
+
+
+def _periodic(H=64, W=64):
+    return helpers.walled_geometry(H, W, periodic_y=True, periodic_x=True, walls=False)
+
+
+def _post_local_states(geo, final):
+    """Undo the streaming of one step on a wall-free periodic grid: state before streaming."""
+    H, W = geo.shape
+    post = np.zeros((H, W), np.uint8)
+    post |= final & 1
+    for r in range(H):
+        for c in range(W):
+            for d in MOVING:
+                rr, cc = neighbour(r, c, d, H, W, True, True)
+                post[r, c] |= ((final[rr, cc] >> d) & 1) << d
+    return post
+
+
+def _rate_check(kind, state, prob, geo, run_rules, seed):
+    H, W = geo.shape
+    cells = np.full((4, H, W), state, np.uint8)
+    probs = Probabilities(prob, prob, 0, 0.5)
+    out = simulate(geo, cells, np.arange(seed, seed + 4, dtype=np.uint64), 1, probs,
+                   rules=run_rules)  # fmt: skip
+    counts = {}
+    for j in range(4):
+        post = _post_local_states(geo, out.final[j])
+        for s, n in zip(*np.unique(post, return_counts=True), strict=True):
+            counts[int(s)] = counts.get(int(s), 0) + int(n)
+    realised = Fraction(probs.thresholds()["tg"], 1 << probs.bits)
+    if kind == "collision":
+        expected = rules.collision_probabilities(state, realised)
+    else:
+        expected = rules.gravity_probabilities(state, realised)
+    n = 4 * H * W
+    assert set(counts) <= set(expected), (state, counts, expected)
+    for s, pr in expected.items():
+        pr = float(pr)
+        # 5 binomial standard deviations (plus the 1/3 realisation error, < 2**-16)
+        sd = np.sqrt(n * pr * (1 - pr))
+        assert abs(counts.get(s, 0) - n * pr) <= 5 * sd + n * 2**-15, (state, s, counts, pr)
+
+
+def test_realised_collision_rates_match_the_rule_table_for_all_states():
+    geo = _periodic()
+    rls = kernels.Rules(gravity=False, collisions=True, dissipation=True, friction=False,
+                        walls_random=False, outlets=False, periodic_y=True, periodic_x=True)  # fmt: skip
+    for state in range(128):
+        if len(rules.collision_probabilities(state, Fraction(1, 3))) > 1:
+            _rate_check("collision", state, 0.3, geo, rls, seed=10 + state)
+
+
+def test_realised_gravity_rates_match_the_rule_table_for_all_states():
+    geo = _periodic()
+    rls = kernels.Rules(gravity=True, collisions=False, dissipation=False, friction=False,
+                        walls_random=False, outlets=False, periodic_y=True, periodic_x=True)  # fmt: skip
+    for state in range(128):
+        _rate_check("gravity", state, 0.2, geo, rls, seed=1000 + state)
+
+
+def test_switched_off_rules_equal_rules_at_probability_zero():
+    """The specialised kernel (gravity, dissipation, friction left out) and the generic kernel
+    with those probabilities at 0 give identical runs: a disabled rule draws no random bits."""
+    geo = helpers.walled_geometry(50, 14, outlet=(6, 7), region_rows=(25, 50))
+    rng = np.random.default_rng(2)
+    cells = helpers.random_cells(rng, geo, 2, 0.2)
+    probs = Probabilities(0.0, 0.0, 0.0, 0.5)
+    seeds = np.array([9, 10], np.uint64)
+    special = rules_for(geo, probs, friction=True)
+    assert not (special.gravity or special.dissipation or special.friction)
+    generic = kernels.Rules(gravity=True, collisions=True, dissipation=True, friction=True,
+                            walls_random=True, outlets=True, periodic_y=False, periodic_x=False)  # fmt: skip
+    a = simulate(geo, cells, seeds, 300, probs, friction=True)
+    b = simulate(geo, cells, seeds, 300, probs, friction=True, rules=generic)
+    assert np.array_equal(a.final, b.final)
+    assert np.array_equal(a.rec_out, b.rec_out)
+
+
+def test_same_seed_same_result_across_threads_batches_and_reruns():
+    opts = dict(steps=400, record_every=1)
+    over = {"density": 0.3}
+    one = run_scene("jam", over, RunOptions(seeds=[0, 1, 2, 5], threads=1, **opts))
+    two = run_scene("jam", over, RunOptions(seeds=[0, 1, 2, 5], threads=2, **opts))
+    again = run_scene("jam", over, RunOptions(seeds=[0, 1, 2, 5], threads=1, **opts))
+    alone = run_scene("jam", over, RunOptions(seeds=[5], threads=1, **opts))
+    for other in (two, again):
+        for key, col in one.trace().items():
+            assert np.array_equal(col, other.trace()[key])
+        assert np.array_equal(one.output.final, other.output.final)
+    assert np.array_equal(one.output.final[3], alone.output.final[0])
+    t1, t5 = one.trace(), alone.trace()
+    sel = t1["seed"] == 5
+    assert np.array_equal(t1["outflow"][sel], t5["outflow"])
+    # different seeds really differ
+    assert not np.array_equal(one.output.final[0], one.output.final[1])
+
+
+def test_early_stop_when_empty_and_when_permanently_jammed():
+    res = run_scene("jam", {"density": 0.05}, RunOptions(steps=5000, seeds=[0], record_every=1))
+    s = res.summary()
+    assert s["final_particles"][0] == 0
+    assert s["stop_step"][0] == s["last_exit_step"][0] < 5000
+    assert res.trace()["step"][-1] == s["stop_step"][0]
+    res = run_scene("jam", {"density": 0.6}, RunOptions(steps=5000, seeds=[0], record_every=1))
+    s = res.summary()
+    assert s["jammed"][0] and s["final_particles"][0] > 0 and s["stop_step"][0] < 5000
+    # a permanent jam: continuing the run from its final state (locks included) lets nothing out
+    from lga.scenes import build
+
+    geo = build("jam", res.params)
+    out = simulate(geo, res.output.final & 0x7F, np.array([99], np.uint64), 3000,
+                   Probabilities(0.2, 0.1, 0.02, 0.5), friction=True,
+                   locked=res.output.locked)  # fmt: skip
+    assert out.exits[0] == 0 and out.rec_part[0, 0] == s["final_particles"][0]
