@@ -334,7 +334,7 @@ def initial_cells(geometry: Geometry, density: float, rng: np.random.Generator) 
         free = slots[occupied.ravel() == 0]
         k = min(rest, free.size)
         pick = rng.choice(free, size=k, replace=False)
-        cells[pick // 8] |= (1 << (pick % 8)).astype(np.uint8)
+        np.bitwise_or.at(cells, pick // 8, (1 << (pick % 8)).astype(np.uint8))
         rest -= k
         if rest > 0:
             pick = rng.choice(fill, size=rest, replace=False)
