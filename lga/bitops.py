@@ -28,13 +28,12 @@ _S63 = np.uint64(63)
 
 
 @njit(inline="always", cache=True)
-def next_word(state):
-    """Next 64 random bits of a SplitMix64 stream whose state is ``state[0]``."""
-    s = state[0] + _GOLDEN
-    state[0] = s
+def next_word(s):
+    """SplitMix64: the next 64 random bits and the new state of the stream in state ``s``."""
+    s = s + _GOLDEN
     z = (s ^ (s >> _S30)) * _M1
     z = (z ^ (z >> _S27)) * _M2
-    return z ^ (z >> _S31)
+    return z ^ (z >> _S31), s
 
 
 @njit(inline="always", cache=True)
@@ -42,17 +41,17 @@ def bernoulli(state, t, bits, cand):
     """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 
     ``t`` is an integer in ``[0, 2**bits]``. Bits outside ``cand`` are 0. No random word is
-    drawn when ``cand`` is 0 or the probability is 0 or 1.
+    drawn when ``cand`` is 0 or the probability is 0 or 1. Returns (mask, new state).
     """
     if cand == U0 or t == 0:
-        return U0
+        return U0, state
     if t >= (1 << bits):
-        return cand
+        return cand, state
     res = U0
     und = cand
     j = bits - 1
     while j >= 0:
-        r = next_word(state)
+        r, state = next_word(state)
         if (t >> j) & 1:
             res |= und & ~r
             und &= r
@@ -64,7 +63,7 @@ def bernoulli(state, t, bits, cand):
         if (t & ((1 << j) - 1)) == 0:
             break
         j -= 1
-    return res
+    return res, state
 
 
 @njit(inline="always", cache=True)

@@ -229,23 +229,33 @@ def _static_arrays(geometry: Geometry):
     nbwall = pack_plane(geometry.wall_neighbours() & geometry.fluid)
     exitm = pack_plane(geometry.exit_directions())
     mirror = geometry.mirror_map()
-    pairs = []
-    masks = []
+    nw = words_per_column(H)
+    # per word (c * nw + k): the mirror pairs i -> o present there, with their cell masks
+    per_word: list[list[tuple[int, int, int]]] = [[] for _ in range(W * nw)]
     for i in MOVING:
         for o in MOVING:
             if o == opposite(i):
                 continue
-            m = mirror[i] == o
-            if m.any():
-                pairs.append((i, o))
-                masks.append(pack_plane(m))
-    mir_i = np.array([a for a, _ in pairs], dtype=np.int64)
-    mir_o = np.array([b for _, b in pairs], dtype=np.int64)
-    nw = words_per_column(H)
-    mir_mask = np.stack(masks) if masks else np.zeros((0, W, nw), dtype=np.uint64)
+            m = pack_plane(mirror[i] == o)
+            for c, k in zip(*np.nonzero(m), strict=True):
+                per_word[c * nw + k].append((i, o, int(m[c, k])))
+    wp_start = np.zeros(W * nw + 1, dtype=np.int64)
+    wp_start[1:] = np.cumsum([len(x) for x in per_word])
+    flat = [e for x in per_word for e in x]
+    wp_i = np.array([e[0] for e in flat], dtype=np.int64)
+    wp_o = np.array([e[1] for e in flat], dtype=np.int64)
+    wp_mask = np.array([e[2] for e in flat], dtype=np.uint64)
     er, ec = np.nonzero(geometry.outlet_cells())
-    static = (wall, valid, region, nbwall, exitm, mir_i, mir_o, mir_mask, er.astype(np.int64),
-              ec.astype(np.int64))  # fmt: skip
+    # friction band: the region's rows widened by the reach of a chain (W / 2 rows) and a margin
+    rows = np.nonzero(geometry.friction_region.any(axis=1))[0]
+    if rows.size and not geometry.periodic_y:
+        lo = max(0, rows.min() - W // 2 - 2)
+        hi = min(H, rows.max() + W // 2 + 3)
+        k0, k1 = lo // 64, (hi + 63) // 64
+    else:
+        k0, k1 = 0, nw
+    static = (wall, valid, region, nbwall, exitm, wp_start, wp_i, wp_o, wp_mask,
+              er.astype(np.int64), ec.astype(np.int64), k0, k1)  # fmt: skip
     geometry._cache["static"] = static
     return static
 

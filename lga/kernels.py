@@ -154,7 +154,7 @@ def jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w):
 def draw(given, rng, dec, step, kind, c, k, t, bits, cand):
     """Bernoulli mask over ``cand``: from the generator, or read from ``dec`` in tests."""
     if given:
-        return dec[step, kind, c, k] & cand
+        return dec[step, kind, c, k] & cand, rng
     return bernoulli(rng, t, bits, cand)
 
 
@@ -162,10 +162,11 @@ def draw(given, rng, dec, step, kind, c, k, t, bits, cand):
 def coin(given, rng, dec, step, kind, c, k, cand):
     """Fair coin over ``cand`` (one random word)."""
     if given:
-        return dec[step, kind, c, k] & cand
+        return dec[step, kind, c, k] & cand, rng
     if cand == U0:
-        return U0
-    return next_word(rng) & cand
+        return U0, rng
+    r, rng = next_word(rng)
+    return r & cand, rng
 
 
 def _source_hash() -> int:
@@ -197,21 +198,21 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step, h, w, nw,
             if FRIC:
                 mob = ~lk[c, k]
             if GRAV:
-                w2 = draw(GIVEN, rng, dec, step, K_G2, c, k, tg, bits, n2 & ~n3 & mob)
-                w6 = draw(GIVEN, rng, dec, step, K_G6, c, k, tg, bits, n6 & ~n5 & mob)
-                w1 = draw(GIVEN, rng, dec, step, K_G1, c, k, tg, bits, n1 & mob)
-                side = coin(GIVEN, rng, dec, step, K_SIDE, c, k, w1)
+                w2, rng = draw(GIVEN, rng, dec, step, K_G2, c, k, tg, bits, n2 & ~n3 & mob)
+                w6, rng = draw(GIVEN, rng, dec, step, K_G6, c, k, tg, bits, n6 & ~n5 & mob)
+                w1, rng = draw(GIVEN, rng, dec, step, K_G1, c, k, tg, bits, n1 & mob)
+                side, rng = coin(GIVEN, rng, dec, step, K_SIDE, c, k, w1)
                 m12 = side & ~n2
                 m16 = w1 & ~side & ~n6
                 free4 = ~n4 & mob
-                w0 = draw(GIVEN, rng, dec, step, K_G0, c, k, tg, bits, n0 & free4)
-                w3 = draw(GIVEN, rng, dec, step, K_G3, c, k, tg, bits, n3 & free4)
-                w5 = draw(GIVEN, rng, dec, step, K_G5, c, k, tg, bits, n5 & free4)
+                w0, rng = draw(GIVEN, rng, dec, step, K_G0, c, k, tg, bits, n0 & free4)
+                w3, rng = draw(GIVEN, rng, dec, step, K_G3, c, k, tg, bits, n3 & free4)
+                w5, rng = draw(GIVEN, rng, dec, step, K_G5, c, k, tg, bits, n5 & free4)
                 multi = (w0 & w3) | (w0 & w5) | (w3 & w5)
                 if multi != U0:
-                    hh = coin(GIVEN, rng, dec, step, K_H4, c, k, multi)
+                    hh, rng = coin(GIVEN, rng, dec, step, K_H4, c, k, multi)
                     all3 = w0 & w3 & w5
-                    tt = draw(GIVEN, rng, dec, step, K_T4, c, k, t3, bits, all3)
+                    tt, rng = draw(GIVEN, rng, dec, step, K_T4, c, k, t3, bits, all3)
                     s0 = (
                         (w0 & ~w3 & ~w5) | (w0 & w3 & ~w5 & hh) | (w0 & w5 & ~w3 & hh) | (all3 & tt)
                     )
@@ -258,13 +259,13 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step, h, w, nw,
                 e1 = ho | tr | pairs
                 if e1 != U0:
                     if DISS:
-                        dd = draw(GIVEN, rng, dec, step, K_CD, c, k, tp, bits, pairs | tr)
+                        dd, rng = draw(GIVEN, rng, dec, step, K_CD, c, k, tp, bits, pairs | tr)
                     else:
                         dd = U0
                     tdis = tr & dd & ~n0
                     three = ho | tdis
-                    ax1 = draw(GIVEN, rng, dec, step, K_CT, c, k, t3, bits, three)
-                    hh = coin(GIVEN, rng, dec, step, K_CH, c, k, three & ~ax1)
+                    ax1, rng = draw(GIVEN, rng, dec, step, K_CT, c, k, t3, bits, three)
+                    hh, rng = coin(GIVEN, rng, dec, step, K_CH, c, k, three & ~ax1)
                     ax2 = three & ~ax1 & hh
                     ax3 = three & ~ax1 & ~hh
                     trot = tr & ~dd
@@ -288,54 +289,62 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step, h, w, nw,
             st[4, c, k] = n4
             st[5, c, k] = n5
             st[6, c, k] = n6
+    return rng
 
 
 @njit(inline="always", cache=True)
-def friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step, h, w, nw, bits, tmu, occ, yl,
-             yr, comp):  # fmt: skip
-    """Lock compressed cells of the friction region (prob. mu); unlock uncompressed ones."""
-    for c in range(w):
-        for k in range(nw):
-            occ[c, k] = (
-                st[0, c, k]
-                | st[1, c, k]
-                | st[2, c, k]
-                | st[3, c, k]
-                | st[4, c, k]
-                | st[5, c, k]
-                | st[6, c, k]
-            )
+def friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step, h, w, nw, bits, tmu, k0, k1,
+             yl, yr, comp):  # fmt: skip
+    """Lock compressed cells of the friction region (prob. mu); unlock uncompressed ones.
+
+    Only words ``k0 .. k1 - 1`` are swept: the band of rows that holds the friction region and
+    every chain that can reach it (a chain across W columns moves at most W / 2 rows), so the
+    result is exact. Returns the new random state.
+    """
     # L sweep, left to right: yl[c] = solid-or-L of column c
     for c in range(w):
-        for k in range(nw):
+        for k in range(k0, k1):
+            occ = (
+                st[0, c, k] | st[1, c, k] | st[2, c, k] | st[3, c, k] | st[4, c, k] | st[5, c, k]
+                | st[6, c, k]
+            )  # fmt: skip
             left = neighbour_word(yl, 5, c, k, w, nw, h, PER_Y, False) | neighbour_word(
                 yl, 6, c, k, w, nw, h, PER_Y, False
             )
-            comp[c, k] = occ[c, k] & left
-        for k in range(nw):
+            comp[c, k] = occ & left
+        for k in range(k0, k1):
             yl[c, k] = wall[c, k] | lk[c, k] | comp[c, k]
-    # R sweep, right to left
+    # R sweep, right to left; compressed = L and R
     for c in range(w - 1, -1, -1):
-        for k in range(nw):
+        for k in range(k0, k1):
+            occ = (
+                st[0, c, k] | st[1, c, k] | st[2, c, k] | st[3, c, k] | st[4, c, k] | st[5, c, k]
+                | st[6, c, k]
+            )  # fmt: skip
             right = neighbour_word(yr, 2, c, k, w, nw, h, PER_Y, False) | neighbour_word(
                 yr, 3, c, k, w, nw, h, PER_Y, False
             )
-            rr = occ[c, k] & right
+            rr = occ & right
             yr[c, k] = wall[c, k] | lk[c, k] | rr
             comp[c, k] &= rr
     for c in range(w):
-        for k in range(nw):
+        for k in range(k0, k1):
             cp = comp[c, k]
             old = lk[c, k]
-            new = draw(GIVEN, rng, dec, step, K_MU, c, k, tmu, bits, cp & ~old & region[c, k])
+            new, rng = draw(GIVEN, rng, dec, step, K_MU, c, k, tmu, bits, cp & ~old & region[c, k])
             lk[c, k] = (old & cp) | new
+    return rng
 
 
 @njit(inline="always", cache=True)
-def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm, mir_i, mir_o,
-           mir_mask, rng, dec, step, h, w, nw, valid, bits, trough, mov, blocked, mc,
-           mirrored):  # fmt: skip
-    """Move every free particle; reflect those blocked by walls or locked cells."""
+def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm, wp_start, wp_i,
+           wp_o, wp_mask, rng, dec, step, h, w, nw, valid, bits, trough, mov, blocked, mc,
+           mirrored, nbl):  # fmt: skip
+    """Move every free particle; reflect those blocked by walls or locked cells.
+
+    ``wp_*`` list, for each word (``c * nw + k``), the mirror pairs (i -> o, cells) present in it.
+    Returns (particles that left the grid, new random state).
+    """
     out = 0
     for c in range(w):
         for k in range(nw):
@@ -350,64 +359,51 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm, mi
             frozen = U0
             if FRIC:
                 frozen = lk[c, k]
+                nbl[1] = neighbour_word(lk, 1, c, k, w, nw, h, PER_Y, PER_X)
+                nbl[2] = neighbour_word(lk, 2, c, k, w, nw, h, PER_Y, PER_X)
+                nbl[3] = neighbour_word(lk, 3, c, k, w, nw, h, PER_Y, PER_X)
+                nbl[4] = neighbour_word(lk, 4, c, k, w, nw, h, PER_Y, PER_X)
+                nbl[5] = neighbour_word(lk, 5, c, k, w, nw, h, PER_Y, PER_X)
+                nbl[6] = neighbour_word(lk, 6, c, k, w, nw, h, PER_Y, PER_X)
             nxt[0, c, k] = st[0, c, k]
-            bw1 = bw2 = bw3 = bw4 = bw5 = bw6 = U0
+            anyblk = U0
             for i in range(1, 7):
-                src = st[i, c, k] & ~frozen
-                nbw = nbwall[i, c, k]
-                nbl = U0
+                a = st[i, c, k]
+                src = a & ~frozen
+                hard = nbwall[i, c, k]
                 if FRIC:
-                    nbl = neighbour_word(lk, i, c, k, w, nw, h, PER_Y, PER_X) & ~nbw
-                mv = src & ~nbw & ~nbl
+                    hard |= nbl[i]
+                blk = src & hard
+                mv = src & ~hard
                 mov[i, c, k] = mv
                 if OUT:
                     out += popcount(mv & exitm[i, c, k])
-                nxt[i, c, k] = st[i, c, k] & frozen
-                blk = src & (nbw | nbl)
-                if i == 1:
-                    bw1 = blk
-                elif i == 2:
-                    bw2 = blk
-                elif i == 3:
-                    bw3 = blk
-                elif i == 4:
-                    bw4 = blk
-                elif i == 5:
-                    bw5 = blk
-                else:
-                    bw6 = blk
-            if (bw1 | bw2 | bw3 | bw4 | bw5 | bw6) == U0:
+                nxt[i, c, k] = a & frozen
+                blocked[i] = blk
+                anyblk |= blk
+            if anyblk == U0:
                 continue
-            # mirror candidates: blocked by a wall (not a lock), not chosen to bounce
-            blocked = np.empty(7, dtype=np.uint64)
-            blocked[0] = U0
-            blocked[1] = bw1
-            blocked[2] = bw2
-            blocked[3] = bw3
-            blocked[4] = bw4
-            blocked[5] = bw5
-            blocked[6] = bw6
-            mc = np.empty(7, dtype=np.uint64)
-            mc[0] = U0
+            # mirror candidates: blocked by a wall (not a lock) and not chosen to bounce
             for i in range(1, 7):
                 bwall = blocked[i] & nbwall[i, c, k]
                 if WRAND:
-                    bounce = draw(GIVEN, rng, dec, step, K_ROUGH + i - 1, c, k, trough, bits, bwall)
+                    bounce, rng = draw(GIVEN, rng, dec, step, K_ROUGH + i - 1, c, k, trough, bits,
+                                       bwall)  # fmt: skip
                 elif trough > 0:
                     bounce = bwall
                 else:
                     bounce = U0
                 mc[i] = bwall & ~bounce
-            mirrored = np.zeros(7, dtype=np.uint64)
-            for j in range(mir_i.shape[0]):
-                i = mir_i[j]
-                o = mir_o[j]
-                cand = mc[i] & mir_mask[j, c, k]
+                mirrored[i] = U0
+            word = c * nw + k
+            for j in range(wp_start[word], wp_start[word + 1]):
+                i = wp_i[j]
+                o = wp_o[j]
+                cand = mc[i] & wp_mask[j]
                 if cand == U0:
                     continue
                 q = _opp(o)
-                partner_bounces = blocked[q] & ~mc[q]
-                ok = cand & ~partner_bounces
+                ok = cand & ~(blocked[q] & ~mc[q])  # not where the partner bounces into o
                 nxt[o, c, k] |= ok
                 mirrored[i] |= ok
             for i in range(1, 7):
@@ -415,9 +411,13 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm, mi
     for c in range(w):
         for k in range(nw):
             vk = valid[c, k]
-            for i in range(1, 7):
-                nxt[i, c, k] |= neighbour_word(mov[i], _opp(i), c, k, w, nw, h, PER_Y, PER_X) & vk
-    return out
+            nxt[1, c, k] |= neighbour_word(mov[1], 4, c, k, w, nw, h, PER_Y, PER_X) & vk
+            nxt[2, c, k] |= neighbour_word(mov[2], 5, c, k, w, nw, h, PER_Y, PER_X) & vk
+            nxt[3, c, k] |= neighbour_word(mov[3], 6, c, k, w, nw, h, PER_Y, PER_X) & vk
+            nxt[4, c, k] |= neighbour_word(mov[4], 1, c, k, w, nw, h, PER_Y, PER_X) & vk
+            nxt[5, c, k] |= neighbour_word(mov[5], 2, c, k, w, nw, h, PER_Y, PER_X) & vk
+            nxt[6, c, k] |= neighbour_word(mov[6], 3, c, k, w, nw, h, PER_Y, PER_X) & vk
+    return out, rng
 
 
 @njit(cache=True)
@@ -479,8 +479,8 @@ def make_runner(rules: Rules):
     SOURCE = _SOURCE_HASH
 
     @njit(nogil=True, cache=True)
-    def run(states, locks, rngs, dec, wall, valid, region, nbwall, exitm, mir_i, mir_o,
-            mir_mask, exits_r, exits_c, h, step0, nsteps, total_steps, bits, tg, tp, t3, tmu,
+    def run(states, locks, rngs, dec, wall, valid, region, nbwall, exitm, wp_start, wp_i, wp_o,
+            wp_mask, exits_r, exits_c, fr_k0, fr_k1, h, step0, nsteps, total_steps, bits, tg, tp, t3, tmu,
             trough, record_every, rec_step, rec_out, rec_part, rec_mov, n_rec, acc,
             snap_every, snaps, occ_every, occs, rows_every, rows,
             stopped, stop_step, exits, last_exit):  # fmt: skip
@@ -499,10 +499,10 @@ def make_runner(rules: Rules):
                 continue
             st = states[rep]
             lk = locks[rep]
-            rng = rngs[rep : rep + 1]
+            rng = rngs[rep]
+            nbl = np.zeros(7, dtype=np.uint64)
             nxt = np.zeros_like(st)
             mov = np.zeros_like(st)
-            occ = np.zeros((w, nw), dtype=np.uint64)
             yl = np.zeros((w, nw), dtype=np.uint64)
             yr = np.zeros((w, nw), dtype=np.uint64)
             comp = np.zeros((w, nw), dtype=np.uint64)
@@ -525,14 +525,14 @@ def make_runner(rules: Rules):
             done = step0 + nsteps
             for step in range(step0 + 1, step0 + nsteps + 1):
                 if GRAV or COLL:
-                    local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step - 1, h, w,
+                    rng = local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step - 1, h, w,
                                 nw, bits, tg, tp, t3)  # fmt: skip
                 if FRIC:
-                    friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step - 1, h, w, nw,
-                             bits, tmu, occ, yl, yr, comp)  # fmt: skip
-                o = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm, mir_i,
-                           mir_o, mir_mask, rng, dec, step - 1, h, w, nw, valid, bits,
-                           trough, mov, blocked, mc, mirrored)  # fmt: skip
+                    rng = friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step - 1, h, w, nw,
+                             bits, tmu, fr_k0, fr_k1, yl, yr, comp)  # fmt: skip
+                o, rng = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm,
+                                wp_start, wp_i, wp_o, wp_mask, rng, dec, step - 1, h, w, nw,
+                                valid, bits, trough, mov, blocked, mc, mirrored, nbl)  # fmt: skip
                 for ch in range(7):
                     for c in range(w):
                         for k in range(nw):
@@ -572,6 +572,7 @@ def make_runner(rules: Rules):
                 for j in range(done // snap_every + 1, snaps.shape[1]):
                     snaps[rep, j, :7] = st
                     snaps[rep, j, 7] = lk
+            rngs[rep] = rng
             n_rec[rep] = nr
             acc[rep] = acc_out
             stop_step[rep] = done
