@@ -1,0 +1,225 @@
+"""Speed benchmark: site updates per second (SUPS) of every scene, 1 and 2 threads, the plain
+NumPy reference in the same run, random-bit precision, and the cold/warm start-up cost.
+
+    python benchmarks/speed.py [--out results/benchmarks] [--quick]
+
+Writes ``speed.json``, ``speed.md`` and ``speed.png``. Timings are medians of repeats; compare
+ratios within one run (the machine is shared and noisy). Nothing here asserts a speed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from lga import __version__, scenes  # noqa: E402
+from lga.engine import Geometry, Probabilities, simulate  # noqa: E402
+from tests import reference  # noqa: E402
+
+
+def machine() -> dict:
+    cpu = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    return {
+        "cpu": cpu or platform.processor(),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "lga": __version__,
+        "platform": platform.platform(),
+        "load_average": os.getloadavg(),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+
+
+CASES = {
+    # name: (scene, overrides, steps, replicas, close the outlet)
+    "box 100x100 (g=p=0)": ("box", {}, 500, 8, False),
+    "hopper 200x50": ("hopper", {}, 2000, 8, False),
+    "pipe 200x10": ("pipe", {}, 5000, 8, False),
+    "jam 200x20, all rules, rho=0.2": ("jam", {"density": 0.2}, 5000, 8, False),
+    "jam 200x20, all rules, closed": ("jam", {"density": 0.3}, 3000, 8, True),
+    "box 2000x2000, g=0.2 p=0.1": (
+        "box",
+        {"H": 2000, "W": 2000, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 1998,
+         "fill_w": 1998},
+        20,
+        2,
+        False,
+    ),  # fmt: skip
+}
+
+
+def setup(scene, over, replicas, close):
+    prm = scenes.resolve(scene, over)
+    geo = scenes.build(scene, prm)
+    if close:
+        solid = geo.solid.copy()
+        solid[-1] = True
+        geo = Geometry(solid=solid, fill=geo.fill & ~solid, friction_region=geo.friction_region
+                       & ~solid)  # fmt: skip
+    rng = np.random.default_rng(0)
+    cells = np.stack([scenes.initial_cells(geo, prm["density"], rng) for _ in range(replicas)])
+    return prm, geo, cells
+
+
+def sups(prm, geo, cells, steps, threads, bits=16, repeats=5):
+    probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], bits)
+    seeds = np.arange(1, len(cells) + 1, dtype=np.uint64)
+    simulate(geo, cells, seeds, 2, probs, friction=prm["friction"], threads=threads)  # compile
+    rates = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = simulate(geo, cells, seeds, steps, probs, friction=prm["friction"], threads=threads,
+                       record_every=1)  # fmt: skip
+        dt = time.perf_counter() - t
+        rates.append(geo.solid.size * int(out.stop_step.sum()) / dt)
+    return statistics.median(rates), rates
+
+
+def reference_sups(prm, geo, cells, steps=20):
+    maps = reference.neighbour_maps(geo)
+    rng = np.random.default_rng(1)
+    c = cells[0].copy()
+    locked = np.zeros(geo.shape, bool)
+    t = time.perf_counter()
+    for _ in range(steps):
+        dec = reference.decisions_from_rng(rng, geo.shape, prm["g"], prm["p"], prm["mu"],
+                                           prm["wall_roughness"])  # fmt: skip
+        c, locked, _ = reference.step(c, locked, geo, dec, maps, gravity=prm["g"] > 0,
+                                      friction=prm["friction"])  # fmt: skip
+    return geo.solid.size * steps / (time.perf_counter() - t)
+
+
+def startup(cache_dir: str, cold: bool) -> float:
+    """Wall time of one `lga run jam` process (a short run), cold or warm Numba cache."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    cmd = [sys.executable, "-m", "lga", "run", "jam", "--steps", "10", "--seeds", "0"]
+    if cold:
+        subprocess.run(["rm", "-rf", cache_dir], check=True)
+    t = time.perf_counter()
+    subprocess.run(cmd, env=env, check=True, capture_output=True)
+    return time.perf_counter() - t
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, skip the large grid")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    repeats = 3 if args.quick else 5
+    rows = []
+    for name, (scene, over, steps, reps, close) in CASES.items():
+        if args.quick and "2000x2000" in name:
+            continue
+        prm, geo, cells = setup(scene, over, reps, close)
+        row = {"case": name, "cells": int(geo.solid.size), "steps": steps, "replicas": reps}
+        for threads in (1, 2):
+            med, all_ = sups(prm, geo, cells, steps, threads, repeats=repeats)
+            row[f"sups_{threads}t"] = med
+            row[f"sups_{threads}t_all"] = all_
+        if geo.solid.size <= 20_000:
+            row["sups_numpy_reference"] = reference_sups(prm, geo, cells)
+            row["speedup_vs_reference"] = row["sups_1t"] / row["sups_numpy_reference"]
+        rows.append(row)
+        print(f"{name}: {row['sups_1t'] / 1e6:.0f} M/s (1 thread), {row['sups_2t'] / 1e6:.0f} M/s "
+              f"(2), reference {row.get('sups_numpy_reference', float('nan')) / 1e6:.2f} M/s",
+              flush=True)  # fmt: skip
+    # random-bit precision on the jam scene (closed: every rule on all the time)
+    prm, geo, cells = setup("jam", {"density": 0.3}, 8, True)
+    precision = []
+    for bits in (4, 8, 12, 16, 24, 32):
+        med, _ = sups(prm, geo, cells, 3000, 1, bits=bits, repeats=repeats)
+        probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], bits)
+        real = probs.realised()
+        err = max(abs(real[k] - prm[k]) for k in ("g", "p", "mu", "wall_roughness"))
+        precision.append({"bits": bits, "sups_1t": med, "max_probability_error": err,
+                          "realised": real})  # fmt: skip
+        print(f"bits={bits}: {med / 1e6:.0f} M/s, max |realised - requested| = {err:.2e}", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = str(Path(tmp) / "cache")
+        cold = startup(cache, cold=True)
+        warm = statistics.median(startup(cache, cold=False) for _ in range(3))
+    result = {"machine": machine(), "cases": rows, "precision": precision,
+              "startup_seconds": {"cold_cache": cold, "warm_cache": warm}}  # fmt: skip
+    (out / "speed.json").write_text(json.dumps(result, indent=2))
+    write_markdown(result, out / "speed.md")
+    plot(result, out / "speed.png")
+    print(f"start-up of one `lga run jam`: cold {cold:.1f} s, warm {warm:.2f} s")
+    return 0
+
+
+def write_markdown(result, path):
+    lines = ["| case | cells | 1 thread (M SUPS) | 2 threads | NumPy reference | ratio |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for r in result["cases"]:
+        ref = r.get("sups_numpy_reference")
+        lines.append(
+            f"| {r['case']} | {r['cells']} | {r['sups_1t'] / 1e6:.0f} | {r['sups_2t'] / 1e6:.0f} | "
+            + (f"{ref / 1e6:.2f} | {r['speedup_vs_reference']:.0f}x |" if ref else "- | - |")
+        )
+    lines += ["", "| precision bits | 1 thread (M SUPS) | max probability error |", "|---|---|---|"]
+    for p in result["precision"]:
+        lines.append(f"| {p['bits']} | {p['sups_1t'] / 1e6:.0f} | {p['max_probability_error']:.1e} |")
+    s = result["startup_seconds"]
+    m = result["machine"]
+    lines += ["", f"Start-up of one `lga run jam` process: cold cache {s['cold_cache']:.1f} s, "
+              f"warm cache {s['warm_cache']:.2f} s.", "",
+              f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average']}, "
+              f"numba {m['numba']}, {m['date']}."]  # fmt: skip
+    path.write_text("\n".join(lines) + "\n")
+
+
+def plot(result, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = result["cases"]
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [2, 1]})
+    y = np.arange(len(cases))
+    ax.barh(y - 0.2, [c["sups_1t"] / 1e6 for c in cases], 0.4, label="1 thread")
+    ax.barh(y + 0.2, [c["sups_2t"] / 1e6 for c in cases], 0.4, label="2 threads")
+    ax.set_yticks(y, [c["case"] for c in cases])
+    ax.set_xlabel("million site updates per second")
+    ax.axvline(1000, color="k", ls=":", lw=1, label="target 1 G/s")
+    ax.legend(loc="lower right")
+    ax.invert_yaxis()
+    p = result["precision"]
+    bx.plot([q["max_probability_error"] for q in p], [q["sups_1t"] / 1e6 for q in p], "o-")
+    for q in p:
+        bx.annotate(f"{q['bits']} bits", (q["max_probability_error"], q["sups_1t"] / 1e6))
+    bx.set_xscale("log")
+    bx.set_xlabel("max |realised - requested probability|")
+    bx.set_ylabel("M SUPS (jam, closed, 1 thread)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,177 @@
+"""Physics checks against closed forms and the paper (slow: `python -m pytest -m slow tests/physics`).
+
+Each test states where its expectation comes from and why its tolerance is what it is; the
+measured values are collected in docs/validation.md.
+"""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from lga import rules
+from lga.sim import RunOptions, run_scene
+from lga.stats import critical_density, peak_flow_density, point_stats
+
+pytestmark = pytest.mark.slow
+
+
+def test_box_entropy_rises_to_the_binomial_equilibrium_value():
+    """Fig. 7: 50 runs x 600 steps. The plateau (mean of steps 500-600) matches the exact
+    expectation for R = 50 runs within 1 % (the issue's bound). The run-to-run noise of the
+    plateau is ~0.1 % (std of the last 100 steps / value), so 1 % is not met by chance."""
+    res = run_scene("box", {}, RunOptions(steps=600, seeds=list(range(50)), record_every=0,
+                                          entropy=True, threads=2))  # fmt: skip
+    e = res.entropy()
+    h, hb = e["entropy"], e["binary_entropy"]
+    assert h[0] == 0 and h[50] > 0.3 * h[-1]
+    plateau, plateau_b = h[500:].mean(), hb[500:].mean()
+    print(
+        f"\nentropy plateau {plateau:.1f} vs expected {e['expected_entropy'][0]:.1f}; binary "
+        f"{plateau_b:.1f} vs {e['expected_binary_entropy'][0]:.1f}; H(50)={h[50]:.1f}"
+    )
+    assert abs(plateau / e["expected_entropy"][0] - 1) < 0.01
+    assert abs(plateau_b / e["expected_binary_entropy"][0] - 1) < 0.01
+    assert h[500:].std() / plateau < 0.002
+
+
+def test_periodic_box_reaches_uniform_binomial_equilibrium():
+    """g = p = 0 on a torus: each moving channel is occupied with the same probability
+    f = N / (6 cells), and the number of particles per cell is Binomial(6, f).
+    Tolerances: channel fractions within 5 binomial standard errors of the pooled samples;
+    the cell-occupancy histogram passes a chi-square test at the 0.1 % level."""
+    over = {"H": 64, "W": 64, "periodic": True, "density": 1.0, "fill_h": 64, "fill_w": 64}
+    res = run_scene("box", over, RunOptions(steps=400, seeds=list(range(8)), record_every=0,
+                                            threads=2))  # fmt: skip
+    final = res.output.final & 0x7F
+    n_cells = final[0].size
+    N = res.output.initial[0]
+    f = N / (6 * n_cells)
+    samples = final.size
+    for d in range(1, 7):
+        frac = ((final >> d) & 1).mean()
+        assert abs(frac - f) < 5 * np.sqrt(f * (1 - f) / samples), (d, frac, f)
+    assert not (final & 1).any()
+    counts = np.unpackbits(final[..., None], axis=-1).sum(axis=-1).ravel()
+    observed = np.bincount(counts, minlength=7)[:7]
+    expected = stats.binom.pmf(np.arange(7), 6, f) * counts.size
+    keep = expected > 5
+    chi2 = ((observed[keep] - expected[keep]) ** 2 / expected[keep]).sum()
+    fracs = [((final >> d) & 1).mean() for d in range(1, 7)]
+    print(
+        f"\nchannel fractions {np.round(fracs, 4)} vs f={f:.4f}; chi2 p="
+        f"{stats.chi2.sf(chi2, keep.sum() - 1):.3f}"
+    )
+    assert stats.chi2.sf(chi2, keep.sum() - 1) > 1e-3, (observed, expected)
+
+
+def _outflow_matrix(res, steps):
+    tr = res.trace()
+    out = np.zeros((len(res.seeds), steps))
+    for j, seed in enumerate(res.seeds):
+        sel = tr["seed"] == seed
+        out[j, tr["step"][sel] - 1] = tr["outflow"][sel]
+    return out
+
+
+def test_hopper_discharge_is_steady_and_independent_of_fill_height():
+    """Fig. 9 and Beverloo: while the hopper discharges, the rate is constant, and a half-height
+    fill at the same packing discharges at the same rate. The rate settles by step 100 (the
+    first particles need ~60 steps to reach the outlet and the column to accelerate); the full
+    fill then discharges steadily to step ~320, the half fill to ~150. Windows: 100-150 for the
+    fill-height comparison, 100-200 against 200-300 for steadiness. Equal within 3 standard
+    errors of the difference of the 30-run means."""
+    opts = dict(steps=400, seeds=list(range(30)), record_every=1, threads=2)
+    full = _outflow_matrix(run_scene("hopper", {}, RunOptions(**opts)), 400)
+    half = _outflow_matrix(run_scene("hopper", {"fill_top": 100, "density": 0.35},
+                                     RunOptions(**opts)), 400)  # fmt: skip
+    r_full = full[:, 100:150].mean(axis=1)
+    r_half = half[:, 100:150].mean(axis=1)
+    se = np.sqrt(r_full.var(ddof=1) / 30 + r_half.var(ddof=1) / 30)
+    print(f"\nhopper rate full {r_full.mean():.2f} half {r_half.mean():.2f} (se {se:.3f})")
+    assert abs(r_full.mean() - r_half.mean()) < 3 * se
+    # steady: two consecutive windows of the full hopper agree
+    a, b = full[:, 100:200].mean(axis=1), full[:, 200:300].mean(axis=1)
+    assert abs(a.mean() - b.mean()) < 3 * np.sqrt(a.var(ddof=1) / 30 + b.var(ddof=1) / 30)
+    assert a.mean() > 10  # and it is a real discharge, not an empty hopper
+
+
+def wave_speed(rows: np.ndarray, lag: int) -> float:
+    """Speed (rows per step, + = downward) of the density pattern from the cross-correlation
+    of row-density profiles ``lag`` steps apart (circular shifts; periodic pipe)."""
+    x = rows - rows.mean(axis=1, keepdims=True)
+    a, b = x[:-lag], x[lag:]
+    H = rows.shape[1]
+    shifts = np.arange(-H // 2, H // 2)
+    cc = [np.mean(np.sum(a * np.roll(b, -s, axis=1), axis=1)) for s in shifts]
+    return shifts[int(np.argmax(cc))] / lag
+
+
+def test_pipe_density_pattern_speed():
+    """Fig. 11. Measured from the space-time diagram by cross-correlation, per seed, with the
+    spread over 8 seeds as the uncertainty. With the rules of docs/model.md and density <= 1,
+    every particle ends in channel 4 (gravity turns everything down and nothing turns it back
+    when no cell holds two falling particles), so the pattern falls rigidly at 1 row per step;
+    the paper's upward waves need more than one falling particle per cell (docs/validation.md)."""
+    res = run_scene("pipe", {}, RunOptions(steps=3000, seeds=list(range(8)), record_every=1,
+                                           spacetime=True, threads=2))  # fmt: skip
+    rows = res.output.rows[:, 1000:].astype(float)
+    speeds = np.array([wave_speed(r, 20) for r in rows])
+    print(f"\npipe pattern speed {speeds.mean():.3f} +- {speeds.std(ddof=1):.3f} rows/step")
+    assert np.allclose(speeds, 1.0)
+    assert (res.output.rec_mov[:, -2] == res.output.initial).all()
+
+
+def test_jam_calibration_meets_the_paper():
+    """Fig. 13 at paper scale (30 runs x 5000 steps), on the calibration grid: the peak-flow
+    density and the fitted rho_c lie in [0.15, 0.25], the rho_c 95 % CI is no wider than 0.05,
+    and the jam probability rises with density (Spearman rank correlation > 0.9)."""
+    import pandas as pd
+
+    grid = np.round(np.r_[np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01),
+                          np.arange(0.30, 1.001, 0.05)], 2)  # fmt: skip
+    frames = []
+    for rho in grid:
+        res = run_scene(
+            "jam",
+            {"density": float(rho)},
+            RunOptions(steps=5000, seeds=list(range(30)), record_every=0, threads=2),
+        )
+        s = res.summary()
+        frames.append(pd.DataFrame({"density": rho, "seed": s["seed"], "flow_rate": s["flow_rate"],
+                                    "jammed": s["jammed"]}))  # fmt: skip
+    summary = pd.concat(frames, ignore_index=True)
+    crit = critical_density(summary, n_resamples=1000, seed=0)
+    peak = peak_flow_density(summary, n_resamples=1000, seed=0)
+    print(
+        f"\nrho_c {crit['rho_c']:.4f} [{crit['low']:.4f}, {crit['high']:.4f}] w={crit['width']:.4f}"
+        f"; peak {peak['rho_peak']:.3f} [{peak['low']:.3f}, {peak['high']:.3f}] flow "
+        f"{peak['flow_peak']:.4f}"
+    )
+    assert crit["status"] == "ok"
+    assert 0.15 <= crit["rho_c"] <= 0.25
+    assert crit["high"] - crit["low"] <= 0.05
+    assert 0.15 <= peak["rho_peak"] <= 0.25
+    pts = point_stats(summary)
+    assert stats.spearmanr(pts["density"], pts["jam_prob"]).statistic > 0.9
+    assert pts.loc[pts.density <= 0.1, "jam_prob"].max() < 0.1
+    assert pts.loc[pts.density >= 0.3, "jam_prob"].min() > 0.9
+
+
+def test_realised_rule_rates_at_scene_scale():
+    """Realised gravity rate of rest particles (0 -> 4 needs only a free channel 4): in a pipe at
+    low density, one step with g = 0.3 on many isolated rest particles turns a fraction
+    0.3 +- 5 binomial standard errors."""
+    from lga.engine import Probabilities, simulate
+    from lga.scenes import build, resolve
+
+    prm = resolve("pipe", {"density": 0.0, "H": 512})
+    geo = build("pipe", prm)
+    cells = np.zeros((4,) + geo.shape, np.uint8)
+    cells[:, :, 1:-1] = 1  # one rest particle in every fluid cell
+    out = simulate(geo, cells, np.arange(1, 5, dtype=np.uint64), 1, Probabilities(0.3, 0, 0, 0.5))
+    n = int(out.initial.sum())
+    turned = n - int((out.final & 1).sum())
+    p = Probabilities(0.3, 0, 0, 0.5).realised()["g"]
+    print(f"\nrest particles turned {turned / n:.4f} vs {p:.4f} (n={n})")
+    assert abs(turned - n * p) < 5 * np.sqrt(n * p * (1 - p))
+    assert rules.gravity_probabilities(1, 0.3)[16] == 0.3
