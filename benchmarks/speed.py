@@ -63,8 +63,7 @@ CASES = {
     "jam 200x20, all rules, closed": ("jam", {"density": 0.3}, 3000, 8, True),
     "box 2000x2000, g=0.2 p=0.1": (
         "box",
-        {"H": 2000, "W": 2000, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 1998,
-         "fill_w": 1998},
+        {"H": 2000, "W": 2000, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 1998, "fill_w": 1998},
         20,
         2,
         False,
@@ -159,7 +158,9 @@ def main(argv=None) -> int:
         err = max(abs(real[k] - prm[k]) for k in ("g", "p", "mu", "wall_roughness"))
         precision.append({"bits": bits, "sups_1t": med, "max_probability_error": err,
                           "realised": real})  # fmt: skip
-        print(f"bits={bits}: {med / 1e6:.0f} M/s, max |realised - requested| = {err:.2e}", flush=True)
+        print(
+            f"bits={bits}: {med / 1e6:.0f} M/s, max |realised - requested| = {err:.2e}", flush=True
+        )
     with tempfile.TemporaryDirectory() as tmp:
         cache = str(Path(tmp) / "cache")
         cold = startup(cache, cold=True)
@@ -184,7 +185,9 @@ def write_markdown(result, path):
         )
     lines += ["", "| precision bits | 1 thread (M SUPS) | max probability error |", "|---|---|---|"]
     for p in result["precision"]:
-        lines.append(f"| {p['bits']} | {p['sups_1t'] / 1e6:.0f} | {p['max_probability_error']:.1e} |")
+        lines.append(
+            f"| {p['bits']} | {p['sups_1t'] / 1e6:.0f} | {p['max_probability_error']:.1e} |"
+        )
     s = result["startup_seconds"]
     m = result["machine"]
     lines += ["", f"Start-up of one `lga run jam` process: cold cache {s['cold_cache']:.1f} s, "
