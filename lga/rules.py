@@ -145,9 +145,9 @@ def gravity_probabilities(state: int, g) -> dict[int, object]:
                         moves.append((d, target))
                 if winner is not None and not state >> 4 & 1:
                     moves.append((winner, 4))
-                for d, target in moves:
+                for d, _ in moves:
                     new &= ~(1 << d)
-                for d, target in moves:
+                for _, target in moves:
                     new |= 1 << target
                 prob = w_prob * p_side * p_win
                 dist[new] = dist.get(new, 0) + prob

@@ -42,7 +42,11 @@ def test_collision_probabilities_match_the_spec():
     # head-on pair, rest channel either way (Fig. 2)
     for rest in (0, 1):
         dist = collision_probabilities(bits(1, 4) | rest, p)
-        assert dist == {bits(1, 4) | rest: third, bits(2, 5) | rest: third, bits(3, 6) | rest: third}
+        assert dist == {
+            bits(1, 4) | rest: third,
+            bits(2, 5) | rest: third,
+            bits(3, 6) | rest: third,
+        }
     # 120-degree pair alone, rest free: {i+1, rest} with probability p
     assert collision_probabilities(bits(1, 3), p) == {bits(1, 3): 1 - p, bits(0, 2): p}
     assert collision_probabilities(bits(5, 1), p) == {bits(5, 1): 1 - p, bits(0, 6): p}

@@ -50,7 +50,9 @@ def test_jam_funnel_and_friction_region():
     # funnel falls one row per column into the neck
     region_rows = np.nonzero(geo.friction_region.any(axis=1))[0]
     assert set(region_rows) == set(np.nonzero(narrow_rows(geo.solid))[0])
-    assert region_rows.min() == H - prm["neck_length"] - (prm["W"] - 2 - prm["outlet_width"]) // 2 + 1
+    assert (
+        region_rows.min() == H - prm["neck_length"] - (prm["W"] - 2 - prm["outlet_width"]) // 2 + 1
+    )
     all_region = build("jam", resolve("jam", {"friction_region": "all"})).friction_region
     assert (all_region == geo.fluid).all()
 
