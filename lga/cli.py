@@ -130,8 +130,6 @@ def cmd_run(args) -> int:
     seeds = parse_seeds(args.seeds)
     if args.snapshots and args.every < 1:
         raise ParameterError(f"every={args.every}: must be int in [1, inf] with --snapshots")
-    if not (args.out or args.summary or args.snapshots or args.entropy or args.spacetime):
-        print("lga: note: no output file given; printing the summary only", file=sys.stderr)
     opts = RunOptions(
         steps=args.steps if args.steps is not None else scene.steps,
         seeds=seeds,
@@ -153,6 +151,8 @@ def cmd_run(args) -> int:
 
     resolve(args.scene, overrides)
     opts.check()
+    if not (args.out or args.summary or args.snapshots or args.entropy or args.spacetime):
+        print("lga: note: no output file given; printing the summary only", file=sys.stderr)
 
     from . import io
 
@@ -176,7 +176,8 @@ def cmd_run(args) -> int:
     for j, seed in enumerate(res.seeds):
         print(
             f"{args.scene} seed {seed}: {summary['initial_particles'][j]} particles, "
-            f"{summary['exits'][j]} left (flow {summary['flow_rate'][j]:.4f}/step), "
+            f"{summary['exits'][j]} exited, {summary['final_particles'][j]} remain "
+            f"(flow {summary['flow_rate'][j]:.4f}/step), "
             f"last exit {summary['last_exit_step'][j]}, stopped at {summary['stop_step'][j]}, "
             f"jammed {bool(summary['jammed'][j])}"
         )

@@ -1,0 +1,28 @@
+# lga workflow configuration (schema with every field's meaning and default:
+# workflow/schemas/config.schema.yaml). Each sweep is one file in `sweeps_dir`.
+sweeps_dir: config/sweeps
+master_seed: 0
+threads: 1
+bootstrap_resamples: 2000
+confidence: 0.95
+sim_resources:
+  mem_mb: 2000
+  runtime: 60
+
+# Source sweep (or sweep/point) of each paper figure; null skips a figure.
+figures:
+  fig06: box_entropy
+  fig07: box_entropy
+  fig08: hopper
+  fig09: hopper
+  fig10: pipe
+  fig11: pipe
+  fig12: jam_snapshots
+  fig13: jam_density
+
+# GIF animations, results/animations/NAME.gif, from a sweep's snapshots.
+animations:
+  box: box_entropy
+  hopper: hopper
+  pipe: pipe
+  jam: jam_snapshots/density=0.3

@@ -1,0 +1,194 @@
+"""The Snakemake workflow: bad sweep files stop the dry run; a tiny sweep runs end to end.
+
+The end-to-end test is marked slow (it compiles the kernels when the Numba cache is cold);
+.ci/run runs it after the CI workflow has filled the cache.
+
+Each test copies the workflow (Snakefile, workflow/) into a temporary folder with its own
+config/, so the repository's results/ is never touched.
+"""
+
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def importable(name):
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+pytestmark = pytest.mark.skipif(not importable("snakemake"), reason="snakemake is not installed")
+
+NO_FIGURES = {f"fig{n:02d}": None for n in range(6, 14)}
+NO_ANIMATIONS = {"box": None, "hopper": None, "pipe": None, "jam": None}
+
+TINY_JAM = {
+    "scene": "jam",
+    "steps": 300,
+    "seeds": 2,
+    "set": {"g": 0.2, "p": 0.1, "mu": 0.02, "friction": True, "H": 60, "W": 20},
+    "axes": {"density": [0.1, 0.4]},
+    "outputs": ["summary", "snapshots"],
+    "snapshot_every": 100,
+}
+
+
+def make_workflow(folder, sweeps, figures=None, animations=None):
+    """A copy of the workflow in `folder` with the given sweeps (file stem -> sweep)."""
+    shutil.copy(ROOT / "Snakefile", folder / "Snakefile")
+    shutil.copytree(
+        ROOT / "workflow", folder / "workflow", ignore=shutil.ignore_patterns("__pycache__")
+    )
+    sweeps_dir = folder / "config" / "sweeps"
+    sweeps_dir.mkdir(parents=True)
+    for stem, sweep in sweeps.items():
+        (sweeps_dir / f"{stem}.yaml").write_text(yaml.safe_dump(sweep))
+    config = {
+        "sweeps_dir": "config/sweeps",
+        "bootstrap_resamples": 50,
+        "figures": {**NO_FIGURES, **(figures or {})},
+        "animations": {**NO_ANIMATIONS, **(animations or {})},
+    }
+    (folder / "config" / "config.yaml").write_text(yaml.safe_dump(config))
+    return folder
+
+
+def snakemake(folder, *args, timeout=600):
+    env = {"NUMBA_CACHE_DIR": str(ROOT / ".numba_cache"), **os.environ}
+    return subprocess.run(
+        [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args],
+        cwd=folder,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def dry_run_error(folder):
+    result = snakemake(folder, "-n", "--cores", "1")
+    assert result.returncode != 0, "the dry run should have failed"
+    return result.stdout + result.stderr
+
+
+def test_good_sweep_dry_run(tmp_path):
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM}, figures={"fig13": "tiny_jam"})
+    result = snakemake(tmp_path, "-n", "--cores", "1", "--quiet", "rules")
+    assert result.returncode == 0, result.stderr
+    out = result.stdout + result.stderr
+    assert "simulate_tiny_jam" in out and "critical" in out and "fig13" in out
+
+
+@pytest.mark.parametrize(
+    ("change", "names"),
+    [
+        ({"colour": "red"}, ["colour"]),
+        ({"set": {**TINY_JAM["set"], "g": 1.2}}, ["set/g", "1.2"]),
+        ({"axes": {"density": []}}, ["axes/density"]),
+        ({"scene": "silo"}, ["scene", "silo"]),
+        ({"set": {**TINY_JAM["set"], "fill_h": 5}}, ["fill_h"]),  # a box-only parameter
+        ({"set": {**TINY_JAM["set"], "density": 0.2}}, ["axes/density", "set"]),
+    ],
+    ids=[
+        "unknown-key",
+        "g-out-of-range",
+        "empty-axis",
+        "unknown-scene",
+        "parameter-of-other-scene",
+        "set-and-axis",
+    ],
+)
+def test_bad_sweep_names_the_key(tmp_path, change, names):
+    make_workflow(tmp_path, {"bad": {**TINY_JAM, **change}})
+    message = dry_run_error(tmp_path)
+    assert "bad.yaml" in message
+    for name in names:
+        assert name in message
+
+
+def test_duplicate_sweep_name(tmp_path):
+    make_workflow(
+        tmp_path, {"one": {**TINY_JAM, "name": "same"}, "two": {**TINY_JAM, "name": "same"}}
+    )
+    message = dry_run_error(tmp_path)
+    assert "duplicate sweep name 'same'" in message
+
+
+def test_figure_needs_the_right_output(tmp_path):
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM}, figures={"fig07": "tiny_jam"})
+    message = dry_run_error(tmp_path)
+    assert "figures/fig07" in message and "entropy" in message
+
+
+def test_bad_config_key(tmp_path):
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM})
+    result = snakemake(tmp_path, "-n", "--cores", "1", "--config", "bootstrap_resample=10")
+    assert result.returncode != 0
+    assert "bootstrap_resample" in result.stdout + result.stderr
+
+
+def test_point_paths_are_canonical(tmp_path):
+    """0.1 and 0.10 name the same point; adding a sweep leaves existing paths alone."""
+    spelled = {**TINY_JAM, "axes": {"density": [0.10, 0.4]}}
+    make_workflow(tmp_path, {"tiny_jam": spelled})
+    result = snakemake(tmp_path, "-n", "--cores", "1", "--printshellcmds")
+    assert result.returncode == 0, result.stderr
+    assert "results/sweeps/tiny_jam/density=0.1/summary.parquet" in result.stdout
+    assert "density=0.10" not in result.stdout
+
+
+@pytest.mark.slow  # ~20 s with compiled kernels cached, 60-90 s from a cold Numba cache
+@pytest.mark.skipif(not importable("lga.cli"), reason="the lga package (CLI) is not importable")
+def test_tiny_workflow_end_to_end(tmp_path):
+    # One scene (one compiled kernel) keeps this fast; the CI run covers every scene.
+    tiny = {**TINY_JAM, "outputs": ["summary", "snapshots", "entropy"]}
+    figures = {
+        "fig06": "tiny_jam/density=0.4",
+        "fig07": "tiny_jam",
+        "fig12": "tiny_jam",
+        "fig13": "tiny_jam",
+    }
+    make_workflow(tmp_path, {"tiny_jam": tiny}, figures=figures, animations={"jam": "tiny_jam"})
+    result = snakemake(tmp_path, "-j2")
+    assert result.returncode == 0, result.stderr[-4000:]
+
+    sweep = tmp_path / "results" / "sweeps" / "tiny_jam"
+    summary = pd.read_parquet(sweep / "summary.parquet")
+    assert len(summary) == 2 * 2  # one row per run: 2 densities x 2 seeds
+    assert sorted(summary["density"].unique()) == [0.1, 0.4]
+    stats = pd.read_parquet(sweep / "stats.parquet")
+    assert list(stats["density"]) == [0.1, 0.4]
+    assert (stats["n_runs"] == 2).all()
+    critical = pd.read_parquet(sweep / "critical.parquet")
+    assert len(critical) == 1
+
+    check = subprocess.run(
+        [
+            sys.executable,
+            "workflow/scripts/check_results.py",
+            "--figures",
+            *figures,
+            "--animations",
+            "jam",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert check.returncode == 0, check.stdout
+
+    # A second run has nothing to do: the outputs are complete and up to date.
+    again = snakemake(tmp_path, "-n", "--cores", "1")
+    assert again.returncode == 0
+    assert "Nothing to be done" in again.stdout + again.stderr

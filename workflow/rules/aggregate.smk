@@ -1,0 +1,41 @@
+# Per-sweep tables: all summaries, per-point statistics, critical density and peak flow.
+
+
+rule aggregate:
+    input:
+        summary_inputs,
+    output:
+        summary="results/sweeps/{sweep}/summary.parquet",
+        stats="results/sweeps/{sweep}/stats.parquet",
+    log:
+        "results/logs/aggregate/{sweep}.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        sweep="{sweep}",
+        points=lambda wildcards: list(SWEEPS[wildcards.sweep]["points"]),
+        by=stats_by,
+        confidence=config["confidence"],
+        n_resamples=config["bootstrap_resamples"],
+        seed=config["master_seed"],
+    script:
+        "../scripts/aggregate.py"
+
+
+rule critical:
+    input:
+        "results/sweeps/{sweep}/summary.parquet",
+    output:
+        "results/sweeps/{sweep}/critical.parquet",
+    log:
+        "results/logs/critical/{sweep}.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        sweep="{sweep}",
+        by=critical_by,
+        confidence=config["confidence"],
+        n_resamples=config["bootstrap_resamples"],
+        seed=config["master_seed"],
+    script:
+        "../scripts/critical.py"

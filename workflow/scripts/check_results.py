@@ -1,0 +1,146 @@
+"""Check a finished workflow run: figures, animations and sane aggregate tables.
+
+Usage: python workflow/scripts/check_results.py [--results results] [--figures fig06 ...]
+       [--animations box ...] [--report results/report.html]
+
+Every sweep table under RESULTS/sweeps is checked: one summary row per run (the runs listed in
+the metadata of each point), the columns the figures read, finite estimates and
+low <= estimate <= high for every interval. Exits 1 and lists the problems if any.
+"""
+
+import argparse
+import json
+import math
+import numbers
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pyarrow.parquet as pq
+
+SUMMARY_COLUMNS = ["sweep", "point", "scene", "seed", "steps", "exits", "flow_rate", "jammed"]
+STATS_INTERVALS = [("flow_low", "flow_mean", "flow_high"), ("jam_low", "jam_prob", "jam_high")]
+STATS_COLUMNS = ["n_runs", "flow_method", "jam_method"]
+CRITICAL_INTERVALS = [
+    ("rho_c_low", "rho_c", "rho_c_high"),
+    ("rho_peak_low", "rho_peak", "rho_peak_high"),
+    ("flow_peak_low", "flow_peak", "flow_peak_high"),
+]
+CRITICAL_COLUMNS = ["rho_c_width", "rho_c_status", "rho_c_method", "rho_peak_method"]
+TOLERANCE = 1e-9
+
+
+def sweep_meta(path):
+    raw = (pq.read_schema(path).metadata or {}).get(b"lga_sweep")
+    return json.loads(raw) if raw else {}
+
+
+def check_intervals(table, intervals, where):
+    problems = []
+    for low, estimate, high in intervals:
+        for i, row in table.iterrows():
+            values = (row[low], row[estimate], row[high])
+            if not all(isinstance(v, numbers.Real) and math.isfinite(v) for v in values):
+                problems.append(f"{where} row {i}: {low}, {estimate}, {high} not finite: {values}")
+            elif not values[0] - TOLERANCE <= values[1] <= values[2] + TOLERANCE:
+                problems.append(f"{where} row {i}: not {low} <= {estimate} <= {high}: {values}")
+    return problems
+
+
+def check_columns(table, columns, where):
+    missing = [c for c in columns if c not in table.columns]
+    return [f"{where}: missing columns {missing}"] if missing else []
+
+
+def check_summary(path):
+    table = pd.read_parquet(path)
+    problems = check_columns(table, SUMMARY_COLUMNS, path)
+    if problems:
+        return problems
+    points = sweep_meta(path).get("points", {})
+    expected = sum(len(meta.get("seeds", [])) for meta in points.values())
+    if expected and len(table) != expected:
+        problems.append(f"{path}: {len(table)} rows, expected one per run ({expected})")
+    if table.duplicated(["point", "seed"]).any():
+        problems.append(f"{path}: duplicate (point, seed) rows")
+    if not table["flow_rate"].between(0, math.inf).all():
+        problems.append(f"{path}: negative or missing flow_rate")
+    return problems
+
+
+def check_stats(path):
+    table = pd.read_parquet(path)
+    intervals = [column for triple in STATS_INTERVALS for column in triple]
+    problems = check_columns(table, intervals + STATS_COLUMNS, path)
+    if problems:
+        return problems
+    problems += check_intervals(table, STATS_INTERVALS, path)
+    if not (table["n_runs"] >= 1).all():
+        problems.append(f"{path}: a point with no runs")
+    if not table[["jam_low", "jam_prob", "jam_high"]].stack().between(0, 1).all():
+        problems.append(f"{path}: jam probability outside [0, 1]")
+    return problems
+
+
+def check_critical(path):
+    table = pd.read_parquet(path)
+    intervals = [column for triple in CRITICAL_INTERVALS for column in triple]
+    problems = check_columns(table, intervals + CRITICAL_COLUMNS, path)
+    if problems:
+        return problems
+    if table.empty:
+        return [f"{path}: no rows"]
+    return problems + check_intervals(table, CRITICAL_INTERVALS, path)
+
+
+def check_files(paths):
+    return [f"{path}: missing or empty" for path in paths if not _nonempty(path)]
+
+
+def _nonempty(path):
+    path = Path(path)
+    return path.is_file() and path.stat().st_size > 0
+
+
+def check(results, figures, animations, report):
+    results = Path(results)
+    problems = []
+    problems += check_files(
+        [results / "figures" / f"{fig}.{ext}" for fig in figures for ext in ("png", "pdf")]
+    )
+    problems += check_files([results / "animations" / f"{name}.gif" for name in animations])
+    if report:
+        problems += check_files([report])
+    checked = 0
+    for check_table, name in (
+        (check_summary, "summary"),
+        (check_stats, "stats"),
+        (check_critical, "critical"),
+    ):
+        for path in sorted((results / "sweeps").glob(f"*/{name}.parquet")):
+            problems += check_table(path)
+            checked += 1
+    if not checked:
+        problems.append(f"{results}/sweeps: no aggregate tables")
+    return problems, checked
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--results", default="results", help="results folder")
+    parser.add_argument("--figures", nargs="*", default=[], help="figures that must exist")
+    parser.add_argument("--animations", nargs="*", default=[], help="GIFs that must exist")
+    parser.add_argument("--report", help="report file that must exist")
+    args = parser.parse_args(argv)
+    problems, checked = check(args.results, args.figures, args.animations, args.report)
+    for problem in problems:
+        print(f"FAIL {problem}")
+    print(
+        f"checked {checked} tables, {len(args.figures)} figures, {len(args.animations)} "
+        f"animations: {'FAILED' if problems else 'ok'}"
+    )
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,118 @@
+"""Shared helpers of the figure scripts: style, deterministic saving, hexagonal rasters."""
+
+import json
+import logging
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import seaborn as sns  # noqa: E402
+from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
+from workflow_io import log_to  # noqa: E402
+
+HEX_DX = np.sqrt(3) / 2  # column spacing of the hexagonal lattice, in row spacings
+WALL, LOCKED = -2, -1  # raster codes besides the particle count 0..7
+WALL_COLOUR = "#4d4d4d"
+LOCKED_COLOUR = "#e6550d"
+
+
+def setup(snakemake):
+    """Log to the job's log file; set a fixed style and deterministic output."""
+    log_to(snakemake)
+    sns.set_theme(context="paper", style="ticks")
+    plt.rcParams.update({"svg.hashsalt": "lga", "savefig.dpi": 150, "figure.dpi": 150})
+
+
+def save(fig, png, pdf):
+    """Write PNG and PDF with no time stamps, so reruns give identical files."""
+    fig.savefig(png, metadata={"Software": None})
+    fig.savefig(pdf, metadata={"CreationDate": None, "Creator": None, "Producer": None})
+    plt.close(fig)
+    logging.info("wrote %s and %s", png, pdf)
+
+
+def load_snapshots(path):
+    """Snapshot arrays of an `lga run --snapshots` file and its parsed metadata."""
+    with np.load(path, allow_pickle=False) as data:
+        snaps = {key: data[key] for key in ("cells", "locked", "steps", "seeds")}
+        snaps["meta"] = json.loads(str(data["meta"]))
+    return snaps
+
+
+def describe(meta):
+    """Short text of a run's main parameters, for figure titles."""
+    params = meta.get("params", {})
+    keys = ("g", "p", "mu") if params.get("friction") else ("g", "p")
+    parts = [f"{key} = {params[key]:g}" for key in keys if key in params]
+    if "density" in params:
+        parts.append(f"density {100 * params['density']:.0f} %")
+    if "H" in params and "W" in params:
+        parts.append(f"{params['H']} x {params['W']}")
+    return ", ".join(parts)
+
+
+def occupancy(cells):
+    """Particles per cell: popcount of channel bits 0..6 of each byte."""
+    bits = np.unpackbits(cells[..., None], axis=-1)  # big-endian: bit 7 first
+    return bits[..., 1:].sum(axis=-1, dtype=np.int8)
+
+
+def hex_raster(cells, locked):
+    """Doubled-row raster of one snapshot [H, W] -> [2H + 1, W] of raster codes.
+
+    Each cell covers two raster rows; odd columns are shifted down by one raster row (half a
+    cell), as on the hexagonal lattice. Codes: particle count 0..7, WALL, LOCKED; NaN pads.
+    """
+    height, width = cells.shape
+    codes = occupancy(cells).astype(float)
+    solid = (cells & 0x80) != 0
+    codes[solid & ~locked] = WALL
+    codes[locked] = LOCKED
+    raster = np.full((2 * height + 1, width), np.nan)
+    for shift in (0, 1):
+        cols = slice(shift, None, 2)
+        raster[shift : shift + 2 * height : 2, cols] = codes[:, cols]
+        raster[shift + 1 : shift + 1 + 2 * height : 2, cols] = codes[:, cols]
+    return raster
+
+
+def cell_colours(with_locked):
+    """Colour map, norm and labels of the raster codes."""
+    counts = sns.color_palette("mako_r", 9)[2:]
+    colours = [WALL_COLOUR, LOCKED_COLOUR, "white", *counts]
+    labels = ["wall", "locked", "0", *[str(k) for k in range(1, 8)]]
+    codes = [WALL, LOCKED, *range(8)]
+    if not with_locked:
+        del colours[1], labels[1], codes[1]
+    cmap = ListedColormap(colours)
+    cmap.set_bad(alpha=0)
+    bounds = [code - 0.5 for code in codes] + [codes[-1] + 0.5]
+    return cmap, BoundaryNorm(bounds, cmap.N), codes, labels
+
+
+def draw_cells(ax, cells, locked, cmap, norm):
+    """Draw one snapshot in lattice coordinates (x = column * sqrt(3)/2, y = row, 0 on top)."""
+    height, width = cells.shape
+    ax.imshow(
+        hex_raster(cells, locked),
+        cmap=cmap,
+        norm=norm,
+        interpolation="nearest",
+        extent=(0, width * HEX_DX, height + 0.5, 0),
+    )
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+
+
+def running_mean(values, window):
+    """Trailing running mean; the first window-1 entries average what is there so far."""
+    values = np.asarray(values, dtype=float)
+    sums = np.cumsum(values)
+    sums[window:] = sums[window:] - sums[:-window]
+    counts = np.minimum(np.arange(1, len(values) + 1), window)
+    return sums / counts
