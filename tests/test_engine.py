@@ -15,7 +15,7 @@ from lga.engine import (
     unpack_cells,
     unpack_plane,
 )
-from lga.lattice import MOVING, neighbour
+from lga.lattice import MOVING
 from lga.sim import RunOptions, run_scene
 
 from . import helpers, reference
@@ -136,17 +136,13 @@ def _periodic(H=64, W=64):
     return helpers.walled_geometry(H, W, periodic_y=True, periodic_x=True, walls=False)
 
 
-def _post_local_states(geo, final):
+def _post_local_states(geo, final, maps):
     """Undo the streaming of one step on a wall-free periodic grid: state before streaming."""
-    H, W = geo.shape
-    post = np.zeros((H, W), np.uint8)
-    post |= final & 1
-    for r in range(H):
-        for c in range(W):
-            for d in MOVING:
-                rr, cc = neighbour(r, c, d, H, W, True, True)
-                post[r, c] |= ((final[rr, cc] >> d) & 1) << d
-    return post
+    nr, nc = maps
+    post = final & 1
+    for d in MOVING:
+        post = post | (((final[nr[d], nc[d]] >> d) & 1) << d)
+    return post.astype(np.uint8)
 
 
 def _rate_check(kind, state, prob, geo, run_rules, seed):
@@ -156,8 +152,9 @@ def _rate_check(kind, state, prob, geo, run_rules, seed):
     out = simulate(geo, cells, np.arange(seed, seed + 4, dtype=np.uint64), 1, probs,
                    rules=run_rules)  # fmt: skip
     counts = {}
+    maps = reference.neighbour_maps(geo)
     for j in range(4):
-        post = _post_local_states(geo, out.final[j])
+        post = _post_local_states(geo, out.final[j], maps)
         for s, n in zip(*np.unique(post, return_counts=True), strict=True):
             counts[int(s)] = counts.get(int(s), 0) + int(n)
     realised = Fraction(probs.thresholds()["tg"], 1 << probs.bits)

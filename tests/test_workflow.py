@@ -1,7 +1,7 @@
 """The Snakemake workflow: bad sweep files stop the dry run; a tiny sweep runs end to end.
 
-The end-to-end test is marked slow (it compiles the kernels when the Numba cache is cold);
-.ci/run runs it after the CI workflow has filled the cache.
+The end-to-end test uses one scene's kernel (the jam's, compiled by the engine tests before it),
+so it stays in the fast suite.
 
 Each test copies the workflow (Snakefile, workflow/) into a temporary folder with its own
 config/, so the repository's results/ is never touched.
@@ -148,7 +148,7 @@ def test_point_paths_are_canonical(tmp_path):
     assert "density=0.10" not in result.stdout
 
 
-@pytest.mark.slow  # ~20 s with compiled kernels cached, 60-90 s from a cold Numba cache
+# ~20 s with the jam kernel compiled (the engine tests compile it first), 60-90 s from cold
 @pytest.mark.skipif(not importable("lga.cli"), reason="the lga package (CLI) is not importable")
 def test_tiny_workflow_end_to_end(tmp_path):
     # One scene (one compiled kernel) keeps this fast; the CI run covers every scene.
