@@ -27,7 +27,8 @@
 #   SLURM_CI_MIN_JOB_AGE=300           MinJobAge; must stay >= 3 x the profile's
 #                                      slurm-init-seconds-before-status-checks
 #   SLURM_CI_START_TIMEOUT=60          seconds to wait for the node to become idle
-#   SLURM_CI_RUN_TIMEOUT=1800          seconds allowed for each snakemake run
+#   SLURM_CI_RUN_TIMEOUT=1200          seconds allowed for each snakemake run
+#   SLURM_CI_LOCK_WAIT=1800            seconds to wait for another start/stop/check/run to end
 #   SLURM_CI_PROFILE=workflow/profiles/slurm   profile used for the SLURM run (relative to REPO)
 #   SLURM_CI_LOCAL_CORES=2             --cores of the local reference run
 #   SLURM_CI_SMK_ARGS=""               extra snakemake arguments for both runs
@@ -50,7 +51,8 @@ CTLD_PORT=${SLURM_CI_CTLD_PORT:-6817}
 SLURMD_PORT=${SLURM_CI_SLURMD_PORT:-6818}
 MIN_JOB_AGE=${SLURM_CI_MIN_JOB_AGE:-300}
 START_TIMEOUT=${SLURM_CI_START_TIMEOUT:-60}
-RUN_TIMEOUT=${SLURM_CI_RUN_TIMEOUT:-1800}
+RUN_TIMEOUT=${SLURM_CI_RUN_TIMEOUT:-1200}
+LOCK_WAIT=${SLURM_CI_LOCK_WAIT:-1800}
 PROFILE=${SLURM_CI_PROFILE:-workflow/profiles/slurm}
 LOCAL_CORES=${SLURM_CI_LOCAL_CORES:-2}
 SMK_ARGS=${SLURM_CI_SMK_ARGS:-}
@@ -102,6 +104,18 @@ print_timings() {
     local t
     for t in "${TIMINGS[@]}"; do printf '    %s\n' "$t" >&2; done
     printf '    %-14s %7ss\n' total "$(since "$T_SCRIPT")" >&2
+}
+
+# One user of the cluster at a time: start, stop, check and run hold an exclusive lock for as
+# long as they run (a second caller waits up to SLURM_CI_LOCK_WAIT seconds). Without it, another
+# `run` would reuse a running cluster and stop it under the first one's feet.
+LOCK=$STATE.lock
+take_lock() {
+    exec 9>>"$LOCK"
+    if ! flock -n 9; then
+        log "another .ci/slurm.sh holds $LOCK; waiting up to ${LOCK_WAIT}s"
+        flock -w "$LOCK_WAIT" 9 || die "$LOCK still held after ${LOCK_WAIT}s (another check running?)"
+    fi
 }
 
 need_root() { [ "$(id -u)" = 0 ] || die "run as root (apt-get and the SLURM daemons need it)"; }
@@ -166,7 +180,7 @@ is_ours() {
 # session, output to $LOGDIR/NAME.out, and record its PID.
 launch() {
     local name=$1; shift
-    setsid "$@" </dev/null >"$LOGDIR/$name.out" 2>&1 &
+    setsid "$@" </dev/null >"$LOGDIR/$name.out" 2>&1 9>&- &
     echo $! >"$PIDDIR/$name.pid"
     sleep 0.2
     is_ours "$name" || { show_logs; die "$name exited right after start (see logs above)"; }
@@ -365,22 +379,51 @@ copy_repo() {
     done
 }
 
-# smk DIR LOG ARGS...: snakemake ARGS in DIR, output to LOG, killed after RUN_TIMEOUT seconds.
-# Runs in the background so that a signal to this script can stop it (see on_exit).
+# smk DIR LOG WATCH ARGS...: snakemake ARGS in DIR, output to LOG, killed after RUN_TIMEOUT
+# seconds. Runs in the background so that a signal to this script can stop it (see on_exit).
+# WATCH=1 (the SLURM run): also stop it at once if a SLURM daemon dies, or if the plugin falls
+# back to sacct, which cannot work without slurmdbd: either would make snakemake wait forever.
 SMK_PID=
+# stop_smk: TERM the running snakemake (it then cancels its SLURM jobs); after 60 s KILL its
+# whole process group (timeout makes itself the leader of a group of its own).
+stop_smk() {
+    [ -n "${SMK_PID:-}" ] || return 0
+    kill -TERM "$SMK_PID" 2>/dev/null || return 0
+    local i
+    for i in $(seq 600); do kill -0 "$SMK_PID" 2>/dev/null || return 0; sleep 0.1; done
+    log "snakemake (pid $SMK_PID) ignored SIGTERM for 60 s; killing its process group"
+    kill -KILL -- "-$SMK_PID" 2>/dev/null || true
+}
+
 smk() {
-    local dir=$1 out=$2 rc=0; shift 2
-    (cd "$dir" && exec timeout --kill-after=30 "$RUN_TIMEOUT" snakemake "$@") >"$out" 2>&1 &
+    local dir=$1 out=$2 watch=$3 rc=0 why=""; shift 3
+    (cd "$dir" && exec timeout --kill-after=30 "$RUN_TIMEOUT" snakemake "$@") >"$out" 2>&1 9>&- &
     SMK_PID=$!
+    if [ "$watch" = 1 ]; then
+        while kill -0 "$SMK_PID" 2>/dev/null; do
+            if ! is_ours slurmctld || ! is_ours slurmd; then
+                why="a SLURM daemon of the CI cluster stopped during the run"
+            elif grep -q "Falling back to 'sacct'" "$out" 2>/dev/null; then
+                why="the plugin fell back to sacct (no slurmdbd here): check MinJobAge (=$MIN_JOB_AGE) >= 3 x slurm-init-seconds-before-status-checks"
+            fi
+            if [ -n "$why" ]; then
+                log "ERROR: $why; stopping snakemake"
+                stop_smk
+                break
+            fi
+            sleep 1
+        done
+    fi
     wait "$SMK_PID" || rc=$?
     SMK_PID=
+    if [ -n "$why" ]; then log "ERROR: $why"; [ $rc -ne 0 ] || rc=1; fi
     return $rc
 }
 
 run_local() {
     local dir=$1; shift
     log "snakemake --cores $LOCAL_CORES --configfile $CONFIG $SMK_ARGS $*"
-    smk "$dir" "$dir/snakemake-local.log" --cores "$LOCAL_CORES" --configfile "$CONFIG" $SMK_ARGS "$@" \
+    smk "$dir" "$dir/snakemake-local.log" 0 --cores "$LOCAL_CORES" --configfile "$CONFIG" $SMK_ARGS "$@" \
         || { tail -n 60 "$dir/snakemake-local.log" >&2; log "local run failed (log: $dir/snakemake-local.log)"; return 1; }
     tail -n 3 "$dir/snakemake-local.log" >&2
 }
@@ -390,7 +433,7 @@ run_slurm() {
     [ -f "$dir/$PROFILE/config.yaml" ] || { log "no profile $PROFILE/config.yaml in the repo"; return 1; }
     log "snakemake --profile $PROFILE --configfile $CONFIG $SLURM_ARGS $SMK_ARGS $*"
     local rc=0
-    smk "$dir" "$dir/snakemake-slurm.log" \
+    smk "$dir" "$dir/snakemake-slurm.log" 1 \
         --profile "$PROFILE" --configfile "$CONFIG" $SLURM_ARGS $SMK_ARGS "$@" || rc=$?
     if [ $rc -ne 0 ]; then
         tail -n 80 "$dir/snakemake-slurm.log" >&2
@@ -512,10 +555,7 @@ on_exit() {
     if [ -n "${SMK_PID:-}" ] && kill -0 "$SMK_PID" 2>/dev/null; then
         # interrupted during a run: let snakemake cancel its SLURM jobs before the daemons go
         log "stopping the running snakemake (pid $SMK_PID)"
-        kill -TERM "$SMK_PID" 2>/dev/null || true
-        local i
-        for i in $(seq 300); do kill -0 "$SMK_PID" 2>/dev/null || break; sleep 0.1; done
-        kill -KILL "$SMK_PID" 2>/dev/null || true
+        stop_smk
     fi
     if [ -n "$CUR_PHASE" ]; then
         TIMINGS+=("$(printf '%-14s %7ss  FAILED (rc=%s)' "$CUR_PHASE" "$(since "$CUR_T0")" "$rc")")
@@ -551,6 +591,7 @@ main() {
             trap 'exit 143' TERM
             ;;
     esac
+    case $sub in start | stop | check | run) take_lock ;; esac
     case $sub in
         install) phase install cmd_install ;;
         start) STOP_ON_FAIL=1; phase start cmd_start ;;
