@@ -32,12 +32,15 @@
 #   SLURM_CI_PROFILE=workflow/profiles/slurm   profile used for the SLURM run (relative to REPO)
 #   SLURM_CI_LOCAL_CORES=2             --cores of the local reference run
 #   SLURM_CI_SMK_ARGS=""               extra snakemake arguments for both runs
-#   SLURM_CI_SLURM_ARGS="--cores N"    extra arguments for the SLURM run only; N = CPUs of the CI
-#                                      node, so that a group job never asks for more CPUs than
-#                                      the node has (grouped jobs beyond it run in series)
+#   SLURM_CI_SLURM_ARGS="--cores N"    extra arguments for the SLURM run only ("" for none);
+#                                      N = CPUs of the CI node, so that a group job never asks
+#                                      for more CPUs than the node has (the rest run in series)
 #   SLURM_CI_COMPARE="*.parquet"       globs (space separated) of files under results/ to compare;
 #                                      *.parquet as pandas tables, anything else byte for byte;
 #                                      results/benchmarks/ is never compared
+#   SLURM_CI_REFERENCE=DIR             skip the local run and compare with DIR/results, the
+#                                      outputs of a finished local run with the same CONFIGFILE
+#                                      and targets (saves one workflow run in CI)
 #   SLURM_CI_WORK=<mktemp -d>          where the two copies go; SLURM_CI_KEEP=1 keeps them
 #                                      (they are always kept when the check fails)
 #   SLURM_CI_KEEP_CLUSTER=1            `check`/`run` leave the cluster up after a success
@@ -56,7 +59,9 @@ LOCK_WAIT=${SLURM_CI_LOCK_WAIT:-1800}
 PROFILE=${SLURM_CI_PROFILE:-workflow/profiles/slurm}
 LOCAL_CORES=${SLURM_CI_LOCAL_CORES:-2}
 SMK_ARGS=${SLURM_CI_SMK_ARGS:-}
-SLURM_ARGS=${SLURM_CI_SLURM_ARGS:---cores $(nproc)}
+SLURM_ARGS=${SLURM_CI_SLURM_ARGS---cores $(nproc)}
+read -r -a SMK_ARGV <<<"$SMK_ARGS"      # split on blanks, no globbing
+read -r -a SLURM_ARGV <<<"$SLURM_ARGS"
 COMPARE=${SLURM_CI_COMPARE:-*.parquet}
 PLUGIN_SPEC=${SLURM_CI_PLUGIN:-snakemake-executor-plugin-slurm==2.8.0}
 PYTHON=${PYTHON:-python3}
@@ -269,8 +274,8 @@ start_munge() {
     launch munged setpriv --reuid munge --regid munge --clear-groups \
         munged -F --socket="$d/munge.socket" --key-file="$d/munge.key" \
         --pid-file="$d/munged.pid" --log-file="$d/munged.log" --seed-file="$d/munged.seed"
-    local i
-    for i in $(seq 50); do [ -S "$d/munge.socket" ] && return 0; sleep 0.1; done
+    local _
+    for _ in $(seq 50); do [ -S "$d/munge.socket" ] && return 0; sleep 0.1; done
     show_logs; die "munged did not create its socket"
 }
 
@@ -316,12 +321,12 @@ wait_idle() {
 
 # kill_ours NAME: TERM (then KILL after 15 s) the recorded PID, only if it is still ours.
 kill_ours() {
-    local name=$1 pid i
+    local name=$1 pid _
     [ -e "$PIDDIR/$name.pid" ] || return 0
     if is_ours "$name"; then
         pid=$(cat "$PIDDIR/$name.pid")
         kill -TERM "$pid" 2>/dev/null || true
-        for i in $(seq 150); do is_ours "$name" || break; sleep 0.1; done
+        for _ in $(seq 150); do is_ours "$name" || break; sleep 0.1; done
         if is_ours "$name"; then
             log "$name (pid $pid) ignored SIGTERM; sending SIGKILL"
             kill -KILL "$pid" 2>/dev/null || true
@@ -341,9 +346,10 @@ cmd_stop() {
     # cancel the jobs still on OUR cluster (nothing else runs on it), so no slurmstepd outlives slurmd
     if is_ours slurmctld && [ -n "$(squeue -h -o %i 2>/dev/null || true)" ]; then
         log "cancelling jobs still queued or running"
+        # shellcheck disable=SC2046 # one argument per job id
         timeout 10 scancel --full --quiet $(squeue -h -o %i) 2>/dev/null || true
-        local i
-        for i in $(seq 50); do
+        local _
+        for _ in $(seq 50); do
             [ -z "$(squeue -h -t PD,R,CG,S -o %i 2>/dev/null || true)" ] && break
             sleep 0.2
         done
@@ -389,8 +395,8 @@ SMK_PID=
 stop_smk() {
     [ -n "${SMK_PID:-}" ] || return 0
     kill -TERM "$SMK_PID" 2>/dev/null || return 0
-    local i
-    for i in $(seq 600); do kill -0 "$SMK_PID" 2>/dev/null || return 0; sleep 0.1; done
+    local _
+    for _ in $(seq 600); do kill -0 "$SMK_PID" 2>/dev/null || return 0; sleep 0.1; done
     log "snakemake (pid $SMK_PID) ignored SIGTERM for 60 s; killing its process group"
     kill -KILL -- "-$SMK_PID" 2>/dev/null || true
 }
@@ -423,7 +429,7 @@ smk() {
 run_local() {
     local dir=$1; shift
     log "snakemake --cores $LOCAL_CORES --configfile $CONFIG $SMK_ARGS $*"
-    smk "$dir" "$dir/snakemake-local.log" 0 --cores "$LOCAL_CORES" --configfile "$CONFIG" $SMK_ARGS "$@" \
+    smk "$dir" "$dir/snakemake-local.log" 0 --cores "$LOCAL_CORES" --configfile "$CONFIG" "${SMK_ARGV[@]}" "$@" \
         || { tail -n 60 "$dir/snakemake-local.log" >&2; log "local run failed (log: $dir/snakemake-local.log)"; return 1; }
     tail -n 3 "$dir/snakemake-local.log" >&2
 }
@@ -434,10 +440,10 @@ run_slurm() {
     log "snakemake --profile $PROFILE --configfile $CONFIG $SLURM_ARGS $SMK_ARGS $*"
     local rc=0
     smk "$dir" "$dir/snakemake-slurm.log" 1 \
-        --profile "$PROFILE" --configfile "$CONFIG" $SLURM_ARGS $SMK_ARGS "$@" || rc=$?
+        --profile "$PROFILE" --configfile "$CONFIG" "${SLURM_ARGV[@]}" "${SMK_ARGV[@]}" "$@" || rc=$?
     if [ $rc -ne 0 ]; then
         tail -n 80 "$dir/snakemake-slurm.log" >&2
-        [ $rc -eq 124 ] && log "SLURM run timed out after ${RUN_TIMEOUT}s"
+        if [ $rc -eq 124 ]; then log "SLURM run timed out after ${RUN_TIMEOUT}s"; fi
         local f
         for f in $(find "$dir/.snakemake/slurm_logs" -name '*.log' 2>/dev/null | tail -n 3); do
             printf '==> %s <==\n' "$f" >&2; tail -n 20 "$f" >&2
@@ -450,9 +456,6 @@ run_slurm() {
     local n
     n=$(grep -c 'submitted with SLURM jobid' "$dir/snakemake-slurm.log" || true)
     [ "${n:-0}" -gt 0 ] || { log "the SLURM run submitted no SLURM job: is 'executor: slurm' set in $PROFILE?"; return 1; }
-    if grep -q "Falling back to 'sacct'" "$dir/snakemake-slurm.log"; then
-        log "warning: the plugin fell back to sacct (MinJobAge=$MIN_JOB_AGE too low for the profile's init seconds)"
-    fi
     log "$n SLURM jobs submitted; per job (queued = submit->start, ran = start->end):"
     # finished jobs stay visible to squeue for MinJobAge seconds
     local ids
@@ -532,19 +535,28 @@ EOF
 
 cmd_check() {
     [ $# -ge 2 ] || die "usage: $0 check REPO_DIR CONFIGFILE [TARGET...]"
-    local repo config
+    local repo
     repo=$(cd "$1" && pwd) || die "no repo dir $1"
     CONFIG=$2; shift 2
     case $CONFIG in /*) [ -f "$CONFIG" ] ;; *) [ -f "$repo/$CONFIG" ] ;; esac || die "no config file $CONFIG in $repo"
-    is_ours slurmctld && is_ours slurmd || die "the cluster is not running: '$0 start' first"
+    if ! is_ours slurmctld || ! is_ours slurmd; then die "the cluster is not running: '$0 start' first"; fi
     local work=${SLURM_CI_WORK:-}
     if [ -z "$work" ]; then work=$(mktemp -d "${TMPDIR:-/tmp}/slurm-ci-check.XXXXXX"); fi
     CHECK_WORK=$work
     log "work dir: $work (targets: ${*:-default})"
-    phase copy copy_repo "$repo" "$work/local" "$work/slurm"
-    phase local-run run_local "$work/local" "$@"
+    local ref=$work/local
+    if [ -n "${SLURM_CI_REFERENCE:-}" ]; then
+        # a finished local run of the same targets and config (e.g. CI's own workflow run)
+        ref=$(cd "$SLURM_CI_REFERENCE" && pwd) || die "no reference dir $SLURM_CI_REFERENCE"
+        [ -d "$ref/results" ] || die "reference $ref has no results/"
+        log "reference: the results of the local run in $ref (no local run here)"
+        phase copy copy_repo "$repo" "$work/slurm"
+    else
+        phase copy copy_repo "$repo" "$work/local" "$work/slurm"
+        phase local-run run_local "$work/local" "$@"
+    fi
     phase slurm-run run_slurm "$work/slurm" "$@"
-    phase compare compare_results "$work/local" "$work/slurm"
+    phase compare compare_results "$ref" "$work/slurm"
     log "OK: the SLURM run's results equal the local run's"
     if [ "${SLURM_CI_KEEP:-0}" != 1 ] && [ -z "${SLURM_CI_WORK:-}" ]; then rm -rf "$work"; CHECK_WORK=; fi
 }

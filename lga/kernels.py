@@ -151,6 +151,20 @@ def jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w):
 
 
 @njit(inline="always", cache=True)
+def occupied(st, c, k):
+    """Word of cells holding at least one particle."""
+    return (
+        st[0, c, k]
+        | st[1, c, k]
+        | st[2, c, k]
+        | st[3, c, k]
+        | st[4, c, k]
+        | st[5, c, k]
+        | st[6, c, k]
+    )
+
+
+@njit(inline="always", cache=True)
 def draw(given, rng, dec, step, kind, c, k, t, bits, cand):
     """Bernoulli mask over ``cand``: from the generator, or read from ``dec`` in tests."""
     if given:
@@ -304,10 +318,7 @@ def friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step, h, w, nw, bits,
     # L sweep, left to right: yl[c] = solid-or-L of column c
     for c in range(w):
         for k in range(k0, k1):
-            occ = (
-                st[0, c, k] | st[1, c, k] | st[2, c, k] | st[3, c, k] | st[4, c, k] | st[5, c, k]
-                | st[6, c, k]
-            )  # fmt: skip
+            occ = occupied(st, c, k)
             left = neighbour_word(yl, 5, c, k, w, nw, h, PER_Y, False) | neighbour_word(
                 yl, 6, c, k, w, nw, h, PER_Y, False
             )
@@ -317,10 +328,7 @@ def friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step, h, w, nw, bits,
     # R sweep, right to left; compressed = L and R
     for c in range(w - 1, -1, -1):
         for k in range(k0, k1):
-            occ = (
-                st[0, c, k] | st[1, c, k] | st[2, c, k] | st[3, c, k] | st[4, c, k] | st[5, c, k]
-                | st[6, c, k]
-            )  # fmt: skip
+            occ = occupied(st, c, k)
             right = neighbour_word(yr, 2, c, k, w, nw, h, PER_Y, False) | neighbour_word(
                 yr, 3, c, k, w, nw, h, PER_Y, False
             )
@@ -348,10 +356,7 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm, wp
     out = 0
     for c in range(w):
         for k in range(nw):
-            if (
-                st[0, c, k] | st[1, c, k] | st[2, c, k] | st[3, c, k] | st[4, c, k] | st[5, c, k]
-                | st[6, c, k]
-            ) == U0:  # fmt: skip
+            if occupied(st, c, k) == U0:
                 for i in range(7):
                     nxt[i, c, k] = U0
                     mov[i, c, k] = U0
@@ -436,10 +441,7 @@ def _store_occ(st, dest):
     """Occupied-cell plane of a state."""
     for c in range(st.shape[1]):
         for k in range(st.shape[2]):
-            dest[c, k] = (
-                st[0, c, k] | st[1, c, k] | st[2, c, k] | st[3, c, k] | st[4, c, k] | st[5, c, k]
-                | st[6, c, k]
-            )  # fmt: skip
+            dest[c, k] = occupied(st, c, k)
 
 
 @njit(cache=True)
