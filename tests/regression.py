@@ -1,0 +1,44 @@
+"""Seeded runs whose exact results are stored in tests/fixtures/regression.npz.
+
+Regenerate after an intended change of the rules or of the random streams (and say so in the
+commit message):
+
+    python -m tests.regression
+
+The initial placement uses ``numpy.random.Generator.choice``, whose stream NumPy may change in
+a new release; a failure right after a NumPy upgrade with no change here means: regenerate.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from lga.sim import RunOptions, run_scene
+
+FIXTURE = Path(__file__).parent / "fixtures" / "regression.npz"
+
+CASES = {
+    "jam": ("jam", {"H": 60, "density": 0.3}, 400),
+    "hopper": ("hopper", {"H": 60, "W": 20, "outlet_width": 4}, 300),
+    "pipe": ("pipe", {"H": 64}, 300),
+    "box": ("box", {"H": 30, "W": 30, "fill_h": 10, "fill_w": 10}, 300),
+}
+
+
+def compute() -> dict[str, np.ndarray]:
+    arrays = {}
+    for name, (scene, over, steps) in CASES.items():
+        res = run_scene(scene, over, RunOptions(steps=steps, seeds=[0, 1], record_every=1))
+        arrays[f"{name}_final"] = res.output.final
+        arrays[f"{name}_locked"] = res.output.locked
+        for key, col in res.trace().items():
+            arrays[f"{name}_trace_{key}"] = col
+    return arrays
+
+
+if __name__ == "__main__":
+    FIXTURE.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(FIXTURE, **compute())
+    print(f"wrote {FIXTURE}")
