@@ -13,7 +13,7 @@ import numpy as np
 
 from . import kernels
 from .bitops import threshold
-from .lattice import MOVING, SOLID_BIT, neighbour, opposite
+from .lattice import MOVING, SOLID_BIT, neighbour_grid, opposite
 from .rules import mirror_direction
 
 
@@ -57,10 +57,9 @@ class Geometry:
         if "exits" not in self._cache:
             H, W = self.shape
             ex = np.zeros((7, H, W), dtype=bool)
-            for r, c in zip(*np.nonzero(self.fluid), strict=True):
-                for d in MOVING:
-                    if neighbour(r, c, d, H, W, self.periodic_y, self.periodic_x) is None:
-                        ex[d, r, c] = True
+            for d in MOVING:
+                _, _, inside = neighbour_grid(H, W, d, self.periodic_y, self.periodic_x)
+                ex[d] = self.fluid & ~inside
             self._cache["exits"] = ex
         return self._cache["exits"]
 
@@ -73,12 +72,9 @@ class Geometry:
         if "nbwall" not in self._cache:
             H, W = self.shape
             nb = np.zeros((7, H, W), dtype=bool)
-            for r in range(H):
-                for c in range(W):
-                    for d in MOVING:
-                        n = neighbour(r, c, d, H, W, self.periodic_y, self.periodic_x)
-                        if n is not None and self.solid[n]:
-                            nb[d, r, c] = True
+            for d in MOVING:
+                rr, cc, inside = neighbour_grid(H, W, d, self.periodic_y, self.periodic_x)
+                nb[d] = inside & self.solid[rr, cc]
             self._cache["nbwall"] = nb
         return self._cache["nbwall"]
 

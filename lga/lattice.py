@@ -78,6 +78,27 @@ def neighbour(
     return None
 
 
+def neighbour_grid(
+    H: int, W: int, d: int, periodic_y: bool = False, periodic_x: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vectorised :func:`neighbour` for every cell: row, column (H, W) int arrays and a bool
+    array that is False where the neighbour lies off the grid (row/column then clipped)."""
+    r = np.arange(H)[:, None]
+    c = np.arange(W)[None, :]
+    dr = np.empty(W, dtype=np.int64)
+    dc = np.empty(W, dtype=np.int64)
+    for parity in (0, 1):
+        dr[parity::2], dc[parity::2] = neighbour_offset(d, parity)
+    rr = np.broadcast_to(r + dr[None, :], (H, W)).copy()
+    cc = np.broadcast_to(c + dc[None, :], (H, W)).copy()
+    if periodic_y:
+        rr %= H
+    if periodic_x:
+        cc %= W
+    inside = (rr >= 0) & (rr < H) & (cc >= 0) & (cc < W)
+    return np.clip(rr, 0, H - 1), np.clip(cc, 0, W - 1), inside
+
+
 def cell_centre(r: int, c: int) -> tuple[float, float]:
     """Centre of cell ``(r, c)`` in units of the cell spacing (x right, y up)."""
     return (c * math.sqrt(3) / 2, -(r + 0.5 * (c % 2)))

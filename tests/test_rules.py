@@ -158,3 +158,18 @@ def test_mirror_deflection_of_flat_walls():
     assert rules.mirror_direction(4, floor) == 1
     # opposite walls: no normal, bounce back
     assert rules.mirror_direction(1, frozenset({1, 4})) == 4
+
+
+@pytest.mark.parametrize("periodic", [(False, False), (True, False), (True, True)])
+def test_vectorised_neighbours_equal_the_scalar_definition(periodic):
+    from lga.lattice import neighbour_grid
+
+    H, W = 7, 6
+    for d in MOVING:
+        rr, cc, inside = neighbour_grid(H, W, d, *periodic)
+        for r in range(H):
+            for c in range(W):
+                n = neighbour(r, c, d, H, W, *periodic)
+                assert (n is None) == (not inside[r, c])
+                if n is not None:
+                    assert n == (rr[r, c], cc[r, c])
