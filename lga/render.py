@@ -26,27 +26,37 @@ def _palette() -> np.ndarray:
 PALETTE = _palette()
 
 
-def raster(cells: np.ndarray, locked: np.ndarray | None = None, wall: np.ndarray | None = None):
-    """uint8 (H, W) byte grid -> RGB image (2H+1, W, 3) with odd columns half a cell lower.
+#: raster codes besides the particle count 0..7
+WALL_CODE, LOCKED_CODE, PAD_CODE = 8, 9, -1
 
-    Each cell covers two pixel rows, so the offset of odd columns is one pixel row. Walls are
-    grey, locked cells red, otherwise the colour darkens with the number of particles.
+
+def raster_codes(cells: np.ndarray, locked: np.ndarray | None = None) -> np.ndarray:
+    """uint8 (H, W) byte grid -> int (2H+1, W) codes with odd columns half a cell lower.
+
+    Each cell covers two raster rows, so the offset of odd columns is one raster row. Codes:
+    the number of particles 0..7, ``WALL_CODE`` (solid and not locked), ``LOCKED_CODE``;
+    ``PAD_CODE`` where no cell is (the half row above or below a column).
     """
     H, W = cells.shape
     idx = occupancy(cells)
     solid = (cells >> SOLID_BIT) & 1 == 1
-    if wall is not None:
-        solid = solid | wall
     if locked is not None:
-        idx = np.where(locked, 9, idx)
+        idx = np.where(locked, LOCKED_CODE, idx)
         solid = solid & ~locked
-    idx = np.where(solid, 8, idx)
-    img = np.full((2 * H + 1, W), 0, dtype=np.int64)
-    for c in range(W):
-        off = c % 2
-        img[off : off + 2 * H : 2, c] = idx[:, c]
-        img[off + 1 : off + 2 * H : 2, c] = idx[:, c]
-    return PALETTE[img]
+    idx = np.where(solid, WALL_CODE, idx)
+    img = np.full((2 * H + 1, W), PAD_CODE, dtype=np.int64)
+    for off in (0, 1):
+        cols = slice(off, None, 2)
+        img[off : off + 2 * H : 2, cols] = idx[:, cols]
+        img[off + 1 : off + 1 + 2 * H : 2, cols] = idx[:, cols]
+    return img
+
+
+def raster(cells: np.ndarray, locked: np.ndarray | None = None) -> np.ndarray:
+    """RGB image (2H+1, W, 3) of a byte grid: walls grey, locked cells red, otherwise the
+    colour darkens with the number of particles (see :func:`raster_codes`)."""
+    codes = raster_codes(cells, locked)
+    return PALETTE[np.where(codes == PAD_CODE, 0, codes)]
 
 
 def write_gif(frames: list[np.ndarray], path, fps: float = 10.0, scale: int = 3) -> None:

@@ -13,6 +13,8 @@ import seaborn as sns  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from workflow_io import log_to  # noqa: E402
 
+from lga.render import LOCKED_CODE, PAD_CODE, WALL_CODE, raster_codes  # noqa: E402
+
 HEX_DX = np.sqrt(3) / 2  # column spacing of the hexagonal lattice, in row spacings
 WALL, LOCKED = -2, -1  # raster codes besides the particle count 0..7
 WALL_COLOUR = "#4d4d4d"
@@ -54,29 +56,19 @@ def describe(meta):
     return ", ".join(parts)
 
 
-def occupancy(cells):
-    """Particles per cell: popcount of channel bits 0..6 of each byte."""
-    bits = np.unpackbits(cells[..., None], axis=-1)  # big-endian: bit 7 first
-    return bits[..., 1:].sum(axis=-1, dtype=np.int8)
-
-
 def hex_raster(cells, locked):
     """Doubled-row raster of one snapshot [H, W] -> [2H + 1, W] of raster codes.
 
     Each cell covers two raster rows; odd columns are shifted down by one raster row (half a
-    cell), as on the hexagonal lattice. Codes: particle count 0..7, WALL, LOCKED; NaN pads.
+    cell), as on the hexagonal lattice (``lga.render.raster_codes``). Codes: particle count
+    0..7, WALL, LOCKED; NaN pads.
     """
-    height, width = cells.shape
-    codes = occupancy(cells).astype(float)
-    solid = (cells & 0x80) != 0
-    codes[solid & ~locked] = WALL
-    codes[locked] = LOCKED
-    raster = np.full((2 * height + 1, width), np.nan)
-    for shift in (0, 1):
-        cols = slice(shift, None, 2)
-        raster[shift : shift + 2 * height : 2, cols] = codes[:, cols]
-        raster[shift + 1 : shift + 1 + 2 * height : 2, cols] = codes[:, cols]
-    return raster
+    codes = raster_codes(cells, locked).astype(float)
+    out = codes.copy()
+    out[codes == WALL_CODE] = WALL
+    out[codes == LOCKED_CODE] = LOCKED
+    out[codes == PAD_CODE] = np.nan
+    return out
 
 
 def cell_colours(with_locked):
