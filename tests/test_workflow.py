@@ -99,6 +99,7 @@ def test_good_sweep_dry_run(tmp_path):
         ({"scene": "silo"}, ["scene", "silo"]),
         ({"set": {**TINY_JAM["set"], "fill_h": 5}}, ["fill_h"]),  # a box-only parameter
         ({"set": {**TINY_JAM["set"], "density": 0.2}}, ["axes/density", "set"]),
+        ({"set": {**TINY_JAM["set"], "outlet_width": 19}}, ["outlet_width=19", "[1, 18]"]),
     ],
     ids=[
         "unknown-key",
@@ -107,6 +108,7 @@ def test_good_sweep_dry_run(tmp_path):
         "unknown-scene",
         "parameter-of-other-scene",
         "set-and-axis",
+        "outlet-wider-than-container",
     ],
 )
 def test_bad_sweep_names_the_key(tmp_path, change, names):

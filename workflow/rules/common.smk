@@ -11,6 +11,8 @@ import yaml
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
+from lga.scenes import ParameterError, resolve
+
 # File written by each sweep output kind, and the `lga run` option that writes it.
 OUTPUT_FILES = {
     "trace": "trace.parquet",
@@ -104,6 +106,13 @@ def load_sweep(path):
     sweep["file"] = str(path)
     sweep["points"] = sweep_points(sweep, where)
     sweep["fixed"] = {key: canonical(value) for key, value in sweep["set"].items()}
+    # the package's own checks too (ranges that depend on other parameters: outlet_width
+    # against W, an even W with periodic wrap, a fill the particles fit in, ...)
+    for point, values in sweep["points"].items():
+        try:
+            resolve(sweep["scene"], {**sweep["fixed"], **values})
+        except ParameterError as err:
+            raise WorkflowError(f"{where}: point {point}: {err}") from None
     return sweep
 
 
