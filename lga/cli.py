@@ -145,19 +145,13 @@ def cmd_run(args) -> int:
     )
     if args.out and opts.record_every < 1:
         raise ParameterError(f"record_every={args.record_every}: must be int in [1, inf]")
-    # validation happens in full before any simulation starts
-    from .scenes import resolve
+    from . import io
     from .sim import run_scene
 
-    resolve(args.scene, overrides)
-    opts.check()
+    t0 = time.perf_counter()
+    res = run_scene(args.scene, overrides, opts)  # validates everything before it simulates
     if not (args.out or args.summary or args.snapshots or args.entropy or args.spacetime):
         print("lga: note: no output file given; printing the summary only", file=sys.stderr)
-
-    from . import io
-
-    t0 = time.perf_counter()
-    res = run_scene(args.scene, overrides, opts)
     wall = time.perf_counter() - t0
     meta = res.meta
     summary = res.summary()

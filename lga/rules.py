@@ -30,11 +30,6 @@ def bits(*channels: int) -> int:
     return s
 
 
-def channels_of(state: int) -> tuple[int, ...]:
-    """Occupied channels of a state, in increasing order."""
-    return tuple(d for d in range(7) if state >> d & 1)
-
-
 def moving_of(state: int) -> frozenset[int]:
     """Occupied moving channels (1..6) of a state."""
     return frozenset(d for d in MOVING if state >> d & 1)
