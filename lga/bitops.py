@@ -1,19 +1,29 @@
 """Word-level helpers of the bit-plane kernels (Numba).
 
 Layout: a plane is a ``uint64[W, NW]`` array; bit ``b`` of word ``k`` of column ``c`` is the cell
-in row ``64 * k + b`` of that column. A state is seven such planes, one per channel.
+in row ``64 * k + b`` of that column. A state is seven such planes, one per channel. The kernels
+work on padded copies (a guard word above and below each column, a guard column on each side),
+where the rows above and below a word are the neighbouring words of one flat vector.
 
-Random bits come from SplitMix64, one stream per replica. A Bernoulli mask with probability
-``t / 2**bits`` is realised exactly by comparing, lane by lane, a ``bits``-bit uniform integer
-with ``t``: the integer's bits are drawn most significant first, one random word per bit, and the
-draw stops as soon as every lane that matters is decided, so a coin costs one word and a mask
-over few candidate cells costs a handful.
+Random bits come from SplitMix64, one stream per replica. A probability ``t / 2**bits`` is
+realised exactly by comparing, lane by lane, a ``bits``-bit uniform integer with ``t``; the
+integer's bits are drawn most significant first, one random word per bit, and the draw stops as
+soon as every lane is decided (:func:`bernoulli`). Such a full word holds 64 independent
+Bernoulli bits; they are kept in a *pool* per probability and dealt out to the cells that need a
+decision (:func:`take`): a mask over ``n`` candidate cells uses the next ``n`` bits of the pool,
+placed on the candidates by a bit deposit (BMI2 ``pdep`` where the CPU has a fast one). So a
+decision costs about 0.1 random words instead of a few, whatever the number of candidates in a
+word.
 """
 
 from __future__ import annotations
 
+import llvmlite.binding as llvm
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 U0 = np.uint64(0)
 U1 = np.uint64(1)
@@ -66,67 +76,104 @@ def bernoulli(state, t, bits, cand):
     return res, state
 
 
+@intrinsic
+def _ctpop(typingctx, x):
+    def codegen(context, builder, signature, args):
+        return builder.ctpop(args[0])
+
+    return types.uint64(types.uint64), codegen
+
+
+@intrinsic
+def _pdep_bmi2(typingctx, src, mask):
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(i64, [i64, i64]), "llvm.x86.bmi.pdep.64"
+        )
+        return builder.call(fn, args)
+
+    return types.uint64(types.uint64, types.uint64), codegen
+
+
+def _fast_pdep() -> bool:
+    """True when the host has BMI2 and its ``pdep`` is not microcoded (AMD before Zen 3)."""
+    try:
+        features = llvm.get_host_cpu_features()
+        name = llvm.get_host_cpu_name()
+    except RuntimeError:
+        return False
+    return bool(features.get("bmi2")) and name not in ("znver1", "znver2")
+
+
+#: use the ``pdep`` instruction (a compile-time constant; the software path gives the same bits)
+FAST_PDEP = _fast_pdep()
+
+
 @njit(inline="always", cache=True)
 def popcount(x):
     """Number of set bits of a uint64."""
-    x = x - ((x >> np.uint64(1)) & np.uint64(0x5555555555555555))
-    x = (x & np.uint64(0x3333333333333333)) + ((x >> np.uint64(2)) & np.uint64(0x3333333333333333))
-    x = (x + (x >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
-    return np.int64((x * np.uint64(0x0101010101010101)) >> np.uint64(56))
+    return np.int64(_ctpop(x))
 
 
 @njit(inline="always", cache=True)
-def down_word(col, k, nw, h, per_y):
-    """Word ``k`` of the column moved one row down: bit r of the result is row r - 1."""
-    w = col[k] << U1
-    if k > 0:
-        w |= col[k - 1] >> _S63
-    elif per_y:
-        last = h - 1
-        w |= (col[last >> 6] >> np.uint64(last & 63)) & U1
-    return w
+def deposit(src, mask):
+    """The low bits of ``src``, in order, placed at the set bits of ``mask`` (``pdep``)."""
+    if FAST_PDEP:
+        return _pdep_bmi2(src, mask)
+    res = U0
+    while mask != U0:
+        low = mask & (U0 - mask)
+        if src & U1:
+            res |= low
+        src >>= U1
+        mask ^= low
+    return res
 
 
 @njit(inline="always", cache=True)
-def up_word(col, k, nw, h, per_y):
-    """Word ``k`` of the column moved one row up: bit r of the result is row r + 1."""
-    w = col[k] >> U1
-    if k < nw - 1:
-        w |= col[k + 1] << _S63
-    if per_y and k == (h - 1) >> 6:
-        w |= (col[0] & U1) << np.uint64((h - 1) & 63)
-    return w
+def take(state, pool, q, t, bits, cand):
+    """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 
-
-@njit(inline="always", cache=True)
-def neighbour_word(plane, d, c, k, w_, nw, h, per_y, per_x):
-    """Word ``k`` of column ``c`` of the plane seen through direction ``d``.
-
-    Bit r of the result is the plane's value at the neighbour in direction ``d`` of cell
-    ``(64 k + r, c)``; neighbours off the grid read as 0 (unless wrapped by periodicity).
+    The bits come from pool ``q`` (``pool[2 q]`` holds unused Bernoulli bits in its low
+    ``pool[2 q + 1]`` positions), refilled with a full :func:`bernoulli` word from the stream in
+    ``state`` when it runs short. Returns (mask, new state).
     """
-    if d == 1:
-        return down_word(plane[c], k, nw, h, per_y)
-    if d == 4:
-        return up_word(plane[c], k, nw, h, per_y)
-    even = (c & 1) == 0
-    if d == 2 or d == 3:
-        cc = c + 1
+    if cand == U0 or t == 0:
+        return U0, state
+    if t >= (1 << bits):
+        return cand, state
+    n = _ctpop(cand)
+    src = pool[2 * q]
+    avail = pool[2 * q + 1]
+    if n <= avail:
+        if n < 64:
+            pool[2 * q] = src >> n
+        else:
+            pool[2 * q] = U0
+        pool[2 * q + 1] = avail - n
+        return deposit(src, cand), state
+    fresh, state = bernoulli(state, t, bits, ONES)
+    src |= fresh << avail  # avail < n <= 64
+    used = n - avail
+    if used < 64:
+        pool[2 * q] = fresh >> used
     else:
-        cc = c - 1
-    if cc < 0 or cc >= w_:
-        if not per_x:
-            return U0
-        cc = cc % w_
-    col = plane[cc]
-    if d == 2 or d == 6:
-        if even:
-            return down_word(col, k, nw, h, per_y)
-        return col[k]
-    # d == 3 or d == 5
-    if even:
-        return col[k]
-    return up_word(col, k, nw, h, per_y)
+        pool[2 * q] = U0
+    pool[2 * q + 1] = np.uint64(64) - used
+    return deposit(src, cand), state
+
+
+@njit(inline="always", cache=True)
+def dn(P, x):
+    """Word ``x`` of a padded plane moved one row down: bit r of the result is row r - 1."""
+    return (P[x] << U1) | (P[x - 1] >> _S63)
+
+
+@njit(inline="always", cache=True)
+def up(P, x):
+    """Word ``x`` of a padded plane moved one row up: bit r of the result is row r + 1."""
+    return (P[x] >> U1) | (P[x + 1] << _S63)
 
 
 def threshold(prob: float, bits: int) -> int:

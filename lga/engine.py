@@ -215,6 +215,15 @@ class Output:
     rows: np.ndarray | None = None  # int32 (R, n, H)
 
 
+def pad_planes(planes: np.ndarray) -> np.ndarray:
+    """uint64 (..., W, NW) -> (..., (W + 2) * (NW + 2)): the kernels' padded, flattened planes."""
+    planes = np.asarray(planes, dtype=np.uint64)
+    W, NW = planes.shape[-2:]
+    out = np.zeros(planes.shape[:-2] + (W + 2, NW + 2), dtype=np.uint64)
+    out[..., 1:-1, 1:-1] = planes
+    return np.ascontiguousarray(out.reshape(planes.shape[:-2] + ((W + 2) * (NW + 2),)))
+
+
 def _static_arrays(geometry: Geometry):
     if "static" in geometry._cache:
         return geometry._cache["static"]
@@ -224,6 +233,18 @@ def _static_arrays(geometry: Geometry):
     region = pack_plane(geometry.friction_region & geometry.fluid)
     nbwall = pack_plane(geometry.wall_neighbours() & geometry.fluid)
     exitm = pack_plane(geometry.exit_directions())
+    flags = ((nbwall[1:] != 0).any(axis=0) * kernels.F_WALL) | (
+        (exitm[1:] != 0).any(axis=0) * kernels.F_EXIT
+    )
+    geo = (
+        pad_planes(wall),
+        pad_planes(valid & ~wall),
+        pad_planes(region),
+        pad_planes(flags.astype(np.uint64)).astype(np.uint8),
+        pad_planes(nbwall),
+        pad_planes(exitm),
+        valid,
+    )
     mirror = geometry.mirror_map()
     nw = words_per_column(H)
     # per word (c * nw + k): the mirror pairs i -> o present there, with their cell masks
@@ -237,10 +258,7 @@ def _static_arrays(geometry: Geometry):
                 per_word[c * nw + k].append((i, o, int(m[c, k])))
     wp_start = np.zeros(W * nw + 1, dtype=np.int64)
     wp_start[1:] = np.cumsum([len(x) for x in per_word])
-    flat = [e for x in per_word for e in x]
-    wp_i = np.array([e[0] for e in flat], dtype=np.int64)
-    wp_o = np.array([e[1] for e in flat], dtype=np.int64)
-    wp_mask = np.array([e[2] for e in flat], dtype=np.uint64)
+    wp = np.array([e for x in per_word for e in x], dtype=np.uint64).reshape(-1, 3)
     er, ec = np.nonzero(geometry.outlet_cells())
     # friction band: the region's rows widened by the reach of a chain (W / 2 rows) and a margin
     rows = np.nonzero(geometry.friction_region.any(axis=1))[0]
@@ -250,8 +268,7 @@ def _static_arrays(geometry: Geometry):
         k0, k1 = lo // 64, (hi + 63) // 64
     else:
         k0, k1 = 0, nw
-    static = (wall, valid, region, nbwall, exitm, wp_start, wp_i, wp_o, wp_mask,
-              er.astype(np.int64), ec.astype(np.int64), k0, k1)  # fmt: skip
+    static = (geo, wp_start, wp, er.astype(np.int64), ec.astype(np.int64), k0, k1)
     geometry._cache["static"] = static
     return static
 
@@ -324,12 +341,12 @@ def simulate(
     locks = np.zeros((R, W, nw), dtype=np.uint64)
     if locked is not None:
         locks[:] = pack_plane(np.asarray(locked, dtype=bool) & geometry.fluid)
-    rngs = np.array(rng_states, dtype=np.uint64).copy()
+    # per replica: the SplitMix64 state and its Bernoulli-bit pools (empty at the start)
+    rngs = np.zeros((R, kernels.RNG_WORDS), dtype=np.uint64)
+    rngs[:, 0] = np.asarray(rng_states, dtype=np.uint64)
     n_rec_max = (steps // record_every + 1) if record_every > 0 else 1
-    rec_step = np.zeros((R, n_rec_max), dtype=np.int64)
-    rec_out = np.zeros_like(rec_step)
-    rec_part = np.zeros_like(rec_step)
-    rec_mov = np.zeros_like(rec_step)
+    rec = np.zeros((4, R, n_rec_max), dtype=np.int64)  # step, outflow, particles, moving
+    rec_step, rec_out, rec_part, rec_mov = rec
     n_rec = np.zeros(R, dtype=np.int64)
     acc = np.zeros(R, dtype=np.int64)
     n_snap = steps // snap_every + 1 if snap_every > 0 else 1
@@ -353,9 +370,9 @@ def simulate(
     def advance(a: int, b: int, done: int, n: int) -> None:
         run(states[a:b], locks[a:b], rngs[a:b], decisions, *static, H, done, n, steps,
             probs.bits, t["tg"], t["tp"], t["t3"], t["tmu"], t["trough"], record_every,
-            rec_step[a:b], rec_out[a:b], rec_part[a:b], rec_mov[a:b], n_rec[a:b], acc[a:b],
-            snap_every, snaps[a:b], occ_every, occs[a:b], rows_every, rows[a:b], stopped[a:b],
-            stop_step[a:b], exits[a:b], last_exit[a:b])  # fmt: skip
+            rec[:, a:b], n_rec[a:b], acc[a:b], snap_every, snaps[a:b], occ_every, occs[a:b],
+            rows_every, rows[a:b], stopped[a:b], stop_step[a:b], exits[a:b],
+            last_exit[a:b])  # fmt: skip
 
     pool = ThreadPoolExecutor(len(groups)) if len(groups) > 1 else None
     done = 0

@@ -5,6 +5,12 @@ dissipation, friction, outlets and periodic wrap are compile-time constants, so 
 off costs nothing. The kernel releases the GIL; the caller runs groups of replicas on separate
 threads, one replica on one thread for its whole run, so a replica's result never depends on the
 thread count or on which other replicas share its batch.
+
+Inside a run the planes are *padded*: a guard column on each side and a guard word above and
+below each column, flattened to one vector per plane (word ``(c, k)`` at index
+``(c + 1) * (NW + 2) + k + 1``). Every neighbour is then a fixed offset and a shift, with no
+bounds checks; guards read as empty, or hold the wrapped rows and columns of a periodic scene
+(see :func:`set_ghosts`). The engine's interface stays the unpadded ``(W, NW)`` planes.
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .bitops import ONES, U0, bernoulli, neighbour_word, next_word, popcount
+from .bitops import ONES, U0, U1, dn, popcount, take, up
 
 # kinds of random decisions; in "given decisions" mode (tests) they are read from an array
 K_G2, K_G6, K_G1, K_SIDE, K_G0, K_G3, K_G5, K_H4, K_T4 = range(9)
@@ -25,8 +31,17 @@ K_CD, K_CT, K_CH, K_MU = 9, 10, 11, 12
 K_ROUGH = 13  # + (i - 1) for direction i
 N_KINDS = 19
 
+# Bernoulli-bit pools (one per probability), see bitops.take
+Q_G, Q_P, Q_THIRD, Q_HALF, Q_MU, Q_ROUGH = range(6)
+#: per replica: the SplitMix64 state, then (bits, count) of each pool
+RNG_WORDS = 1 + 2 * 6
+
 #: steps between two checks for a permanent jam
 JAM_CHECK_EVERY = 32
+
+# per-word flags of the static geometry (padded uint8 plane)
+F_WALL = np.uint8(1)  # some cell of the word has a wall neighbour
+F_EXIT = np.uint8(2)  # some cell of the word opens off the grid
 
 
 class Rules(NamedTuple):
@@ -48,9 +63,10 @@ def _opp(i):
     return (i + 2) % 6 + 1
 
 
-@njit(cache=True)
-def _cell(plane, r, c):
-    return (plane[c, r >> 6] >> np.uint64(r & 63)) & np.uint64(1)
+@njit(inline="always", cache=True)
+def _cell(plane, r, c, npad):
+    """Bit of cell (r, c) of a padded plane."""
+    return (plane[(c + 1) * npad + (r >> 6) + 1] >> np.uint64(r & 63)) & U1
 
 
 @njit(cache=True)
@@ -87,7 +103,7 @@ def _neighbour_rc(r, c, d, h, w, per_y, per_x):
 
 
 @njit(cache=True)
-def jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w):
+def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw):
     """True when no particle can ever leave again.
 
     A locked cell whose side neighbours on the left (5 or 6) and on the right (2 or 3) are walls
@@ -95,10 +111,11 @@ def jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w):
     such set is found by peeling. If no particle lies in the region connected to the outlet
     without crossing walls or permanently locked cells, the outflow is zero for ever.
     """
+    npad = nw + 2
     perm = np.zeros((h, w), dtype=np.uint8)
     for c in range(w):
         for r in range(h):
-            if _cell(lk, r, c):
+            if _cell(L, r, c, npad):
                 perm[r, c] = 1
     changed = True
     while changed:
@@ -111,11 +128,11 @@ def jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w):
                 right = False
                 for d in (5, 6):
                     rr, cc = _neighbour_rc(r, c, d, h, w, False, False)
-                    if rr >= 0 and (perm[rr, cc] or _cell(wall, rr, cc)):
+                    if rr >= 0 and (perm[rr, cc] or _cell(wall, rr, cc, npad)):
                         left = True
                 for d in (2, 3):
                     rr, cc = _neighbour_rc(r, c, d, h, w, False, False)
-                    if rr >= 0 and (perm[rr, cc] or _cell(wall, rr, cc)):
+                    if rr >= 0 and (perm[rr, cc] or _cell(wall, rr, cc, npad)):
                         right = True
                 if not (left and right):
                     perm[r, c] = 0
@@ -137,11 +154,11 @@ def jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w):
         r = stack_r[top]
         c = stack_c[top]
         for ch in range(7):
-            if _cell(st[ch], r, c):
+            if _cell(S[ch], r, c, npad):
                 return False
         for d in range(1, 7):
             rr, cc = _neighbour_rc(r, c, d, h, w, False, False)
-            if rr < 0 or seen[rr, cc] or perm[rr, cc] or _cell(wall, rr, cc):
+            if rr < 0 or seen[rr, cc] or perm[rr, cc] or _cell(wall, rr, cc, npad):
                 continue
             seen[rr, cc] = 1
             stack_r[top] = rr
@@ -151,36 +168,25 @@ def jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w):
 
 
 @njit(inline="always", cache=True)
-def occupied(st, c, k):
+def occupied(S, x):
     """Word of cells holding at least one particle."""
-    return (
-        st[0, c, k]
-        | st[1, c, k]
-        | st[2, c, k]
-        | st[3, c, k]
-        | st[4, c, k]
-        | st[5, c, k]
-        | st[6, c, k]
-    )
+    return S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
 
 
 @njit(inline="always", cache=True)
-def draw(given, rng, dec, step, kind, c, k, t, bits, cand):
-    """Bernoulli mask over ``cand``: from the generator, or read from ``dec`` in tests."""
+def draw(given, rng, pool, dec, step, kind, q, c, k, t, bits, cand):
+    """Bernoulli mask over ``cand``: from pool ``q`` of the generator, or read from ``dec``."""
     if given:
         return dec[step, kind, c, k] & cand, rng
-    return bernoulli(rng, t, bits, cand)
+    return take(rng, pool, q, t, bits, cand)
 
 
 @njit(inline="always", cache=True)
-def coin(given, rng, dec, step, kind, c, k, cand):
-    """Fair coin over ``cand`` (one random word)."""
+def coin(given, rng, pool, dec, step, kind, c, k, bits, cand):
+    """Fair coin over ``cand``."""
     if given:
         return dec[step, kind, c, k] & cand, rng
-    if cand == U0:
-        return U0, rng
-    r, rng = next_word(rng)
-    return r & cand, rng
+    return take(rng, pool, Q_HALF, 1 << (bits - 1), bits, cand)
 
 
 def _source_hash() -> int:
@@ -194,39 +200,41 @@ _SOURCE_HASH = _source_hash()
 
 
 @njit(inline="always", cache=True)
-def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step, h, w, nw, bits, tg, tp,
+def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw, bits, tg, tp,
                 t3):  # fmt: skip
     """Gravity then collisions, cell by cell (64 cells per word); skips empty words."""
+    npad = nw + 2
     for c in range(w):
         for k in range(nw):
-            n0 = st[0, c, k]
-            n1 = st[1, c, k]
-            n2 = st[2, c, k]
-            n3 = st[3, c, k]
-            n4 = st[4, c, k]
-            n5 = st[5, c, k]
-            n6 = st[6, c, k]
+            x = (c + 1) * npad + k + 1
+            n0 = S[0, x]
+            n1 = S[1, x]
+            n2 = S[2, x]
+            n3 = S[3, x]
+            n4 = S[4, x]
+            n5 = S[5, x]
+            n6 = S[6, x]
             if (n0 | n1 | n2 | n3 | n4 | n5 | n6) == U0:
                 continue
             mob = ONES
             if FRIC:
-                mob = ~lk[c, k]
+                mob = ~L[x]
             if GRAV:
-                w2, rng = draw(GIVEN, rng, dec, step, K_G2, c, k, tg, bits, n2 & ~n3 & mob)
-                w6, rng = draw(GIVEN, rng, dec, step, K_G6, c, k, tg, bits, n6 & ~n5 & mob)
-                w1, rng = draw(GIVEN, rng, dec, step, K_G1, c, k, tg, bits, n1 & mob)
-                side, rng = coin(GIVEN, rng, dec, step, K_SIDE, c, k, w1)
+                w2, rng = draw(GIVEN, rng, pool, dec, step, K_G2, Q_G, c, k, tg, bits, n2 & ~n3 & mob)
+                w6, rng = draw(GIVEN, rng, pool, dec, step, K_G6, Q_G, c, k, tg, bits, n6 & ~n5 & mob)
+                w1, rng = draw(GIVEN, rng, pool, dec, step, K_G1, Q_G, c, k, tg, bits, n1 & mob)
+                side, rng = coin(GIVEN, rng, pool, dec, step, K_SIDE, c, k, bits, w1)
                 m12 = side & ~n2
                 m16 = w1 & ~side & ~n6
                 free4 = ~n4 & mob
-                w0, rng = draw(GIVEN, rng, dec, step, K_G0, c, k, tg, bits, n0 & free4)
-                w3, rng = draw(GIVEN, rng, dec, step, K_G3, c, k, tg, bits, n3 & free4)
-                w5, rng = draw(GIVEN, rng, dec, step, K_G5, c, k, tg, bits, n5 & free4)
+                w0, rng = draw(GIVEN, rng, pool, dec, step, K_G0, Q_G, c, k, tg, bits, n0 & free4)
+                w3, rng = draw(GIVEN, rng, pool, dec, step, K_G3, Q_G, c, k, tg, bits, n3 & free4)
+                w5, rng = draw(GIVEN, rng, pool, dec, step, K_G5, Q_G, c, k, tg, bits, n5 & free4)
                 multi = (w0 & w3) | (w0 & w5) | (w3 & w5)
                 if multi != U0:
-                    hh, rng = coin(GIVEN, rng, dec, step, K_H4, c, k, multi)
+                    hh, rng = coin(GIVEN, rng, pool, dec, step, K_H4, c, k, bits, multi)
                     all3 = w0 & w3 & w5
-                    tt, rng = draw(GIVEN, rng, dec, step, K_T4, c, k, t3, bits, all3)
+                    tt, rng = draw(GIVEN, rng, pool, dec, step, K_T4, Q_THIRD, c, k, t3, bits, all3)
                     s0 = (
                         (w0 & ~w3 & ~w5) | (w0 & w3 & ~w5 & hh) | (w0 & w5 & ~w3 & hh) | (all3 & tt)
                     )
@@ -273,13 +281,13 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step, h, w, nw,
                 e1 = ho | tr | pairs
                 if e1 != U0:
                     if DISS:
-                        dd, rng = draw(GIVEN, rng, dec, step, K_CD, c, k, tp, bits, pairs | tr)
+                        dd, rng = draw(GIVEN, rng, pool, dec, step, K_CD, Q_P, c, k, tp, bits, pairs | tr)
                     else:
                         dd = U0
                     tdis = tr & dd & ~n0
                     three = ho | tdis
-                    ax1, rng = draw(GIVEN, rng, dec, step, K_CT, c, k, t3, bits, three)
-                    hh, rng = coin(GIVEN, rng, dec, step, K_CH, c, k, three & ~ax1)
+                    ax1, rng = draw(GIVEN, rng, pool, dec, step, K_CT, Q_THIRD, c, k, t3, bits, three)
+                    hh, rng = coin(GIVEN, rng, pool, dec, step, K_CH, c, k, bits, three & ~ax1)
                     ax2 = three & ~ax1 & hh
                     ax3 = three & ~ax1 & ~hh
                     trot = tr & ~dd
@@ -296,169 +304,326 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step, h, w, nw,
                     n5 = (n5 & keep) | a2 | (trot & tr2) | (p4 & dd)
                     n6 = (n6 & keep) | a3 | (trot & tr1) | (p5 & dd)
                     n0 = n0 | tdis | pd
-            st[0, c, k] = n0
-            st[1, c, k] = n1
-            st[2, c, k] = n2
-            st[3, c, k] = n3
-            st[4, c, k] = n4
-            st[5, c, k] = n5
-            st[6, c, k] = n6
+            S[0, x] = n0
+            S[1, x] = n1
+            S[2, x] = n2
+            S[3, x] = n3
+            S[4, x] = n4
+            S[5, x] = n5
+            S[6, x] = n6
     return rng
 
 
+
 @njit(inline="always", cache=True)
-def friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step, h, w, nw, bits, tmu, k0, k1,
+def set_ghosts(PER_Y, PER_X, P, ch0, ch1, h, w, nw):
+    """Fill the guards of planes ``P[ch0:ch1]`` with the wrapped rows / columns.
+
+    Periodic rows: the guard word above each column gets row ``h - 1`` in its top bit, and the
+    position just below row ``h - 1`` (a padding bit of the last word, or the guard word below)
+    gets row 0. Periodic columns: the guard columns are copies of the opposite edge columns
+    (after the rows are wrapped, so the corners are right). The padding bit is cleared again by
+    whoever next writes the word in full.
+    """
+    npad = nw + 2
+    last = h - 1
+    kl = last >> 6
+    bl = np.uint64(last & 63)
+    for ch in range(ch0, ch1):
+        if PER_Y:
+            for c in range(w):
+                b = (c + 1) * npad + 1
+                top = (P[ch, b + kl] >> bl) & U1
+                P[ch, b - 1] = top << np.uint64(63)
+                row0 = P[ch, b] & U1
+                if (h & 63) != 0:
+                    P[ch, b + kl] |= row0 << np.uint64(h & 63)
+                else:
+                    P[ch, b + nw] = row0
+        if PER_X:
+            for j in range(npad):
+                P[ch, j] = P[ch, w * npad + j]
+                P[ch, (w + 1) * npad + j] = P[ch, npad + j]
+
+
+@njit(inline="always", cache=True)
+def _ghost_column(P, b, h, nw):
+    """Periodic rows for one column (base index ``b`` of its word 0) of a single plane."""
+    last = h - 1
+    kl = last >> 6
+    P[b - 1] = ((P[b + kl] >> np.uint64(last & 63)) & U1) << np.uint64(63)
+    if (h & 63) != 0:
+        P[b + kl] |= (P[b] & U1) << np.uint64(h & 63)
+    else:
+        P[b + nw] = P[b] & U1
+
+
+@njit(inline="always", cache=True)
+def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, bits, tmu, k0, k1,
              yl, yr, comp):  # fmt: skip
     """Lock compressed cells of the friction region (prob. mu); unlock uncompressed ones.
 
-    Only words ``k0 .. k1 - 1`` are swept: the band of rows that holds the friction region and
-    every chain that can reach it (a chain across W columns moves at most W / 2 rows), so the
-    result is exact. Returns the new random state.
+    A cell is compressed when it holds a particle and has, on the left (neighbours 5 or 6) and
+    on the right (2 or 3), a wall, a locked cell or a cell compressed on that side: two sweeps,
+    left to right and right to left. Only words ``k0 .. k1 - 1`` are swept: the band of rows that
+    holds the friction region and every chain that can reach it (a chain across W columns moves
+    at most W / 2 rows), so the result is exact. Returns the new random state.
     """
-    # L sweep, left to right: yl[c] = solid-or-L of column c
+    npad = nw + 2
+    # L sweep, left to right: yl = wall, lock or compressed from the left
     for c in range(w):
+        b = (c + 1) * npad + 1
+        if PER_Y and c > 0:
+            _ghost_column(yl, b - npad, h, nw)
+        even = (c & 1) == 0
         for k in range(k0, k1):
-            occ = occupied(st, c, k)
-            left = neighbour_word(yl, 5, c, k, w, nw, h, PER_Y, False) | neighbour_word(
-                yl, 6, c, k, w, nw, h, PER_Y, False
-            )
-            comp[c, k] = occ & left
+            x = b + k
+            y = x - npad
+            if even:
+                left = dn(yl, y) | yl[y]  # 6: row r - 1, 5: row r
+            else:
+                left = yl[y] | up(yl, y)  # 6: row r, 5: row r + 1
+            comp[x] = occupied(S, x) & left
         for k in range(k0, k1):
-            yl[c, k] = wall[c, k] | lk[c, k] | comp[c, k]
+            x = b + k
+            yl[x] = wall[x] | L[x] | comp[x]
     # R sweep, right to left; compressed = L and R
     for c in range(w - 1, -1, -1):
+        b = (c + 1) * npad + 1
+        if PER_Y and c < w - 1:
+            _ghost_column(yr, b + npad, h, nw)
+        even = (c & 1) == 0
         for k in range(k0, k1):
-            occ = occupied(st, c, k)
-            right = neighbour_word(yr, 2, c, k, w, nw, h, PER_Y, False) | neighbour_word(
-                yr, 3, c, k, w, nw, h, PER_Y, False
-            )
-            rr = occ & right
-            yr[c, k] = wall[c, k] | lk[c, k] | rr
-            comp[c, k] &= rr
+            x = b + k
+            y = x + npad
+            if even:
+                right = dn(yr, y) | yr[y]  # 2: row r - 1, 3: row r
+            else:
+                right = yr[y] | up(yr, y)  # 2: row r, 3: row r + 1
+            rr = occupied(S, x) & right
+            yr[x] = wall[x] | L[x] | rr
+            comp[x] &= rr
     for c in range(w):
+        b = (c + 1) * npad + 1
         for k in range(k0, k1):
-            cp = comp[c, k]
-            old = lk[c, k]
-            new, rng = draw(GIVEN, rng, dec, step, K_MU, c, k, tmu, bits, cp & ~old & region[c, k])
-            lk[c, k] = (old & cp) | new
+            x = b + k
+            cp = comp[x]
+            old = L[x]
+            new, rng = draw(GIVEN, rng, pool, dec, step, K_MU, Q_MU, c, k, tmu, bits,
+                            cp & ~old & region[x])  # fmt: skip
+            L[x] = (old & cp) | new
     return rng
 
 
 @njit(inline="always", cache=True)
-def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm, wp_start, wp_i,
-           wp_o, wp_mask, rng, dec, step, h, w, nw, valid, bits, trough, mov, blocked, mc,
-           mirrored, nbl):  # fmt: skip
-    """Move every free particle; reflect those blocked by walls or locked cells.
+def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags, opn, wp_start,
+           wp, rng, pool, dec, step, h, w, nw, bits, trough, scr, lb0, lb1):  # fmt: skip
+    """Move every free particle into ``N``; reflect those blocked by walls or locked cells.
 
-    ``wp_*`` list, for each word (``c * nw + k``), the mirror pairs (i -> o, cells) present in it.
-    Returns (particles that left the grid, new random state).
+    A particle in channel i arrives at cell x from x's neighbour in direction opp(i), unless that
+    neighbour is locked (its particles are frozen) or x is a wall or locked (then it is blocked
+    where it is and reflected). ``wp_start`` / ``wp`` list, per word (``c * nw + k``), the mirror
+    pairs (i, o, cells) present in it. Lock neighbours are computed only in words
+    ``lb0 .. lb1 - 1`` (the rows locks can reach). Returns (particles that left, random state).
     """
+    npad = nw + 2
+    if PER_Y or PER_X:
+        set_ghosts(PER_Y, PER_X, S, 1, 7, h, w, nw)
+        if FRIC:
+            set_ghosts(PER_Y, PER_X, L.reshape((1, L.shape[0])), 0, 1, h, w, nw)
+    blocked = scr[0]
+    mc = scr[1]
+    mirrored = scr[2]
+    nx = scr[3]
+    wall_nb = scr[4]
     out = 0
     for c in range(w):
+        b = (c + 1) * npad + 1
+        even = (c & 1) == 0
         for k in range(nw):
-            if occupied(st, c, k) == U0:
-                for i in range(7):
-                    nxt[i, c, k] = U0
-                    mov[i, c, k] = U0
-                continue
-            frozen = U0
+            x = b + k
+            xl = x - npad
+            xr = x + npad
+            fz = U0
+            l1 = l2 = l3 = l4 = l5 = l6 = U0
             if FRIC:
-                frozen = lk[c, k]
-                nbl[1] = neighbour_word(lk, 1, c, k, w, nw, h, PER_Y, PER_X)
-                nbl[2] = neighbour_word(lk, 2, c, k, w, nw, h, PER_Y, PER_X)
-                nbl[3] = neighbour_word(lk, 3, c, k, w, nw, h, PER_Y, PER_X)
-                nbl[4] = neighbour_word(lk, 4, c, k, w, nw, h, PER_Y, PER_X)
-                nbl[5] = neighbour_word(lk, 5, c, k, w, nw, h, PER_Y, PER_X)
-                nbl[6] = neighbour_word(lk, 6, c, k, w, nw, h, PER_Y, PER_X)
-            nxt[0, c, k] = st[0, c, k]
-            anyblk = U0
-            for i in range(1, 7):
-                a = st[i, c, k]
-                src = a & ~frozen
-                hard = nbwall[i, c, k]
-                if FRIC:
-                    hard |= nbl[i]
-                blk = src & hard
-                mv = src & ~hard
-                mov[i, c, k] = mv
-                if OUT:
-                    out += popcount(mv & exitm[i, c, k])
-                nxt[i, c, k] = a & frozen
-                blocked[i] = blk
-                anyblk |= blk
-            if anyblk == U0:
-                continue
-            # mirror candidates: blocked by a wall (not a lock) and not chosen to bounce
-            for i in range(1, 7):
-                bwall = blocked[i] & nbwall[i, c, k]
-                if WRAND:
-                    bounce, rng = draw(GIVEN, rng, dec, step, K_ROUGH + i - 1, c, k, trough, bits,
-                                       bwall)  # fmt: skip
-                elif trough > 0:
-                    bounce = bwall
-                else:
-                    bounce = U0
-                mc[i] = bwall & ~bounce
-                mirrored[i] = U0
-            word = c * nw + k
-            for j in range(wp_start[word], wp_start[word + 1]):
-                i = wp_i[j]
-                o = wp_o[j]
-                cand = mc[i] & wp_mask[j]
-                if cand == U0:
-                    continue
-                q = _opp(o)
-                ok = cand & ~(blocked[q] & ~mc[q])  # not where the partner bounces into o
-                nxt[o, c, k] |= ok
-                mirrored[i] |= ok
-            for i in range(1, 7):
-                nxt[_opp(i), c, k] |= blocked[i] & ~mirrored[i]
-    for c in range(w):
-        for k in range(nw):
-            vk = valid[c, k]
-            nxt[1, c, k] |= neighbour_word(mov[1], 4, c, k, w, nw, h, PER_Y, PER_X) & vk
-            nxt[2, c, k] |= neighbour_word(mov[2], 5, c, k, w, nw, h, PER_Y, PER_X) & vk
-            nxt[3, c, k] |= neighbour_word(mov[3], 6, c, k, w, nw, h, PER_Y, PER_X) & vk
-            nxt[4, c, k] |= neighbour_word(mov[4], 1, c, k, w, nw, h, PER_Y, PER_X) & vk
-            nxt[5, c, k] |= neighbour_word(mov[5], 2, c, k, w, nw, h, PER_Y, PER_X) & vk
-            nxt[6, c, k] |= neighbour_word(mov[6], 3, c, k, w, nw, h, PER_Y, PER_X) & vk
+                fz = L[x]
+                if k >= lb0 and k < lb1:
+                    l1 = dn(L, x)
+                    l4 = up(L, x)
+                    if even:
+                        l2 = dn(L, xr)
+                        l3 = L[xr]
+                        l5 = L[xl]
+                        l6 = dn(L, xl)
+                    else:
+                        l2 = L[xr]
+                        l3 = up(L, xr)
+                        l5 = up(L, xl)
+                        l6 = L[xl]
+            # arrivals, from the neighbour opposite to the direction of motion
+            a1 = up(S[1], x)
+            a4 = dn(S[4], x)
+            if even:
+                a2 = S[2, xl]
+                a3 = dn(S[3], xl)
+                a5 = dn(S[5], xr)
+                a6 = S[6, xr]
+            else:
+                a2 = up(S[2], xl)
+                a3 = S[3, xl]
+                a5 = S[5, xr]
+                a6 = up(S[6], xr)
+            ox = opn[x] & ~fz
+            n1 = a1 & ox & ~l4
+            n2 = a2 & ox & ~l5
+            n3 = a3 & ox & ~l6
+            n4 = a4 & ox & ~l1
+            n5 = a5 & ox & ~l2
+            n6 = a6 & ox & ~l3
+            s1 = S[1, x]
+            s2 = S[2, x]
+            s3 = S[3, x]
+            s4 = S[4, x]
+            s5 = S[5, x]
+            s6 = S[6, x]
+            if FRIC:
+                n1 |= s1 & fz
+                n2 |= s2 & fz
+                n3 |= s3 & fz
+                n4 |= s4 & fz
+                n5 |= s5 & fz
+                n6 |= s6 & fz
+            fl = flags[x]
+            mob = ~fz
+            if OUT and (fl & F_EXIT) != 0:
+                for i in range(1, 7):
+                    out += popcount(S[i, x] & mob & exitm[i, x])
+            w1 = w2 = w3 = w4 = w5 = w6 = U0
+            if (fl & F_WALL) != 0:
+                w1 = nbwall[1, x]
+                w2 = nbwall[2, x]
+                w3 = nbwall[3, x]
+                w4 = nbwall[4, x]
+                w5 = nbwall[5, x]
+                w6 = nbwall[6, x]
+            k1_ = s1 & mob & (w1 | l1)
+            k2_ = s2 & mob & (w2 | l2)
+            k3_ = s3 & mob & (w3 | l3)
+            k4_ = s4 & mob & (w4 | l4)
+            k5_ = s5 & mob & (w5 | l5)
+            k6_ = s6 & mob & (w6 | l6)
+            if (k1_ | k2_ | k3_ | k4_ | k5_ | k6_) != U0:
+                blocked[1] = k1_
+                blocked[2] = k2_
+                blocked[3] = k3_
+                blocked[4] = k4_
+                blocked[5] = k5_
+                blocked[6] = k6_
+                wall_nb[1] = w1
+                wall_nb[2] = w2
+                wall_nb[3] = w3
+                wall_nb[4] = w4
+                wall_nb[5] = w5
+                wall_nb[6] = w6
+                nx[1] = n1
+                nx[2] = n2
+                nx[3] = n3
+                nx[4] = n4
+                nx[5] = n5
+                nx[6] = n6
+                # mirror candidates: blocked by a wall (not a lock) and not chosen to bounce
+                for i in range(1, 7):
+                    bwall = blocked[i] & wall_nb[i]
+                    if WRAND:
+                        bounce, rng = draw(GIVEN, rng, pool, dec, step, K_ROUGH + i - 1, Q_ROUGH, c,
+                                           k, trough, bits, bwall)  # fmt: skip
+                    elif trough > 0:
+                        bounce = bwall
+                    else:
+                        bounce = U0
+                    mc[i] = bwall & ~bounce
+                    mirrored[i] = U0
+                word = c * nw + k
+                for j in range(wp_start[word], wp_start[word + 1]):
+                    i = wp[j, 0]
+                    o = wp[j, 1]
+                    cand = mc[i] & wp[j, 2]
+                    if cand == U0:
+                        continue
+                    q = _opp(o)
+                    ok = cand & ~(blocked[q] & ~mc[q])  # not where the partner bounces into o
+                    nx[o] |= ok
+                    mirrored[i] |= ok
+                for i in range(1, 7):
+                    nx[_opp(i)] |= blocked[i] & ~mirrored[i]
+                n1 = nx[1]
+                n2 = nx[2]
+                n3 = nx[3]
+                n4 = nx[4]
+                n5 = nx[5]
+                n6 = nx[6]
+            N[0, x] = S[0, x]
+            N[1, x] = n1
+            N[2, x] = n2
+            N[3, x] = n3
+            N[4, x] = n4
+            N[5, x] = n5
+            N[6, x] = n6
     return out, rng
 
 
-@njit(cache=True)
-def count(st, ch0, ch1):
-    """Particles in channels ``ch0`` .. ``ch1 - 1`` of a state."""
+@njit(inline="always", cache=True)
+def count(S, ch0, ch1, w, nw):
+    """Particles in channels ``ch0`` .. ``ch1 - 1`` of a padded state."""
+    npad = nw + 2
     n = 0
     for ch in range(ch0, ch1):
-        for c in range(st.shape[1]):
-            for k in range(st.shape[2]):
-                n += popcount(st[ch, c, k])
+        for c in range(w):
+            b = (c + 1) * npad + 1
+            for k in range(nw):
+                n += popcount(S[ch, b + k])
     return n
 
 
-@njit(cache=True)
-def _store_occ(st, dest):
-    """Occupied-cell plane of a state."""
-    for c in range(st.shape[1]):
-        for k in range(st.shape[2]):
-            dest[c, k] = occupied(st, c, k)
+@njit(inline="always", cache=True)
+def _unpad(P, ch0, ch1, dest, d0, w, nw, valid):
+    """Copy padded planes ``P[ch0:ch1]`` to unpadded ``dest[d0:]`` (W, NW), rows < h only."""
+    npad = nw + 2
+    for ch in range(ch0, ch1):
+        for c in range(w):
+            b = (c + 1) * npad + 1
+            for k in range(nw):
+                dest[d0 + ch - ch0, c, k] = P[ch, b + k] & valid[c, k]
 
 
-@njit(cache=True)
-def _store_rows(st, dest, h):
-    """Number of particles in each row of a state."""
+@njit(inline="always", cache=True)
+def _store_occ(S, dest, w, nw):
+    """Occupied-cell plane of a padded state."""
+    npad = nw + 2
+    for c in range(w):
+        b = (c + 1) * npad + 1
+        for k in range(nw):
+            dest[c, k] = occupied(S, b + k)
+
+
+@njit(inline="always", cache=True)
+def _store_rows(S, dest, h, w, nw):
+    """Number of particles in each row of a padded state."""
+    npad = nw + 2
     for r in range(h):
         dest[r] = 0
     for ch in range(7):
-        for c in range(st.shape[1]):
-            for k in range(st.shape[2]):
-                x = st[ch, c, k]
-                b = 0
+        for c in range(w):
+            b = (c + 1) * npad + 1
+            for k in range(nw):
+                x = S[ch, b + k]
                 while x != U0:
-                    if x & np.uint64(1):
-                        dest[64 * k + b] += 1
-                    x >>= np.uint64(1)
-                    b += 1
+                    low = x & (U0 - x)
+                    r = 64 * k + popcount(low - U1)
+                    if r < h:
+                        dest[r] += 1
+                    x ^= low
 
 
 @functools.cache
@@ -481,64 +646,83 @@ def make_runner(rules: Rules):
     SOURCE = _SOURCE_HASH
 
     @njit(nogil=True, cache=True)
-    def run(states, locks, rngs, dec, wall, valid, region, nbwall, exitm, wp_start, wp_i, wp_o,
-            wp_mask, exits_r, exits_c, fr_k0, fr_k1, h, step0, nsteps, total_steps, bits, tg, tp, t3, tmu,
-            trough, record_every, rec_step, rec_out, rec_part, rec_mov, n_rec, acc,
-            snap_every, snaps, occ_every, occs, rows_every, rows,
-            stopped, stop_step, exits, last_exit):  # fmt: skip
+    def run(states, locks, rngs, dec, geo, wp_start, wp, exits_r, exits_c, fr_k0, fr_k1, h, step0,
+            nsteps, total_steps, bits, tg, tp, t3, tmu, trough, record_every, rec, n_rec, acc,
+            snap_every, snaps, occ_every, occs, rows_every, rows, stopped, stop_step, exits,
+            last_exit):  # fmt: skip
         """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
 
-        Per-replica counters (``n_rec``, ``acc``, ``stopped``, ``stop_step``, ``exits``,
-        ``last_exit``) carry over between calls, so a long run can be done in chunks.
+        ``geo`` holds the padded static planes (wall, open cells, friction region, flags, the
+        6 wall-neighbour and 6 exit planes) and the unpadded ``valid`` plane; ``rec`` the
+        trace arrays (step, outflow, particles, moving). Per-replica counters (``n_rec``,
+        ``acc``, ``stopped``, ``stop_step``, ``exits``, ``last_exit``) carry over between calls,
+        so a long run can be done in chunks.
         """
         if SOURCE < 0:  # never true: ties the compiled kernel to the source version
             return
+        wall, opn, region, flags, nbwall, exitm, valid = geo
         n_rep = states.shape[0]
         w = states.shape[2]
         nw = states.shape[3]
+        npad = nw + 2
+        size = (w + 2) * npad
         for rep in range(n_rep):
             if stopped[rep]:
                 continue
-            st = states[rep]
-            lk = locks[rep]
-            rng = rngs[rep]
-            nbl = np.zeros(7, dtype=np.uint64)
-            nxt = np.zeros_like(st)
-            mov = np.zeros_like(st)
-            yl = np.zeros((w, nw), dtype=np.uint64)
-            yr = np.zeros((w, nw), dtype=np.uint64)
-            comp = np.zeros((w, nw), dtype=np.uint64)
-            blocked = np.zeros(7, dtype=np.uint64)
-            mc = np.zeros(7, dtype=np.uint64)
-            mirrored = np.zeros(7, dtype=np.uint64)
-            particles = count(st, 0, 7)
+            buf = np.zeros((2, 7, size), dtype=np.uint64)
+            L = np.zeros(size, dtype=np.uint64)
+            for c in range(w):
+                b = (c + 1) * npad + 1
+                for k in range(nw):
+                    for ch in range(7):
+                        buf[0, ch, b + k] = states[rep, ch, c, k]
+                    L[b + k] = locks[rep, c, k]
+            # rows whose lock neighbours can be non-empty: the friction band and any lock
+            lb0 = fr_k0
+            lb1 = fr_k1
+            for c in range(w):
+                for k in range(nw):
+                    if locks[rep, c, k] != U0:
+                        lb0 = min(lb0, k)
+                        lb1 = max(lb1, k + 1)
+            lb0 = max(lb0 - 1, 0)
+            lb1 = min(lb1 + 1, nw)
+            rng = rngs[rep, 0]
+            pool = rngs[rep, 1:].copy()  # a contiguous copy: a strided view is much slower
+            yl = np.zeros(size, dtype=np.uint64)
+            yr = np.zeros(size, dtype=np.uint64)
+            comp = np.zeros(size, dtype=np.uint64)
+            scr = np.zeros((5, 7), dtype=np.uint64)
+            cur = 0
+            S = buf[0]
+            particles = count(S, 0, 7, w, nw)
             acc_out = acc[rep]
             total_out = exits[rep]
             last = last_exit[rep]
             nr = n_rec[rep]
             if step0 == 0:
                 if snap_every > 0:
-                    snaps[rep, 0, :7] = st
-                    snaps[rep, 0, 7] = lk
+                    _unpad(S, 0, 7, snaps[rep, 0], 0, w, nw, valid)
+                    _unpad(L.reshape((1, size)), 0, 1, snaps[rep, 0], 7, w, nw, valid)
                 if occ_every > 0:
-                    _store_occ(st, occs[rep, 0])
+                    _store_occ(S, occs[rep, 0], w, nw)
                 if rows_every > 0:
-                    _store_rows(st, rows[rep, 0], h)
+                    _store_rows(S, rows[rep, 0], h, w, nw)
             done = step0 + nsteps
             for step in range(step0 + 1, step0 + nsteps + 1):
+                S = buf[cur]
+                N = buf[1 - cur]
                 if GRAV or COLL:
-                    rng = local_rules(GRAV, COLL, DISS, FRIC, GIVEN, st, lk, rng, dec, step - 1, h, w,
-                                nw, bits, tg, tp, t3)  # fmt: skip
+                    rng = local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec,
+                                      step - 1, w, nw, bits, tg, tp, t3)  # fmt: skip
                 if FRIC:
-                    rng = friction(PER_Y, GIVEN, st, lk, wall, region, rng, dec, step - 1, h, w, nw,
-                             bits, tmu, fr_k0, fr_k1, yl, yr, comp)  # fmt: skip
-                o, rng = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, st, nxt, lk, nbwall, exitm,
-                                wp_start, wp_i, wp_o, wp_mask, rng, dec, step - 1, h, w, nw,
-                                valid, bits, trough, mov, blocked, mc, mirrored, nbl)  # fmt: skip
-                for ch in range(7):
-                    for c in range(w):
-                        for k in range(nw):
-                            st[ch, c, k] = nxt[ch, c, k]
+                    rng = friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step - 1, h,
+                                   w, nw, bits, tmu, fr_k0, fr_k1, yl, yr, comp)  # fmt: skip
+                o, rng = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm,
+                                flags, opn, wp_start, wp, rng, pool, dec, step - 1, h, w, nw,
+                                bits, trough, scr, lb0, lb1)  # fmt: skip
+                cur = 1 - cur
+                S = N
                 if OUT and o > 0:
                     particles -= o
                     total_out += o
@@ -549,38 +733,38 @@ def make_runner(rules: Rules):
                     if particles == 0:
                         stop = True
                     elif FRIC and step % JAM_CHECK_EVERY == 0 and step - last >= JAM_CHECK_EVERY:
-                        stop = jam_is_permanent(st, lk, wall, exits_r, exits_c, h, w)
+                        stop = jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw)
                 if record_every > 0 and (step % record_every == 0 or (stop and step < total_steps)):
-                    rec_step[rep, nr] = step
-                    rec_out[rep, nr] = acc_out
-                    moving = count(st, 1, 7)
-                    rec_part[rep, nr] = moving + count(st, 0, 1)
-                    rec_mov[rep, nr] = moving
+                    rec[0, rep, nr] = step
+                    rec[1, rep, nr] = acc_out
+                    rec[2, rep, nr] = particles
+                    rec[3, rep, nr] = particles - count(S, 0, 1, w, nw)
                     acc_out = 0
                     nr += 1
                 if snap_every > 0 and step % snap_every == 0:
                     j = step // snap_every
-                    snaps[rep, j, :7] = st
-                    snaps[rep, j, 7] = lk
+                    _unpad(S, 0, 7, snaps[rep, j], 0, w, nw, valid)
+                    _unpad(L.reshape((1, size)), 0, 1, snaps[rep, j], 7, w, nw, valid)
                 if occ_every > 0 and step % occ_every == 0:
-                    _store_occ(st, occs[rep, step // occ_every])
+                    _store_occ(S, occs[rep, step // occ_every], w, nw)
                 if rows_every > 0 and step % rows_every == 0:
-                    _store_rows(st, rows[rep, step // rows_every], h)
+                    _store_rows(S, rows[rep, step // rows_every], h, w, nw)
                 if stop:
                     done = step
                     stopped[rep] = 1
                     break
             if stopped[rep] and snap_every > 0:
                 for j in range(done // snap_every + 1, snaps.shape[1]):
-                    snaps[rep, j, :7] = st
-                    snaps[rep, j, 7] = lk
-            rngs[rep] = rng
+                    _unpad(S, 0, 7, snaps[rep, j], 0, w, nw, valid)
+                    _unpad(L.reshape((1, size)), 0, 1, snaps[rep, j], 7, w, nw, valid)
+            _unpad(S, 0, 7, states[rep], 0, w, nw, valid)
+            _unpad(L.reshape((1, size)), 0, 1, locks[rep].reshape((1, w, nw)), 0, w, nw, valid)
+            rngs[rep, 0] = rng
+            rngs[rep, 1:] = pool
             n_rec[rep] = nr
             acc[rep] = acc_out
             stop_step[rep] = done
             exits[rep] = total_out
             last_exit[rep] = last
-
-    return run
 
     return run
