@@ -37,7 +37,7 @@ _S31 = np.uint64(31)
 _S63 = np.uint64(63)
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def next_word(s):
     """SplitMix64: the next 64 random bits and the new state of the stream in state ``s``."""
     s = s + _GOLDEN
@@ -46,7 +46,7 @@ def next_word(s):
     return z ^ (z >> _S31), s
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def bernoulli(state, t, bits, cand):
     """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 

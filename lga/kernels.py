@@ -69,7 +69,7 @@ def _cell(plane, r, c, npad):
     return (plane[(c + 1) * npad + (r >> 6) + 1] >> np.uint64(r & 63)) & U1
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def _neighbour_rc(r, c, d, h, w, per_y, per_x):
     """Neighbour of (r, c) in direction d as (row, col); (-1, -1) if off the grid."""
     even = (c & 1) == 0
@@ -315,7 +315,7 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
 
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def set_ghosts(PER_Y, PER_X, P, ch0, ch1, h, w, nw):
     """Fill the guards of planes ``P[ch0:ch1]`` with the wrapped rows / columns.
 
@@ -346,7 +346,7 @@ def set_ghosts(PER_Y, PER_X, P, ch0, ch1, h, w, nw):
                 P[ch, (w + 1) * npad + j] = P[ch, npad + j]
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _ghost_column(P, b, h, nw):
     """Periodic rows for one column (base index ``b`` of its word 0) of a single plane."""
     last = h - 1
@@ -573,7 +573,7 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
     return out, rng
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def count(S, ch0, ch1, w, nw):
     """Particles in channels ``ch0`` .. ``ch1 - 1`` of a padded state."""
     npad = nw + 2
@@ -586,7 +586,7 @@ def count(S, ch0, ch1, w, nw):
     return n
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _unpad(P, ch0, ch1, dest, d0, w, nw, valid):
     """Copy padded planes ``P[ch0:ch1]`` to unpadded ``dest[d0:]`` (W, NW), rows < h only."""
     npad = nw + 2
@@ -597,7 +597,7 @@ def _unpad(P, ch0, ch1, dest, d0, w, nw, valid):
                 dest[d0 + ch - ch0, c, k] = P[ch, b + k] & valid[c, k]
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _store_occ(S, dest, w, nw):
     """Occupied-cell plane of a padded state."""
     npad = nw + 2
@@ -607,7 +607,7 @@ def _store_occ(S, dest, w, nw):
             dest[c, k] = occupied(S, b + k)
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _store_rows(S, dest, h, w, nw):
     """Number of particles in each row of a padded state."""
     npad = nw + 2
