@@ -28,6 +28,7 @@ from numba.extending import intrinsic
 U0 = np.uint64(0)
 U1 = np.uint64(1)
 ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+U64 = np.uint64(64)  # compare uint64 with uint64: a uint64 / int64 mix becomes float64
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
@@ -132,48 +133,101 @@ def deposit(src, mask):
 
 
 @njit(inline="always", cache=True)
-def take(state, pool, q, t, bits, cand):
+def take(state, src, avail, t, bits, cand):
     """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 
-    The bits come from pool ``q`` (``pool[2 q]`` holds unused Bernoulli bits in its low
-    ``pool[2 q + 1]`` positions), refilled with a full :func:`bernoulli` word from the stream in
-    ``state`` when it runs short. Returns (mask, new state).
+    ``src`` holds ``avail`` unused Bernoulli bits of this probability (the pool, low bits
+    first); when they run short the pool is refilled with a full :func:`bernoulli` word from
+    the stream in ``state``. Returns (mask, state, src, avail). Scalars only: an array passed
+    into an inlined helper costs reference counting on every call.
     """
     if cand == U0 or t == 0:
-        return U0, state
+        return U0, state, src, avail
     if t >= (1 << bits):
-        return cand, state
+        return cand, state, src, avail
     n = _ctpop(cand)
-    src = pool[2 * q]
-    avail = pool[2 * q + 1]
     if n <= avail:
-        if n < 64:
-            pool[2 * q] = src >> n
+        m = deposit(src, cand)
+        if n < U64:
+            src = src >> n
         else:
-            pool[2 * q] = U0
-        pool[2 * q + 1] = avail - n
-        return deposit(src, cand), state
+            src = U0
+        return m, state, src, avail - n
     fresh, state = bernoulli(state, t, bits, ONES)
     src |= fresh << avail  # avail < n <= 64
     used = n - avail
-    if used < 64:
-        pool[2 * q] = fresh >> used
+    m = deposit(src, cand)
+    if used < U64:
+        rest = fresh >> used
     else:
-        pool[2 * q] = U0
-    pool[2 * q + 1] = np.uint64(64) - used
-    return deposit(src, cand), state
+        rest = U0
+    return m, state, rest, U64 - used
 
 
 @njit(inline="always", cache=True)
-def dn(P, x):
-    """Word ``x`` of a padded plane moved one row down: bit r of the result is row r - 1."""
-    return (P[x] << U1) | (P[x - 1] >> _S63)
+def _shr128(lo, hi, m):
+    """(lo, hi) as one 128-bit value shifted right by ``m`` (0 <= m < 64)."""
+    return (lo >> m) | ((hi << U1) << (_S63 - m)), hi >> m
 
 
 @njit(inline="always", cache=True)
-def up(P, x):
-    """Word ``x`` of a padded plane moved one row up: bit r of the result is row r + 1."""
-    return (P[x] >> U1) | (P[x + 1] << _S63)
+def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
+    """Six masks of one probability at once, as six successive calls of :func:`take` would.
+
+    The pool is checked once: when it holds fewer bits than the six masks need (and they need
+    fewer than 64) it is topped up with one fresh word and the masks are dealt from the 128-bit
+    concatenation. Only very dense words fall back to six separate calls.
+    Returns (m1, ..., m6, state, src, avail).
+    """
+    n1 = _ctpop(c1)
+    n2 = _ctpop(c2)
+    n3 = _ctpop(c3)
+    n4 = _ctpop(c4)
+    n5 = _ctpop(c5)
+    n6 = _ctpop(c6)
+    n = n1 + n2 + n3 + n4 + n5 + n6
+    if n < U64 and 0 < t < (1 << bits):
+        if n < avail:
+            lo = src
+            hi = U0
+            avail = avail - n
+        else:  # avail <= n < 64: one fresh word after the avail old bits
+            fresh, state = bernoulli(state, t, bits, ONES)
+            lo = src | (fresh << avail)
+            hi = (fresh >> U1) >> (_S63 - avail)
+            avail = avail + U64 - n
+        m1 = deposit(lo, c1)
+        lo, hi = _shr128(lo, hi, n1)
+        m2 = deposit(lo, c2)
+        lo, hi = _shr128(lo, hi, n2)
+        m3 = deposit(lo, c3)
+        lo, hi = _shr128(lo, hi, n3)
+        m4 = deposit(lo, c4)
+        lo, hi = _shr128(lo, hi, n4)
+        m5 = deposit(lo, c5)
+        lo, hi = _shr128(lo, hi, n5)
+        m6 = deposit(lo, c6)
+        lo, hi = _shr128(lo, hi, n6)
+        return m1, m2, m3, m4, m5, m6, state, lo, avail
+    m1, state, src, avail = take(state, src, avail, t, bits, c1)
+    m2, state, src, avail = take(state, src, avail, t, bits, c2)
+    m3, state, src, avail = take(state, src, avail, t, bits, c3)
+    m4, state, src, avail = take(state, src, avail, t, bits, c4)
+    m5, state, src, avail = take(state, src, avail, t, bits, c5)
+    m6, state, src, avail = take(state, src, avail, t, bits, c6)
+    return m1, m2, m3, m4, m5, m6, state, src, avail
+
+
+@njit(inline="always", cache=True)
+def dn(word, above):
+    """A word moved one row down (bit r = row r - 1), given the word above it."""
+    return (word << U1) | (above >> _S63)
+
+
+@njit(inline="always", cache=True)
+def up(word, below):
+    """A word moved one row up (bit r = row r + 1), given the word below it."""
+    return (word >> U1) | (below << _S63)
 
 
 def threshold(prob: float, bits: int) -> int:

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .bitops import ONES, U0, U1, dn, popcount, take, up
+from .bitops import ONES, U0, U1, dn, popcount, take, take6, up
 
 # kinds of random decisions; in "given decisions" mode (tests) they are read from an array
 K_G2, K_G6, K_G1, K_SIDE, K_G0, K_G3, K_G5, K_H4, K_T4 = range(9)
@@ -63,7 +63,7 @@ def _opp(i):
     return (i + 2) % 6 + 1
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _cell(plane, r, c, npad):
     """Bit of cell (r, c) of a padded plane."""
     return (plane[(c + 1) * npad + (r >> 6) + 1] >> np.uint64(r & 63)) & U1
@@ -167,28 +167,6 @@ def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw):
     return True
 
 
-@njit(inline="always", cache=True)
-def occupied(S, x):
-    """Word of cells holding at least one particle."""
-    return S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
-
-
-@njit(inline="always", cache=True)
-def draw(given, rng, pool, dec, step, kind, q, c, k, t, bits, cand):
-    """Bernoulli mask over ``cand``: from pool ``q`` of the generator, or read from ``dec``."""
-    if given:
-        return dec[step, kind, c, k] & cand, rng
-    return take(rng, pool, q, t, bits, cand)
-
-
-@njit(inline="always", cache=True)
-def coin(given, rng, pool, dec, step, kind, c, k, bits, cand):
-    """Fair coin over ``cand``."""
-    if given:
-        return dec[step, kind, c, k] & cand, rng
-    return take(rng, pool, Q_HALF, 1 << (bits - 1), bits, cand)
-
-
 def _source_hash() -> int:
     h = hashlib.sha256()
     for name in ("kernels.py", "bitops.py"):
@@ -204,6 +182,11 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
                 t3):  # fmt: skip
     """Gravity then collisions, cell by cell (64 cells per word); skips empty words."""
     npad = nw + 2
+    th = 1 << (bits - 1)  # a fair coin
+    gs, ga = pool[2 * Q_G], pool[2 * Q_G + 1]
+    hs, ha = pool[2 * Q_HALF], pool[2 * Q_HALF + 1]
+    es, ea = pool[2 * Q_THIRD], pool[2 * Q_THIRD + 1]
+    ps, pa = pool[2 * Q_P], pool[2 * Q_P + 1]
     for c in range(w):
         for k in range(nw):
             x = (c + 1) * npad + k + 1
@@ -220,21 +203,40 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
             if FRIC:
                 mob = ~L[x]
             if GRAV:
-                w2, rng = draw(GIVEN, rng, pool, dec, step, K_G2, Q_G, c, k, tg, bits, n2 & ~n3 & mob)
-                w6, rng = draw(GIVEN, rng, pool, dec, step, K_G6, Q_G, c, k, tg, bits, n6 & ~n5 & mob)
-                w1, rng = draw(GIVEN, rng, pool, dec, step, K_G1, Q_G, c, k, tg, bits, n1 & mob)
-                side, rng = coin(GIVEN, rng, pool, dec, step, K_SIDE, c, k, bits, w1)
+                c2 = n2 & ~n3 & mob
+                c6 = n6 & ~n5 & mob
+                c1 = n1 & mob
+                free4 = ~n4 & mob
+                c0 = n0 & free4
+                c3 = n3 & free4
+                c5 = n5 & free4
+                if GIVEN:
+                    w2 = dec[step, K_G2, c, k] & c2
+                    w6 = dec[step, K_G6, c, k] & c6
+                    w1 = dec[step, K_G1, c, k] & c1
+                    w0 = dec[step, K_G0, c, k] & c0
+                    w3 = dec[step, K_G3, c, k] & c3
+                    w5 = dec[step, K_G5, c, k] & c5
+                else:
+                    w2, w6, w1, w0, w3, w5, rng, gs, ga = take6(rng, gs, ga, tg, bits, c2, c6, c1,
+                                                                c0, c3, c5)  # fmt: skip
+                if GIVEN:
+                    side = dec[step, K_SIDE, c, k] & (w1)
+                else:
+                    side, rng, hs, ha = take(rng, hs, ha, th, bits, w1)
                 m12 = side & ~n2
                 m16 = w1 & ~side & ~n6
-                free4 = ~n4 & mob
-                w0, rng = draw(GIVEN, rng, pool, dec, step, K_G0, Q_G, c, k, tg, bits, n0 & free4)
-                w3, rng = draw(GIVEN, rng, pool, dec, step, K_G3, Q_G, c, k, tg, bits, n3 & free4)
-                w5, rng = draw(GIVEN, rng, pool, dec, step, K_G5, Q_G, c, k, tg, bits, n5 & free4)
                 multi = (w0 & w3) | (w0 & w5) | (w3 & w5)
                 if multi != U0:
-                    hh, rng = coin(GIVEN, rng, pool, dec, step, K_H4, c, k, bits, multi)
+                    if GIVEN:
+                        hh = dec[step, K_H4, c, k] & (multi)
+                    else:
+                        hh, rng, hs, ha = take(rng, hs, ha, th, bits, multi)
                     all3 = w0 & w3 & w5
-                    tt, rng = draw(GIVEN, rng, pool, dec, step, K_T4, Q_THIRD, c, k, t3, bits, all3)
+                    if GIVEN:
+                        tt = dec[step, K_T4, c, k] & (all3)
+                    else:
+                        tt, rng, es, ea = take(rng, es, ea, t3, bits, all3)
                     s0 = (
                         (w0 & ~w3 & ~w5) | (w0 & w3 & ~w5 & hh) | (w0 & w5 & ~w3 & hh) | (all3 & tt)
                     )
@@ -281,13 +283,22 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
                 e1 = ho | tr | pairs
                 if e1 != U0:
                     if DISS:
-                        dd, rng = draw(GIVEN, rng, pool, dec, step, K_CD, Q_P, c, k, tp, bits, pairs | tr)
+                        if GIVEN:
+                            dd = dec[step, K_CD, c, k] & (pairs | tr)
+                        else:
+                            dd, rng, ps, pa = take(rng, ps, pa, tp, bits, pairs | tr)
                     else:
                         dd = U0
                     tdis = tr & dd & ~n0
                     three = ho | tdis
-                    ax1, rng = draw(GIVEN, rng, pool, dec, step, K_CT, Q_THIRD, c, k, t3, bits, three)
-                    hh, rng = coin(GIVEN, rng, pool, dec, step, K_CH, c, k, bits, three & ~ax1)
+                    if GIVEN:
+                        ax1 = dec[step, K_CT, c, k] & (three)
+                    else:
+                        ax1, rng, es, ea = take(rng, es, ea, t3, bits, three)
+                    if GIVEN:
+                        hh = dec[step, K_CH, c, k] & (three & ~ax1)
+                    else:
+                        hh, rng, hs, ha = take(rng, hs, ha, th, bits, three & ~ax1)
                     ax2 = three & ~ax1 & hh
                     ax3 = three & ~ax1 & ~hh
                     trot = tr & ~dd
@@ -311,6 +322,10 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
             S[4, x] = n4
             S[5, x] = n5
             S[6, x] = n6
+    pool[2 * Q_G], pool[2 * Q_G + 1] = gs, ga
+    pool[2 * Q_HALF], pool[2 * Q_HALF + 1] = hs, ha
+    pool[2 * Q_THIRD], pool[2 * Q_THIRD + 1] = es, ea
+    pool[2 * Q_P], pool[2 * Q_P + 1] = ps, pa
     return rng
 
 
@@ -370,6 +385,7 @@ def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, b
     at most W / 2 rows), so the result is exact. Returns the new random state.
     """
     npad = nw + 2
+    ms, ma = pool[2 * Q_MU], pool[2 * Q_MU + 1]
     # L sweep, left to right: yl = wall, lock or compressed from the left
     for c in range(w):
         b = (c + 1) * npad + 1
@@ -380,10 +396,10 @@ def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, b
             x = b + k
             y = x - npad
             if even:
-                left = dn(yl, y) | yl[y]  # 6: row r - 1, 5: row r
+                left = dn(yl[y], yl[y - 1]) | yl[y]  # 6: row r - 1, 5: row r
             else:
-                left = yl[y] | up(yl, y)  # 6: row r, 5: row r + 1
-            comp[x] = occupied(S, x) & left
+                left = yl[y] | up(yl[y], yl[y + 1])  # 6: row r, 5: row r + 1
+            comp[x] = (S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]) & left
         for k in range(k0, k1):
             x = b + k
             yl[x] = wall[x] | L[x] | comp[x]
@@ -397,10 +413,10 @@ def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, b
             x = b + k
             y = x + npad
             if even:
-                right = dn(yr, y) | yr[y]  # 2: row r - 1, 3: row r
+                right = dn(yr[y], yr[y - 1]) | yr[y]  # 2: row r - 1, 3: row r
             else:
-                right = yr[y] | up(yr, y)  # 2: row r, 3: row r + 1
-            rr = occupied(S, x) & right
+                right = yr[y] | up(yr[y], yr[y + 1])  # 2: row r, 3: row r + 1
+            rr = (S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]) & right
             yr[x] = wall[x] | L[x] | rr
             comp[x] &= rr
     for c in range(w):
@@ -409,9 +425,13 @@ def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, b
             x = b + k
             cp = comp[x]
             old = L[x]
-            new, rng = draw(GIVEN, rng, pool, dec, step, K_MU, Q_MU, c, k, tmu, bits,
-                            cp & ~old & region[x])  # fmt: skip
+            cand = cp & ~old & region[x]
+            if GIVEN:
+                new = dec[step, K_MU, c, k] & cand
+            else:
+                new, rng, ms, ma = take(rng, ms, ma, tmu, bits, cand)
             L[x] = (old & cp) | new
+    pool[2 * Q_MU], pool[2 * Q_MU + 1] = ms, ma
     return rng
 
 
@@ -431,11 +451,11 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
         set_ghosts(PER_Y, PER_X, S, 1, 7, h, w, nw)
         if FRIC:
             set_ghosts(PER_Y, PER_X, L.reshape((1, L.shape[0])), 0, 1, h, w, nw)
+    rs, ra = pool[2 * Q_ROUGH], pool[2 * Q_ROUGH + 1]
     blocked = scr[0]
     mc = scr[1]
     mirrored = scr[2]
     nx = scr[3]
-    wall_nb = scr[4]
     out = 0
     for c in range(w):
         b = (c + 1) * npad + 1
@@ -449,31 +469,31 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
             if FRIC:
                 fz = L[x]
                 if k >= lb0 and k < lb1:
-                    l1 = dn(L, x)
-                    l4 = up(L, x)
+                    l1 = dn(L[x], L[x - 1])
+                    l4 = up(L[x], L[x + 1])
                     if even:
-                        l2 = dn(L, xr)
+                        l2 = dn(L[xr], L[xr - 1])
                         l3 = L[xr]
                         l5 = L[xl]
-                        l6 = dn(L, xl)
+                        l6 = dn(L[xl], L[xl - 1])
                     else:
                         l2 = L[xr]
-                        l3 = up(L, xr)
-                        l5 = up(L, xl)
+                        l3 = up(L[xr], L[xr + 1])
+                        l5 = up(L[xl], L[xl + 1])
                         l6 = L[xl]
             # arrivals, from the neighbour opposite to the direction of motion
-            a1 = up(S[1], x)
-            a4 = dn(S[4], x)
+            a1 = up(S[1, x], S[1, x + 1])
+            a4 = dn(S[4, x], S[4, x - 1])
             if even:
                 a2 = S[2, xl]
-                a3 = dn(S[3], xl)
-                a5 = dn(S[5], xr)
+                a3 = dn(S[3, xl], S[3, xl - 1])
+                a5 = dn(S[5, xr], S[5, xr - 1])
                 a6 = S[6, xr]
             else:
-                a2 = up(S[2], xl)
+                a2 = up(S[2, xl], S[2, xl + 1])
                 a3 = S[3, xl]
                 a5 = S[5, xr]
-                a6 = up(S[6], xr)
+                a6 = up(S[6, xr], S[6, xr + 1])
             ox = opn[x] & ~fz
             n1 = a1 & ox & ~l4
             n2 = a2 & ox & ~l5
@@ -520,12 +540,6 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
                 blocked[4] = k4_
                 blocked[5] = k5_
                 blocked[6] = k6_
-                wall_nb[1] = w1
-                wall_nb[2] = w2
-                wall_nb[3] = w3
-                wall_nb[4] = w4
-                wall_nb[5] = w5
-                wall_nb[6] = w6
                 nx[1] = n1
                 nx[2] = n2
                 nx[3] = n3
@@ -533,16 +547,40 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
                 nx[5] = n5
                 nx[6] = n6
                 # mirror candidates: blocked by a wall (not a lock) and not chosen to bounce
-                for i in range(1, 7):
-                    bwall = blocked[i] & wall_nb[i]
-                    if WRAND:
-                        bounce, rng = draw(GIVEN, rng, pool, dec, step, K_ROUGH + i - 1, Q_ROUGH, c,
-                                           k, trough, bits, bwall)  # fmt: skip
-                    elif trough > 0:
-                        bounce = bwall
+                bw1 = k1_ & w1
+                bw2 = k2_ & w2
+                bw3 = k3_ & w3
+                bw4 = k4_ & w4
+                bw5 = k5_ & w5
+                bw6 = k6_ & w6
+                if WRAND:
+                    if GIVEN:
+                        r1 = dec[step, K_ROUGH, c, k] & bw1
+                        r2 = dec[step, K_ROUGH + 1, c, k] & bw2
+                        r3 = dec[step, K_ROUGH + 2, c, k] & bw3
+                        r4 = dec[step, K_ROUGH + 3, c, k] & bw4
+                        r5 = dec[step, K_ROUGH + 4, c, k] & bw5
+                        r6 = dec[step, K_ROUGH + 5, c, k] & bw6
                     else:
-                        bounce = U0
-                    mc[i] = bwall & ~bounce
+                        r1, r2, r3, r4, r5, r6, rng, rs, ra = take6(rng, rs, ra, trough, bits, bw1,
+                                                                    bw2, bw3, bw4, bw5, bw6)  # fmt: skip
+                    mc[1] = bw1 & ~r1
+                    mc[2] = bw2 & ~r2
+                    mc[3] = bw3 & ~r3
+                    mc[4] = bw4 & ~r4
+                    mc[5] = bw5 & ~r5
+                    mc[6] = bw6 & ~r6
+                elif trough > 0:  # always bounce back
+                    for i in range(1, 7):
+                        mc[i] = U0
+                else:  # always mirror
+                    mc[1] = bw1
+                    mc[2] = bw2
+                    mc[3] = bw3
+                    mc[4] = bw4
+                    mc[5] = bw5
+                    mc[6] = bw6
+                for i in range(1, 7):
                     mirrored[i] = U0
                 word = c * nw + k
                 for j in range(wp_start[word], wp_start[word + 1]):
@@ -570,6 +608,7 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
             N[4, x] = n4
             N[5, x] = n5
             N[6, x] = n6
+    pool[2 * Q_ROUGH], pool[2 * Q_ROUGH + 1] = rs, ra
     return out, rng
 
 
@@ -604,7 +643,8 @@ def _store_occ(S, dest, w, nw):
     for c in range(w):
         b = (c + 1) * npad + 1
         for k in range(nw):
-            dest[c, k] = occupied(S, b + k)
+            x = b + k
+            dest[c, k] = (S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x])
 
 
 @njit(cache=True)
