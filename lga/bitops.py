@@ -187,15 +187,23 @@ def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
     n6 = _ctpop(c6)
     n = n1 + n2 + n3 + n4 + n5 + n6
     if n < U64 and 0 < t < (1 << bits):
-        if n < avail:
-            lo = src
-            hi = U0
-            avail = avail - n
-        else:  # avail <= n < 64: one fresh word after the avail old bits
-            fresh, state = bernoulli(state, t, bits, ONES)
-            lo = src | (fresh << avail)
-            hi = (fresh >> U1) >> (_S63 - avail)
-            avail = avail + U64 - n
+        if n < avail:  # enough bits in the pool
+            m1 = deposit(src, c1)
+            src >>= n1
+            m2 = deposit(src, c2)
+            src >>= n2
+            m3 = deposit(src, c3)
+            src >>= n3
+            m4 = deposit(src, c4)
+            src >>= n4
+            m5 = deposit(src, c5)
+            src >>= n5
+            m6 = deposit(src, c6)
+            return m1, m2, m3, m4, m5, m6, state, src >> n6, avail - n
+        # avail <= n < 64: one fresh word after the avail old bits
+        fresh, state = bernoulli(state, t, bits, ONES)
+        lo = src | (fresh << avail)
+        hi = (fresh >> U1) >> (_S63 - avail)
         m1 = deposit(lo, c1)
         lo, hi = _shr128(lo, hi, n1)
         m2 = deposit(lo, c2)
@@ -208,7 +216,7 @@ def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
         lo, hi = _shr128(lo, hi, n5)
         m6 = deposit(lo, c6)
         lo, hi = _shr128(lo, hi, n6)
-        return m1, m2, m3, m4, m5, m6, state, lo, avail
+        return m1, m2, m3, m4, m5, m6, state, lo, avail + U64 - n
     m1, state, src, avail = take(state, src, avail, t, bits, c1)
     m2, state, src, avail = take(state, src, avail, t, bits, c2)
     m3, state, src, avail = take(state, src, avail, t, bits, c3)

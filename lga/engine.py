@@ -124,8 +124,13 @@ def unpack_plane(words: np.ndarray, H: int) -> np.ndarray:
 def pack_cells(cells: np.ndarray) -> np.ndarray:
     """Byte grid uint8 (..., H, W) -> channel planes uint64 (..., 7, W, NW)."""
     cells = np.asarray(cells, dtype=np.uint8)
-    planes = [pack_plane((cells >> d) & 1) for d in range(7)]
-    return np.stack(planes, axis=-3)
+    H, W = cells.shape[-2:]
+    nw = words_per_column(H)
+    bits = np.unpackbits(cells[..., None], axis=-1, bitorder="little")[..., :7]  # (..., H, W, 7)
+    cols = np.zeros(cells.shape[:-2] + (7, W, nw * 64), dtype=np.uint8)
+    cols[..., :H] = np.moveaxis(bits, (-3, -2, -1), (-1, -2, -3))
+    packed = np.packbits(cols, axis=-1, bitorder="little")  # (..., 7, W, NW * 8)
+    return np.ascontiguousarray(packed).view("<u8").astype(np.uint64)
 
 
 def unpack_cells(planes: np.ndarray, H: int, solid: np.ndarray | None = None) -> np.ndarray:

@@ -374,15 +374,17 @@ def _ghost_column(P, b, h, nw):
 
 
 @njit(inline="always", cache=True)
-def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, bits, tmu, k0, k1,
-             yl, yr, comp):  # fmt: skip
+def friction(PER_Y, PER_X, GIVEN, S, L, lcol, wall, region, rng, pool, dec, step, h, w, nw, bits,
+             tmu, k0, k1, yl, yr, comp):  # fmt: skip
     """Lock compressed cells of the friction region (prob. mu); unlock uncompressed ones.
 
     A cell is compressed when it holds a particle and has, on the left (neighbours 5 or 6) and
     on the right (2 or 3), a wall, a locked cell or a cell compressed on that side: two sweeps,
-    left to right and right to left. Only words ``k0 .. k1 - 1`` are swept: the band of rows that
-    holds the friction region and every chain that can reach it (a chain across W columns moves
-    at most W / 2 rows), so the result is exact. Returns the new random state.
+    left to right and right to left, the second one also updating the locks. Only words
+    ``k0 .. k1 - 1`` are swept: the band of rows that holds the friction region and every chain
+    that can reach it (a chain across W columns moves at most W / 2 rows), so the result is
+    exact. ``lcol[c + 1]`` is set to the union of column c's locks (0 = no lock in the column).
+    Returns the new random state.
     """
     npad = nw + 2
     ms, ma = pool[2 * Q_MU], pool[2 * Q_MU + 1]
@@ -399,11 +401,10 @@ def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, b
                 left = dn(yl[y], yl[y - 1]) | yl[y]  # 6: row r - 1, 5: row r
             else:
                 left = yl[y] | up(yl[y], yl[y + 1])  # 6: row r, 5: row r + 1
-            comp[x] = (S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]) & left
-        for k in range(k0, k1):
-            x = b + k
-            yl[x] = wall[x] | L[x] | comp[x]
-    # R sweep, right to left; compressed = L and R
+            cl = (S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]) & left
+            comp[x] = cl
+            yl[x] = wall[x] | L[x] | cl
+    # R sweep, right to left; compressed = L and R; then lock (prob. mu) or unlock
     for c in range(w - 1, -1, -1):
         b = (c + 1) * npad + 1
         if PER_Y and c < w - 1:
@@ -417,34 +418,37 @@ def friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step, h, w, nw, b
             else:
                 right = yr[y] | up(yr[y], yr[y + 1])  # 2: row r, 3: row r + 1
             rr = (S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]) & right
-            yr[x] = wall[x] | L[x] | rr
-            comp[x] &= rr
-    for c in range(w):
-        b = (c + 1) * npad + 1
-        for k in range(k0, k1):
-            x = b + k
-            cp = comp[x]
             old = L[x]
+            yr[x] = wall[x] | old | rr
+            cp = comp[x] & rr
             cand = cp & ~old & region[x]
             if GIVEN:
                 new = dec[step, K_MU, c, k] & cand
             else:
                 new, rng, ms, ma = take(rng, ms, ma, tmu, bits, cand)
             L[x] = (old & cp) | new
+        col = U0
+        for k in range(nw):
+            col |= L[b + k]
+        lcol[c + 1] = col
+    if PER_X:
+        lcol[0] = lcol[w]
+        lcol[w + 1] = lcol[1]
     pool[2 * Q_MU], pool[2 * Q_MU + 1] = ms, ma
     return rng
 
 
 @njit(inline="always", cache=True)
-def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags, opn, wp_start,
-           wp, rng, pool, dec, step, h, w, nw, bits, trough, scr, lb0, lb1):  # fmt: skip
+def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm, flags, opn,
+           wp_start, wp, rng, pool, dec, step, h, w, nw, bits, trough, scr, lb0, lb1):  # fmt: skip
     """Move every free particle into ``N``; reflect those blocked by walls or locked cells.
 
     A particle in channel i arrives at cell x from x's neighbour in direction opp(i), unless that
     neighbour is locked (its particles are frozen) or x is a wall or locked (then it is blocked
     where it is and reflected). ``wp_start`` / ``wp`` list, per word (``c * nw + k``), the mirror
     pairs (i, o, cells) present in it. Lock neighbours are computed only in words
-    ``lb0 .. lb1 - 1`` (the rows locks can reach). Returns (particles that left, random state).
+    ``lb0 .. lb1 - 1`` (the rows locks can reach) of columns next to a column with a lock
+    (``lcol``, see :func:`friction`). Returns (particles that left, random state).
     """
     npad = nw + 2
     if PER_Y or PER_X:
@@ -460,6 +464,9 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
     for c in range(w):
         b = (c + 1) * npad + 1
         even = (c & 1) == 0
+        near = False
+        if FRIC:
+            near = (lcol[c] | lcol[c + 1] | lcol[c + 2]) != U0
         for k in range(nw):
             x = b + k
             xl = x - npad
@@ -468,7 +475,7 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm, flags,
             l1 = l2 = l3 = l4 = l5 = l6 = U0
             if FRIC:
                 fz = L[x]
-                if k >= lb0 and k < lb1:
+                if near and k >= lb0 and k < lb1:
                     l1 = dn(L[x], L[x - 1])
                     l4 = up(L[x], L[x + 1])
                     if even:
@@ -711,12 +718,17 @@ def make_runner(rules: Rules):
                 continue
             buf = np.zeros((2, 7, size), dtype=np.uint64)
             L = np.zeros(size, dtype=np.uint64)
+            lcol = np.zeros(w + 2, dtype=np.uint64)
             for c in range(w):
                 b = (c + 1) * npad + 1
                 for k in range(nw):
                     for ch in range(7):
                         buf[0, ch, b + k] = states[rep, ch, c, k]
                     L[b + k] = locks[rep, c, k]
+                    lcol[c + 1] |= locks[rep, c, k]
+            if PER_X:
+                lcol[0] = lcol[w]
+                lcol[w + 1] = lcol[1]
             # rows whose lock neighbours can be non-empty: the friction band and any lock
             lb0 = fr_k0
             lb1 = fr_k1
@@ -756,9 +768,10 @@ def make_runner(rules: Rules):
                     rng = local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec,
                                       step - 1, w, nw, bits, tg, tp, t3)  # fmt: skip
                 if FRIC:
-                    rng = friction(PER_Y, GIVEN, S, L, wall, region, rng, pool, dec, step - 1, h,
-                                   w, nw, bits, tmu, fr_k0, fr_k1, yl, yr, comp)  # fmt: skip
-                o, rng = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, nbwall, exitm,
+                    rng = friction(PER_Y, PER_X, GIVEN, S, L, lcol, wall, region, rng, pool, dec,
+                                   step - 1, h, w, nw, bits, tmu, fr_k0, fr_k1, yl, yr,
+                                   comp)  # fmt: skip
+                o, rng = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm,
                                 flags, opn, wp_start, wp, rng, pool, dec, step - 1, h, w, nw,
                                 bits, trough, scr, lb0, lb1)  # fmt: skip
                 cur = 1 - cur
