@@ -118,10 +118,8 @@ def popcount(x):
 
 
 @njit(inline="always", cache=True)
-def deposit(src, mask):
-    """The low bits of ``src``, in order, placed at the set bits of ``mask`` (``pdep``)."""
-    if FAST_PDEP:
-        return _pdep_bmi2(src, mask)
+def deposit_soft(src, mask):
+    """Software bit deposit: the same result as ``pdep`` (one step per set bit of ``mask``)."""
     res = U0
     while mask != U0:
         low = mask & (U0 - mask)
@@ -130,6 +128,14 @@ def deposit(src, mask):
         src >>= U1
         mask ^= low
     return res
+
+
+@njit(inline="always", cache=True)
+def deposit(src, mask):
+    """The low bits of ``src``, in order, placed at the set bits of ``mask`` (``pdep``)."""
+    if FAST_PDEP:
+        return _pdep_bmi2(src, mask)
+    return deposit_soft(src, mask)
 
 
 @njit(inline="always", cache=True)
@@ -176,7 +182,8 @@ def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
 
     The pool is checked once: when it holds fewer bits than the six masks need (and they need
     fewer than 64) it is topped up with one fresh word and the masks are dealt from the 128-bit
-    concatenation. Only very dense words fall back to six separate calls.
+    concatenation, which draws the same word at the same point of the stream as the six calls
+    would. Only very dense words fall back to six separate calls.
     Returns (m1, ..., m6, state, src, avail).
     """
     n1 = _ctpop(c1)
@@ -187,7 +194,7 @@ def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
     n6 = _ctpop(c6)
     n = n1 + n2 + n3 + n4 + n5 + n6
     if n < U64 and 0 < t < (1 << bits):
-        if n < avail:  # enough bits in the pool
+        if n <= avail:  # enough bits in the pool
             m1 = deposit(src, c1)
             src >>= n1
             m2 = deposit(src, c2)
@@ -200,7 +207,7 @@ def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
             src >>= n5
             m6 = deposit(src, c6)
             return m1, m2, m3, m4, m5, m6, state, src >> n6, avail - n
-        # avail <= n < 64: one fresh word after the avail old bits
+        # avail < n < 64: one fresh word after the avail old bits
         fresh, state = bernoulli(state, t, bits, ONES)
         lo = src | (fresh << avail)
         hi = (fresh >> U1) >> (_S63 - avail)

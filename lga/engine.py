@@ -252,18 +252,18 @@ def _static_arrays(geometry: Geometry):
     )
     mirror = geometry.mirror_map()
     nw = words_per_column(H)
-    # per word (c * nw + k): the mirror pairs i -> o present there, with their cell masks
-    per_word: list[list[tuple[int, int, int]]] = [[] for _ in range(W * nw)]
+    # per word (c * nw + k): the mirror pairs i -> o present there (and opposite(o)), with their cells
+    per_word: list[list[tuple[int, int, int, int]]] = [[] for _ in range(W * nw)]
     for i in MOVING:
         for o in MOVING:
             if o == opposite(i):
                 continue
             m = pack_plane(mirror[i] == o)
             for c, k in zip(*np.nonzero(m), strict=True):
-                per_word[c * nw + k].append((i, o, int(m[c, k])))
+                per_word[c * nw + k].append((i, o, opposite(o), int(m[c, k])))
     wp_start = np.zeros(W * nw + 1, dtype=np.int64)
     wp_start[1:] = np.cumsum([len(x) for x in per_word])
-    wp = np.array([e for x in per_word for e in x], dtype=np.uint64).reshape(-1, 3)
+    wp = np.array([e for x in per_word for e in x], dtype=np.uint64).reshape(-1, 4)
     er, ec = np.nonzero(geometry.outlet_cells())
     # friction band: the region's rows widened by the reach of a chain (W / 2 rows) and a margin
     rows = np.nonzero(geometry.friction_region.any(axis=1))[0]
@@ -350,8 +350,10 @@ def simulate(
     rngs = np.zeros((R, kernels.RNG_WORDS), dtype=np.uint64)
     rngs[:, 0] = np.asarray(rng_states, dtype=np.uint64)
     n_rec_max = (steps // record_every + 1) if record_every > 0 else 1
-    rec = np.zeros((4, R, n_rec_max), dtype=np.int64)  # step, outflow, particles, moving
-    rec_step, rec_out, rec_part, rec_mov = rec
+    # per replica (contiguous, so a group of replicas is a contiguous slice): step, outflow,
+    # particles, moving
+    rec = np.zeros((R, 4, n_rec_max), dtype=np.int64)
+    rec_step, rec_out, rec_part, rec_mov = (rec[:, i] for i in range(4))
     n_rec = np.zeros(R, dtype=np.int64)
     acc = np.zeros(R, dtype=np.int64)
     n_snap = steps // snap_every + 1 if snap_every > 0 else 1
@@ -375,7 +377,7 @@ def simulate(
     def advance(a: int, b: int, done: int, n: int) -> None:
         run(states[a:b], locks[a:b], rngs[a:b], decisions, *static, H, done, n, steps,
             probs.bits, t["tg"], t["tp"], t["t3"], t["tmu"], t["trough"], record_every,
-            rec[:, a:b], n_rec[a:b], acc[a:b], snap_every, snaps[a:b], occ_every, occs[a:b],
+            rec[a:b], n_rec[a:b], acc[a:b], snap_every, snaps[a:b], occ_every, occs[a:b],
             rows_every, rows[a:b], stopped[a:b], stop_step[a:b], exits[a:b],
             last_exit[a:b])  # fmt: skip
 

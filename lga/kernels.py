@@ -58,11 +58,6 @@ class Rules(NamedTuple):
     given: bool = False  # random decisions read from an array (tests only)
 
 
-@njit(inline="always", cache=True)
-def _opp(i):
-    return (i + 2) % 6 + 1
-
-
 @njit(cache=True)
 def _cell(plane, r, c, npad):
     """Bit of cell (r, c) of a padded plane."""
@@ -446,7 +441,7 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm, 
     A particle in channel i arrives at cell x from x's neighbour in direction opp(i), unless that
     neighbour is locked (its particles are frozen) or x is a wall or locked (then it is blocked
     where it is and reflected). ``wp_start`` / ``wp`` list, per word (``c * nw + k``), the mirror
-    pairs (i, o, cells) present in it. Lock neighbours are computed only in words
+    pairs (i, o, opposite of o, cells) present in it. Lock neighbours are computed only in words
     ``lb0 .. lb1 - 1`` (the rows locks can reach) of columns next to a column with a lock
     (``lcol``, see :func:`friction`). Returns (particles that left, random state).
     """
@@ -541,73 +536,84 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm, 
             k5_ = s5 & mob & (w5 | l5)
             k6_ = s6 & mob & (w6 | l6)
             if (k1_ | k2_ | k3_ | k4_ | k5_ | k6_) != U0:
-                blocked[1] = k1_
-                blocked[2] = k2_
-                blocked[3] = k3_
-                blocked[4] = k4_
-                blocked[5] = k5_
-                blocked[6] = k6_
-                nx[1] = n1
-                nx[2] = n2
-                nx[3] = n3
-                nx[4] = n4
-                nx[5] = n5
-                nx[6] = n6
                 # mirror candidates: blocked by a wall (not a lock) and not chosen to bounce
-                bw1 = k1_ & w1
-                bw2 = k2_ & w2
-                bw3 = k3_ & w3
-                bw4 = k4_ & w4
-                bw5 = k5_ & w5
-                bw6 = k6_ & w6
+                m1 = k1_ & w1
+                m2 = k2_ & w2
+                m3 = k3_ & w3
+                m4 = k4_ & w4
+                m5 = k5_ & w5
+                m6 = k6_ & w6
                 if WRAND:
                     if GIVEN:
-                        r1 = dec[step, K_ROUGH, c, k] & bw1
-                        r2 = dec[step, K_ROUGH + 1, c, k] & bw2
-                        r3 = dec[step, K_ROUGH + 2, c, k] & bw3
-                        r4 = dec[step, K_ROUGH + 3, c, k] & bw4
-                        r5 = dec[step, K_ROUGH + 4, c, k] & bw5
-                        r6 = dec[step, K_ROUGH + 5, c, k] & bw6
+                        r1 = dec[step, K_ROUGH, c, k] & m1
+                        r2 = dec[step, K_ROUGH + 1, c, k] & m2
+                        r3 = dec[step, K_ROUGH + 2, c, k] & m3
+                        r4 = dec[step, K_ROUGH + 3, c, k] & m4
+                        r5 = dec[step, K_ROUGH + 4, c, k] & m5
+                        r6 = dec[step, K_ROUGH + 5, c, k] & m6
                     else:
-                        r1, r2, r3, r4, r5, r6, rng, rs, ra = take6(rng, rs, ra, trough, bits, bw1,
-                                                                    bw2, bw3, bw4, bw5, bw6)  # fmt: skip
-                    mc[1] = bw1 & ~r1
-                    mc[2] = bw2 & ~r2
-                    mc[3] = bw3 & ~r3
-                    mc[4] = bw4 & ~r4
-                    mc[5] = bw5 & ~r5
-                    mc[6] = bw6 & ~r6
+                        r1, r2, r3, r4, r5, r6, rng, rs, ra = take6(rng, rs, ra, trough, bits, m1,
+                                                                    m2, m3, m4, m5, m6)  # fmt: skip
+                    m1 &= ~r1
+                    m2 &= ~r2
+                    m3 &= ~r3
+                    m4 &= ~r4
+                    m5 &= ~r5
+                    m6 &= ~r6
                 elif trough > 0:  # always bounce back
+                    m1 = m2 = m3 = m4 = m5 = m6 = U0
+                # bounce back: whatever is blocked and not mirrored goes to the opposite channel
+                b1 = k1_
+                b2 = k2_
+                b3 = k3_
+                b4 = k4_
+                b5 = k5_
+                b6 = k6_
+                if (m1 | m2 | m3 | m4 | m5 | m6) != U0:
+                    mc[1] = m1
+                    mc[2] = m2
+                    mc[3] = m3
+                    mc[4] = m4
+                    mc[5] = m5
+                    mc[6] = m6
+                    blocked[1] = k1_
+                    blocked[2] = k2_
+                    blocked[3] = k3_
+                    blocked[4] = k4_
+                    blocked[5] = k5_
+                    blocked[6] = k6_
                     for i in range(1, 7):
-                        mc[i] = U0
-                else:  # always mirror
-                    mc[1] = bw1
-                    mc[2] = bw2
-                    mc[3] = bw3
-                    mc[4] = bw4
-                    mc[5] = bw5
-                    mc[6] = bw6
-                for i in range(1, 7):
-                    mirrored[i] = U0
-                word = c * nw + k
-                for j in range(wp_start[word], wp_start[word + 1]):
-                    i = wp[j, 0]
-                    o = wp[j, 1]
-                    cand = mc[i] & wp[j, 2]
-                    if cand == U0:
-                        continue
-                    q = _opp(o)
-                    ok = cand & ~(blocked[q] & ~mc[q])  # not where the partner bounces into o
-                    nx[o] |= ok
-                    mirrored[i] |= ok
-                for i in range(1, 7):
-                    nx[_opp(i)] |= blocked[i] & ~mirrored[i]
-                n1 = nx[1]
-                n2 = nx[2]
-                n3 = nx[3]
-                n4 = nx[4]
-                n5 = nx[5]
-                n6 = nx[6]
+                        mirrored[i] = U0
+                        nx[i] = U0
+                    word = c * nw + k
+                    for j in range(wp_start[word], wp_start[word + 1]):
+                        i = wp[j, 0]
+                        cand = mc[i] & wp[j, 3]
+                        if cand == U0:
+                            continue
+                        o = wp[j, 1]
+                        q = wp[j, 2]  # opposite of o
+                        ok = cand & ~(blocked[q] & ~mc[q])  # not where the partner bounces into o
+                        nx[o] |= ok
+                        mirrored[i] |= ok
+                    n1 |= nx[1]
+                    n2 |= nx[2]
+                    n3 |= nx[3]
+                    n4 |= nx[4]
+                    n5 |= nx[5]
+                    n6 |= nx[6]
+                    b1 &= ~mirrored[1]
+                    b2 &= ~mirrored[2]
+                    b3 &= ~mirrored[3]
+                    b4 &= ~mirrored[4]
+                    b5 &= ~mirrored[5]
+                    b6 &= ~mirrored[6]
+                n4 |= b1
+                n5 |= b2
+                n6 |= b3
+                n1 |= b4
+                n2 |= b5
+                n3 |= b6
             N[0, x] = S[0, x]
             N[1, x] = n1
             N[2, x] = n2
@@ -788,10 +794,10 @@ def make_runner(rules: Rules):
                     elif FRIC and step % JAM_CHECK_EVERY == 0 and step - last >= JAM_CHECK_EVERY:
                         stop = jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw)
                 if record_every > 0 and (step % record_every == 0 or (stop and step < total_steps)):
-                    rec[0, rep, nr] = step
-                    rec[1, rep, nr] = acc_out
-                    rec[2, rep, nr] = particles
-                    rec[3, rep, nr] = particles - count(S, 0, 1, w, nw)
+                    rec[rep, 0, nr] = step
+                    rec[rep, 1, nr] = acc_out
+                    rec[rep, 2, nr] = particles
+                    rec[rep, 3, nr] = particles - count(S, 0, 1, w, nw)
                     acc_out = 0
                     nr += 1
                 if snap_every > 0 and step % snap_every == 0:
