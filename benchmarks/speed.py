@@ -3,8 +3,9 @@ NumPy reference in the same run, random-bit precision, and the cold/warm start-u
 
     python benchmarks/speed.py [--out results/benchmarks] [--quick]
 
-Writes ``speed.json``, ``speed.md`` and ``speed.png``. Timings are medians of repeats; compare
-ratios within one run (the machine is shared and noisy). Nothing here asserts a speed.
+Writes ``speed.json``, ``speed.md`` and ``speed.png``. Rates are the median and the best of
+repeats (the best is the least disturbed run on a shared machine, whose speed varies by up to 2x
+from minute to minute); compare ratios within one run. Nothing here asserts a speed.
 """
 
 from __future__ import annotations
@@ -130,7 +131,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    repeats = 3 if args.quick else 5
+    repeats = 3 if args.quick else 7
     rows = []
     for name, (scene, over, steps, reps, close) in CASES.items():
         if args.quick and "2000x2000" in name:
@@ -140,13 +141,15 @@ def main(argv=None) -> int:
         for threads in (1, 2):
             med, all_ = sups(prm, geo, cells, steps, threads, repeats=repeats)
             row[f"sups_{threads}t"] = med
+            row[f"sups_{threads}t_best"] = max(all_)
             row[f"sups_{threads}t_all"] = all_
         if geo.solid.size <= 20_000:
             row["sups_numpy_reference"] = reference_sups(prm, geo, cells)
             row["speedup_vs_reference"] = row["sups_1t"] / row["sups_numpy_reference"]
         rows.append(row)
-        print(f"{name}: {row['sups_1t'] / 1e6:.0f} M/s (1 thread), {row['sups_2t'] / 1e6:.0f} M/s "
-              f"(2), reference {row.get('sups_numpy_reference', float('nan')) / 1e6:.2f} M/s",
+        print(f"{name}: {row['sups_1t'] / 1e6:.0f} (best {row['sups_1t_best'] / 1e6:.0f}) M/s "
+              f"(1 thread), {row['sups_2t'] / 1e6:.0f} M/s (2), reference "
+              f"{row.get('sups_numpy_reference', float('nan')) / 1e6:.2f} M/s",
               flush=True)  # fmt: skip
     # random-bit precision on the jam scene (closed: every rule on all the time)
     prm, geo, cells = setup("jam", {"density": 0.3}, 8, True)
@@ -175,12 +178,13 @@ def main(argv=None) -> int:
 
 
 def write_markdown(result, path):
-    lines = ["| case | cells | 1 thread (M SUPS) | 2 threads | NumPy reference | ratio |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = ["| case | cells | 1 thread, median (best), M SUPS | 2 threads, median (best) | "
+             "NumPy reference | ratio (medians) |", "|---|---|---|---|---|---|"]  # fmt: skip
     for r in result["cases"]:
         ref = r.get("sups_numpy_reference")
         lines.append(
-            f"| {r['case']} | {r['cells']} | {r['sups_1t'] / 1e6:.0f} | {r['sups_2t'] / 1e6:.0f} | "
+            f"| {r['case']} | {r['cells']} | {r['sups_1t'] / 1e6:.0f} ({r['sups_1t_best'] / 1e6:.0f})"
+            f" | {r['sups_2t'] / 1e6:.0f} ({r['sups_2t_best'] / 1e6:.0f}) | "
             + (f"{ref / 1e6:.2f} | {r['speedup_vs_reference']:.0f}x |" if ref else "- | - |")
         )
     lines += ["", "| precision bits | 1 thread (M SUPS) | max probability error |", "|---|---|---|"]

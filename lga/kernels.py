@@ -324,7 +324,6 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
     return rng
 
 
-
 @njit(cache=True)
 def set_ghosts(PER_Y, PER_X, P, ch0, ch1, h, w, nw):
     """Fill the guards of planes ``P[ch0:ch1]`` with the wrapped rows / columns.
@@ -657,7 +656,7 @@ def _store_occ(S, dest, w, nw):
         b = (c + 1) * npad + 1
         for k in range(nw):
             x = b + k
-            dest[c, k] = (S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x])
+            dest[c, k] = S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
 
 
 @njit(cache=True)
