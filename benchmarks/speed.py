@@ -132,17 +132,27 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     repeats = 3 if args.quick else 7
-    rows = []
+    # repeats go round-robin over the cases, so a slow spell of the shared machine (they last
+    # minutes) does not fall on the repeats of one case only
+    todo = {}
     for name, (scene, over, steps, reps, close) in CASES.items():
         if args.quick and "2000x2000" in name:
             continue
         prm, geo, cells = setup(scene, over, reps, close)
-        row = {"case": name, "cells": int(geo.solid.size), "steps": steps, "replicas": reps}
         for threads in (1, 2):
-            med, all_ = sups(prm, geo, cells, steps, threads, repeats=repeats)
-            row[f"sups_{threads}t"] = med
-            row[f"sups_{threads}t_best"] = max(all_)
-            row[f"sups_{threads}t_all"] = all_
+            sups(prm, geo, cells, 2, threads, repeats=1)  # compile / warm up
+        todo[name] = (prm, geo, cells, steps, {1: [], 2: []})
+    for _ in range(repeats):
+        for prm, geo, cells, steps, rates in todo.values():
+            for threads in (1, 2):
+                rates[threads] += sups(prm, geo, cells, steps, threads, repeats=1)[1]
+    rows = []
+    for name, (prm, geo, cells, steps, rates) in todo.items():
+        row = {"case": name, "cells": int(geo.solid.size), "steps": steps, "replicas": len(cells)}
+        for threads in (1, 2):
+            row[f"sups_{threads}t"] = statistics.median(rates[threads])
+            row[f"sups_{threads}t_best"] = max(rates[threads])
+            row[f"sups_{threads}t_all"] = rates[threads]
         if geo.solid.size <= 20_000:
             row["sups_numpy_reference"] = reference_sups(prm, geo, cells)
             row["speedup_vs_reference"] = row["sups_1t"] / row["sups_numpy_reference"]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import binom
 
 
 def _xlogx(p: np.ndarray) -> np.ndarray:
@@ -48,6 +47,8 @@ def expected_entropy(q: np.ndarray | float, runs: int, cells: int | None = None)
     -------
     (expected entropy, expected binary entropy) as floats.
     """
+    from scipy.stats import binom  # imported here: scipy.stats costs ~1 s, most jobs never need it
+
     k = np.arange(runs + 1)
     p = k / runs
     h1 = -_xlogx(p)
