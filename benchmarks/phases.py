@@ -62,7 +62,7 @@ def _run(S0, steps, w, nw, h, t, geo, wp_start, wp, er, ec, k0, k1, out_flag, ti
     yl = np.zeros(size, np.uint64)
     yr = np.zeros(size, np.uint64)
     comp = np.zeros(size, np.uint64)
-    scr = np.zeros((5, 7), np.uint64)
+    scr = np.zeros((4, 7), np.uint64)
     lb0 = max(k0 - 1, 0)
     lb1 = min(k1 + 1, nw)
     cur = 0

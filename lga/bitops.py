@@ -139,6 +139,14 @@ def deposit(src, mask):
 
 
 @njit(inline="always", cache=True)
+def _shr(x, n):
+    """``x >> n`` for 0 <= n <= 64 (a shift by the full width gives 0, not ``x``)."""
+    if n < U64:
+        return x >> n
+    return U0
+
+
+@njit(inline="always", cache=True)
 def take(state, src, avail, t, bits, cand):
     """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 
@@ -153,21 +161,11 @@ def take(state, src, avail, t, bits, cand):
         return cand, state, src, avail
     n = _ctpop(cand)
     if n <= avail:
-        m = deposit(src, cand)
-        if n < U64:
-            src = src >> n
-        else:
-            src = U0
-        return m, state, src, avail - n
+        return deposit(src, cand), state, _shr(src, n), avail - n
     fresh, state = bernoulli(state, t, bits, ONES)
     src |= fresh << avail  # avail < n <= 64
     used = n - avail
-    m = deposit(src, cand)
-    if used < U64:
-        rest = fresh >> used
-    else:
-        rest = U0
-    return m, state, rest, U64 - used
+    return deposit(src, cand), state, _shr(fresh, used), U64 - used
 
 
 @njit(inline="always", cache=True)

@@ -325,39 +325,13 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
 
 
 @njit(cache=True)
-def set_ghosts(PER_Y, PER_X, P, ch0, ch1, h, w, nw):
-    """Fill the guards of planes ``P[ch0:ch1]`` with the wrapped rows / columns.
-
-    Periodic rows: the guard word above each column gets row ``h - 1`` in its top bit, and the
-    position just below row ``h - 1`` (a padding bit of the last word, or the guard word below)
-    gets row 0. Periodic columns: the guard columns are copies of the opposite edge columns
-    (after the rows are wrapped, so the corners are right). The padding bit is cleared again by
-    whoever next writes the word in full.
-    """
-    npad = nw + 2
-    last = h - 1
-    kl = last >> 6
-    bl = np.uint64(last & 63)
-    for ch in range(ch0, ch1):
-        if PER_Y:
-            for c in range(w):
-                b = (c + 1) * npad + 1
-                top = (P[ch, b + kl] >> bl) & U1
-                P[ch, b - 1] = top << np.uint64(63)
-                row0 = P[ch, b] & U1
-                if (h & 63) != 0:
-                    P[ch, b + kl] |= row0 << np.uint64(h & 63)
-                else:
-                    P[ch, b + nw] = row0
-        if PER_X:
-            for j in range(npad):
-                P[ch, j] = P[ch, w * npad + j]
-                P[ch, (w + 1) * npad + j] = P[ch, npad + j]
-
-
-@njit(cache=True)
 def _ghost_column(P, b, h, nw):
-    """Periodic rows for one column (base index ``b`` of its word 0) of a single plane."""
+    """Periodic rows for one column (base index ``b`` of its word 0) of a single plane.
+
+    The guard word above the column gets row ``h - 1`` in its top bit, and the position just
+    below row ``h - 1`` (a padding bit of the last word, or the guard word below) gets row 0. The
+    padding bit is cleared again by whoever next writes the word in full.
+    """
     last = h - 1
     kl = last >> 6
     P[b - 1] = ((P[b + kl] >> np.uint64(last & 63)) & U1) << np.uint64(63)
@@ -365,6 +339,23 @@ def _ghost_column(P, b, h, nw):
         P[b + kl] |= (P[b] & U1) << np.uint64(h & 63)
     else:
         P[b + nw] = P[b] & U1
+
+
+@njit(cache=True)
+def set_ghosts(per_y, per_x, P, h, w, nw):
+    """Fill the guards of a padded plane with the wrapped rows and columns.
+
+    Rows first (:func:`_ghost_column` for every column), then the guard columns become copies of
+    the opposite edge columns, so the corners are right too.
+    """
+    npad = nw + 2
+    if per_y:
+        for c in range(w):
+            _ghost_column(P, (c + 1) * npad + 1, h, nw)
+    if per_x:
+        for j in range(npad):
+            P[j] = P[w * npad + j]
+            P[(w + 1) * npad + j] = P[npad + j]
 
 
 @njit(inline="always", cache=True)
@@ -446,9 +437,10 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm, 
     """
     npad = nw + 2
     if PER_Y or PER_X:
-        set_ghosts(PER_Y, PER_X, S, 1, 7, h, w, nw)
+        for ch in range(1, 7):
+            set_ghosts(PER_Y, PER_X, S[ch], h, w, nw)
         if FRIC:
-            set_ghosts(PER_Y, PER_X, L.reshape((1, L.shape[0])), 0, 1, h, w, nw)
+            set_ghosts(PER_Y, PER_X, L, h, w, nw)
     rs, ra = pool[2 * Q_ROUGH], pool[2 * Q_ROUGH + 1]
     blocked = scr[0]
     mc = scr[1]
@@ -638,14 +630,21 @@ def count(S, ch0, ch1, w, nw):
 
 
 @njit(cache=True)
-def _unpad(P, ch0, ch1, dest, d0, w, nw, valid):
-    """Copy padded planes ``P[ch0:ch1]`` to unpadded ``dest[d0:]`` (W, NW), rows < h only."""
+def _unpad(P, dest, w, nw, valid):
+    """Copy a padded plane to an unpadded ``(W, NW)`` one, rows < h only."""
     npad = nw + 2
-    for ch in range(ch0, ch1):
-        for c in range(w):
-            b = (c + 1) * npad + 1
-            for k in range(nw):
-                dest[d0 + ch - ch0, c, k] = P[ch, b + k] & valid[c, k]
+    for c in range(w):
+        b = (c + 1) * npad + 1
+        for k in range(nw):
+            dest[c, k] = P[b + k] & valid[c, k]
+
+
+@njit(cache=True)
+def _snapshot(S, L, dest, w, nw, valid):
+    """A padded state and its locks as an unpadded ``(8, W, NW)`` snapshot (plane 7 = locks)."""
+    for ch in range(7):
+        _unpad(S[ch], dest[ch], w, nw, valid)
+    _unpad(L, dest[7], w, nw, valid)
 
 
 @njit(cache=True)
@@ -724,24 +723,23 @@ def make_runner(rules: Rules):
             buf = np.zeros((2, 7, size), dtype=np.uint64)
             L = np.zeros(size, dtype=np.uint64)
             lcol = np.zeros(w + 2, dtype=np.uint64)
+            # rows whose lock neighbours can be non-empty: the friction band and any lock
+            lb0 = fr_k0
+            lb1 = fr_k1
             for c in range(w):
                 b = (c + 1) * npad + 1
                 for k in range(nw):
                     for ch in range(7):
                         buf[0, ch, b + k] = states[rep, ch, c, k]
-                    L[b + k] = locks[rep, c, k]
-                    lcol[c + 1] |= locks[rep, c, k]
+                    lk = locks[rep, c, k]
+                    L[b + k] = lk
+                    lcol[c + 1] |= lk
+                    if lk != U0:
+                        lb0 = min(lb0, k)
+                        lb1 = max(lb1, k + 1)
             if PER_X:
                 lcol[0] = lcol[w]
                 lcol[w + 1] = lcol[1]
-            # rows whose lock neighbours can be non-empty: the friction band and any lock
-            lb0 = fr_k0
-            lb1 = fr_k1
-            for c in range(w):
-                for k in range(nw):
-                    if locks[rep, c, k] != U0:
-                        lb0 = min(lb0, k)
-                        lb1 = max(lb1, k + 1)
             lb0 = max(lb0 - 1, 0)
             lb1 = min(lb1 + 1, nw)
             rng = rngs[rep, 0]
@@ -749,7 +747,7 @@ def make_runner(rules: Rules):
             yl = np.zeros(size, dtype=np.uint64)
             yr = np.zeros(size, dtype=np.uint64)
             comp = np.zeros(size, dtype=np.uint64)
-            scr = np.zeros((5, 7), dtype=np.uint64)
+            scr = np.zeros((4, 7), dtype=np.uint64)  # blocked, mirror candidates, mirrored, out
             cur = 0
             S = buf[0]
             particles = count(S, 0, 7, w, nw)
@@ -759,8 +757,7 @@ def make_runner(rules: Rules):
             nr = n_rec[rep]
             if step0 == 0:
                 if snap_every > 0:
-                    _unpad(S, 0, 7, snaps[rep, 0], 0, w, nw, valid)
-                    _unpad(L.reshape((1, size)), 0, 1, snaps[rep, 0], 7, w, nw, valid)
+                    _snapshot(S, L, snaps[rep, 0], w, nw, valid)
                 if occ_every > 0:
                     _store_occ(S, occs[rep, 0], w, nw)
                 if rows_every > 0:
@@ -800,9 +797,7 @@ def make_runner(rules: Rules):
                     acc_out = 0
                     nr += 1
                 if snap_every > 0 and step % snap_every == 0:
-                    j = step // snap_every
-                    _unpad(S, 0, 7, snaps[rep, j], 0, w, nw, valid)
-                    _unpad(L.reshape((1, size)), 0, 1, snaps[rep, j], 7, w, nw, valid)
+                    _snapshot(S, L, snaps[rep, step // snap_every], w, nw, valid)
                 if occ_every > 0 and step % occ_every == 0:
                     _store_occ(S, occs[rep, step // occ_every], w, nw)
                 if rows_every > 0 and step % rows_every == 0:
@@ -813,10 +808,10 @@ def make_runner(rules: Rules):
                     break
             if stopped[rep] and snap_every > 0:
                 for j in range(done // snap_every + 1, snaps.shape[1]):
-                    _unpad(S, 0, 7, snaps[rep, j], 0, w, nw, valid)
-                    _unpad(L.reshape((1, size)), 0, 1, snaps[rep, j], 7, w, nw, valid)
-            _unpad(S, 0, 7, states[rep], 0, w, nw, valid)
-            _unpad(L.reshape((1, size)), 0, 1, locks[rep].reshape((1, w, nw)), 0, w, nw, valid)
+                    _snapshot(S, L, snaps[rep, j], w, nw, valid)
+            for ch in range(7):
+                _unpad(S[ch], states[rep, ch], w, nw, valid)
+            _unpad(L, locks[rep], w, nw, valid)
             rngs[rep, 0] = rng
             rngs[rep, 1:] = pool
             n_rec[rep] = nr
