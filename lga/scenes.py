@@ -81,7 +81,7 @@ class Param:
         return v
 
 
-def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False) -> list[Param]:
+def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False, landing=0.0) -> list[Param]:
     return [
         Param("H", int, H, 3, 100_000, help="grid rows (walls included)"),
         Param("W", int, W, 3, 100_000, help="grid columns (walls included)"),
@@ -92,6 +92,8 @@ def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False) -> list[
               help="probability that a particle hitting a wall bounces back (else mirror)"),
         Param("density", float, density, 0, 1, help="particles / fluid cells of the container"),
         Param("friction", bool, friction, help="enable the friction rule"),
+        Param("landing", float, landing, 0, 1,
+              help="rest-particle exclusion: probability that a mover stops on a resting grain"),
     ]  # fmt: skip
 
 

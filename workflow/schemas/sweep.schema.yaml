@@ -47,6 +47,7 @@ properties:
       wall_roughness: {$ref: "#/$defs/wall_roughness"}
       density: {$ref: "#/$defs/density"}
       friction: {$ref: "#/$defs/friction"}
+      landing: {$ref: "#/$defs/landing"}
       outlet_width: {$ref: "#/$defs/outlet_width"}
       neck_length: {$ref: "#/$defs/neck_length"}
       funnel_slope: {$ref: "#/$defs/funnel_slope"}
@@ -72,6 +73,7 @@ properties:
         {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/wall_roughness"}}
       density: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/density"}}
       friction: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/friction"}}
+      landing: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/landing"}}
       outlet_width:
         {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/outlet_width"}}
       neck_length:
@@ -162,14 +164,14 @@ allOf:
 
 $defs:
   box_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction, fill_h, fill_w, periodic]
+    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing, fill_h, fill_w, periodic]
   pipe_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction]
+    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing]
   hopper_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction,
+    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing,
            outlet_width, neck_length, funnel_slope, fill_top]
   jam_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction,
+    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing,
            outlet_width, neck_length, funnel_slope, fill_top, friction_region]
   H:
     type: integer
@@ -207,6 +209,13 @@ $defs:
   friction:
     type: boolean
     description: Whether the friction (locking) rule is on.
+  landing:
+    type: number
+    minimum: 0
+    maximum: 1
+    description: >
+      Rest-particle exclusion: probability that a moving particle heading into a cell with a
+      resting grain stops (takes its own empty rest channel); 0 turns the rule off.
   outlet_width:
     type: integer
     minimum: 1
