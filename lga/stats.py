@@ -4,11 +4,16 @@ A sweep runs many replicate simulations ("runs") of a scene at several densities
 row of a summary table with at least the columns ``density``, ``seed``, ``flow_rate`` and
 ``jammed``. This module turns such a table into estimates with honest 95 % confidence intervals:
 
-* :func:`mean_ci` and :func:`proportion_ci` for one group of runs;
+* :func:`mean_ci` and :func:`proportion_ci` (:func:`binomial_ci` from counts) for one group of
+  runs;
 * :func:`point_stats` for every density (or any grouping) at once;
 * :func:`fit_logistic` and :func:`critical_density` for the jamming transition
   ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))``;
 * :func:`peak_flow_density` for the density of maximum mean flow.
+
+Every proportion (the jam probability) gets the Wilson score interval, not a bootstrap: a
+percentile bootstrap of a 0/1 mean under-covers when few runs jam (or few do not), e.g. 1 jam
+in 30 runs gives [0, 0.10] where the Wilson interval is [0.006, 0.167].
 
 Every bootstrap is reproducible: the same ``seed`` gives the same numbers. Degenerate data (all
 values equal, one run, perfectly separated outcomes, ...) never give NaN, exceptions or warnings;
@@ -24,11 +29,12 @@ from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
-from scipy import optimize, special, stats
+from scipy import special, stats
 
 __all__ = [
     "CI",
     "LogisticFit",
+    "binomial_ci",
     "critical_density",
     "fit_logistic",
     "mean_ci",
@@ -63,9 +69,10 @@ class CI(NamedTuple):
     low, high : float
         Interval bounds; always ``low <= estimate <= high``.
     method : str
-        How the interval was made: ``"bootstrap-bca"``, ``"bootstrap-percentile"``,
-        ``"degenerate"`` (all values identical, zero width), ``"single"`` (one value, zero
-        width) or ``"clopper-pearson"`` (exact binomial interval).
+        How the interval was made. Means: ``"bootstrap-bca"``, ``"bootstrap-percentile"``,
+        ``"degenerate"`` (all values identical, zero width) or ``"single"`` (one value, zero
+        width). Proportions: ``"wilson"`` (Wilson score interval) or ``"no-data"`` (no trials:
+        the whole range ``[0, 1]``).
     """
 
     estimate: float
@@ -219,13 +226,87 @@ def mean_ci(values, confidence=0.95, n_resamples=2000, seed=0) -> CI:
     return CI(est, min(low, est), max(high, est), method)
 
 
-def _clopper_pearson(k: int, n: int, confidence: float) -> tuple[float, float]:
-    ci = stats.binomtest(k, n).proportion_ci(confidence_level=confidence, method="exact")
-    return float(ci.low), float(ci.high)
+def _wilson(k, n, confidence: float):
+    """Wilson score interval for ``k`` successes in ``n`` trials, vectorised over arrays.
+
+    The same arithmetic as ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``
+    (Newcombe 1998, method 3), extended to ``n = 0``, where the formula's limit is ``[0, 1]``.
+    ``low = 0`` exactly when ``k = 0`` and ``high = 1`` exactly when ``k = n``.
+    """
+    k = np.asarray(k, dtype=float)
+    n = np.asarray(n, dtype=float)
+    z = special.ndtri(0.5 + 0.5 * confidence)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = np.where(n > 0, k / n, 0.0)
+    q = 1.0 - p
+    denom = 2 * (n + z**2)
+    center = (2 * n * p + z**2) / denom
+    delta = z / denom * np.sqrt(4 * n * p * q + z**2)
+    low = np.where(k == 0, 0.0, np.clip(center - delta, 0.0, 1.0))
+    high = np.where(k == n, 1.0, np.clip(center + delta, 0.0, 1.0))
+    return low, high
 
 
-def proportion_ci(outcomes, confidence=0.95, n_resamples=2000, seed=0) -> CI:
-    """Confidence interval of a proportion (e.g. the jam probability at one density).
+def binomial_ci(k, n, confidence=0.95) -> CI:
+    """Wilson score confidence interval of a proportion from counts.
+
+    Parameters
+    ----------
+    k : int
+        Successes (e.g. jammed runs), ``0 <= k <= n``.
+    n : int
+        Trials (runs), ``n >= 0``.
+    confidence : float, optional
+        Confidence level in (0, 1).
+
+    Returns
+    -------
+    CI
+        ``estimate = k / n`` and ``method = "wilson"``: the Wilson score interval, as computed
+        by ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``. It is finite with
+        ``0 <= low <= estimate <= high <= 1`` and positive width for every ``n >= 1``, including
+        ``k = 0`` (``low = 0``), ``k = n`` (``high = 1``) and ``n = 1``. For ``n = 0`` there is
+        nothing to estimate: ``CI(0.5, 0.0, 1.0, "no-data")`` (0.5 is the centre of the
+        uninformative interval, which is also the ``n -> 0`` limit of the Wilson formula, not a
+        measurement).
+
+    Notes
+    -----
+    Why Wilson: its coverage averaged over the true proportion is close to nominal (at
+    ``n = 30`` and 95 %: 95.3 % averaged over ``p`` in [0.05, 0.95]), while the exact
+    Clopper-Pearson interval is conservative (97.2 % on the same average) and so wider than it
+    needs to be. Wilson's coverage at a given ``p`` oscillates with ``p`` because ``k`` is
+    discrete (at ``n = 30``: 94.0 % at ``p = 0.03``, 97.4 % at 0.1, just under 93 % at 0.3,
+    95.7 % at 0.5, lowest 92.1 % near ``p = 0.12`` within [0.05, 0.95]) and swings more widely
+    for ``p`` below about ``1 / n`` (or above ``1 - 1 / n``): at ``n = 30`` between 84 % and
+    almost 100 % for ``p < 0.035``, lowest just below ``p = 0.006``. A percentile bootstrap of a
+    0/1 mean is not used: it averages 93.3 % at ``n = 30`` and is short when ``k`` or ``n - k``
+    is small.
+
+    Raises
+    ------
+    ValueError
+        If ``k`` or ``n`` is not a whole number, ``n < 0`` or ``k`` is outside ``[0, n]``.
+    """
+    confidence = _check_confidence(confidence)
+    try:
+        whole = int(k) == k and int(n) == n
+    except (TypeError, ValueError, OverflowError):
+        whole = False
+    if not whole:
+        raise ValueError(f"k and n must be whole numbers; got k={k!r}, n={n!r}")
+    k, n = int(k), int(n)
+    if n < 0 or not 0 <= k <= n:
+        raise ValueError(f"need 0 <= k <= n; got k={k}, n={n}")
+    if n == 0:
+        return CI(0.5, 0.0, 1.0, "no-data")
+    low, high = _wilson(k, n, confidence)
+    est = k / n
+    return CI(est, min(float(low), est), max(float(high), est), "wilson")
+
+
+def proportion_ci(outcomes, confidence=0.95) -> CI:
+    """Wilson score confidence interval of a proportion (e.g. the jam probability at one density).
 
     Parameters
     ----------
@@ -233,23 +314,14 @@ def proportion_ci(outcomes, confidence=0.95, n_resamples=2000, seed=0) -> CI:
         One outcome per run (bools or 0/1).
     confidence : float, optional
         Confidence level in (0, 1).
-    n_resamples : int, optional
-        Bootstrap resamples.
-    seed : int, numpy.random.Generator or numpy.random.SeedSequence, optional
-        Seed for ``numpy.random.default_rng``.
 
     Returns
     -------
     CI
-        Percentile bootstrap (``"bootstrap-percentile"``) when the outcomes are mixed and there
-        are at least two; otherwise (all outcomes identical, where the bootstrap has zero width,
-        or a single outcome) the exact Clopper-Pearson interval (``"clopper-pearson"``), computed
-        with ``scipy.stats.binomtest(k, n).proportion_ci(method="exact")``.
-
-    Notes
-    -----
-    The percentile bootstrap undercovers when ``k`` or ``n - k`` is very small; the exact
-    interval is only used where the bootstrap collapses completely.
+        :func:`binomial_ci` of (number of true outcomes, number of outcomes): ``method`` is
+        ``"wilson"``, also when all outcomes are identical or there is a single one (the
+        interval then has ``low = 0`` or ``high = 1`` and positive width). See
+        :func:`binomial_ci` for why Wilson and its coverage.
 
     Raises
     ------
@@ -257,16 +329,7 @@ def proportion_ci(outcomes, confidence=0.95, n_resamples=2000, seed=0) -> CI:
         If ``outcomes`` is empty or not boolean.
     """
     y = _as_bool_1d(outcomes, "outcomes")
-    confidence = _check_confidence(confidence)
-    n_resamples = _check_resamples(n_resamples)
-    n = int(y.size)
-    k = int(np.count_nonzero(y))
-    est = k / n
-    if n < 2 or k == 0 or k == n:
-        low, high = _clopper_pearson(k, n, confidence)
-        return CI(est, min(low, est), max(high, est), "clopper-pearson")
-    low, high = _bootstrap(y.astype(float), confidence, n_resamples, seed, "percentile")
-    return CI(est, min(low, est), max(high, est), "bootstrap-percentile")
+    return binomial_ci(int(np.count_nonzero(y)), int(y.size), confidence)
 
 
 # --------------------------------------------------------------------------------------------
@@ -286,7 +349,9 @@ def _classify(dens: np.ndarray, n: np.ndarray, k: np.ndarray):
 
     ``dens`` has shape (D,), ``n`` and ``k`` shape (B, D) (``n`` may contain zeros: absent
     densities). Returns ``status`` (B,) int codes, and ``rho``, ``low``, ``high`` (B,) for the
-    degenerate cases (``status == _OK`` rows are placeholders that need a fit).
+    degenerate cases (``status == _OK`` rows are placeholders that need a fit). The ``_OK`` rows
+    are exactly those whose outcomes are separated in neither direction, i.e. (Albert and
+    Anderson 1984) those whose logistic likelihood has a finite maximum.
     """
     present = n > 0
     big = np.inf
@@ -300,6 +365,9 @@ def _classify(dens: np.ndarray, n: np.ndarray, k: np.ndarray):
     # a: highest density with a non-jammed run; b: lowest density with a jammed run
     a = np.where(n - k > 0, dens, -big).max(axis=1)
     b = np.where(k > 0, dens, big).min(axis=1)
+    # the reverse pair: highest density with a jammed run, lowest with a non-jammed run
+    a_rev = np.where(k > 0, dens, -big).max(axis=1)
+    b_rev = np.where(n - k > 0, dens, big).min(axis=1)
     # neighbours of a (used when a == b, quasi-separation at a single density)
     prev = np.where(present & (dens < a[:, None]), dens, -big).max(axis=1)
     nxt = np.where(present & (dens > a[:, None]), dens, big).min(axis=1)
@@ -325,6 +393,9 @@ def _classify(dens: np.ndarray, n: np.ndarray, k: np.ndarray):
         put(n_present == 1, _SINGLE, dmin, lower, upper)
         put(a < b, _SEP, 0.5 * (a + b), a, b)
         put(a == b, _QUASI, a, prev, nxt)
+        # (quasi-)separated the other way round: jam probability falling with density, the
+        # maximum-likelihood slope runs off to -inf
+        put(a_rev <= b_rev, _NOTREND, 0.5 * (dmin + dmax), lower, upper)
     return status, rho, low, high
 
 
@@ -343,11 +414,14 @@ def _nll(b0, b1, z, n, k):
 
 
 def _newton_batch(z, n, k, max_iter=100, tol=1e-10):
-    """Vectorised damped Newton fit of logit P = b0 + b1 z for B replicates at once.
+    """Maximum-likelihood fit of logit P = b0 + b1 z by damped Newton, for B data sets at once.
 
-    The negative log-likelihood is convex in (b0, b1), so Newton with backtracking converges
-    to the unique minimum whenever it exists (i.e. the outcomes overlap). Returns ``b0``,
-    ``b1`` and a ``converged`` mask.
+    The package's only logistic solver (used for the fit on all runs and for every bootstrap
+    replicate). ``n`` and ``k`` have shape (B, D). The negative log-likelihood is convex in
+    (b0, b1), so Newton with backtracking converges to the unique minimum whenever it is finite,
+    which :func:`_classify` ensures for the rows it passes as ``_OK``; it stops with gradients of
+    rounding size (~1e-15). Returns ``b0``, ``b1`` and a ``converged`` mask (last step below
+    ``tol``); callers use the last iterate either way.
     """
     n = n.astype(float)
     k = k.astype(float)
@@ -394,32 +468,6 @@ def _newton_batch(z, n, k, max_iter=100, tol=1e-10):
     return b0, b1, done
 
 
-def _minimize_one(z, n, k):
-    """Maximum-likelihood (b0, b1) for one data set with scipy.optimize.minimize."""
-    n = n.astype(float)
-    k = k.astype(float)
-
-    def fun(b):
-        return float(_nll(b[0], b[1], z, n, k))
-
-    def jac(b):
-        r = n * special.expit(b[0] + b[1] * z) - k
-        return np.array([r.sum(), (r * z).sum()])
-
-    def hess(b):
-        p = special.expit(b[0] + b[1] * z)
-        w = n * p * (1.0 - p)
-        h01 = (w * z).sum()
-        return np.array([[w.sum(), h01], [h01, (w * z * z).sum()]])
-
-    frac = np.clip(k.sum() / n.sum(), 1e-6, 1 - 1e-6)
-    x0 = np.array([np.log(frac / (1 - frac)), 0.0])
-    res = optimize.minimize(
-        fun, x0, jac=jac, hess=hess, method="trust-exact", options={"gtol": 1e-10}
-    )
-    return res.x, bool(res.success) or np.max(np.abs(jac(res.x))) < 1e-6 * (1 + n.sum())
-
-
 def _from_slope(b0, b1, c, s):
     """Convert (b0, b1) on standardised densities to (rho_c, w, ok-mask)."""
     b0 = np.asarray(b0, dtype=float)
@@ -440,11 +488,8 @@ def _fit_grouped(dens: np.ndarray, n: np.ndarray, k: np.ndarray) -> LogisticFit:
         return LogisticFit(float(rho[0]), hi - lo, _STATUS[code], lo, hi)
     c, s = _standardise(dens)
     z = (dens - c) / s
-    x, success = _minimize_one(z, n, k)
-    if not success:  # e.g. the unconstrained optimum runs off to b1 -> -inf (no trend)
-        b0, b1, _ = _newton_batch(z, n[None, :], k[None, :])
-        x = np.array([b0[0], b1[0]])
-    r, w, ok = _from_slope(x[0], x[1], c, s)
+    b0, b1, _ = _newton_batch(z, n[None, :], k[None, :])
+    r, w, ok = _from_slope(b0[0], b1[0], c, s)
     if not ok:
         lo, hi = min(0.0, float(dens.min())), max(1.0, float(dens.max()))
         mid = 0.5 * (float(dens.min()) + float(dens.max()))
@@ -457,9 +502,11 @@ def fit_logistic(density, jammed) -> LogisticFit:
 
     Fits ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` with ``w > 0`` to per-run outcomes,
     by minimising the binomial negative log-likelihood (written with ``np.logaddexp``, so it is
-    stable for any parameters) with ``scipy.optimize.minimize``. The likelihood is convex in the
+    stable for any parameters) with a damped Newton iteration, the same solver that
+    :func:`critical_density` uses for its bootstrap refits. The likelihood is convex in the
     parametrisation ``logit P = b0 + b1 z`` (``z`` = standardised density), which is what is
-    minimised; ``rho_c`` and ``w`` are computed from ``(b0, b1)``.
+    minimised; ``rho_c`` and ``w`` are computed from ``(b0, b1)``. Data whose likelihood has no
+    finite maximum (the separated cases below) are recognised before fitting.
 
     Parameters
     ----------
@@ -495,9 +542,11 @@ def fit_logistic(density, jammed) -> LogisticFit:
             there is no neighbour): with any small ``w > 0`` the data are equally well explained
             by ``rho_c`` anywhere near ``d*``, so a zero-width answer would overstate precision.
         ``"no-trend"``
-            Outcomes overlap but the unconstrained MLE slope is not positive (the jam
-            probability does not increase with density over the sampled range); the
-            constrained MLE is at ``w -> inf``. Bracket ``[min(0, d_min), max(1, d_max)]``,
+            The jam probability does not increase with density over the sampled range: either
+            the outcomes are (quasi-)separated the other way round (every jammed run at or
+            below every non-jammed run; the unconstrained MLE slope runs off to ``-inf``) or
+            they overlap and the unconstrained MLE slope is not positive. The constrained MLE
+            is at ``w -> inf``. Bracket ``[min(0, d_min), max(1, d_max)]``,
             ``rho_c`` = midpoint of the sampled range.
         ``"ok"``
             Outcomes overlap (some non-jammed run is at a higher density than some jammed run)
@@ -527,10 +576,7 @@ def _replicate_sets(dens: np.ndarray, nb: np.ndarray, kb: np.ndarray):
     if fit.size:
         c, s = _standardise(dens)
         z = (dens - c) / s
-        b0, b1, done = _newton_batch(z, nb[fit], kb[fit])
-        for j in np.flatnonzero(~done):  # rare: polish unconverged replicates one by one
-            x, _ = _minimize_one(z, nb[fit[j]], kb[fit[j]])
-            b0[j], b1[j] = x
+        b0, b1, _ = _newton_batch(z, nb[fit], kb[fit])
         r, _, ok = _from_slope(b0, b1, c, s)
         rho[fit[ok]] = low[fit[ok]] = high[fit[ok]] = r[ok]
         nt = fit[~ok]
@@ -774,9 +820,9 @@ def point_stats(
     confidence : float, optional
         Confidence level in (0, 1).
     n_resamples : int, optional
-        Bootstrap resamples per interval.
+        Bootstrap resamples per flow-rate interval.
     seed : int, optional
-        Master seed; each group and quantity gets its own stream spawned from
+        Master seed for the flow-rate bootstraps; each group gets its own stream spawned from
         ``numpy.random.SeedSequence(seed)`` in group order, so results are reproducible.
 
     Returns
@@ -784,8 +830,9 @@ def point_stats(
     pandas.DataFrame
         One row per group, sorted by ``by``, with the ``by`` columns, ``n_runs``, and (if
         ``flow_rate`` is present) ``flow_mean``, ``flow_low``, ``flow_high``, ``flow_method``
-        from :func:`mean_ci`, and (if ``jammed`` is present) ``jam_prob``, ``jam_low``,
-        ``jam_high``, ``jam_method`` from :func:`proportion_ci`. Always
+        from :func:`mean_ci` (bootstrap), and (if ``jammed`` is present) ``jam_prob``,
+        ``jam_low``, ``jam_high``, ``jam_method`` from :func:`proportion_ci` (Wilson score
+        interval, ``jam_method == "wilson"``; no resampling). Always
         ``low <= estimate <= high``.
 
     Raises
@@ -813,7 +860,9 @@ def point_stats(
     streams = np.random.SeedSequence(seed).spawn(groups.ngroups)
     rows = []
     for (key, g), stream in zip(groups, streams, strict=True):
-        flow_seed, jam_seed = stream.spawn(2)
+        # two streams per group as before, so the flow intervals do not depend on how the jam
+        # interval is made; the second (formerly the jam bootstrap's) is now unused
+        flow_seed, _ = stream.spawn(2)
         row = dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True))
         row["n_runs"] = len(g)
         if has_flow:
@@ -821,7 +870,7 @@ def point_stats(
             row.update(flow_mean=ci.estimate, flow_low=ci.low, flow_high=ci.high)
             row["flow_method"] = ci.method
         if has_jam:
-            ci = proportion_ci(g["jammed"].to_numpy(), confidence, n_resamples, jam_seed)
+            ci = proportion_ci(g["jammed"].to_numpy(), confidence)
             row.update(jam_prob=ci.estimate, jam_low=ci.low, jam_high=ci.high)
             row["jam_method"] = ci.method
         rows.append(row)

@@ -5,6 +5,7 @@ the sampling error of the quantity checked (stated next to each), so a correct i
 passes with margin while a biased or mis-scaled one fails.
 """
 
+import functools
 import os
 import subprocess
 import sys
@@ -15,11 +16,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import special, stats
+from scipy import optimize, special, stats
 
 from lga.stats import (
     CI,
     LogisticFit,
+    binomial_ci,
     critical_density,
     fit_logistic,
     mean_ci,
@@ -51,6 +53,52 @@ def fisher_se(grid, runs, rho_c, w):
     g = np.stack([-np.ones_like(grid) / w, -(grid - rho_c) / w**2])
     info = (runs * p * (1 - p) * g) @ g.T
     return np.sqrt(np.diag(np.linalg.inv(info)))
+
+
+def minimize_oracle(z, n, k):
+    """Maximum-likelihood (b0, b1) of logit P = b0 + b1 z by scipy.optimize.minimize.
+
+    An independent solver (trust-region with the exact Hessian) to check the package's damped
+    Newton fit against. Returns (b0, b1) and whether scipy reports success.
+    """
+    n = np.asarray(n, dtype=float)
+    k = np.asarray(k, dtype=float)
+
+    def fun(b):
+        eta = b[0] + b[1] * z
+        return float(np.sum(n * np.logaddexp(0.0, eta) - k * eta))
+
+    def jac(b):
+        r = n * special.expit(b[0] + b[1] * z) - k
+        return np.array([r.sum(), (r * z).sum()])
+
+    def hess(b):
+        p = special.expit(b[0] + b[1] * z)
+        w = n * p * (1.0 - p)
+        h01 = (w * z).sum()
+        return np.array([[w.sum(), h01], [h01, (w * z * z).sum()]])
+
+    frac = np.clip(k.sum() / n.sum(), 1e-6, 1 - 1e-6)
+    x0 = np.array([np.log(frac / (1 - frac)), 0.0])
+    res = optimize.minimize(
+        fun, x0, jac=jac, hess=hess, method="trust-exact", options={"gtol": 1e-10}
+    )
+    return res.x, bool(res.success)
+
+
+@functools.cache
+def wilson_oracle(k, n, confidence=0.95):
+    """scipy's Wilson score interval (cached: binomtest costs ~1 ms a call)."""
+    ci = stats.binomtest(int(k), int(n)).proportion_ci(confidence, method="wilson")
+    return ci.low, ci.high
+
+
+def exact_coverage(p, n, confidence=0.95):
+    """P(the Wilson interval covers p) for k ~ Binomial(n, p), from the pmf and scipy's interval."""
+    ks = np.arange(n + 1)
+    bounds = np.array([wilson_oracle(int(k), n, confidence) for k in ks])
+    covers = (bounds[:, 0] <= p) & (p <= bounds[:, 1])
+    return float(np.sum(stats.binom.pmf(ks, n, p) * covers))
 
 
 def check_fit(fit):
@@ -123,31 +171,123 @@ def test_mean_ci_rejects_bad_input(bad):
 # proportion_ci
 
 
+def test_wilson_matches_scipy():
+    # The package's vectorised Wilson formula against scipy's, for every k at n = 1..40 (95 %)
+    # and at a few n for two other confidence levels.
+    from lga.stats import _wilson
+
+    cases = [(0.95, n) for n in range(1, 41)] + [(c, n) for c in (0.9, 0.99) for n in (1, 2, 7, 30)]
+    for confidence, n in cases:
+        ks = np.arange(n + 1)
+        low, high = _wilson(ks, np.full_like(ks, n), confidence)
+        ref = np.array([wilson_oracle(int(k), n, confidence) for k in ks])
+        np.testing.assert_allclose(low, ref[:, 0], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(high, ref[:, 1], rtol=0, atol=1e-15)
+        for k in (0, n // 3, n):
+            ci = binomial_ci(k, n, confidence)
+            assert ci.method == "wilson" and ci.estimate == k / n
+            assert (ci.low, ci.high) == pytest.approx(tuple(ref[k]), abs=1e-15)
+
+
+def test_proportion_ci_quoted_intervals():
+    # The numbers of the issue: 1 and 29 jams in 30 runs (a percentile bootstrap gave [0, 0.10]
+    # and [0.90, 1.00]).
+    one = proportion_ci([True] + [False] * 29)
+    assert one.method == "wilson" and one.estimate == 1 / 30
+    assert (one.low, one.high) == pytest.approx((0.00591, 0.16670), abs=1e-5)
+    most = proportion_ci([True] * 29 + [False])
+    assert most.method == "wilson" and most.estimate == 29 / 30
+    assert (most.low, most.high) == pytest.approx((0.83330, 0.99409), abs=1e-5)
+
+
 @pytest.mark.parametrize("n", [1, 2, 10, 30])
 @pytest.mark.parametrize("value", [True, False])
-def test_proportion_ci_identical_outcomes_is_clopper_pearson(n, value):
+def test_proportion_ci_identical_outcomes(n, value):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ci = proportion_ci([value] * n)
-    exact = stats.binomtest(n if value else 0, n).proportion_ci(0.95, method="exact")
-    assert ci.method == "clopper-pearson"
+    low, high = wilson_oracle(n if value else 0, n)
+    assert ci.method == "wilson"
     assert ci.estimate == (1.0 if value else 0.0)
-    assert ci.low == exact.low and ci.high == exact.high
-    assert ci.low <= ci.estimate <= ci.high
+    assert (ci.low, ci.high) == pytest.approx((low, high), abs=1e-15)
+    assert (ci.high == 1.0) if value else (ci.low == 0.0)
+    assert 0.0 <= ci.low <= ci.estimate <= ci.high <= 1.0
     assert ci.high - ci.low > 0  # never a zero-width interval for a proportion
 
 
-def test_proportion_ci_mixed_matches_normal_approximation():
-    # k=40 of n=100: the bootstrap distribution of p-hat is Binomial(100, 0.4)/100, whose 2.5 %
-    # and 97.5 % quantiles are within ~0.01 (one outcome) of p +- 1.96 sqrt(p(1-p)/n); add the
-    # Monte Carlo error of the bootstrap quantiles (~0.005): tolerance 0.025.
-    outcomes = np.r_[np.ones(40, bool), np.zeros(60, bool)]
-    ci = proportion_ci(outcomes)
-    half = 1.96 * np.sqrt(0.4 * 0.6 / 100)
-    assert ci.method == "bootstrap-percentile"
-    assert ci.estimate == 0.4
-    assert ci.low == pytest.approx(0.4 - half, abs=0.025)
-    assert ci.high == pytest.approx(0.4 + half, abs=0.025)
+def test_binomial_ci_degenerate_counts():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        none = binomial_ci(0, 0)
+        one_yes, one_no = binomial_ci(1, 1), binomial_ci(0, 1)
+    assert none == CI(0.5, 0.0, 1.0, "no-data")
+    # n = 1: [1 / (1 + z^2), 1] and its mirror image, z = 1.96
+    z2 = stats.norm.ppf(0.975) ** 2
+    assert one_yes == CI(1.0, pytest.approx(1 / (1 + z2)), 1.0, "wilson")
+    assert one_no == CI(0.0, 0.0, pytest.approx(z2 / (1 + z2)), "wilson")
+    assert binomial_ci(np.int64(3), np.int64(10)) == binomial_ci(3.0, 10.0)
+    for k, n in ((3, 2), (-1, 2), (1, -1), (1.5, 3), (1, np.nan), ("a", 3)):
+        with pytest.raises(ValueError, match="k"):
+            binomial_ci(k, n)
+
+
+def test_jam_interval_coverage_by_simulation():
+    # 2000 synthetic sweeps of 30 runs at each of four true jam probabilities, through
+    # point_stats. The number of sweeps whose interval covers the truth is Binomial(2000, C),
+    # C = the exact coverage at that p (from the binomial pmf and scipy's Wilson interval), so
+    # the estimate has SE sqrt(C (1 - C) / 2000) ~ 0.004-0.005; a correct implementation is
+    # within 4 SE with probability > 0.9999 per p, an interval one outcome too narrow or too wide
+    # at common k (or a normal-approximation interval) is not.
+    #
+    # The exact coverage is not 93-97 % at every p: Wilson's coverage oscillates with p because
+    # k is discrete. At n = 30 it is 94.0 % (p = 0.03), 97.4 % (0.1 and 0.9: above the band, on
+    # the safe side) and 95.7 % (0.5); its minimum over [0.05, 0.95] is 92.1 % (p ~ 0.12). The
+    # average over p is the near-nominal property (next test).
+    truths = np.array([0.03, 0.1, 0.5, 0.9])
+    sweeps, runs = 2000, 30
+    rng = np.random.default_rng(20240611)
+    jammed = rng.random((sweeps, truths.size, runs)) < truths[None, :, None]
+    df = pd.DataFrame(
+        {
+            "sweep": np.repeat(np.arange(sweeps), truths.size * runs),
+            "density": np.tile(np.repeat(truths, runs), sweeps),
+            "jammed": jammed.ravel(),
+        }
+    )
+    out = point_stats(df, by=["sweep", "density"])
+    assert set(out["jam_method"]) == {"wilson"} and (out["n_runs"] == runs).all()
+    covered = (out["jam_low"] <= out["density"]) & (out["density"] <= out["jam_high"])
+    measured = covered.groupby(out["density"]).mean()
+    exact = {p: exact_coverage(p, runs) for p in truths}
+    for p in truths:
+        se = np.sqrt(exact[p] * (1 - exact[p]) / sweeps)
+        assert abs(measured[p] - exact[p]) <= 4 * se, (p, measured[p], exact[p])
+    assert exact[0.03] == pytest.approx(0.940, abs=5e-4)
+    assert exact[0.5] == pytest.approx(0.957, abs=5e-4)
+    assert exact[0.1] == pytest.approx(0.974, abs=5e-4)
+    assert exact[0.9] == pytest.approx(exact[0.1], abs=1e-12)  # the interval is symmetric
+    assert min(exact.values()) >= 0.93  # no under-coverage at these p
+
+
+def test_jam_interval_average_coverage():
+    # Averaged over the true p the Wilson interval is near-nominal. 2000 synthetic sweeps with
+    # 30 runs each, p drawn uniformly from [0.05, 0.95] per sweep; the covered count is
+    # Binomial(2000, average coverage), SE sqrt(0.95 * 0.05 / 2000) ~ 0.0049, so the 4-SE band
+    # around the nominal 0.95 is [0.9305, 0.9695], i.e. 93-97 %. The exact average (a fine p
+    # grid, pmf times indicator) is 95.3 %; the exact Clopper-Pearson interval averages 97.2 %
+    # (conservative) and a percentile bootstrap of the 0/1 mean 93.3 %.
+    sweeps, runs = 2000, 30
+    rng = np.random.default_rng(77)
+    truth = rng.uniform(0.05, 0.95, sweeps)
+    jammed = rng.random((sweeps, runs)) < truth[:, None]
+    df = pd.DataFrame({"sweep": np.repeat(np.arange(sweeps), runs), "jammed": jammed.ravel()})
+    out = point_stats(df, by="sweep")
+    measured = np.mean((out["jam_low"] <= truth) & (truth <= out["jam_high"]))
+    se = np.sqrt(0.95 * 0.05 / sweeps)
+    assert abs(measured - 0.95) <= 4 * se, measured
+    grid = np.linspace(0.05, 0.95, 181)
+    average = np.mean([exact_coverage(p, runs) for p in grid])
+    assert average == pytest.approx(0.953, abs=0.002)
 
 
 def test_proportion_ci_accepts_zero_one_and_rejects_other():
@@ -222,6 +362,14 @@ def test_fit_logistic_overlap_at_two_densities_is_ok():
         ([0.4, 0.4, 0.4], [0, 1, 1], "single-density", (0.0, 1.0), 0.4),
         ([0.4, 0.4, 0.4], [1, 1, 1], "all-jammed", (0.0, 0.4), 0.4),
         ([0.1, 0.1, 0.2, 0.2], [1, 0, 0, 0], "no-trend", (0.0, 1.0), 0.15),
+        # overlapping outcomes, jam probability falling (3/4, 2/4, 1/4): finite MLE, slope < 0
+        (
+            [0.1] * 4 + [0.2] * 4 + [0.3] * 4,
+            [1, 1, 1, 0] + [1, 1, 0, 0] + [1, 0, 0, 0],
+            "no-trend",
+            (0.0, 1.0),
+            0.2,
+        ),  # fmt: skip
         ([0.1, 0.1, 0.2, 0.3], [0, 1, 1, 1], "quasi-separated", (0.0, 0.2), 0.1),
     ],
 )
@@ -255,25 +403,68 @@ def test_fit_logistic_rejects_bad_input():
         fit_logistic([0.1, np.nan], [True, False])
 
 
-def test_batch_newton_agrees_with_minimize():
-    # The bootstrap refits with a vectorised Newton solver; it must find the same MLE as the
-    # scipy.optimize.minimize fit used by fit_logistic.
-    from lga.stats import _group, _replicate_sets
+def test_newton_fit_agrees_with_scipy_oracle():
+    # The package has one logistic solver, a vectorised damped Newton iteration, used for the fit
+    # on all runs (fit_logistic) and for the bootstrap refits (_replicate_sets). Check it against
+    # an independent scipy.optimize.minimize fit on random data sets, and the two call paths
+    # against each other. The oracle stops at gradient ~1e-8 (gtol), Newton at rounding level,
+    # so they agree to ~1e-6 relative in rho_c where the slope is small (rho_c ill-determined).
+    from lga.stats import _MIN_SLOPE, _group, _replicate_sets, _standardise
 
     rng = np.random.default_rng(11)
-    checked = 0
-    for _ in range(60):
+    checked = {"ok": 0, "no-trend": 0}
+    for _ in range(80):
         grid = np.sort(rng.choice(GRID, size=rng.integers(3, 10), replace=False))
-        rho_c, w = rng.uniform(0.1, 0.9), 10 ** rng.uniform(-2, -0.5)
+        rho_c = rng.uniform(0.1, 0.9)
+        w = 10 ** rng.uniform(-2, -0.5) * rng.choice([1, 1, 1, -1])  # some falling curves
         df = logistic_summary(int(rng.integers(2, 30)), rho_c, w, int(rng.integers(1e9)), grid)
-        fit = fit_logistic(df["density"], df["jammed"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            fit = fit_logistic(df["density"], df["jammed"])
         dens, _, n, k = _group(df["density"].to_numpy(), df["jammed"].to_numpy())
         status, rho, low, high = _replicate_sets(dens, n[None, :], k[None, :])
+        assert (rho[0], low[0], high[0]) == pytest.approx(
+            (fit.rho_c, fit.low, fit.high), rel=1e-12, abs=1e-12
+        )
+        if fit.status not in checked:
+            continue
+        c, s = _standardise(dens)
+        (b0, b1), _ = minimize_oracle((dens - c) / s, n, k)
         if fit.status == "ok":
-            checked += 1
-            assert rho[0] == pytest.approx(fit.rho_c, abs=1e-7)
-        assert (low[0], high[0]) == pytest.approx((fit.low, fit.high), abs=1e-7)
-    assert checked >= 20
+            assert b1 > _MIN_SLOPE
+            assert fit.rho_c == pytest.approx(c - s * b0 / b1, rel=1e-6, abs=1e-7)
+            assert fit.width == pytest.approx(s / b1, rel=1e-6)
+        else:  # falling or flat: the oracle's slope is not positive (or runs off to -inf)
+            assert b1 <= _MIN_SLOPE
+        checked[fit.status] += 1
+    assert checked["ok"] >= 20 and checked["no-trend"] >= 5
+
+
+def test_newton_converges_on_every_fittable_replicate():
+    # After _classify, every data set passed to the solver has a finite MLE; the damped Newton
+    # iteration must converge on all of them (it needs <= 15 of its 100 iterations in practice),
+    # including nearly separated data with a very steep slope.
+    from lga.stats import _OK, _classify, _newton_batch, _standardise
+
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        grid = np.sort(rng.choice(GRID, size=rng.integers(2, 20), replace=False))
+        rho_c, w = rng.uniform(0.0, 1.1), 10 ** rng.uniform(-3.5, 0.5) * rng.choice([1, -1])
+        n = rng.integers(0, int(rng.integers(1, 200)) + 1, size=(200, grid.size))
+        k = rng.binomial(n, special.expit((grid - rho_c) / w))
+        status, *_ = _classify(grid, n, k)
+        fit = status == _OK
+        c, s = _standardise(grid)
+        _, _, done = _newton_batch((grid - c) / s, n[fit], k[fit], max_iter=30)
+        assert done.all()
+    steep_n = np.full((1, GRID.size), 10_000)
+    steep_k = np.where(GRID > 0.5, 10_000, 0)[None, :]
+    steep_k[0, 9] += 1  # one jam just below the step, one non-jam just above
+    steep_k[0, 10] -= 1
+    assert _classify(GRID, steep_n, steep_k)[0][0] == _OK
+    c, s = _standardise(GRID)
+    _, b1, done = _newton_batch((GRID - c) / s, steep_n, steep_k)
+    assert done.all() and b1[0] > 100
 
 
 # ---------------------------------------------------------------------------------------------
@@ -480,7 +671,10 @@ def test_point_stats_one_row_per_density_and_ordered_bounds():
     assert (out["jam_low"] <= out["jam_prob"]).all() and (out["jam_prob"] <= out["jam_high"]).all()
     means = df.groupby("density")["flow_rate"].mean().to_numpy()
     np.testing.assert_allclose(out["flow_mean"], means)
-    assert set(out["jam_method"]) <= {"bootstrap-percentile", "clopper-pearson"}
+    assert set(out["jam_method"]) == {"wilson"}
+    counts = df.groupby("density")["jammed"].agg(["sum", "size"])
+    ref = np.array([wilson_oracle(int(k), int(n)) for k, n in counts.to_numpy()])
+    np.testing.assert_allclose(out[["jam_low", "jam_high"]], ref, rtol=0, atol=1e-15)
 
 
 def test_point_stats_missing_columns_and_grouping():
@@ -505,8 +699,6 @@ def test_same_seed_same_numbers():
     x = np.random.default_rng(0).normal(size=25)
     assert mean_ci(x, seed=3) == mean_ci(x, seed=3)
     assert mean_ci(x, seed=3) != mean_ci(x, seed=4)
-    y = np.arange(25) % 3 == 0
-    assert proportion_ci(y, seed=3) == proportion_ci(y, seed=3)
     df = sweep_table(runs=10)
     assert critical_density(df, n_resamples=200, seed=5) == critical_density(
         df, n_resamples=200, seed=5
