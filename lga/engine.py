@@ -156,6 +156,7 @@ class Probabilities:
     mu: float
     wall_roughness: float
     bits: int = 16
+    landing: float = 0.0
 
     def thresholds(self) -> dict[str, int]:
         b = self.bits
@@ -165,7 +166,14 @@ class Probabilities:
             "tmu": threshold(self.mu, b),
             "trough": threshold(self.wall_roughness, b),
             "t3": threshold(1.0 / 3.0, b),
+            "tland": threshold(self.landing, b),
         }
+
+    def landing_thresholds(self) -> np.ndarray:
+        """int64 (4,): landing, 1/4, 1/5, 1/6 (the uniform choice among landing particles)."""
+        b = self.bits
+        return np.array([threshold(self.landing, b), threshold(0.25, b), threshold(0.2, b),
+                         threshold(1.0 / 6.0, b)], dtype=np.int64)  # fmt: skip
 
     def realised(self) -> dict[str, float]:
         """The probabilities the kernel actually uses."""
@@ -177,6 +185,7 @@ class Probabilities:
             "mu": t["tmu"] / scale,
             "wall_roughness": t["trough"] / scale,
             "third": t["t3"] / scale,
+            "landing": t["tland"] / scale,
         }
 
 
@@ -193,6 +202,7 @@ def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kerne
         outlets=bool(geometry.exit_directions().any()),
         periodic_y=geometry.periodic_y,
         periodic_x=geometry.periodic_x,
+        landing=t["tland"] > 0,
     )
 
 
@@ -340,6 +350,7 @@ def simulate(
     run = kernels.make_runner(rules)
     static = _static_arrays(geometry)
     t = probs.thresholds()
+    tl = probs.landing_thresholds()
     nw = words_per_column(H)
 
     states = np.ascontiguousarray(pack_cells(cells & 0x7F))
@@ -376,7 +387,7 @@ def simulate(
 
     def advance(a: int, b: int, done: int, n: int) -> None:
         run(states[a:b], locks[a:b], rngs[a:b], decisions, *static, H, done, n, steps,
-            probs.bits, t["tg"], t["tp"], t["t3"], t["tmu"], t["trough"], record_every,
+            probs.bits, t["tg"], t["tp"], t["t3"], t["tmu"], t["trough"], tl, record_every,
             rec[a:b], n_rec[a:b], acc[a:b], snap_every, snaps[a:b], occ_every, occs[a:b],
             rows_every, rows[a:b], stopped[a:b], stop_step[a:b], exits[a:b],
             last_exit[a:b])  # fmt: skip

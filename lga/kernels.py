@@ -29,12 +29,17 @@ from .bitops import ONES, U0, U1, dn, popcount, take, take6, up
 K_G2, K_G6, K_G1, K_SIDE, K_G0, K_G3, K_G5, K_H4, K_T4 = range(9)
 K_CD, K_CT, K_CH, K_MU = 9, 10, 11, 12
 K_ROUGH = 13  # + (i - 1) for direction i
-N_KINDS = 19
+K_LAND = 19  # + (i - 1): the particle in channel i wants to stop on a resting grain
+K_PICK = 25  # + (k - 2): the k-th wanting particle of a cell replaces the choice (k = 2..6)
+N_KINDS = 30
 
 # Bernoulli-bit pools (one per probability), see bitops.take
 Q_G, Q_P, Q_THIRD, Q_HALF, Q_MU, Q_ROUGH = range(6)
+Q_LAND, Q_QUARTER, Q_FIFTH, Q_SIXTH = range(6, 10)
 #: per replica: the SplitMix64 state, then (bits, count) of each pool
-RNG_WORDS = 1 + 2 * 6
+RNG_WORDS = 1 + 2 * 10
+#: indices into the landing thresholds ``tl``: landing, 1/4, 1/5, 1/6
+TL_LAND, TL_QUARTER, TL_FIFTH, TL_SIXTH = range(4)
 
 #: steps between two checks for a permanent jam
 JAM_CHECK_EVERY = 32
@@ -55,6 +60,7 @@ class Rules(NamedTuple):
     outlets: bool
     periodic_y: bool
     periodic_x: bool
+    landing: bool = False  # rest-particle exclusion (gravity needs room; movers land)
     given: bool = False  # random decisions read from an array (tests only)
 
 
@@ -173,18 +179,33 @@ _SOURCE_HASH = _source_hash()
 
 
 @njit(inline="always", cache=True)
-def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw, bits, tg, tp,
-                t3):  # fmt: skip
-    """Gravity then collisions, cell by cell (64 cells per word); skips empty words."""
+def local_rules(GRAV, COLL, DISS, FRIC, LAND, PER_Y, GIVEN, S, L, rng, pool, dec, step, h, w, nw,
+                bits, tg, tp, t3):  # fmt: skip
+    """Gravity then collisions, cell by cell (64 cells per word); skips empty words.
+
+    With ``LAND`` a rest particle turns down (0 -> 4) only if the cell below held no rest
+    particle and is not locked before this step: the words of a column are done top to bottom,
+    so the word below is still unchanged when it is read, and the wrapped row 0 of a periodic
+    column is kept from before the column was touched.
+    """
     npad = nw + 2
     th = 1 << (bits - 1)  # a fair coin
     gs, ga = pool[2 * Q_G], pool[2 * Q_G + 1]
     hs, ha = pool[2 * Q_HALF], pool[2 * Q_HALF + 1]
     es, ea = pool[2 * Q_THIRD], pool[2 * Q_THIRD + 1]
     ps, pa = pool[2 * Q_P], pool[2 * Q_P + 1]
+    last = h - 1
+    top_shift = np.uint64(last & 63)  # bit of row h - 1 in the last word
+    tail = ONES if (h & 63) == 0 else (U1 << np.uint64(h & 63)) - U1  # rows of the last word
     for c in range(w):
+        b = (c + 1) * npad + 1
+        wrap0 = U0  # row 0 (rest or lock) of this column before the step: below row h - 1
+        if LAND and PER_Y:
+            wrap0 = S[0, b] & U1
+            if FRIC:
+                wrap0 |= L[b] & U1
         for k in range(nw):
-            x = (c + 1) * npad + k + 1
+            x = b + k
             n0 = S[0, x]
             n1 = S[1, x]
             n2 = S[2, x]
@@ -203,6 +224,18 @@ def local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec, step, w, nw
                 c1 = n1 & mob
                 free4 = ~n4 & mob
                 c0 = n0 & free4
+                if LAND and c0 != U0:
+                    # room below: no rest particle and no lock in neighbour 4 (row r + 1)
+                    if k < nw - 1:
+                        full = up(n0, S[0, x + 1])
+                        if FRIC:
+                            full |= up(L[x], L[x + 1])
+                    else:
+                        full = up(n0, U0)
+                        if FRIC:
+                            full |= up(L[x] & tail, U0)
+                        full |= wrap0 << top_shift
+                    c0 &= ~full
                 c3 = n3 & free4
                 c5 = n5 & free4
                 if GIVEN:
@@ -420,6 +453,181 @@ def friction(PER_Y, PER_X, GIVEN, S, L, lcol, wall, region, rng, pool, dec, step
         lcol[0] = lcol[w]
         lcol[w + 1] = lcol[1]
     pool[2 * Q_MU], pool[2 * Q_MU + 1] = ms, ma
+    return rng
+
+
+@njit(inline="always", cache=True)
+def _nbr6(P, x, xl, xr, even):
+    """Words of plane ``P`` at the six neighbours of word ``x`` (bit r = neighbour of row r)."""
+    l1 = dn(P[x], P[x - 1])
+    l4 = up(P[x], P[x + 1])
+    if even:
+        l2 = dn(P[xr], P[xr - 1])
+        l3 = P[xr]
+        l5 = P[xl]
+        l6 = dn(P[xl], P[xl - 1])
+    else:
+        l2 = P[xr]
+        l3 = up(P[xr], P[xr + 1])
+        l5 = up(P[xl], P[xl + 1])
+        l6 = P[xl]
+    return l1, l2, l3, l4, l5, l6
+
+
+@njit(inline="always", cache=True)
+def _pick(GIVEN, a, b0, b1, b2, rng, pool, dec, step, c, k, bits, t3, tl):
+    """One step of a uniform choice among a cell's wanting particles (reservoir sampling).
+
+    ``a``: cells where the particle of the current direction wants to stop; ``b0..b2``: a
+    bit-sliced count of the wanting particles met so far in each cell. The k-th wanting
+    particle replaces the choice with probability 1 / k, so each of m wanting particles ends
+    up chosen with probability 1 / m. Returns (replace mask, new count bits, random state).
+    """
+    e1 = a & ~(b0 | b1 | b2)
+    rep = e1
+    rest = a & ~e1
+    if rest != U0:
+        for j in range(2, 7):
+            m = j - 1  # particles met before this one
+            sel = rest
+            sel &= b0 if (m & 1) else ~b0
+            sel &= b1 if (m & 2) else ~b1
+            sel &= b2 if (m & 4) else ~b2
+            if sel == U0:
+                continue
+            if GIVEN:
+                r = dec[step, K_PICK + j - 2, c, k] & sel
+            else:
+                if j == 2:
+                    q, t = Q_HALF, 1 << (bits - 1)
+                elif j == 3:
+                    q, t = Q_THIRD, t3
+                else:
+                    q, t = Q_QUARTER + j - 4, tl[TL_QUARTER + j - 4]
+                r, rng, pool[2 * q], pool[2 * q + 1] = take(rng, pool[2 * q], pool[2 * q + 1], t,
+                                                            bits, sel)  # fmt: skip
+            rep |= r
+    carry0 = b0 & a
+    b0 ^= a
+    carry1 = b1 & carry0
+    b1 ^= carry0
+    b2 ^= carry1
+    return rep, b0, b1, b2, rng
+
+
+@njit(cache=True)
+def land(FRIC, PER_Y, PER_X, GIVEN, S, L, opn, lr, rng, pool, dec, step, h, w, nw, bits, t3, tl):
+    """Landing (rest-particle exclusion), between friction and streaming.
+
+    In an unlocked fluid cell with an empty rest channel, each moving particle whose neighbour
+    in its direction is an unlocked fluid cell holding a rest particle wants to stop (prob.
+    ``tl[TL_LAND]``); one of the wanting particles, chosen uniformly, goes into the cell's rest
+    channel instead of streaming. Decisions read the state after friction only: the new rest
+    particles are collected in ``lr`` and merged after the sweep (which also clears the
+    wrapped rows that :func:`set_ghosts` left in plane 0). Returns the new random state.
+    """
+    npad = nw + 2
+    if PER_Y or PER_X:
+        set_ghosts(PER_Y, PER_X, S[0], h, w, nw)
+        if FRIC:
+            set_ghosts(PER_Y, PER_X, L, h, w, nw)
+    tland = tl[TL_LAND]
+    ls, la = pool[2 * Q_LAND], pool[2 * Q_LAND + 1]
+    for c in range(w):
+        b = (c + 1) * npad + 1
+        even = (c & 1) == 0
+        for k in range(nw):
+            x = b + k
+            m1 = S[1, x]
+            m2 = S[2, x]
+            m3 = S[3, x]
+            m4 = S[4, x]
+            m5 = S[5, x]
+            m6 = S[6, x]
+            own = opn[x] & ~S[0, x]
+            if FRIC:
+                own &= ~L[x]
+            if ((m1 | m2 | m3 | m4 | m5 | m6) & own) == U0:
+                continue
+            xl = x - npad
+            xr = x + npad
+            r1, r2, r3, r4, r5, r6 = _nbr6(S[0], x, xl, xr, even)
+            if FRIC:
+                f1, f2, f3, f4, f5, f6 = _nbr6(L, x, xl, xr, even)
+                r1 &= ~f1
+                r2 &= ~f2
+                r3 &= ~f3
+                r4 &= ~f4
+                r5 &= ~f5
+                r6 &= ~f6
+            c1 = m1 & own & r1
+            c2 = m2 & own & r2
+            c3 = m3 & own & r3
+            c4 = m4 & own & r4
+            c5 = m5 & own & r5
+            c6 = m6 & own & r6
+            if (c1 | c2 | c3 | c4 | c5 | c6) == U0:
+                continue
+            if GIVEN:
+                a1 = dec[step, K_LAND, c, k] & c1
+                a2 = dec[step, K_LAND + 1, c, k] & c2
+                a3 = dec[step, K_LAND + 2, c, k] & c3
+                a4 = dec[step, K_LAND + 3, c, k] & c4
+                a5 = dec[step, K_LAND + 4, c, k] & c5
+                a6 = dec[step, K_LAND + 5, c, k] & c6
+            else:
+                a1, a2, a3, a4, a5, a6, rng, ls, la = take6(rng, ls, la, tland, bits, c1, c2, c3,
+                                                            c4, c5, c6)  # fmt: skip
+            anyw = a1 | a2 | a3 | a4 | a5 | a6
+            if anyw == U0:
+                continue
+            # uniform choice among the wanting particles: directions 1..6 in turn
+            b0 = b1 = b2 = U0
+            s1, b0, b1, b2, rng = _pick(GIVEN, a1, b0, b1, b2, rng, pool, dec, step, c, k, bits,
+                                        t3, tl)  # fmt: skip
+            s2, b0, b1, b2, rng = _pick(GIVEN, a2, b0, b1, b2, rng, pool, dec, step, c, k, bits,
+                                        t3, tl)  # fmt: skip
+            s1 &= ~s2
+            s3, b0, b1, b2, rng = _pick(GIVEN, a3, b0, b1, b2, rng, pool, dec, step, c, k, bits,
+                                        t3, tl)  # fmt: skip
+            keep = ~s3
+            s1 &= keep
+            s2 &= keep
+            s4, b0, b1, b2, rng = _pick(GIVEN, a4, b0, b1, b2, rng, pool, dec, step, c, k, bits,
+                                        t3, tl)  # fmt: skip
+            keep = ~s4
+            s1 &= keep
+            s2 &= keep
+            s3 &= keep
+            s5, b0, b1, b2, rng = _pick(GIVEN, a5, b0, b1, b2, rng, pool, dec, step, c, k, bits,
+                                        t3, tl)  # fmt: skip
+            keep = ~s5
+            s1 &= keep
+            s2 &= keep
+            s3 &= keep
+            s4 &= keep
+            s6, b0, b1, b2, rng = _pick(GIVEN, a6, b0, b1, b2, rng, pool, dec, step, c, k, bits,
+                                        t3, tl)  # fmt: skip
+            keep = ~s6
+            s1 &= keep
+            s2 &= keep
+            s3 &= keep
+            s4 &= keep
+            s5 &= keep
+            S[1, x] = m1 & ~s1
+            S[2, x] = m2 & ~s2
+            S[3, x] = m3 & ~s3
+            S[4, x] = m4 & ~s4
+            S[5, x] = m5 & ~s5
+            S[6, x] = m6 & ~s6
+            lr[x] = anyw
+    pool[2 * Q_LAND], pool[2 * Q_LAND + 1] = ls, la
+    for c in range(w):
+        b = (c + 1) * npad + 1
+        for k in range(nw):
+            x = b + k
+            S[0, x] = (S[0, x] | lr[x]) & opn[x]
+            lr[x] = U0
     return rng
 
 
@@ -693,12 +901,13 @@ def make_runner(rules: Rules):
     OUT = rules.outlets
     PER_Y = rules.periodic_y
     PER_X = rules.periodic_x
+    LAND = rules.landing
     GIVEN = rules.given
     SOURCE = _SOURCE_HASH
 
     @njit(nogil=True, cache=True)
     def run(states, locks, rngs, dec, geo, wp_start, wp, exits_r, exits_c, fr_k0, fr_k1, h, step0,
-            nsteps, total_steps, bits, tg, tp, t3, tmu, trough, record_every, rec, n_rec, acc,
+            nsteps, total_steps, bits, tg, tp, t3, tmu, trough, tl, record_every, rec, n_rec, acc,
             snap_every, snaps, occ_every, occs, rows_every, rows, stopped, stop_step, exits,
             last_exit):  # fmt: skip
         """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
@@ -747,6 +956,7 @@ def make_runner(rules: Rules):
             yl = np.zeros(size, dtype=np.uint64)
             yr = np.zeros(size, dtype=np.uint64)
             comp = np.zeros(size, dtype=np.uint64)
+            lr = np.zeros(size if LAND else 1, dtype=np.uint64)
             scr = np.zeros((4, 7), dtype=np.uint64)  # blocked, mirror candidates, mirrored, out
             cur = 0
             S = buf[0]
@@ -767,12 +977,15 @@ def make_runner(rules: Rules):
                 S = buf[cur]
                 N = buf[1 - cur]
                 if GRAV or COLL:
-                    rng = local_rules(GRAV, COLL, DISS, FRIC, GIVEN, S, L, rng, pool, dec,
-                                      step - 1, w, nw, bits, tg, tp, t3)  # fmt: skip
+                    rng = local_rules(GRAV, COLL, DISS, FRIC, LAND, PER_Y, GIVEN, S, L, rng, pool,
+                                      dec, step - 1, h, w, nw, bits, tg, tp, t3)  # fmt: skip
                 if FRIC:
                     rng = friction(PER_Y, PER_X, GIVEN, S, L, lcol, wall, region, rng, pool, dec,
                                    step - 1, h, w, nw, bits, tmu, fr_k0, fr_k1, yl, yr,
                                    comp)  # fmt: skip
+                if LAND:
+                    rng = land(FRIC, PER_Y, PER_X, GIVEN, S, L, opn, lr, rng, pool, dec, step - 1,
+                               h, w, nw, bits, t3, tl)  # fmt: skip
                 o, rng = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm,
                                 flags, opn, wp_start, wp, rng, pool, dec, step - 1, h, w, nw,
                                 bits, trough, scr, lb0, lb1)  # fmt: skip

@@ -29,10 +29,16 @@ def canonical(params: dict) -> str:
     return json.dumps(params, sort_keys=True, separators=(",", ":"))
 
 
+#: parameters added after the first release, left out of the seed key while they are 0 (off),
+#: so that runs of the earlier model keep their random streams bit for bit
+_NEW_WHEN_NONZERO = ("landing",)
+
+
 def seed_sequence(master_seed: int, scene: str, params: dict, replicate: int):
     """The replicate's ``SeedSequence``: from the master seed, the scene, its parameters and the
     replicate number, so every sweep point and replicate has its own independent stream."""
-    digest = hashlib.sha256(f"{scene}|{canonical(params)}".encode()).digest()
+    key = {k: v for k, v in params.items() if not (k in _NEW_WHEN_NONZERO and v == 0)}
+    digest = hashlib.sha256(f"{scene}|{canonical(key)}".encode()).digest()
     words = [int.from_bytes(digest[i : i + 4], "little") for i in range(0, 16, 4)]
     return np.random.SeedSequence(entropy=int(master_seed), spawn_key=(*words, int(replicate)))
 
@@ -167,7 +173,7 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
             initial_cells(geometry, params["density"], np.random.default_rng(placement_seed))
         )
     probs = Probabilities(params["g"], params["p"], params["mu"], params["wall_roughness"],
-                          options.bits)  # fmt: skip
+                          options.bits, params["landing"])  # fmt: skip
     out = simulate(
         geometry,
         np.stack(cells),

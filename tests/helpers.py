@@ -41,10 +41,10 @@ def random_cells(rng, geometry, n, density=0.4):
     return cells
 
 
-def random_decisions(rng, steps, geometry, g=0.3, p=0.3, mu=0.3, roughness=0.5):
+def random_decisions(rng, steps, geometry, g=0.3, p=0.3, mu=0.3, roughness=0.5, landing=0.0):
     """Per-step decision dicts for the reference and the same decisions packed for the kernel."""
     H, W = geometry.shape
-    per_step = [reference.decisions_from_rng(rng, (H, W), g, p, mu, roughness)
+    per_step = [reference.decisions_from_rng(rng, (H, W), g, p, mu, roughness, landing)
                 for _ in range(steps)]  # fmt: skip
     packed = np.zeros((steps, kernels.N_KINDS, W, words_per_column(H)), np.uint64)
     for s, dec in enumerate(per_step):

@@ -77,15 +77,57 @@ KINDS = {
 }  # fmt: skip
 for _i in MOVING:
     KINDS[f"rough{_i}"] = K.K_ROUGH + _i - 1
+    KINDS[f"land{_i}"] = K.K_LAND + _i - 1
+for _k in range(2, 7):
+    KINDS[f"pick{_k}"] = K.K_PICK + _k - 2
 
 
-def decisions_from_rng(rng: np.random.Generator, shape, g, p, mu, roughness) -> dict:
+def decisions_from_rng(rng: np.random.Generator, shape, g, p, mu, roughness, landing=0.0) -> dict:
     """Independent random decisions for one step, as boolean arrays of ``shape``."""
     prob = {"g2": g, "g6": g, "g1": g, "side": 0.5, "g0": g, "g3": g, "g5": g, "h4": 0.5,
             "t4": 1 / 3, "diss": p, "axis_first": 1 / 3, "axis_coin": 0.5, "mu": mu}  # fmt: skip
     for i in MOVING:
         prob[f"rough{i}"] = roughness
+        prob[f"land{i}"] = landing
+    for k in range(2, 7):
+        prob[f"pick{k}"] = 1 / k
     return {k: rng.random(shape) < v for k, v in prob.items()}
+
+
+def _at(plane: np.ndarray, nr: np.ndarray, nc: np.ndarray, d: int) -> np.ndarray:
+    """``plane`` at each cell's neighbour in direction d; False off the grid."""
+    ok = nr[d] >= 0
+    return ok & plane[np.where(ok, nr[d], 0), np.where(ok, nc[d], 0)]
+
+
+def land(n: list, locked: np.ndarray, geometry: Geometry, dec: dict, maps) -> list:
+    """Landing: movers heading into an unlocked cell with a rest particle may stop.
+
+    In an unlocked fluid cell with an empty rest channel, the particle in channel i wants to
+    stop when its neighbour in direction i is an unlocked fluid cell holding a rest particle
+    and ``dec["land{i}"]``; among the wanting particles of a cell one is chosen uniformly (as
+    the kernel does: directions 1..6 in turn, the k-th wanting one replaces the choice when
+    ``dec["pick{k}"]``); it moves to the rest channel. Decisions read the state before landing.
+    """
+    nr, nc = maps
+    rest = n[0] & ~locked & ~geometry.solid
+    own = ~geometry.solid & ~n[0] & ~locked
+    chosen = np.zeros((7,) + n[0].shape, dtype=bool)
+    count = np.zeros(n[0].shape, dtype=int)
+    for i in MOVING:
+        want = n[i] & own & _at(rest, nr, nc, i) & dec[f"land{i}"]
+        k = count + 1
+        replace = want & (k == 1)
+        for j in range(2, 7):
+            replace |= want & (k == j) & dec[f"pick{j}"]
+        chosen[:, replace] = False
+        chosen[i] |= replace
+        count += want
+    out = [x.copy() for x in n]
+    for i in MOVING:
+        out[i] &= ~chosen[i]
+    out[0] = n[0] | chosen[1:].any(axis=0)
+    return out
 
 
 # ----------------------------------------------------------------------------- the step
@@ -99,8 +141,14 @@ def step(
     maps: tuple[np.ndarray, np.ndarray],
     gravity: bool = True,
     friction: bool = True,
+    landing: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """One step: gravity, collisions, friction, streaming. Returns (cells, locked, outflow)."""
+    """One step: gravity, collisions, friction, (landing), streaming.
+
+    Returns (cells, locked, outflow). With ``landing`` a rest particle turns down only into a
+    cell below that holds no rest particle and is not locked, and :func:`land` runs before
+    streaming.
+    """
     nr, nc = maps
     H, W = geometry.shape
     solid = geometry.solid
@@ -116,6 +164,8 @@ def step(
         to_left = w1 & ~dec["side"] & ~n[6]
         free4 = ~n[4] & mob
         want = {d: dec[f"g{d}"] & n[d] & free4 for d in (0, 3, 5)}
+        if landing:  # gravity needs room: no rest particle or lock in the cell below
+            want[0] &= ~_at(n[0] | locked, nr, nc, 4)
         # one winner for channel 4: a uniform choice among the wanting particles
         count = want[0].astype(int) + want[3] + want[5]
         win = {d: np.zeros((H, W), bool) for d in (0, 3, 5)}
@@ -170,6 +220,8 @@ def step(
     # streaming with reflection
     mirror = geometry.mirror_map()
     n = [(s >> d) & 1 == 1 for d in range(7)]
+    if landing:
+        n = land(n, locked, geometry, dec, maps)
     out = [n[d] & locked for d in range(7)]
     out[0] = n[0].copy()
     valid = nr >= 0
@@ -201,12 +253,12 @@ def step(
     return cells, locked, outflow
 
 
-def run(cells, geometry, decisions_per_step, gravity=True, friction=True):
+def run(cells, geometry, decisions_per_step, gravity=True, friction=True, landing=False):
     """Apply :func:`step` for each decisions dict; returns final cells, locked, total outflow."""
     maps = neighbour_maps(geometry)
     locked = np.zeros(geometry.shape, dtype=bool)
     total = 0
     for dec in decisions_per_step:
-        cells, locked, out = step(cells, locked, geometry, dec, maps, gravity, friction)
+        cells, locked, out = step(cells, locked, geometry, dec, maps, gravity, friction, landing)
         total += out
     return cells, locked, total
