@@ -19,6 +19,8 @@
 # Needs root (apt-get, daemons). The cluster has no slurmdbd and no accounting. Its slurm.conf is
 # written to /etc/slurm/slurm.conf (never over one this script did not write) and removed by
 # `stop`; state, spool and logs live in $SLURM_CI_STATE. See docs/cluster.md.
+# The slurm.conf template and the Python helpers (plugin version check, per-job times, the
+# comparison of results/) are files in .ci/slurm/ beside this script.
 #
 # Settings (environment variables, all optional):
 #   SLURM_CI_STATE=/tmp/slurm-ci       conf, logs, spool and pid files of the cluster
@@ -65,6 +67,9 @@ read -r -a SLURM_ARGV <<<"$SLURM_ARGS"
 COMPARE=${SLURM_CI_COMPARE:-*.parquet}
 PLUGIN_SPEC=${SLURM_CI_PLUGIN:-snakemake-executor-plugin-slurm==2.8.0}
 PYTHON=${PYTHON:-python3}
+# the Python helpers and the slurm.conf template beside this script (.ci/slurm/)
+HELPERS=$(cd "$(dirname "${BASH_SOURCE[0]}")/slurm" && pwd) \
+    || { echo "no directory slurm/ beside $0" >&2; exit 2; }
 
 case $STATE in /?*) ;; *) echo "SLURM_CI_STATE must be an absolute path, not '$STATE'" >&2; exit 2 ;; esac
 case $AUTH in none | munge) ;; *) echo "SLURM_CI_AUTH must be none or munge, not '$AUTH'" >&2; exit 2 ;; esac
@@ -149,14 +154,7 @@ cmd_install() {
     fi
     local spec_name=${PLUGIN_SPEC%%[=<>!~ ]*}
     if "$PYTHON" -m pip show "$spec_name" >/dev/null 2>&1 \
-        && "$PYTHON" - "$PLUGIN_SPEC" <<'EOF'
-import sys
-from importlib.metadata import version
-from packaging.requirements import Requirement
-r = Requirement(sys.argv[1])
-sys.exit(0 if r.specifier.contains(version(r.name), prereleases=True) else 1)
-EOF
-    then
+        && "$PYTHON" "$HELPERS/plugin_installed.py" "$PLUGIN_SPEC"; then
         log "$PLUGIN_SPEC already installed"
     else
         log "pip install $PLUGIN_SPEC"
@@ -219,47 +217,11 @@ CredType=cred/none"
         die "$CONF exists and was not written by this script; not replacing it (is this a real cluster node?)"
     fi
     mkdir -p "$(dirname "$CONF")"
-    cat >"$STATE/etc/slurm.conf" <<EOF
-$MARKER for a throw-away single-node CI cluster (state in $STATE); 'stop' removes it.
-ClusterName=ci
-SlurmctldHost=$NODE(127.0.0.1)
-SlurmctldPort=$CTLD_PORT
-SlurmdPort=$SLURMD_PORT
-SlurmUser=root
-SlurmdUser=root
-$auth_lines
-StateSaveLocation=$STATE/ctld
-SlurmdSpoolDir=$STATE/slurmd
-SlurmctldPidFile=$STATE/run/slurmctld.pid
-SlurmdPidFile=$STATE/run/slurmd.pid
-SlurmctldLogFile=$LOGDIR/slurmctld.log
-SlurmdLogFile=$LOGDIR/slurmd.log
-SlurmctldDebug=info
-SlurmdDebug=info
-# no cgroups (no systemd here), no accounting daemon
-ProctrackType=proctrack/linuxproc
-TaskPlugin=task/affinity
-JobAcctGatherType=jobacct_gather/none
-AccountingStorageType=accounting_storage/none
-JobCompType=jobcomp/none
-MpiDefault=none
-SwitchType=switch/none
-SchedulerType=sched/backfill
-SelectType=select/cons_tres
-SelectTypeParameters=CR_CPU_Memory
-# trust the node line below instead of draining the node on small hardware mismatches
-SlurmdParameters=config_overrides
-ReturnToService=2
-# finished jobs stay visible to squeue this long; the plugin's squeue status command needs
-# MinJobAge >= 3 x slurm-init-seconds-before-status-checks or it silently falls back to sacct
-MinJobAge=$MIN_JOB_AGE
-KillWait=5
-InactiveLimit=0
-SlurmctldTimeout=60
-SlurmdTimeout=60
-NodeName=$NODE NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem State=UNKNOWN
-PartitionName=ci Nodes=$NODE Default=YES MaxTime=INFINITE State=UP OverSubscribe=NO
-EOF
+    "$PYTHON" "$HELPERS/render.py" "$HELPERS/slurm.conf.in" \
+        MARKER="$MARKER" STATE="$STATE" LOGDIR="$LOGDIR" NODE="$NODE" \
+        CTLD_PORT="$CTLD_PORT" SLURMD_PORT="$SLURMD_PORT" MIN_JOB_AGE="$MIN_JOB_AGE" \
+        CPUS="$cpus" MEM="$mem" AUTH_LINES="$auth_lines" >"$STATE/etc/slurm.conf" \
+        || die "could not write slurm.conf from $HELPERS/slurm.conf.in"
     cp "$STATE/etc/slurm.conf" "$CONF"
 }
 
@@ -460,77 +422,13 @@ run_slurm() {
     # finished jobs stay visible to squeue for MinJobAge seconds
     local ids
     ids=$(sed -n 's/.*submitted with SLURM jobid \([0-9]*\).*/\1/p' "$dir/snakemake-slurm.log" | sort -u | paste -sd,)
-    squeue -h -t all -j "$ids" -o '%i|%T|%V|%S|%e|%k' 2>/dev/null | "$PYTHON" -c '
-import sys
-from datetime import datetime as D
-rows = [l.strip().split("|") for l in sys.stdin if l.strip()]
-p = lambda s: D.fromisoformat(s) if s[:1].isdigit() else None
-q, r = [], []
-for i, st, sub, start, end, comment in sorted(rows, key=lambda x: int(x[0])):
-    a, b, c = p(sub), p(start), p(end)
-    qs = (b - a).total_seconds() if a and b else float("nan")
-    rs = (c - b).total_seconds() if b and c else float("nan")
-    q.append(qs); r.append(rs)
-    print(f"    job {i:>5} {st:<10} queued {qs:4.0f}s ran {rs:4.0f}s  {comment}", file=sys.stderr)
-if r:
-    print(f"    mean queued {sum(q)/len(q):.1f}s, mean ran {sum(r)/len(r):.1f}s over {len(r)} jobs", file=sys.stderr)
-' || true
+    squeue -h -t all -j "$ids" -o '%i|%T|%V|%S|%e|%k' 2>/dev/null \
+        | "$PYTHON" "$HELPERS/job_times.py" || true
 }
 
 compare_results() {
     local a=$1 b=$2
-    "$PYTHON" - "$a/results" "$b/results" "$COMPARE" <<'EOF'
-import fnmatch, sys
-from pathlib import Path
-
-ref, new, globs = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3].split()
-
-def wanted(root):
-    out = set()
-    if not root.is_dir():
-        return out
-    for p in root.rglob("*"):
-        rel = p.relative_to(root)
-        if p.is_file() and rel.parts[0] != "benchmarks" and any(fnmatch.fnmatch(p.name, g) for g in globs):
-            out.add(rel)
-    return out
-
-fa, fb = wanted(ref), wanted(new)
-bad = []
-for rel in sorted(fa - fb):
-    bad.append(f"missing in the SLURM run: results/{rel}")
-for rel in sorted(fb - fa):
-    bad.append(f"only in the SLURM run: results/{rel}")
-n = 0
-for rel in sorted(fa & fb):
-    n += 1
-    x, y = ref / rel, new / rel
-    if rel.suffix == ".parquet":
-        import pandas as pd
-        import pyarrow.parquet as pq
-        dx, dy = pd.read_parquet(x), pd.read_parquet(y)
-        if list(dx.columns) != list(dy.columns) or not dx.dtypes.equals(dy.dtypes):
-            bad.append(f"columns or dtypes differ: results/{rel}")
-            continue
-        if not dx.equals(dy):
-            what = f"shape {dx.shape} vs {dy.shape}" if dx.shape != dy.shape else "columns " + ", ".join(
-                str(c) for c in dx.columns if not dx[c].equals(dy[c]))
-            bad.append(f"tables differ: results/{rel} ({what})")
-            continue
-        mx = {k: v for k, v in (pq.read_schema(x).metadata or {}).items() if k != b"pandas"}
-        my = {k: v for k, v in (pq.read_schema(y).metadata or {}).items() if k != b"pandas"}
-        if mx != my:
-            bad.append(f"schema metadata differs: results/{rel}")
-    elif x.read_bytes() != y.read_bytes():
-        bad.append(f"bytes differ: results/{rel}")
-for line in bad:
-    print("    " + line, file=sys.stderr)
-if n == 0:
-    print(f"    no file matching {globs} under {ref} to compare", file=sys.stderr)
-    sys.exit(1)
-print(f"    compared {n} files ({' '.join(globs)}): {len(bad)} differences", file=sys.stderr)
-sys.exit(1 if bad else 0)
-EOF
+    "$PYTHON" "$HELPERS/compare_results.py" "$a/results" "$b/results" "$COMPARE"
 }
 
 cmd_check() {
