@@ -1,0 +1,1074 @@
+"""Statistics of silo clogging: jam probability against outlet width, time to clog, avalanches.
+
+The questions follow the clogging literature (To, Lai & Pak, PRL 86, 71, 2001; Zuriguel et al.,
+PRE 71, 051303, 2005; Janda et al., EPL 84, 44002, 2008; Thomas & Durian, PRL 114, 178001,
+2015):
+
+* :func:`critical_width`: the outlet width ``D_c`` at which a run jams with probability 1/2,
+  from a maximum-likelihood logistic fit of ``P(jam | D)``, decreasing in ``D``, with a
+  bootstrap CI (resampling runs within each width) and labelled brackets for degenerate data;
+* :func:`kaplan_meier`, :func:`clog_time` and :func:`exponential_gof`: the survival function
+  of the time to the first clog with right-censoring (runs that never clogged), the
+  maximum-likelihood mean time to clog ``tau`` with an exact chi-square interval, and a
+  likelihood-ratio test of the exponential law against a Weibull;
+* :func:`fit_avalanche_tail`, :func:`mean_size` and :func:`scaled_size_histograms`: avalanche
+  sizes (grains out between clogs): the exponential tail rate, the mean with a bootstrap CI,
+  and histograms of ``s / <s>`` on common bins for the collapse;
+* :func:`compare_size_laws`: ``<s>`` against ``D``, ``ln <s> = a + c D^2`` (no critical width)
+  against the divergence ``<s> = A (D_c - D)^(-gamma)``, compared by AIC.
+
+As in :mod:`lga.stats`, results are NamedTuples whose ``status`` / ``method`` fields say how
+each number was made; bootstraps are reproducible from ``seed``; degenerate data give finite,
+labelled bounds (``inf`` only where a bound is genuinely open, and said so), never NaN.
+
+Only numpy, scipy and pandas are imported.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+from scipy import optimize, stats
+
+from lga.stats import CI, critical_density, mean_ci
+
+__all__ = [
+    "ClogTime",
+    "CriticalWidth",
+    "ExponentialGoF",
+    "LawFit",
+    "SizeLawComparison",
+    "Survival",
+    "TailFit",
+    "clog_time",
+    "compare_size_laws",
+    "critical_width",
+    "exponential_gof",
+    "fit_avalanche_tail",
+    "kaplan_meier",
+    "mean_size",
+    "scaled_size_histograms",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# input checking
+
+
+def _finite_1d(values, name: str) -> np.ndarray:
+    try:
+        x = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name} must be numeric: {err}") from None
+    if x.size == 0:
+        raise ValueError(f"{name} is empty: need at least one value")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return x
+
+
+def _bool_1d(values, name: str) -> np.ndarray:
+    a = np.asarray(values).ravel()
+    if a.size == 0:
+        raise ValueError(f"{name} is empty: need at least one outcome")
+    if a.dtype == bool:
+        return a
+    try:
+        f = a.astype(float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be booleans (or 0/1); got dtype {a.dtype}") from None
+    if not np.all((f == 0.0) | (f == 1.0)):
+        raise ValueError(f"{name} must be booleans (or 0/1); found other values or NaN")
+    return f == 1.0
+
+
+def _confidence(confidence: float) -> float:
+    c = float(confidence)
+    if not 0.0 < c < 1.0:
+        raise ValueError(f"confidence must be in (0, 1); got {confidence!r}")
+    return c
+
+
+def _same_length(a: np.ndarray, b: np.ndarray, na: str, nb: str) -> None:
+    if a.size != b.size:
+        raise ValueError(f"{na} and {nb} differ in length ({a.size} vs {b.size})")
+
+
+# --------------------------------------------------------------------------------------------
+# 1. jam probability against outlet width
+
+
+class CriticalWidth(NamedTuple):
+    """Result of :func:`critical_width`.
+
+    Attributes
+    ----------
+    d_c : float
+        Outlet width at which ``P(jam) = 1/2``; always finite.
+    low, high : float
+        The confidence interval (``status == "ok"``) or the bracket hulled with the bootstrap
+        interval (other statuses); always finite, ``low <= d_c <= high``.
+    width : float
+        Transition width ``w`` of ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))`` for ``"ok"``;
+        otherwise the bracket width, a placeholder scale (as in :func:`lga.stats.fit_logistic`).
+    status : str
+        ``"ok"``, ``"separated"``, ``"quasi-separated"``, ``"all-jammed"``, ``"never-jammed"``,
+        ``"single-width"`` or ``"no-trend"``; see :func:`critical_width`.
+    method : str
+        How ``low`` and ``high`` were made (from :func:`lga.stats.critical_density`).
+    n_runs, n_widths : int
+        Runs and distinct widths.
+    separated_fraction : float
+        Fraction of bootstrap replicates whose refit was not ``"ok"``.
+    d_upper : float
+        The physical upper limit of the width used to close open brackets.
+    """
+
+    d_c: float
+    low: float
+    high: float
+    width: float
+    status: str
+    method: str
+    n_runs: int
+    n_widths: int
+    separated_fraction: float
+    d_upper: float
+
+
+def _snap(v: float, anchors: np.ndarray, scale: float) -> float:
+    """Return the anchor nearest ``v`` if it is within rounding error, else ``v``."""
+    j = int(np.argmin(np.abs(anchors - v)))
+    return float(anchors[j]) if abs(anchors[j] - v) <= 1e-9 * scale else float(v)
+
+
+def critical_width(
+    width, jammed, d_upper=None, n_resamples=1000, confidence=0.95, seed=0
+) -> CriticalWidth:
+    """Critical outlet width of the jam probability, with a bootstrap confidence interval.
+
+    Fits ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))``, ``w > 0`` (jamming becomes rarer as the
+    outlet widens), by maximum likelihood on the per-run outcomes. The fit is the one of
+    :func:`lga.stats.critical_density` (logistic MLE along density with increasing probability,
+    stratified bootstrap of runs within each width, labelled brackets), applied to the
+    reflected and scaled coordinate ``x = 1 - D / d_upper``: the logistic family is closed
+    under affine maps, so the MLE in ``x`` is the MLE in ``D`` (``d_c = d_upper (1 - x_c)``,
+    ``w = d_upper w_x``), and the physical range ``0 <= x <= 1`` of the density fit is the
+    physical range ``0 <= D <= d_upper`` of the width.
+
+    Parameters
+    ----------
+    width : array_like of float
+        Outlet width ``D`` of each run (> 0).
+    jammed : array_like of bool
+        Whether each run jammed (bools or 0/1).
+    d_upper : float, optional
+        Largest physically possible width (e.g. the container width), at least ``max(D)``. It
+        only closes brackets that the data leave open (all jammed: ``d_c >= max(D)``; a single
+        width; no trend). Default ``2 * max(D)``.
+    n_resamples : int, optional
+        Bootstrap replicates.
+    confidence : float, optional
+        Confidence level in (0, 1).
+    seed : int, numpy.random.Generator or numpy.random.SeedSequence, optional
+        Seed of the bootstrap; the same seed gives the same interval.
+
+    Returns
+    -------
+    CriticalWidth
+        ``status`` (the fit on all runs; brackets before hulling with the bootstrap):
+
+        ``"ok"``
+            Overlapping outcomes with a decreasing trend: interior MLE; ``low``/``high`` the
+            percentile bootstrap interval.
+        ``"separated"``
+            Every jammed run is at a smaller width than every flowing one: ``d_c`` lies between
+            the largest width that always jammed and the smallest that never did (bracket),
+            ``d_c`` their midpoint.
+        ``"quasi-separated"``
+            Mixed outcomes at one width ``D*`` only: ``d_c = D*``, bracket the neighbouring
+            widths (``0`` / ``d_upper`` at the ends).
+        ``"all-jammed"``
+            ``d_c = max(D)``, bracket ``[max(D), d_upper]``: ``d_c`` is at or above the largest
+            width; the upper end is the physical cap, not an estimate.
+        ``"never-jammed"``
+            ``d_c = min(D)``, bracket ``[0, min(D)]``.
+        ``"single-width"``
+            Mixed outcomes at one width ``D0``: ``d_c = D0``, bracket ``[0, d_upper]``.
+        ``"no-trend"``
+            The jam probability does not decrease with ``D`` over the sampled widths: ``d_c``
+            the middle of the sampled range, bracket ``[0, d_upper]``.
+
+    Raises
+    ------
+    ValueError
+        If the inputs are empty, of different lengths, non-finite, not boolean, if a width is
+        not positive or ``d_upper < max(D)``.
+    """
+    d = _finite_1d(width, "width")
+    y = _bool_1d(jammed, "jammed")
+    _same_length(d, y, "width", "jammed")
+    if np.any(d <= 0):
+        raise ValueError("width must be > 0 (outlet widths)")
+    d_max = float(d.max())
+    d_up = 2.0 * d_max if d_upper is None else float(d_upper)
+    if not (np.isfinite(d_up) and d_up >= d_max):
+        raise ValueError(f"d_upper must be finite and >= max(width) = {d_max}; got {d_upper!r}")
+    x = 1.0 - d / d_up
+    res = critical_density(
+        pd.DataFrame({"density": x, "jammed": y}),
+        n_resamples=n_resamples,
+        confidence=confidence,
+        seed=seed,
+    )
+
+    anchors = np.concatenate(([0.0, d_up], np.unique(d)))
+
+    def to_d(v):
+        return _snap(d_up * (1.0 - v), anchors, d_up)
+
+    status = "single-width" if res["status"] == "single-density" else res["status"]
+    d_c = to_d(res["rho_c"])
+    low, high = to_d(res["high"]), to_d(res["low"])
+    low, high = min(low, d_c), max(high, d_c)
+    return CriticalWidth(
+        d_c=float(d_c),
+        low=float(low),
+        high=float(high),
+        width=float(d_up * res["width"]),
+        status=status,
+        method=res["method"],
+        n_runs=int(res["n_runs"]),
+        n_widths=int(res["n_densities"]),
+        separated_fraction=float(res["separated_fraction"]),
+        d_upper=float(d_up),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# 2. time to clog
+
+
+class Survival(NamedTuple):
+    """Survival function of the time to clog (:func:`kaplan_meier`).
+
+    ``S(t)`` is 1 before ``time[0]`` and equals ``survival[j]`` on ``[time[j], time[j + 1])``.
+
+    Attributes
+    ----------
+    time : numpy.ndarray
+        Distinct clog times, increasing.
+    survival : numpy.ndarray
+        ``S`` just after each of them (fraction of runs not yet clogged).
+    low, high : numpy.ndarray
+        Pointwise confidence interval of ``S``.
+    at_risk, events : numpy.ndarray
+        Runs still unclogged just before each time, and runs clogging at it.
+    method : str
+        ``"empirical"`` (no censoring: ``S`` is the empirical survival function and the
+        interval is exact Clopper-Pearson), ``"kaplan-meier"`` (Greenwood variance on the
+        ``log(-log S)`` scale) or ``"no-events"`` (no run clogged; arrays empty, ``S = 1``
+        over the whole observed range).
+    n_runs, n_censored : int
+        Runs, and runs that never clogged.
+    """
+
+    time: np.ndarray
+    survival: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    at_risk: np.ndarray
+    events: np.ndarray
+    method: str
+    n_runs: int
+    n_censored: int
+
+
+def _times(times, clogged, positive=True):
+    t = _finite_1d(times, "times")
+    e = _bool_1d(clogged, "clogged")
+    _same_length(t, e, "times", "clogged")
+    if positive and np.any(t <= 0):
+        raise ValueError("times must be > 0 (first-clog steps, or run lengths if not clogged)")
+    return t, e
+
+
+def kaplan_meier(times, clogged, confidence=0.95) -> Survival:
+    """Kaplan-Meier estimate of the survival function of the time to the first clog.
+
+    Parameters
+    ----------
+    times : array_like of float
+        Per run: the step of its first clog, or, if it never clogged, its length (the time at
+        which it was censored).
+    clogged : array_like of bool
+        Whether the run clogged (``False`` = right-censored at ``times``).
+    confidence : float, optional
+        Level of the pointwise interval.
+
+    Returns
+    -------
+    Survival
+        ``S(t_j) = prod_{i <= j} (1 - d_i / n_i)`` over the distinct clog times, with ``n_i``
+        the runs at risk (time ``>= t_i``: a run censored at ``t_i`` counts as at risk there)
+        and ``d_i`` the clogs at ``t_i``. Without censoring this is exactly the empirical
+        survival function, and the interval is Clopper-Pearson on the number of runs beyond
+        ``t``. With censoring the interval is ``S^exp(+-z sqrt(V))`` with
+        ``V = sum d / (n (n - d)) / log(S)^2`` (Greenwood, log-log scale, stays in [0, 1]).
+        Where ``S = 0`` (the last run at risk clogs) the interval is ``[0, high_prev]``, the
+        previous upper bound (valid since ``S`` does not increase), or the exact
+        ``[0, 1 - (alpha/2)^(1/n)]`` if it is the first clog time.
+
+    Raises
+    ------
+    ValueError
+        If the inputs are empty, of different lengths, non-finite or a time is not positive.
+    """
+    t, e = _times(times, clogged)
+    conf = _confidence(confidence)
+    alpha = 1.0 - conf
+    n = t.size
+    n_cens = int(np.count_nonzero(~e))
+    u = np.unique(t[e])
+    if u.size == 0:
+        empty = np.array([], dtype=float)
+        ints = np.array([], dtype=np.int64)
+        return Survival(empty, empty, empty, empty, ints, ints, "no-events", n, n_cens)
+    ts = np.sort(t)
+    at_risk = n - np.searchsorted(ts, u, side="left")
+    events = np.searchsorted(np.sort(t[e]), u, side="right") - np.searchsorted(
+        np.sort(t[e]), u, side="left"
+    )
+    surv = np.cumprod(1.0 - events / at_risk)
+    if n_cens == 0:
+        beyond = np.rint(surv * n).astype(np.int64)
+        low = np.where(beyond > 0, stats.beta.ppf(alpha / 2, beyond, n - beyond + 1), 0.0)
+        high = np.where(beyond < n, stats.beta.ppf(1 - alpha / 2, beyond + 1, n - beyond), 1.0)
+        low = np.nan_to_num(low, nan=0.0)
+        high = np.nan_to_num(high, nan=1.0)
+        method = "empirical"
+    else:
+        z = stats.norm.ppf(1 - alpha / 2)
+        low = np.zeros(u.size)
+        high = np.ones(u.size)
+        gw = 0.0
+        for j in range(u.size):
+            nj, dj = at_risk[j], events[j]
+            if surv[j] > 0:
+                gw += dj / (nj * (nj - dj))
+                ls = math.log(surv[j])
+                if ls < 0:
+                    s = z * math.sqrt(gw) / abs(ls)
+                    low[j] = surv[j] ** math.exp(s)
+                    high[j] = surv[j] ** math.exp(-s)
+                else:  # pragma: no cover - S < 1 at every clog time
+                    low[j] = high[j] = 1.0
+            else:
+                low[j] = 0.0
+                high[j] = high[j - 1] if j > 0 else 1.0 - (alpha / 2) ** (1.0 / nj)
+        method = "kaplan-meier"
+    low = np.minimum(low, surv)
+    high = np.maximum(high, surv)
+    return Survival(
+        u, surv, low, high, at_risk.astype(np.int64), events.astype(np.int64), method, n, n_cens
+    )
+
+
+class ClogTime(NamedTuple):
+    """Mean time to clog under the exponential (memoryless) law (:func:`clog_time`).
+
+    Attributes
+    ----------
+    tau : float
+        Mean time to clog, ``exposure / n_clogs`` (the MLE); for ``status == "no-clog"`` the
+        lower confidence bound (the MLE is infinite).
+    low, high : float
+        Confidence interval of ``tau`` (``high = inf`` for ``"no-clog"``: no upper bound).
+    rate, rate_low, rate_high : float
+        The clog rate ``1 / tau`` per unit time with its interval (``rate = 0`` for
+        ``"no-clog"``, its MLE); always finite.
+    n_runs, n_clogs : int
+        Runs and runs that clogged.
+    exposure : float
+        Total time at risk: the sum of ``times`` over all runs.
+    status : str
+        ``"ok"``, ``"no-clog"`` (no run clogged: ``tau`` is a lower bound) or
+        ``"all-first-step"`` (discrete steps, every run clogged at step 1).
+    method : str
+        ``"chi-square-exact"``, ``"chi-square-lower-bound"`` or
+        ``"clopper-pearson-geometric"``; see :func:`clog_time`.
+    """
+
+    tau: float
+    low: float
+    high: float
+    rate: float
+    rate_low: float
+    rate_high: float
+    n_runs: int
+    n_clogs: int
+    exposure: float
+    status: str
+    method: str
+
+
+def clog_time(times, clogged, confidence=0.95, discrete=True) -> ClogTime:
+    """Maximum-likelihood mean time to clog with right-censoring, and its exact interval.
+
+    Under the exponential law (clogging is memoryless, Thomas & Durian 2015) with ``d`` clogs
+    among runs of total time at risk ``T`` (the sum of the first-clog times and of the lengths
+    of the runs that never clogged), the log-likelihood is ``d log(r) - r T``, so the MLE is
+    ``tau = T / d``. For discrete steps (clog probability ``q`` per step, geometric first-clog
+    step) the MLE of the mean ``1 / q`` is the same ``T / d``.
+
+    The interval is the exact chi-square (Garwood) interval of a Poisson count ``d`` in
+    exposure ``T``::
+
+        2 T / chi2_{1 - alpha/2}(2 d + 2)  <=  tau  <=  2 T / chi2_{alpha/2}(2 d)
+
+    exact for failure-censored data and slightly conservative for time-censored data (runs of
+    fixed length, the case here; the ``2 d + 2`` degrees of freedom account for the censored
+    remainder). For ``discrete`` steps the lower end is clipped at 1 step.
+
+    Parameters
+    ----------
+    times : array_like of float
+        Per run: the first-clog step, or its length if it never clogged.
+    clogged : array_like of bool
+        Whether the run clogged.
+    confidence : float, optional
+        Confidence level in (0, 1).
+    discrete : bool, optional
+        ``times`` are steps (>= 1): clip the lower bound at 1 and treat "every run clogged at
+        step 1" as its own case.
+
+    Returns
+    -------
+    ClogTime
+        Degenerate data:
+
+        ``"no-clog"``
+            ``d = 0``: ``tau = low = 2 T / chi2_{1 - alpha/2}(2)`` (= ``T / ln(2 / alpha)``),
+            a lower bound; ``high = inf``; ``rate = 0`` with ``rate_high = 1 / low``.
+        ``"all-first-step"``
+            (``discrete``) every run clogged at its first step: ``tau = 1``; each run is one
+            Bernoulli(``q``) trial with ``n`` successes in ``n``, so the exact Clopper-Pearson
+            bound ``q >= (alpha/2)^(1/n)`` gives ``tau`` in ``[1, (alpha/2)^(-1/n)]``.
+
+    Raises
+    ------
+    ValueError
+        If the inputs are empty, of different lengths, non-finite or a time is not positive.
+    """
+    t, e = _times(times, clogged)
+    conf = _confidence(confidence)
+    alpha = 1.0 - conf
+    n = int(t.size)
+    d = int(np.count_nonzero(e))
+    T = float(t.sum())
+
+    def result(tau, low, high, rate, rate_low, rate_high, status, method):
+        return ClogTime(
+            tau=float(tau),
+            low=float(low),
+            high=float(high),
+            rate=float(rate),
+            rate_low=float(rate_low),
+            rate_high=float(rate_high),
+            n_runs=n,
+            n_clogs=d,
+            exposure=T,
+            status=status,
+            method=method,
+        )
+
+    if d == 0:
+        low = 2.0 * T / stats.chi2.ppf(1 - alpha / 2, 2)
+        if discrete:
+            low = max(low, 1.0)
+        return result(low, low, math.inf, 0.0, 0.0, 1.0 / low, "no-clog", "chi-square-lower-bound")
+    if discrete and d == n and np.all(t == 1.0):
+        high = (alpha / 2) ** (-1.0 / n)
+        return result(
+            1.0, 1.0, high, 1.0, 1.0 / high, 1.0, "all-first-step", "clopper-pearson-geometric"
+        )
+    tau = T / d
+    low = 2.0 * T / stats.chi2.ppf(1 - alpha / 2, 2 * d + 2)
+    high = 2.0 * T / stats.chi2.ppf(alpha / 2, 2 * d)
+    if discrete:
+        low = max(low, 1.0)
+    low, high = min(low, tau), max(high, tau)
+    return result(tau, low, high, 1.0 / tau, 1.0 / high, 1.0 / low, "ok", "chi-square-exact")
+
+
+class ExponentialGoF(NamedTuple):
+    """Likelihood-ratio test of the exponential law against a Weibull (:func:`exponential_gof`).
+
+    Attributes
+    ----------
+    statistic : float
+        ``2 (l_Weibull - l_exponential) >= 0`` at the maximum-likelihood fits.
+    p_value : float
+        Asymptotic p-value, ``chi2(1)`` survival function of ``statistic``.
+    shape, scale : float
+        Maximum-likelihood Weibull shape ``k`` (1 = exponential; > 1 means the clog rate grows
+        with time, < 1 that it decays) and scale.
+    n_clogs : int
+        Uncensored runs.
+    status : str
+        ``"ok"``, ``"shape-at-bound"`` (the MLE of ``k`` ran to the search bound
+        ``[0.01, 100]``, e.g. all clog times equal) or ``"too-few-clogs"`` (fewer than 3
+        clogs: no test; ``statistic = 0``, ``p_value = 1``, ``shape = 1`` and ``scale`` = the
+        exponential MLE ``exposure / max(d, 1)`` are placeholders).
+    method : str
+        ``"lr-weibull-chi2"``.
+    """
+
+    statistic: float
+    p_value: float
+    shape: float
+    scale: float
+    n_clogs: int
+    status: str
+    method: str
+
+
+_K_BOUNDS = (0.01, 100.0)
+
+
+def exponential_gof(times, clogged) -> ExponentialGoF:
+    """Goodness of fit of the exponential time-to-clog law: likelihood ratio against a Weibull.
+
+    The Weibull law ``S(t) = exp(-(t / s)^k)`` contains the exponential (``k = 1``) as an
+    interior point, and its censored log-likelihood is
+
+        ``l(k, s) = sum_clogged [log k - k log s + (k - 1) log t] - sum_all (t / s)^k``.
+
+    For fixed ``k`` the MLE of the scale is ``s^k = sum_all t^k / d``, which leaves the profile
+    ``l(k) = d log k - d log(sum t^k / d) + (k - 1) sum_clogged log t - d``, maximised over
+    ``log k`` with a bounded scalar search. The statistic ``2 (l(k_hat) - l(1))`` is
+    asymptotically ``chi2(1)`` under the exponential law (Wilks), and censoring is handled by
+    the likelihood itself, unlike a KS test on the clogged runs alone. Steps are treated as
+    continuous times; when the mean time to clog is only a few steps the discreteness itself
+    makes the data non-exponential and the test may reject.
+
+    Parameters
+    ----------
+    times, clogged : array_like
+        As for :func:`clog_time`.
+
+    Returns
+    -------
+    ExponentialGoF
+
+    Raises
+    ------
+    ValueError
+        If the inputs are empty, of different lengths, non-finite or a time is not positive.
+    """
+    t, e = _times(times, clogged)
+    d = int(np.count_nonzero(e))
+    if d < 3:
+        tau = float(t.sum() / max(d, 1))
+        return ExponentialGoF(0.0, 1.0, 1.0, tau, d, "too-few-clogs", "lr-weibull-chi2")
+    scale0 = float(t.max())
+    u = t / scale0  # the LR statistic is scale invariant; u <= 1 keeps u^k from overflowing
+    sum_log = float(np.log(u[e]).sum())
+
+    def profile(k):
+        return d * math.log(k) - d * math.log(np.sum(u**k) / d) + (k - 1.0) * sum_log - d
+
+    lo, hi = math.log(_K_BOUNDS[0]), math.log(_K_BOUNDS[1])
+    grid = np.linspace(lo, hi, 61)
+    vals = np.array([profile(math.exp(g)) for g in grid])
+    j = int(np.argmax(vals))
+    a, b = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
+    res = optimize.minimize_scalar(
+        lambda g: -profile(math.exp(g)),
+        bounds=(a, b),
+        method="bounded",
+        options={"xatol": 1e-10},
+    )
+    g_hat, l_hat = (res.x, -res.fun) if -res.fun >= vals[j] else (grid[j], vals[j])
+    k_hat = math.exp(g_hat)
+    stat = max(0.0, 2.0 * (l_hat - profile(1.0)))
+    scale = scale0 * (np.sum(u**k_hat) / d) ** (1.0 / k_hat)
+    at_bound = min(abs(g_hat - lo), abs(g_hat - hi)) < 1e-3
+    return ExponentialGoF(
+        statistic=float(stat),
+        p_value=float(stats.chi2.sf(stat, 1)),
+        shape=float(k_hat),
+        scale=float(scale),
+        n_clogs=d,
+        status="shape-at-bound" if at_bound else "ok",
+        method="lr-weibull-chi2",
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# 3. avalanches
+
+
+class TailFit(NamedTuple):
+    """Exponential tail of the avalanche-size distribution (:func:`fit_avalanche_tail`).
+
+    Attributes
+    ----------
+    rate : float
+        Decay rate ``lambda`` of ``n(s) ~ exp(-lambda s)`` for ``s >= s_min``; for
+        ``status == "all-at-s-min"`` its lower confidence bound (the MLE is infinite).
+    low, high : float
+        Confidence interval of ``rate`` (``high = inf`` for ``"all-at-s-min"``).
+    mean_excess : float
+        ``mean(s - s_min)`` over the tail.
+    s_min : float
+        Lower end of the tail.
+    n_tail : int
+        Sizes ``>= s_min``.
+    discrete : bool
+        Whether the discrete (geometric) or continuous shifted exponential was fitted.
+    status : str
+        ``"ok"`` or ``"all-at-s-min"`` (every tail size equals ``s_min``).
+    method : str
+        ``"negative-binomial-exact"``, ``"chi-square-exact"`` or
+        ``"negative-binomial-exact-bound"``; see :func:`fit_avalanche_tail`.
+    """
+
+    rate: float
+    low: float
+    high: float
+    mean_excess: float
+    s_min: float
+    n_tail: int
+    discrete: bool
+    status: str
+    method: str
+
+
+def fit_avalanche_tail(sizes, s_min=1, discrete=True, confidence=0.95) -> TailFit:
+    """Maximum-likelihood exponential tail of avalanche sizes, with an exact interval.
+
+    Discrete (default; sizes are whole grains): ``P(s) = (1 - e^-lambda) e^(-lambda (s - s_min))``
+    for integers ``s >= s_min``, i.e. ``s - s_min`` is geometric with success probability
+    ``p = 1 - e^-lambda``. With ``n`` tail sizes and excess sum ``S = sum (s - s_min)`` the MLE
+    is ``lambda = log(1 + 1 / m)``, ``m = S / n``. ``S`` is negative binomial, which gives the
+    exact (Clopper-Pearson-type) interval ``p_low = Beta_{alpha/2}(n, S + 1)``,
+    ``p_high = Beta_{1 - alpha/2}(n, S)``, mapped through ``lambda = -log(1 - p)``.
+
+    Continuous (``discrete=False``): ``p(s) = lambda e^(-lambda (s - s_min))``; MLE
+    ``lambda = n / S`` and the exact interval ``chi2_{alpha/2}(2n) / (2S) <= lambda <=
+    chi2_{1 - alpha/2}(2n) / (2S)``.
+
+    If every tail size equals ``s_min`` (``S = 0``) the MLE is infinite; ``rate`` and ``low``
+    are then the exact lower bound ``-log(1 - (alpha/2)^(1/n))`` of the discrete model (sizes
+    are integers, so it applies to both), ``high = inf``, ``status = "all-at-s-min"``.
+
+    Parameters
+    ----------
+    sizes : array_like
+        Avalanche sizes (integers >= 0 if ``discrete``).
+    s_min : float, optional
+        Start of the tail; sizes below it are ignored.
+    discrete : bool, optional
+        Fit the geometric (discrete) or the continuous shifted exponential.
+    confidence : float, optional
+        Confidence level in (0, 1).
+
+    Raises
+    ------
+    ValueError
+        If ``sizes`` is empty, not finite, negative or (``discrete``) not whole numbers, or
+        no size is ``>= s_min``.
+    """
+    s = _finite_1d(sizes, "sizes")
+    conf = _confidence(confidence)
+    alpha = 1.0 - conf
+    if np.any(s < 0):
+        raise ValueError("sizes must be >= 0")
+    if discrete and np.any(s != np.round(s)):
+        raise ValueError("sizes must be whole numbers for the discrete fit (discrete=True)")
+    s_min = float(s_min)
+    tail = s[s >= s_min]
+    if tail.size == 0:
+        raise ValueError(f"no size is >= s_min = {s_min}: the tail is empty")
+    n = int(tail.size)
+    excess = tail - s_min
+    S = float(excess.sum())
+    m = S / n
+    if S == 0:
+        lo = -math.log1p(-((alpha / 2) ** (1.0 / n)))
+        return TailFit(
+            lo,
+            lo,
+            math.inf,
+            0.0,
+            s_min,
+            n,
+            bool(discrete),
+            "all-at-s-min",
+            "negative-binomial-exact-bound",
+        )
+    if discrete:
+        rate = math.log1p(1.0 / m)
+        p_low = stats.beta.ppf(alpha / 2, n, S + 1)
+        p_high = stats.beta.ppf(1 - alpha / 2, n, S)
+        low, high = -math.log1p(-p_low), -math.log1p(-p_high)
+        method = "negative-binomial-exact"
+    else:
+        rate = n / S
+        low = stats.chi2.ppf(alpha / 2, 2 * n) / (2 * S)
+        high = stats.chi2.ppf(1 - alpha / 2, 2 * n) / (2 * S)
+        method = "chi-square-exact"
+    return TailFit(
+        float(rate),
+        float(min(low, rate)),
+        float(max(high, rate)),
+        float(m),
+        s_min,
+        n,
+        bool(discrete),
+        "ok",
+        method,
+    )
+
+
+def mean_size(sizes, confidence=0.95, n_resamples=2000, seed=0) -> CI:
+    """Mean avalanche size ``<s>`` with a bootstrap CI (:func:`lga.stats.mean_ci`: BCa)."""
+    return mean_ci(sizes, confidence=confidence, n_resamples=n_resamples, seed=seed)
+
+
+def _groups(sizes_by_group, by, column):
+    if isinstance(sizes_by_group, pd.DataFrame):
+        if by is None:
+            raise ValueError("pass by= (the grouping column) with a DataFrame")
+        for c in (by, column):
+            if c not in sizes_by_group.columns:
+                raise KeyError(f"no column {c!r}; columns are {list(sizes_by_group.columns)}")
+        return [(k, g[column].to_numpy()) for k, g in sizes_by_group.groupby(by, sort=True)]
+    if isinstance(sizes_by_group, Mapping):
+        return list(sizes_by_group.items())
+    raise TypeError("sizes_by_group must be a mapping {group: sizes} or a DataFrame")
+
+
+def scaled_size_histograms(
+    sizes_by_group, bins=20, x_max=None, by=None, column="size"
+) -> pd.DataFrame:
+    """Histograms of the scaled sizes ``x = s / <s>`` on common bins, one per group.
+
+    If the size distributions of the groups (e.g. outlet widths) differ only in their scale,
+    ``P(x)`` is the same for all of them (for exponential sizes, ``P(x) = exp(-x)``): the
+    collapse of Janda et al. (2008).
+
+    Parameters
+    ----------
+    sizes_by_group : mapping or pandas.DataFrame
+        ``{group: sizes}``, or a table with one row per avalanche and columns ``by`` and
+        ``column``.
+    bins : int or array_like, optional
+        Number of equal bins on ``[0, x_max]``, or the bin edges themselves.
+    x_max : float, optional
+        Upper end of the bins when ``bins`` is an int; default the largest scaled size.
+    by, column : str, optional
+        Grouping and size columns when ``sizes_by_group`` is a DataFrame.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group and bin: ``group``, ``bin_low``, ``bin_high``, ``x`` (bin centre),
+        ``count``, ``density`` (``count / (n * bin width)``, an estimate of ``P(x)``),
+        ``density_se`` (Poisson, ``sqrt(count) / (n * width)``), ``n`` (sizes in the group)
+        and ``mean_size``. Groups whose mean size is 0 (every size 0) cannot be scaled and get
+        ``count = 0`` rows with ``mean_size = 0``.
+
+    Raises
+    ------
+    ValueError
+        If a group is empty, holds negative or non-finite sizes, or the bins are invalid.
+    """
+    groups = []
+    for key, v in _groups(sizes_by_group, by, column):
+        s = _finite_1d(v, f"sizes of group {key!r}")
+        if np.any(s < 0):
+            raise ValueError(f"sizes of group {key!r} must be >= 0")
+        groups.append((key, s, float(s.mean())))
+    if not groups:
+        raise ValueError("no groups")
+    if np.ndim(bins) == 0:
+        nb = int(bins)
+        if nb < 1 or nb != bins:
+            raise ValueError(f"bins must be a positive integer or bin edges; got {bins!r}")
+        if x_max is None:
+            x_max = max((float(s.max()) / m for _, s, m in groups if m > 0), default=1.0)
+        edges = np.linspace(0.0, float(x_max) if x_max > 0 else 1.0, nb + 1)
+    else:
+        edges = _finite_1d(bins, "bins")
+        if edges.size < 2 or np.any(np.diff(edges) <= 0):
+            raise ValueError("bin edges must be at least two strictly increasing numbers")
+    width = np.diff(edges)
+    rows = []
+    for key, s, m in groups:
+        if m > 0:
+            count, _ = np.histogram(s / m, bins=edges)
+        else:
+            count = np.zeros(width.size, dtype=np.int64)
+        n = s.size
+        rows.append(
+            pd.DataFrame(
+                {
+                    "group": [key] * width.size,
+                    "bin_low": edges[:-1],
+                    "bin_high": edges[1:],
+                    "x": 0.5 * (edges[:-1] + edges[1:]),
+                    "count": count.astype(np.int64),
+                    "density": count / (n * width),
+                    "density_se": np.sqrt(count) / (n * width),
+                    "n": np.int64(n),
+                    "mean_size": m,
+                }
+            )
+        )
+    return pd.concat(rows, ignore_index=True)
+
+
+# --------------------------------------------------------------------------------------------
+# 4. mean avalanche size against outlet width
+
+
+class LawFit(NamedTuple):
+    """One law fitted to ``<s>`` against ``D`` (:func:`compare_size_laws`).
+
+    Attributes
+    ----------
+    name : str
+        ``"exp-d2"`` (``<s> = exp(a + c D^2)``) or ``"divergence"``
+        (``<s> = A (D_c - D)^(-gamma)``).
+    params : dict[str, CI]
+        Estimates with confidence intervals: ``a``, ``c`` or ``A``, ``gamma``, ``D_c``. The
+        ``method`` of each CI says how it was made.
+    chi2 : float
+        Weighted residual sum of squares on ``ln <s>``.
+    dof : int
+        ``n_widths - n_params``.
+    n_params : int
+        Free parameters (2 or 3).
+    aic, aicc : float
+        ``chi2 + 2 k`` and ``aic + 2 k (k + 1) / (n - k - 1)`` (``inf`` when ``n - k - 1 <= 0``).
+    status : str
+        ``"ok"``; for the divergence also ``"no-divergence"`` (the best ``D_c`` is at the
+        upper end of the search: the data do not call for a finite ``D_c``) or
+        ``"at-lower-bound"`` (best ``D_c`` at the largest measured width).
+    """
+
+    name: str
+    params: dict
+    chi2: float
+    dof: int
+    n_params: int
+    aic: float
+    aicc: float
+    status: str
+
+
+class SizeLawComparison(NamedTuple):
+    """Result of :func:`compare_size_laws`.
+
+    Attributes
+    ----------
+    exp_law, divergence : LawFit
+        The two fits.
+    delta_aic : float
+        ``divergence.aic - exp_law.aic``: positive favours ``exp(c D^2)``.
+    preferred : str
+        Name of the law with the smaller AIC.
+    n_widths : int
+    """
+
+    exp_law: LawFit
+    divergence: LawFit
+    delta_aic: float
+    preferred: str
+    n_widths: int
+
+
+def _wls(X: np.ndarray, y: np.ndarray, w: np.ndarray):
+    """Weighted least squares: coefficients, chi2, covariance (known sigma)."""
+    sw = np.sqrt(w)
+    beta, *_ = np.linalg.lstsq(X * sw[:, None], y * sw, rcond=None)
+    r = y - X @ beta
+    chi2 = float(np.sum(w * r * r))
+    return beta, chi2
+
+
+def _aic(chi2: float, k: int, n: int) -> tuple[float, float]:
+    aic = chi2 + 2.0 * k
+    aicc = aic + 2.0 * k * (k + 1) / (n - k - 1) if n - k - 1 > 0 else math.inf
+    return float(aic), float(aicc)
+
+
+def _wald(est: float, se: float, z: float, method: str = "wald") -> CI:
+    return CI(float(est), float(est - z * se), float(est + z * se), method)
+
+
+def compare_size_laws(width, mean, se, confidence=0.95) -> SizeLawComparison:
+    """Fit ``<s>(D)`` with ``exp(c D^2)`` and with a divergence at a finite ``D_c``; compare by AIC.
+
+    The two laws that the clogging literature contrasts: Zuriguel et al. (2005) fitted a
+    divergence ``<s> = A (D_c - D)^(-gamma)``, i.e. a critical width above which silos never
+    clog; Janda et al. (2008) and Thomas & Durian (2015) found ``<s> ~ exp(c D^2)``, growing
+    fast but finite at every ``D``. The divergence law (rather than a plain power ``A D^gamma``,
+    which has no critical width) is the alternative fitted here, since it is the hypothesis
+    the exponential law is meant to replace.
+
+    Both are fitted by weighted least squares to ``y = ln <s>`` with the standard errors
+    ``sigma_y = se / <s>`` (delta method), so both models describe the same data with the same
+    weights and their Gaussian likelihoods share the constant ``sum ln(2 pi sigma^2)``:
+
+    * ``ln <s> = a + c D^2``: linear; ``a``, ``c`` with Wald intervals from
+      ``(X' W X)^-1`` (known ``sigma``).
+    * ``ln <s> = ln A - gamma ln(D_c - D)``, ``D_c > max(D)``: linear in ``(ln A, gamma)`` for
+      fixed ``D_c``, so ``D_c`` is found by minimising the profile ``chi2(D_c)`` (log-spaced
+      grid of ``D_c - max(D)`` from ``1e-4`` to ``1e4`` times the width range, then a bounded
+      scalar search). ``D_c`` gets the profile-likelihood interval
+      ``{D_c : chi2(D_c) - chi2_min <= chi2_{1, confidence}}`` (``high = inf``, method
+      ``"profile-open"``, when it stays open up to the end of the search: no finite critical
+      width is required); ``gamma`` a Wald interval and ``A`` the exponentiated Wald interval
+      of ``ln A``, both from the Jacobian at the optimum.
+
+    Criterion: ``AIC = chi2 + 2 k`` (``k`` = 2 for ``exp(c D^2)``, 3 for the divergence; the
+    ``-2 ln L`` of a Gaussian with known ``sigma`` is ``chi2`` plus the shared constant, which
+    cancels in the difference). ``aicc`` is also reported.
+
+    Parameters
+    ----------
+    width : array_like of float
+        Outlet widths, at least 4 distinct (the divergence law has 3 parameters).
+    mean : array_like of float
+        Mean avalanche size at each width (> 0).
+    se : array_like of float
+        Its standard error (> 0), e.g. from :func:`mean_size`.
+    confidence : float, optional
+        Level of the parameter intervals.
+
+    Returns
+    -------
+    SizeLawComparison
+
+    Raises
+    ------
+    ValueError
+        With fewer than 4 distinct widths, or non-positive means or standard errors.
+    """
+    D = _finite_1d(width, "width")
+    m = _finite_1d(mean, "mean")
+    s = _finite_1d(se, "se")
+    _same_length(D, m, "width", "mean")
+    _same_length(D, s, "width", "se")
+    conf = _confidence(confidence)
+    n = int(D.size)
+    if np.unique(D).size < 4:
+        raise ValueError(
+            "compare_size_laws needs at least 4 distinct widths (the divergence law has 3 "
+            f"parameters and the comparison needs a residual degree of freedom); got "
+            f"{np.unique(D).size}"
+        )
+    if np.any(m <= 0) or np.any(s <= 0):
+        raise ValueError("mean and se must be > 0 (the fit is on ln <s> with sigma = se / <s>)")
+    y = np.log(m)
+    w = (m / s) ** 2
+    z = float(stats.norm.ppf(0.5 + conf / 2))
+    thr = float(stats.chi2.ppf(conf, 1))
+
+    # exp(c D^2)
+    X = np.column_stack([np.ones(n), D**2])
+    (a, c), chi2_e = _wls(X, y, w)
+    cov = np.linalg.inv(X.T @ (w[:, None] * X))
+    se_e = np.sqrt(np.diag(cov))
+    aic_e, aicc_e = _aic(chi2_e, 2, n)
+    exp_law = LawFit(
+        "exp-d2",
+        {"a": _wald(a, se_e[0], z), "c": _wald(c, se_e[1], z)},
+        chi2_e,
+        n - 2,
+        2,
+        aic_e,
+        aicc_e,
+        "ok",
+    )
+
+    # A (D_c - D)^(-gamma)
+    d_max = float(D.max())
+    span = d_max - float(D.min())
+    log_u_lo, log_u_hi = math.log(1e-4 * span), math.log(1e4 * span)
+
+    def prof(log_u):
+        L = -np.log(d_max + math.exp(log_u) - D)
+        beta, chi2 = _wls(np.column_stack([np.ones(n), L]), y, w)
+        return chi2, beta
+
+    grid = np.linspace(log_u_lo, log_u_hi, 401)
+    chis = np.array([prof(g)[0] for g in grid])
+    j = int(np.argmin(chis))
+    lo_g, hi_g = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
+    res = optimize.minimize_scalar(
+        lambda g: prof(g)[0], bounds=(lo_g, hi_g), method="bounded", options={"xatol": 1e-10}
+    )
+    g_hat = float(res.x) if res.fun <= chis[j] else float(grid[j])
+    chi2_d, (lnA, gamma) = prof(g_hat)
+    Dc = d_max + math.exp(g_hat)
+    status = "ok"
+    if j == grid.size - 1 or abs(g_hat - log_u_hi) < 1e-6:
+        status = "no-divergence"
+    elif j == 0 or abs(g_hat - log_u_lo) < 1e-6:
+        status = "at-lower-bound"
+    J = np.column_stack([np.ones(n), -np.log(Dc - D), -gamma / (Dc - D)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            cov_d = np.linalg.inv(J.T @ (w[:, None] * J))
+            se_d = np.sqrt(np.clip(np.diag(cov_d), 0.0, None))
+        except np.linalg.LinAlgError:
+            se_d = np.full(3, math.inf)
+    # profile interval of D_c on the grid, refined by root finding between grid points
+    inside = chis - chi2_d <= thr
+    idx = np.flatnonzero(inside)
+    fun = lambda g: prof(g)[0] - chi2_d - thr  # noqa: E731
+
+    def edge(i_in, i_out):
+        if i_out < 0 or i_out >= grid.size:
+            return None
+        return optimize.brentq(fun, grid[min(i_in, i_out)], grid[max(i_in, i_out)])
+
+    gl = edge(idx[0], idx[0] - 1) if idx.size else None
+    gh = edge(idx[-1], idx[-1] + 1) if idx.size else None
+    dc_low = d_max + math.exp(gl) if gl is not None else d_max
+    dc_high = d_max + math.exp(gh) if gh is not None else math.inf
+    dc_method = "profile" if gh is not None else "profile-open"
+    if gl is None:
+        dc_method += "-lower-at-max-width"
+    A_lo, A_hi = lnA - z * se_d[0], lnA + z * se_d[0]
+    with np.errstate(over="ignore"):  # ln A runs off with D_c for "no-divergence": A = inf
+        A_est, A_lo, A_hi = (float(np.exp(v)) for v in (lnA, A_lo, A_hi))
+    aic_d, aicc_d = _aic(chi2_d, 3, n)
+    divergence = LawFit(
+        "divergence",
+        {
+            "A": CI(A_est, min(A_lo, A_est), max(A_hi, A_est), "wald-log"),
+            "gamma": _wald(gamma, se_d[1], z),
+            "D_c": CI(float(Dc), float(min(dc_low, Dc)), float(max(dc_high, Dc)), dc_method),
+        },
+        chi2_d,
+        n - 3,
+        3,
+        aic_d,
+        aicc_d,
+        status,
+    )
+    delta = aic_d - aic_e
+    return SizeLawComparison(
+        exp_law, divergence, float(delta), "exp-d2" if delta > 0 else "divergence", n
+    )

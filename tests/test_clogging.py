@@ -1,0 +1,487 @@
+"""Tests for lga.clogging: jam probability against width, time to clog, avalanche statistics.
+
+Synthetic data with known answers and fixed seeds, so every test is deterministic. Each
+stochastic tolerance is derived from the sampling error of the quantity checked (stated next
+to it): a correct implementation passes with margin, a biased or mis-scaled one fails.
+"""
+
+import math
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import optimize, special, stats
+
+from lga.clogging import (
+    ClogTime,
+    CriticalWidth,
+    ExponentialGoF,
+    LawFit,
+    SizeLawComparison,
+    Survival,
+    TailFit,
+    clog_time,
+    compare_size_laws,
+    critical_width,
+    exponential_gof,
+    fit_avalanche_tail,
+    kaplan_meier,
+    mean_size,
+    scaled_size_histograms,
+)
+from lga.stats import CI
+
+Z95 = stats.norm.ppf(0.975)
+WIDTHS = np.arange(2.0, 11.0)  # outlet widths 2, 3, ..., 10
+
+
+def jam_runs(runs, d_c=5.3, w=0.7, seed=0, widths=WIDTHS):
+    """`runs` runs per width, jammed with P = expit((d_c - D) / w)."""
+    rng = np.random.default_rng(seed)
+    D = np.repeat(widths, runs)
+    return D, rng.random(D.size) < special.expit((d_c - D) / w)
+
+
+def fisher_se(widths, runs, d_c, w):
+    """Standard errors of (d_c, w) from the inverse expected Fisher information.
+
+    eta = (d_c - D) / w, I = sum n p (1 - p) g g^T with g = (1 / w, -(d_c - D) / w^2).
+    """
+    p = special.expit((d_c - widths) / w)
+    g = np.stack([np.ones_like(widths) / w, -(d_c - widths) / w**2])
+    return np.sqrt(np.diag(np.linalg.inv((runs * p * (1 - p) * g) @ g.T)))
+
+
+def check_width(res):
+    assert isinstance(res, CriticalWidth)
+    for v in (res.d_c, res.low, res.high, res.width, res.d_upper, res.separated_fraction):
+        assert np.isfinite(v)
+    assert res.low <= res.d_c <= res.high
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. critical width
+
+
+def test_critical_width_recovers_logistic():
+    # d_c = 5.3, w = 0.7, 9 widths x 150 runs: Fisher SEs ~0.06 (d_c) and ~0.05 (w). A correct
+    # MLE is within 4 SE with probability > 0.9999; the percentile bootstrap interval has width
+    # ~2 * 1.96 SE (a factor 0.7-1.4 allows for the bootstrap's own noise at 1000 replicates and
+    # finite-sample skew); a mis-scaled reflection D -> x (wrong d_upper factor) fails both.
+    se_dc, se_w = fisher_se(WIDTHS, 150, 5.3, 0.7)
+    assert se_dc < 0.1 and se_w < 0.1
+    D, y = jam_runs(150, seed=11)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = critical_width(D, y, n_resamples=1000, seed=1)
+    check_width(res)
+    assert res.status == "ok"
+    assert res.method == "stratified-bootstrap-percentile"
+    assert abs(res.d_c - 5.3) < 4 * se_dc
+    assert abs(res.width - 0.7) < 4 * se_w
+    assert 0.7 < (res.high - res.low) / (2 * Z95 * se_dc) < 1.4
+    assert (res.n_runs, res.n_widths) == (D.size, WIDTHS.size)
+    assert res.d_upper == 2 * D.max()
+
+
+def test_critical_width_is_the_mle_in_width():
+    # The fit runs along x = 1 - D / d_upper; the MLE must be the MLE of the logistic in D itself,
+    # found here independently by minimising the negative log-likelihood in (d_c, log w).
+    D, y = jam_runs(20, d_c=6.1, w=1.2, seed=5)
+
+    def nll(theta):
+        eta = (theta[0] - D) / math.exp(theta[1])
+        return float(np.sum(np.logaddexp(0.0, eta) - y * eta))
+
+    ref = optimize.minimize(
+        nll,
+        [D.mean(), 0.0],
+        method="Nelder-Mead",
+        options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 10000},
+    )
+    for d_upper in (None, 13.0, 50.0):  # the result does not depend on the cap
+        res = critical_width(D, y, d_upper=d_upper, n_resamples=50)
+        assert res.status == "ok"
+        assert res.d_c == pytest.approx(ref.x[0], abs=1e-5)
+        assert res.width == pytest.approx(math.exp(ref.x[1]), rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("width", "jammed", "status", "bracket", "d_c"),
+    [
+        # last width that always jammed (4) to the first that never did (5)
+        ([3, 3, 4, 4, 5, 5, 6, 6], [1, 1, 1, 1, 0, 0, 0, 0], "separated", (4.0, 5.0), 4.5),
+        ([3, 3, 4, 4, 5, 5], [1, 1, 1, 1, 1, 1], "all-jammed", (5.0, 20.0), 5.0),
+        ([3, 3, 4, 4, 5, 5], [0, 0, 0, 0, 0, 0], "never-jammed", (0.0, 3.0), 3.0),
+        ([4, 4, 4], [0, 1, 1], "single-width", (0.0, 20.0), 4.0),
+        ([3, 3, 4, 4, 5, 5], [1, 1, 0, 1, 0, 0], "quasi-separated", (3.0, 5.0), 4.0),
+        ([3, 3, 4, 4, 5, 5], [0, 0, 1, 0, 1, 1], "no-trend", (0.0, 20.0), 4.0),
+    ],
+)
+def test_critical_width_degenerate_brackets(width, jammed, status, bracket, d_c):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = critical_width(width, jammed, d_upper=20.0, n_resamples=200)
+    check_width(res)
+    assert res.status == status
+    assert (res.low, res.high) == pytest.approx(bracket, abs=1e-9)
+    assert res.d_c == pytest.approx(d_c, abs=1e-9)
+    assert res.method.startswith("bracket")
+
+
+def test_critical_width_default_cap_and_errors():
+    res = critical_width([3, 3, 4, 4, 5, 5], [1] * 6)
+    assert res.status == "all-jammed" and (res.low, res.high) == (5.0, 10.0)
+    # one run per width: runs are resampled across widths, which can drop the widest one, so the
+    # bracket is widened by the bootstrap (and says so)
+    res = critical_width([3, 4, 5], [1, 1, 1])
+    assert res.status == "all-jammed" and res.low < 5.0 and res.high == 10.0
+    assert res.method == "bracket+case-bootstrap-percentile"
+    with pytest.raises(ValueError, match="d_upper"):
+        critical_width([3, 4, 5], [1, 0, 0], d_upper=4.0)
+    with pytest.raises(ValueError, match="> 0"):
+        critical_width([0, 4, 5], [1, 0, 0])
+    with pytest.raises(ValueError, match="length"):
+        critical_width([3, 4], [1])
+    D, y = jam_runs(10, seed=3)
+    assert critical_width(D, y, seed=7) == critical_width(D, y, seed=7)
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. time to clog
+
+
+def test_kaplan_meier_hand_example():
+    # times 1, 2, 2+, 3, 4+, 5 (+ = never clogged): at risk 6, 5, 3, 1 at t = 1, 2, 3, 5
+    km = kaplan_meier([1, 2, 2, 3, 4, 5], [1, 1, 0, 1, 0, 1])
+    assert isinstance(km, Survival) and km.method == "kaplan-meier"
+    assert km.time.tolist() == [1, 2, 3, 5]
+    assert km.at_risk.tolist() == [6, 5, 3, 1]
+    assert km.events.tolist() == [1, 1, 1, 1]
+    assert km.survival == pytest.approx([5 / 6, 2 / 3, 4 / 9, 0.0])
+    # Greenwood on the log(-log) scale at t = 1 and t = 3, by hand
+    for j, (s, gw) in {0: (5 / 6, 1 / 30), 2: (4 / 9, 1 / 30 + 1 / 20 + 1 / 6)}.items():
+        e = Z95 * math.sqrt(gw) / abs(math.log(s))
+        assert km.low[j] == pytest.approx(s ** math.exp(e))
+        assert km.high[j] == pytest.approx(s ** math.exp(-e))
+    assert km.low[3] == 0.0 and km.high[3] == km.high[2]  # S = 0: [0, previous upper bound]
+    assert (km.n_runs, km.n_censored) == (6, 2)
+
+
+def test_kaplan_meier_without_censoring_is_empirical():
+    rng = np.random.default_rng(4)
+    t = np.ceil(rng.exponential(30.0, 50))
+    km = kaplan_meier(t, np.ones(t.size, bool))
+    assert km.method == "empirical"
+    for j, u in enumerate(km.time):
+        k = int(np.sum(t > u))
+        assert km.survival[j] == pytest.approx(k / t.size)
+        ci = stats.binomtest(k, t.size).proportion_ci(method="exact")
+        assert (km.low[j], km.high[j]) == pytest.approx((ci.low, ci.high))
+
+
+def test_kaplan_meier_follows_true_survival_with_censoring():
+    # 2000 exponential runs (tau = 100) censored at random lengths, uniform on [0, 300]. At each
+    # clog time before 200 KM is within 4 of its standard errors of exp(-t / tau) (the largest
+    # deviation over the correlated points is ~2 s.e. here); the s.e. is taken from the interval,
+    # (high - low) / (2 z), the Greenwood s.e. to first order. A KM that counted the censored
+    # runs as clogs, or dropped them, is off by 12-14 s.e. at t ~ 100.
+    rng = np.random.default_rng(8)
+    x, c = rng.exponential(100.0, 2000), rng.uniform(0.0, 300.0, 2000)
+    km = kaplan_meier(np.minimum(x, c), x < c)
+    se = (km.high - km.low) / (2 * Z95)
+    inner = km.time < 200  # leave out the tail, where few runs are at risk
+    assert np.all(np.abs(km.survival - np.exp(-km.time / 100.0))[inner] < 4 * se[inner])
+
+
+def test_kaplan_meier_no_events():
+    km = kaplan_meier([10, 10, 10], [0, 0, 0])
+    assert km.method == "no-events" and km.time.size == 0 and km.n_censored == 3
+
+
+def censored_sample(rng, n, tau=100.0, length=150):
+    """First-clog steps of n runs of `length` steps, clogging at rate 1 / tau (geometric)."""
+    x = np.ceil(rng.exponential(tau, n))
+    return np.minimum(x, length), x <= length
+
+
+def test_clog_time_coverage_and_width():
+    # 200 repetitions of 40 runs, tau = 100, runs of 150 steps (E[clogs] = 40 (1 - e^-1.5) =
+    # 31). Binomial s.e. of the coverage of a 95 % interval over 200 repetitions is 0.015: a
+    # correct interval covers in at least 0.95 - 3 s.e. = 0.905 of them. It must not buy that by
+    # width: the mean relative width is within 25 % of the asymptotic 2 sinh(z / sqrt(E d)) =
+    # 0.72 (the exact interval's extra degrees of freedom add ~10 %).
+    rng = np.random.default_rng(2024)
+    hits, widths = 0, []
+    for _ in range(200):
+        t, e = censored_sample(rng, 40)
+        r = clog_time(t, e)
+        assert r.status == "ok" and r.method == "chi-square-exact"
+        assert r.low <= r.tau <= r.high
+        assert r.tau == pytest.approx(t.sum() / e.sum())
+        hits += r.low <= 100.0 <= r.high
+        widths.append((r.high - r.low) / 100.0)
+    assert hits / 200 >= 0.95 - 3 * math.sqrt(0.95 * 0.05 / 200)
+    expected = 2 * math.sinh(Z95 / math.sqrt(40 * (1 - math.exp(-1.5))))
+    assert abs(np.mean(widths) / expected - 1) < 0.25
+
+
+def test_clog_time_large_sample_recovers_tau():
+    # 4000 runs: ~3100 clogs, relative s.e. of tau 1 / sqrt(3100) = 1.8 %. The ceil() of the
+    # exponential (steps) shifts the mean by +0.5 step (0.5 %). 4 s.e. = 7 %.
+    rng = np.random.default_rng(9)
+    t, e = censored_sample(rng, 4000)
+    r = clog_time(t, e)
+    assert isinstance(r, ClogTime)
+    assert abs(r.tau / 100.0 - 1) < 4 / math.sqrt(e.sum())
+    assert r.rate == pytest.approx(1 / r.tau)
+    assert r.rate_low == pytest.approx(1 / r.high) and r.rate_high == pytest.approx(1 / r.low)
+    assert r.exposure == t.sum() and r.n_clogs == e.sum() and r.n_runs == 4000
+
+
+def test_clog_time_no_clog_is_labelled_lower_bound():
+    r = clog_time([500, 500, 500, 500], [0, 0, 0, 0])
+    assert r.status == "no-clog" and r.method == "chi-square-lower-bound"
+    assert r.tau == r.low == pytest.approx(2000 / math.log(2 / 0.05))  # 2T / chi2_{0.975}(2)
+    assert r.high == math.inf
+    assert (r.rate, r.rate_low) == (0.0, 0.0) and r.rate_high == pytest.approx(1 / r.low)
+    for v in r[:6]:
+        assert not math.isnan(v)
+
+
+def test_clog_time_all_at_first_step():
+    r = clog_time(np.ones(10), np.ones(10, bool))
+    assert r.status == "all-first-step" and r.method == "clopper-pearson-geometric"
+    assert (r.tau, r.low) == (1.0, 1.0)
+    assert r.high == pytest.approx(0.025 ** (-1 / 10))  # 1 / (Clopper-Pearson lower bound of q)
+    # continuous times: no special case, the plain exact interval
+    c = clog_time(np.ones(10), np.ones(10, bool), discrete=False)
+    assert c.status == "ok" and c.low < 1.0 < c.high
+
+
+def test_exponential_gof_size_under_exponential():
+    # Under the exponential law the LR test rejects at the 5 % level in 5 % of samples; over 200
+    # samples the binomial s.e. is 0.015, so the rate lies in [0.05 - 3 s.e., 0.05 + 3 s.e.]. A
+    # test that ignored censoring (treating censored runs as clogs) rejects in ~70 % here.
+    rng = np.random.default_rng(77)
+    rejections = 0
+    for _ in range(200):
+        t, e = censored_sample(rng, 60)
+        g = exponential_gof(t, e)
+        assert g.status == "ok" and g.statistic >= 0
+        rejections += g.p_value < 0.05
+    band = 3 * math.sqrt(0.05 * 0.95 / 200)
+    assert 0.05 - band <= rejections / 200 <= 0.05 + band
+
+
+def test_exponential_gof_rejects_weibull_shape_two():
+    # Weibull shape 2, scale 100, 150 runs censored at 150 steps (~130 clogs). The shape MLE
+    # has s.e. about 0.78 k / sqrt(d) ~ 0.14, the scale 1.05 / (k sqrt(d)) ~ 4.6 % (relative;
+    # uncensored asymptotics, censoring at 1.5 scales adds little). The LR statistic is ~74 on
+    # average and > 40 in 100 of 100 simulated samples (p < 1e-9), so p < 1e-4 is far inside the
+    # power of the test.
+    rng = np.random.default_rng(3)
+    x = np.ceil(100.0 * rng.weibull(2.0, 150))
+    t, e = np.minimum(x, 150), x <= 150
+    g = exponential_gof(t, e)
+    assert isinstance(g, ExponentialGoF) and g.status == "ok"
+    assert g.p_value < 1e-4
+    assert abs(g.shape - 2.0) < 4 * 0.78 * 2.0 / math.sqrt(e.sum())
+    assert abs(g.scale / 100.0 - 1) < 4 * 1.05 / (2.0 * math.sqrt(e.sum()))
+    # the exponential sample of the same size is not rejected at this level
+    t2, e2 = censored_sample(rng, 150)
+    assert exponential_gof(t2, e2).p_value > 1e-4
+
+
+def test_exponential_gof_degenerate():
+    g = exponential_gof([5, 9, 100], [1, 1, 0])
+    assert g.status == "too-few-clogs" and (g.statistic, g.p_value) == (0.0, 1.0)
+    g = exponential_gof(np.ones(8), np.ones(8, bool))  # all at one step: shape runs to its bound
+    assert g.status == "shape-at-bound" and np.isfinite(g.statistic) and np.isfinite(g.p_value)
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. avalanches
+
+
+def test_fit_avalanche_tail_recovers_discrete_rate():
+    # s = 5 + Geometric(p) - 1 (support 5, 6, ...), p = 1 - e^-0.5: rate 0.5. 1500 tail sizes:
+    # se(rate) = p / sqrt(n (1 - p)) = 0.013. Sizes below s_min (from another law) are ignored.
+    # The continuous MLE 1 / mean(s - s_min) = e^0.5 - 1 = 0.65 on these data is > 10 s.e. off,
+    # so the test tells the discrete law from the continuous one.
+    rng = np.random.default_rng(21)
+    p = 1 - math.exp(-0.5)
+    tail = 5 + rng.geometric(p, 1500) - 1
+    sizes = np.concatenate([tail, rng.integers(0, 5, 700)])
+    r = fit_avalanche_tail(sizes, s_min=5)
+    assert isinstance(r, TailFit) and r.status == "ok" and r.method == "negative-binomial-exact"
+    assert r.n_tail == 1500 and r.mean_excess == pytest.approx(tail.mean() - 5)
+    assert abs(r.rate - 0.5) < 4 * p / math.sqrt(1500 * (1 - p))
+    assert r.low < r.rate < r.high
+
+
+def test_fit_avalanche_tail_coverage():
+    # 200 repetitions of 100 sizes, discrete and continuous: coverage of the exact 95 %
+    # intervals at least 0.95 - 3 binomial s.e. (0.905); for the continuous fit also at most
+    # 0.95 + 3 s.e. (exact for continuous data).
+    rng = np.random.default_rng(5)
+    p = 1 - math.exp(-0.2)
+    hits_d = hits_c = 0
+    for _ in range(200):
+        rd = fit_avalanche_tail(3 + rng.geometric(p, 100) - 1, s_min=3)
+        hits_d += rd.low <= 0.2 <= rd.high
+        rc = fit_avalanche_tail(2.0 + rng.exponential(5.0, 100), s_min=2.0, discrete=False)
+        assert rc.method == "chi-square-exact"
+        hits_c += rc.low <= 0.2 <= rc.high
+    se = math.sqrt(0.95 * 0.05 / 200)
+    assert hits_d / 200 >= 0.95 - 3 * se
+    assert 0.95 - 3 * se <= hits_c / 200 <= 0.95 + 3 * se
+
+
+def test_fit_avalanche_tail_degenerate_and_errors():
+    r = fit_avalanche_tail([4, 4, 4, 4, 2], s_min=4)
+    assert r.status == "all-at-s-min" and r.high == math.inf
+    assert r.rate == r.low == pytest.approx(-math.log1p(-(0.025 ** (1 / 4))))
+    with pytest.raises(ValueError, match="s_min"):
+        fit_avalanche_tail([1, 2, 3], s_min=10)
+    with pytest.raises(ValueError, match="whole"):
+        fit_avalanche_tail([1.5, 2, 3])
+    with pytest.raises(ValueError, match=">= 0"):
+        fit_avalanche_tail([-1, 2, 3])
+
+
+def test_mean_size_ci():
+    # 400 geometric sizes with mean 20 (sd sqrt(380) = 19.5): s.e. 0.97; BCa interval width
+    # ~2 z s.e. within 20 % (bootstrap noise at 2000 resamples is a few %).
+    rng = np.random.default_rng(13)
+    s = rng.geometric(0.05, 400)
+    ci = mean_size(s, seed=1)
+    assert isinstance(ci, CI) and ci.method == "bootstrap-bca"
+    se = math.sqrt(380 / 400)
+    assert abs(ci.estimate - 20) < 4 * se
+    assert abs((ci.high - ci.low) / (2 * Z95 * s.std(ddof=1) / math.sqrt(400)) - 1) < 0.2
+
+
+def test_scaled_size_histograms_collapse():
+    # Geometric sizes with means 20 and 80: s / <s> is close to a unit exponential for both, so
+    # on common bins the two histograms agree within 4 combined Poisson s.e. (unscaled sizes
+    # would differ by a factor ~4). Each also matches its exact expectation, the geometric
+    # probability of ceil(a <s>) <= s < ceil(b <s>) per bin [a, b), within 4 s.e. plus 2 % (the
+    # sample mean's own error, 1.6 % at n = 4000, moves the bin edges).
+    rng = np.random.default_rng(17)
+    probs = {3: 0.05, 6: 0.0125}
+    groups = {g: rng.geometric(p, 4000) for g, p in probs.items()}
+    h = scaled_size_histograms(groups, bins=np.linspace(0, 4, 9))
+    assert list(h.columns) == [
+        "group",
+        "bin_low",
+        "bin_high",
+        "x",
+        "count",
+        "density",
+        "density_se",
+        "n",
+        "mean_size",
+    ]
+    a, b = (h[h.group == g].reset_index(drop=True) for g in (3, 6))
+    assert a.mean_size[0] == pytest.approx(groups[3].mean())
+    ok = (a["count"] >= 10) & (b["count"] >= 10)
+    assert ok.sum() >= 6
+    diff = (a.density - b.density)[ok].abs()
+    assert np.all(diff < 4 * np.hypot(a.density_se, b.density_se)[ok])
+    for g, t in ((3, a), (6, b)):
+        m, q = groups[g].mean(), 1 - probs[g]
+        j_lo, j_hi = (np.maximum(np.ceil(e * m), 1) for e in (t.bin_low, t.bin_high))
+        tail = q ** (j_lo - 1) - q ** (j_hi - 1)  # P(s >= j) = q^(j - 1) for j >= 1
+        expected = tail / (t.bin_high - t.bin_low)
+        assert np.all(np.abs(t.density - expected)[ok] < 4 * t.density_se[ok] + 0.02 * expected[ok])
+    # default bins cover every size: the histogram integrates to 1
+    full = scaled_size_histograms(groups, bins=25)
+    for _, g in full.groupby("group"):
+        assert np.sum(g.density * (g.bin_high - g.bin_low)) == pytest.approx(1.0)
+
+
+def test_scaled_size_histograms_dataframe_input_and_zero_mean():
+    df = pd.DataFrame({"D": [3, 3, 3, 5, 5], "size": [1, 2, 3, 0, 0]})
+    h = scaled_size_histograms(df, bins=4, by="D")
+    assert set(h.group) == {3, 5}
+    assert h[h.group == 5]["count"].sum() == 0 and (h[h.group == 5].mean_size == 0).all()
+    assert not h.isna().any().any()
+    with pytest.raises(ValueError, match="by="):
+        scaled_size_histograms(df)
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. <s> against D
+
+
+def exp_law_means(a=1.0, c=0.05):
+    return np.exp(a + c * WIDTHS**2)
+
+
+def divergence_means(A=100.0, d_c=11.0, gamma=1.0):
+    return A * (d_c - WIDTHS) ** -gamma
+
+
+def test_compare_size_laws_exact_data():
+    # noiseless data are reproduced exactly by their own law
+    m = exp_law_means()
+    r = compare_size_laws(WIDTHS, m, 0.03 * m)
+    assert isinstance(r, SizeLawComparison) and isinstance(r.exp_law, LawFit)
+    assert r.exp_law.chi2 < 1e-18
+    assert r.exp_law.params["a"].estimate == pytest.approx(1.0)
+    assert r.exp_law.params["c"].estimate == pytest.approx(0.05)
+    m = divergence_means()
+    d = compare_size_laws(WIDTHS, m, 0.03 * m).divergence
+    assert d.status == "ok" and d.chi2 < 1e-10
+    assert d.params["D_c"].estimate == pytest.approx(11.0, rel=1e-6)
+    assert d.params["gamma"].estimate == pytest.approx(1.0, rel=1e-5)
+    assert d.params["A"].estimate == pytest.approx(100.0, rel=1e-5)
+
+
+def test_compare_size_laws_prefers_exp_d2_for_exp_d2_data():
+    # 9 widths, 3 % errors. Noiseless, the divergence law misfits exp(0.05 D^2) by chi2 ~ 42
+    # (15 at 5 %, scaling as 1 / error^2), so delta AIC ~ 40 with s.d. ~ 2 sqrt(42) ~ 13:
+    # delta AIC > 0 holds with margin > 3 s.d. The parameters are within 4 Wald s.e.
+    m = exp_law_means()
+    assert compare_size_laws(WIDTHS, m, 0.03 * m).delta_aic > 30  # the noiseless margin
+    rng = np.random.default_rng(31)
+    mm = m * np.exp(0.03 * rng.standard_normal(m.size))
+    r = compare_size_laws(WIDTHS, mm, 0.03 * mm)
+    assert r.preferred == "exp-d2" and r.delta_aic > 0
+    assert r.delta_aic == pytest.approx(r.divergence.aic - r.exp_law.aic)
+    assert r.exp_law.aic == pytest.approx(r.exp_law.chi2 + 4)
+    assert r.divergence.aic == pytest.approx(r.divergence.chi2 + 6)
+    for name, truth in (("a", 1.0), ("c", 0.05)):
+        ci = r.exp_law.params[name]
+        assert abs(ci.estimate - truth) < 4 * (ci.high - ci.low) / (2 * Z95)
+
+
+def test_compare_size_laws_prefers_divergence_for_divergence_data():
+    # <s> = 100 (11 - D)^-1 with 5 % errors: exp(c D^2) misfits by chi2 ~ 34 noiseless
+    # (delta AIC ~ -32, s.d. ~ 12 over noise). D_c lies in its profile interval (a 95 % interval;
+    # checked on this seed) and within two half-widths of it (~4 s.e.) of the truth.
+    m = divergence_means()
+    rng = np.random.default_rng(8)
+    mm = m * np.exp(0.05 * rng.standard_normal(m.size))
+    r = compare_size_laws(WIDTHS, mm, 0.05 * mm)
+    assert r.preferred == "divergence" and r.delta_aic < 0
+    dc = r.divergence.params["D_c"]
+    assert dc.method == "profile"
+    assert dc.low <= 11.0 <= dc.high and abs(dc.estimate - 11.0) < dc.high - dc.low
+    assert dc.low > WIDTHS.max()
+    g = r.divergence.params["gamma"]
+    assert abs(g.estimate - 1.0) < 4 * (g.high - g.low) / (2 * Z95)
+
+
+def test_compare_size_laws_open_profile_and_errors():
+    # data that grow like exp(0.3 D): D_c runs off to infinity, the profile interval is open
+    m = np.exp(0.3 * WIDTHS)
+    d = compare_size_laws(WIDTHS, m, 0.05 * m).divergence
+    assert d.params["D_c"].high == math.inf and d.params["D_c"].method.startswith("profile-open")
+    assert np.isfinite(d.params["D_c"].estimate)
+    with pytest.raises(ValueError, match="at least 4 distinct widths"):
+        compare_size_laws([2, 3, 4], [1, 2, 3], [0.1, 0.1, 0.1])
+    with pytest.raises(ValueError, match="> 0"):
+        compare_size_laws([2, 3, 4, 5], [1, 2, 3, 4], [0.1, 0, 0.1, 0.1])
