@@ -342,3 +342,40 @@ def initial_cells(geometry: Geometry, density: float, rng: np.random.Generator) 
             pick = rng.choice(fill, size=rest, replace=False)
             cells[pick] |= 1
     return cells.reshape(H, W)
+
+
+# ----------------------------------------------------------------------------- JSON schema
+def param_schema(param: Param) -> dict:
+    """JSON-schema fragment of one parameter: the values :meth:`Param.convert` accepts in a
+    typed document (a YAML sweep file), with the same type, inclusive range and choices.
+
+    A typed document spells a value in its own type: ``true``, not ``"yes"`` or ``1``, for a
+    flag; ``0.2``, not ``"0.2"``. The command line's text forms are converted by
+    :meth:`Param.convert` instead. There is no ``default`` keyword (defaults differ between
+    scenes and are filled in by :func:`resolve`); the default is named in the description.
+    """
+    import json
+
+    if param.kind is bool:
+        fragment: dict[str, Any] = {"type": "boolean"}
+    elif param.kind is str:
+        fragment = {"type": "string"}
+        if param.choices:
+            fragment["enum"] = list(param.choices)
+    else:
+        fragment = {"type": "integer" if param.kind is int else "number"}
+        if param.low is not None:
+            fragment["minimum"] = param.low
+        if param.high is not None:
+            fragment["maximum"] = param.high
+    default = json.dumps(param.default)  # as a sweep file spells it: false, 0.2, "narrow"
+    fragment["description"] = f"{param.help}; default {default}"
+    return fragment
+
+
+def scene_schemas() -> dict[str, dict[str, dict]]:
+    """``{scene: {parameter: fragment}}`` for every scene of :data:`SCENES`, in table order."""
+    return {
+        name: {param.name: param_schema(param) for param in scene.params}
+        for name, scene in SCENES.items()
+    }

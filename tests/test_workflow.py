@@ -44,8 +44,9 @@ TINY_JAM = {
 }
 
 
-def make_workflow(folder, sweeps, figures=None, animations=None):
-    """A copy of the workflow in `folder` with the given sweeps (file stem -> sweep)."""
+def make_workflow(folder, sweeps, figures=None, animations=None, **config_keys):
+    """A copy of the workflow in `folder` with the given sweeps (file stem -> sweep) and any
+    further config keys (e.g. sweep_overrides)."""
     shutil.copy(ROOT / "Snakefile", folder / "Snakefile")
     shutil.copytree(
         ROOT / "workflow", folder / "workflow", ignore=shutil.ignore_patterns("__pycache__")
@@ -59,6 +60,7 @@ def make_workflow(folder, sweeps, figures=None, animations=None):
         "bootstrap_resamples": 50,
         "figures": {**NO_FIGURES, **(figures or {})},
         "animations": {**NO_ANIMATIONS, **(animations or {})},
+        **config_keys,
     }
     (folder / "config" / "config.yaml").write_text(yaml.safe_dump(config))
     return folder
@@ -95,6 +97,7 @@ def test_good_sweep_dry_run(tmp_path):
     [
         ({"colour": "red"}, ["colour"]),
         ({"set": {**TINY_JAM["set"], "g": 1.2}}, ["set/g", "1.2"]),
+        ({"set": {**TINY_JAM["set"], "H": 100_001}}, ["set/H", "maximum"]),  # as lga run
         ({"axes": {"density": []}}, ["axes/density"]),
         ({"scene": "silo"}, ["scene", "silo"]),
         ({"set": {**TINY_JAM["set"], "fill_h": 5}}, ["fill_h"]),  # a box-only parameter
@@ -104,6 +107,7 @@ def test_good_sweep_dry_run(tmp_path):
     ids=[
         "unknown-key",
         "g-out-of-range",
+        "H-above-maximum",
         "empty-axis",
         "unknown-scene",
         "parameter-of-other-scene",

@@ -13,7 +13,7 @@ rule aggregate:
         "../envs/lga.yaml"
     params:
         sweep="{sweep}",
-        points=lambda wildcards: list(SWEEPS[wildcards.sweep]["points"]),
+        points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
         by=stats_by,
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],

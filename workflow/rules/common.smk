@@ -1,33 +1,23 @@
 # Configuration, sweep loading and the helper functions of the rules.
 # Everything here runs when Snakemake parses the workflow, so a bad config or sweep file stops
-# the run before any job starts, with a message naming the file and the key.
-
-import itertools
-import re
-from pathlib import Path
+# the run before any job starts, with a message naming the file and the key. Reading, checking
+# and expanding the sweeps (overrides, canonical values, point names, the product of the axes)
+# is done by lga.sweep (unit tests: tests/test_sweep.py); this file adds paths and rule inputs.
 
 import jsonschema
-import yaml
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from lga.scenes import ParameterError, resolve
+from lga.sweep import (
+    NAME_PATTERN,
+    OUTPUT_FILES,
+    OUTPUT_FLAGS,
+    SweepError,
+    load_sweeps,
+    read_schema,
+    seed_range,
+)
 
-# File written by each sweep output kind, and the `lga run` option that writes it.
-OUTPUT_FILES = {
-    "trace": "trace.parquet",
-    "summary": "summary.parquet",
-    "snapshots": "snapshots.npz",
-    "entropy": "entropy.parquet",
-    "spacetime": "spacetime.parquet",
-}
-OUTPUT_FLAGS = {
-    "trace": "--out",
-    "summary": "--summary",
-    "snapshots": "--snapshots",
-    "entropy": "--entropy",
-    "spacetime": "--spacetime",
-}
 # The sweep output each figure reads.
 FIGURE_NEEDS = {
     "fig06": "snapshots",
@@ -39,8 +29,6 @@ FIGURE_NEEDS = {
     "fig12": "snapshots",
     "fig13": "summary",
 }
-SINGLE_POINT = "base"  # point name of a sweep without axes
-NAME_PATTERN = "[A-Za-z][A-Za-z0-9_]*"  # sweep and animation names (as in the schemas)
 
 
 def schema_problem(err):
@@ -52,88 +40,15 @@ def schema_problem(err):
     return str(err)
 
 
-def canonical(value):
-    """Canonical text of a parameter value, used both in paths and on the command line.
-
-    Numbers that are equal print the same (0.1, 0.10 -> "0.1"; 1, 1.0 -> "1"), so a point's
-    path depends only on its values, not on how the YAML spells them.
+def read_sweeps():
+    """Every sweep of config `sweeps_dir`, expanded and checked by lga.sweep (schema:
+    sweep.schema.yaml plus the scene part from lga.scenes).
     """
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return format(value + 0.0, ".12g")
-    return str(value)
-
-
-def sweep_points(sweep, where):
-    """Mapping point name -> {axis: canonical value}, in axis-value order."""
-    axes = sweep["axes"]
-    keys = sorted(axes)
-    points = {}
-    for combo in itertools.product(*(axes[key] for key in keys)):
-        values = {key: canonical(value) for key, value in zip(keys, combo)}
-        name = "_".join(f"{key}={text}" for key, text in values.items()) or SINGLE_POINT
-        if name in points:
-            raise WorkflowError(
-                f"{where}: two axis values give the same point '{name}'"
-            )
-        points[name] = values
-    return points
-
-
-def load_sweep(path):
-    """Read, validate and expand one sweep file."""
-    where = f"sweep file {path}"
-    with open(path) as handle:
-        sweep = yaml.safe_load(handle)
-    if not isinstance(sweep, dict):
-        raise WorkflowError(f"{where}: expected a mapping of sweep keys")
+    schema = read_schema(workflow.source_path("../schemas/sweep.schema.yaml"))
     try:
-        validate(sweep, "../schemas/sweep.schema.yaml")
-    except WorkflowError as err:
-        raise WorkflowError(f"{where}: {schema_problem(err)}") from None
-    sweep.setdefault("name", path.stem)
-    if not re.fullmatch(NAME_PATTERN, sweep["name"]):
-        raise WorkflowError(
-            f"{where}: the file name is not a valid sweep name; set key 'name' "
-            "(letters, digits, underscores)"
-        )
-    both = sorted(set(sweep["set"]) & set(sweep["axes"]))
-    if both:
-        raise WorkflowError(f"{where}: key 'axes/{both[0]}' is also in 'set'; keep one")
-    sweep["file"] = str(path)
-    sweep["points"] = sweep_points(sweep, where)
-    sweep["fixed"] = {key: canonical(value) for key, value in sweep["set"].items()}
-    # the package's own checks too (ranges that depend on other parameters: outlet_width
-    # against W, an even W with periodic wrap, a fill the particles fit in, ...)
-    for point, values in sweep["points"].items():
-        try:
-            resolve(sweep["scene"], {**sweep["fixed"], **values})
-        except ParameterError as err:
-            raise WorkflowError(f"{where}: point {point}: {err}") from None
-    return sweep
-
-
-def load_sweeps(folder):
-    """All sweeps of `folder` (*.yaml, *.yml), by name."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise WorkflowError(
-            f"config key 'sweeps_dir': folder '{folder}' does not exist"
-        )
-    sweeps = {}
-    for path in sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]):
-        sweep = load_sweep(path)
-        name = sweep["name"]
-        if name in sweeps:
-            raise WorkflowError(
-                f"sweep file {path}: duplicate sweep name '{name}' (key 'name'), "
-                f"also used by {sweeps[name]['file']}"
-            )
-        sweeps[name] = sweep
-    return sweeps
+        return load_sweeps(config["sweeps_dir"], schema)
+    except SweepError as err:
+        raise WorkflowError(str(err)) from None
 
 
 def resolve_source(key, value, need):
@@ -145,17 +60,17 @@ def resolve_source(key, value, need):
             f"config key '{key}': unknown sweep '{sweep_name}' (sweeps: {known})"
         )
     sweep = SWEEPS[sweep_name]
-    if need not in sweep["outputs"]:
+    if need not in sweep.outputs:
         raise WorkflowError(
-            f"config key '{key}': sweep '{sweep_name}' ({sweep['file']}) does not write "
+            f"config key '{key}': sweep '{sweep_name}' ({sweep.file}) does not write "
             f"'{need}'; add it to its key 'outputs'"
         )
-    if point and point not in sweep["points"]:
-        known = ", ".join(sweep["points"])
+    if point and point not in sweep.points:
+        known = ", ".join(sweep.points)
         raise WorkflowError(
             f"config key '{key}': sweep '{sweep_name}' has no point '{point}' (points: {known})"
         )
-    return sweep_name, point or next(iter(sweep["points"]))
+    return sweep_name, point or next(iter(sweep.points))
 
 
 def resolve_figures():
@@ -165,7 +80,7 @@ def resolve_figures():
         if value is None:
             continue
         figures[fig] = resolve_source(f"figures/{fig}", value, FIGURE_NEEDS[fig])
-        if fig == "fig13" and "density" not in SWEEPS[figures[fig][0]]["axes"]:
+        if fig == "fig13" and "density" not in SWEEPS[figures[fig][0]].axes:
             raise WorkflowError(
                 f"config key 'figures/fig13': sweep '{value}' has no density axis"
             )
@@ -180,7 +95,7 @@ def point_file(sweep, point, kind):
 
 
 def sweep_files(sweep, kind):
-    return [point_file(sweep, point, kind) for point in SWEEPS[sweep]["points"]]
+    return [point_file(sweep, point, kind) for point in SWEEPS[sweep].points]
 
 
 def density_sweeps():
@@ -188,16 +103,16 @@ def density_sweeps():
     return [
         name
         for name, sweep in SWEEPS.items()
-        if "summary" in sweep["outputs"] and "density" in sweep["axes"]
+        if "summary" in sweep.outputs and "density" in sweep.axes
     ]
 
 
 def all_targets():
     targets = []
     for name, sweep in SWEEPS.items():
-        for kind in sweep["outputs"]:
+        for kind in sweep.outputs:
             targets += sweep_files(name, kind)
-        if "summary" in sweep["outputs"]:
+        if "summary" in sweep.outputs:
             targets += [f"results/sweeps/{name}/summary.parquet"]
             targets += [f"results/sweeps/{name}/stats.parquet"]
     targets += [f"results/sweeps/{name}/critical.parquet" for name in density_sweeps()]
@@ -214,19 +129,13 @@ def sim_outputs(sweep):
     """Named outputs of a sweep's simulation rule (wildcards `sweep`, `point`)."""
     pattern = "results/sweeps/{{sweep}}/{{point}}/{file}"
     return {
-        kind: pattern.format(file=OUTPUT_FILES[kind])
-        for kind in SWEEPS[sweep]["outputs"]
+        kind: pattern.format(file=OUTPUT_FILES[kind]) for kind in SWEEPS[sweep].outputs
     }
-
-
-def seed_range(seeds):
-    return "0" if seeds == 1 else f"0-{seeds - 1}"
 
 
 def sim_set_args(wildcards):
     """`--set key=value` for the fixed and the swept parameters of one point."""
-    sweep = SWEEPS[wildcards.sweep]
-    values = {**sweep["fixed"], **sweep["points"][wildcards.point]}
+    values = SWEEPS[wildcards.sweep].params(wildcards.point)
     return " ".join(f"--set {key}={text}" for key, text in values.items())
 
 
@@ -234,32 +143,31 @@ def sim_output_args(wildcards, output):
     """The `lga run` options that write each requested output."""
     args = [f"{OUTPUT_FLAGS[kind]} {path}" for kind, path in output.items()]
     if "snapshots" in output.keys():
-        args.append(f"--every {SWEEPS[wildcards.sweep]['snapshot_every']}")
+        args.append(f"--every {SWEEPS[wildcards.sweep].snapshot_every}")
     return " ".join(args)
 
 
 def sim_resource(sweep, key):
-    return SWEEPS[sweep]["resources"].get(key, config["sim_resources"][key])
+    return SWEEPS[sweep].resources.get(key, config["sim_resources"][key])
 
 
 # ---- aggregate ------------------------------------------------------------------------------
 
 
 def summary_inputs(wildcards):
-    sweep = SWEEPS[wildcards.sweep]
-    if "summary" not in sweep["outputs"]:
+    if "summary" not in SWEEPS[wildcards.sweep].outputs:
         raise WorkflowError(f"sweep '{wildcards.sweep}' does not write 'summary'")
     return sweep_files(wildcards.sweep, "summary")
 
 
 def stats_by(wildcards):
     """Columns that identify a point in the summary table."""
-    return list(SWEEPS[wildcards.sweep]["axes"]) or ["scene"]
+    return list(SWEEPS[wildcards.sweep].axes) or ["scene"]
 
 
 def critical_by(wildcards):
     """Axes other than density: one critical-density row per combination."""
-    return [key for key in SWEEPS[wildcards.sweep]["axes"] if key != "density"]
+    return [key for key in SWEEPS[wildcards.sweep].axes if key != "density"]
 
 
 # ---- figures and animations -----------------------------------------------------------------
@@ -290,7 +198,7 @@ def figure_table(fig, table):
 def figure_labels(fig):
     """Label of each input point of a figure: its axis values ("density = 0.15")."""
     sweep, point = FIGURES[fig]
-    points = SWEEPS[sweep]["points"]
+    points = SWEEPS[sweep].points
     chosen = list(points) if fig == "fig12" else [point]
     return [
         ", ".join(f"{k} = {v}" for k, v in points[p].items()) or sweep for p in chosen
@@ -312,7 +220,7 @@ try:
 except WorkflowError as err:
     raise WorkflowError(f"config: {schema_problem(err)}") from None
 
-SWEEPS = load_sweeps(config["sweeps_dir"])
+SWEEPS = read_sweeps()
 FIGURES = resolve_figures()
 ANIMATIONS = {
     name: resolve_source(f"animations/{name}", value, "snapshots")

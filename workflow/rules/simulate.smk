@@ -1,5 +1,6 @@
 # One job per sweep point runs every seed of the point through `lga run`.
 # A rule per sweep because sweeps write different sets of files (the sweep's `outputs`).
+# SWEEPS holds the expanded sweeps (lga.sweep.Sweep): points, canonical values, run options.
 
 
 for sweep_name, sweep in SWEEPS.items():
@@ -22,13 +23,13 @@ for sweep_name, sweep in SWEEPS.items():
             mem_mb=sim_resource(sweep_name, "mem_mb"),
             runtime=sim_resource(sweep_name, "runtime"),
         params:
-            scene=sweep["scene"],
+            scene=sweep.scene,
             sets=sim_set_args,
-            seeds=seed_range(sweep["seeds"]),
-            steps=sweep["steps"],
-            record_every=sweep["record_every"],
-            quiet_steps=sweep["quiet_steps"],
-            precision_bits=sweep["precision_bits"],
+            seeds=seed_range(sweep.seeds),
+            steps=sweep.steps,
+            record_every=sweep.record_every,
+            quiet_steps=sweep.quiet_steps,
+            precision_bits=sweep.precision_bits,
             master_seed=config["master_seed"],
             outputs=sim_output_args,
         shell:

@@ -4,6 +4,12 @@ description: >
   One sweep of lga simulations: a scene, fixed parameters (`set`) and axes whose cartesian
   product is the set of sweep points. Each point is one simulation job that runs all seeds.
   One YAML file in the sweeps folder (config `sweeps_dir`) is one sweep.
+# This file is the part of the schema that is not about scenes. The scene part (the `scene`
+# names, the `outputs` names, and for each scene which parameters `set` and `axes` take, with
+# their types, ranges and choices) is generated from the package's parameter tables
+# (lga/scenes.py) by lga.sweep.sweep_schema when the workflow starts, so the workflow accepts
+# exactly the parameter values `lga run --set` does. The complete schema:
+#   python -m lga.sweep workflow/schemas/sweep.schema.yaml
 type: object
 additionalProperties: false
 required: [scene]
@@ -21,13 +27,14 @@ properties:
     description: Free text describing what the sweep is for.
   scene:
     type: string
-    enum: [box, hopper, pipe, jam]
-    description: Scene to simulate (`lga scenes` lists them). Required, no default.
+    description: >
+      Scene to simulate (`lga scenes` lists them). Required, no default. The allowed names are
+      added from the package (lga.scenes.SCENES) when the schema is built, see the top.
   steps:
     type: integer
     minimum: 1
     default: 1000
-    description: Steps per run.
+    description: Steps per run (`lga run --steps`).
   seeds:
     type: integer
     minimum: 1
@@ -36,67 +43,26 @@ properties:
   set:
     type: object
     default: {}
-    additionalProperties: false
-    description: Scene parameters held fixed over the sweep (parameter -> value).
-    properties:
-      H: {$ref: "#/$defs/H"}
-      W: {$ref: "#/$defs/W"}
-      g: {$ref: "#/$defs/g"}
-      p: {$ref: "#/$defs/p"}
-      mu: {$ref: "#/$defs/mu"}
-      wall_roughness: {$ref: "#/$defs/wall_roughness"}
-      density: {$ref: "#/$defs/density"}
-      friction: {$ref: "#/$defs/friction"}
-      landing: {$ref: "#/$defs/landing"}
-      outlet_width: {$ref: "#/$defs/outlet_width"}
-      neck_length: {$ref: "#/$defs/neck_length"}
-      funnel_slope: {$ref: "#/$defs/funnel_slope"}
-      fill_top: {$ref: "#/$defs/fill_top"}
-      fill_h: {$ref: "#/$defs/fill_h"}
-      fill_w: {$ref: "#/$defs/fill_w"}
-      friction_region: {$ref: "#/$defs/friction_region"}
-      periodic: {$ref: "#/$defs/periodic"}
+    description: >
+      Scene parameters held fixed over the sweep (parameter -> value). Which parameters the
+      scene has, their types, ranges and choices come from the package (see the top).
   axes:
     type: object
     default: {}
-    additionalProperties: false
     description: >
-      Swept scene parameters (parameter -> non-empty list of values). The sweep points are the
-      cartesian product of all lists. A parameter may not be both in `set` and in `axes`.
-    properties:
-      H: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/H"}}
-      W: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/W"}}
-      g: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/g"}}
-      p: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/p"}}
-      mu: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/mu"}}
-      wall_roughness:
-        {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/wall_roughness"}}
-      density: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/density"}}
-      friction: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/friction"}}
-      landing: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/landing"}}
-      outlet_width:
-        {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/outlet_width"}}
-      neck_length:
-        {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/neck_length"}}
-      funnel_slope:
-        {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/funnel_slope"}}
-      fill_top: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fill_top"}}
-      fill_h: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fill_h"}}
-      fill_w: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/fill_w"}}
-      friction_region:
-        {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/friction_region"}}
-      periodic: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/periodic"}}
+      Swept scene parameters (parameter -> non-empty list of distinct values). The sweep points
+      are the cartesian product of all lists. A parameter may not be both in `set` and in
+      `axes`. Parameters, types and ranges as for `set`.
   outputs:
     type: array
     minItems: 1
     uniqueItems: true
-    items:
-      enum: [trace, summary, snapshots, entropy, spacetime]
     default: [summary]
     description: >
       Files each point writes: trace (per-step Parquet), summary (one row per seed), snapshots
       (packed npz), entropy (ensemble entropy per step), spacetime (per-row density per step).
-      Aggregates (summary/stats/critical tables) need `summary`.
+      Aggregates (summary/stats/critical tables) need `summary`. The allowed names are added
+      from the package (lga.sweep.OUTPUT_FILES).
   snapshot_every:
     type: integer
     minimum: 1
@@ -109,11 +75,11 @@ properties:
     description: Interval in steps between trace rows (`lga run --record-every`).
   quiet_steps:
     type: integer
-    minimum: 1
+    minimum: 0
     default: 500
     description: >
       A run is jammed when particles remain and none left in its last quiet_steps steps
-      (`lga run --quiet-steps`).
+      (`lga run --quiet-steps`; 0: jammed whenever particles remain at the end).
   precision_bits:
     type: integer
     minimum: 1
@@ -138,113 +104,3 @@ properties:
         type: integer
         minimum: 1
         description: Wall time per simulation job in minutes. Default from config.
-
-# Which parameters each scene accepts (the package defines them; `lga scenes --json`).
-allOf:
-  - if: {properties: {scene: {const: box}}, required: [scene]}
-    then:
-      properties:
-        set: {propertyNames: {$ref: "#/$defs/box_parameter"}}
-        axes: {propertyNames: {$ref: "#/$defs/box_parameter"}}
-  - if: {properties: {scene: {const: pipe}}, required: [scene]}
-    then:
-      properties:
-        set: {propertyNames: {$ref: "#/$defs/pipe_parameter"}}
-        axes: {propertyNames: {$ref: "#/$defs/pipe_parameter"}}
-  - if: {properties: {scene: {const: hopper}}, required: [scene]}
-    then:
-      properties:
-        set: {propertyNames: {$ref: "#/$defs/hopper_parameter"}}
-        axes: {propertyNames: {$ref: "#/$defs/hopper_parameter"}}
-  - if: {properties: {scene: {const: jam}}, required: [scene]}
-    then:
-      properties:
-        set: {propertyNames: {$ref: "#/$defs/jam_parameter"}}
-        axes: {propertyNames: {$ref: "#/$defs/jam_parameter"}}
-
-$defs:
-  box_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing, fill_h, fill_w, periodic]
-  pipe_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing]
-  hopper_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing,
-           outlet_width, neck_length, funnel_slope, fill_top]
-  jam_parameter:
-    enum: [H, W, g, p, mu, wall_roughness, density, friction, landing,
-           outlet_width, neck_length, funnel_slope, fill_top, friction_region]
-  H:
-    type: integer
-    minimum: 3
-    description: Grid rows, walls included (gravity points down the rows).
-  W:
-    type: integer
-    minimum: 3
-    description: Grid columns, walls included.
-  g:
-    type: number
-    minimum: 0
-    maximum: 1
-    description: Gravity probability per particle and step.
-  p:
-    type: number
-    minimum: 0
-    maximum: 1
-    description: Dissipation probability of a collision.
-  mu:
-    type: number
-    minimum: 0
-    maximum: 1
-    description: Friction coefficient (lock probability of a compressed cell per step).
-  wall_roughness:
-    type: number
-    minimum: 0
-    maximum: 1
-    description: Probability of bounce-back (else mirror deflection) at a wall.
-  density:
-    type: number
-    minimum: 0
-    maximum: 1
-    description: Particles per fluid cell of the container.
-  friction:
-    type: boolean
-    description: Whether the friction (locking) rule is on.
-  landing:
-    type: number
-    minimum: 0
-    maximum: 1
-    description: >
-      Rest-particle exclusion: probability that a moving particle heading into a cell with a
-      resting grain stops (takes its own empty rest channel); 0 turns the rule off.
-  outlet_width:
-    type: integer
-    minimum: 1
-    description: Columns of the neck and the bottom outlet (at most W - 2).
-  neck_length:
-    type: integer
-    minimum: 0
-    description: Rows of the straight neck above the outlet (less than H - 2).
-  funnel_slope:
-    type: integer
-    minimum: 0
-    maximum: 1000
-    description: Rows the funnel wall rises per column away from the neck (0 = flat floor).
-  fill_top:
-    type: integer
-    minimum: 1
-    description: First row of the initial fill (the fill reaches down to the outlet).
-  fill_h:
-    type: integer
-    minimum: 1
-    description: Rows of the initial corner fill (box).
-  fill_w:
-    type: integer
-    minimum: 1
-    description: Columns of the initial corner fill (box).
-  friction_region:
-    type: string
-    enum: [narrow, all]
-    description: Where compressed cells may lock (narrow = funnel and neck only).
-  periodic:
-    type: boolean
-    description: Box only; wrap both ways instead of walls (W even).

@@ -1,0 +1,342 @@
+"""Sweeps: one scene, fixed parameters (``set``) and axes whose cartesian product is the points.
+
+The workflow (``workflow/rules/common.smk``) and the benchmarks expand sweeps through this
+module, so a point's name, its parameter values and their text on the ``lga run`` command line
+are computed in one place:
+
+* :func:`format_value`: the canonical text of a value, in paths and on the command line;
+* :func:`point_name`, :func:`expand_points`: point names and the product of the axes;
+* :func:`merge`: overrides (config key ``sweep_overrides``) merged onto a sweep file;
+* :func:`sweep_schema`: the JSON schema of a sweep file; its scene part (the scenes, which
+  parameters each has, their types and ranges) is generated from the tables of
+  :mod:`lga.scenes`, so a parameter added there is accepted by the workflow as it is by
+  ``lga run``;
+* :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`.
+
+Nothing here simulates. Checking a sweep against its schema needs ``jsonschema`` and reading
+files needs ``pyyaml`` (both come with Snakemake); they are imported only when used.
+
+``python -m lga.sweep [SCHEMA]`` prints the complete sweep schema (scene part included) as JSON,
+from the non-scene part in SCHEMA (default ``workflow/schemas/sweep.schema.yaml``).
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import re
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .scenes import SCENES, ParameterError, resolve, scene_schemas
+
+SINGLE_POINT = "base"  # point name of a sweep without axes
+NAME_PATTERN = "[A-Za-z][A-Za-z0-9_]*"  # sweep names (results/sweeps/NAME/...)
+
+# File each sweep output kind writes in its point's folder, and the `lga run` option writing it.
+OUTPUT_FILES = {
+    "trace": "trace.parquet",
+    "summary": "summary.parquet",
+    "snapshots": "snapshots.npz",
+    "entropy": "entropy.parquet",
+    "spacetime": "spacetime.parquet",
+}
+OUTPUT_FLAGS = {
+    "trace": "--out",
+    "summary": "--summary",
+    "snapshots": "--snapshots",
+    "entropy": "--entropy",
+    "spacetime": "--spacetime",
+}
+
+
+class SweepError(ValueError):
+    """A sweep (file, override or expansion) is invalid; the message names the key."""
+
+
+# ---------------------------------------------------------------------------- points
+def format_value(value: Any) -> str:
+    """Canonical text of a parameter value, used both in paths and on the command line.
+
+    Numbers that are equal print the same (0.1, 0.10 -> ``0.1``; 1, 1.0 -> ``1``), so a point's
+    path depends only on its values, not on how the YAML spells them. Flags print ``true`` and
+    ``false``; text prints as it is.
+    """
+    if isinstance(value, bool | np.bool_):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        return format(float(value) + 0.0, ".12g")
+    return str(value)
+
+
+def point_name(values: Mapping[str, Any]) -> str:
+    """``key=value`` pairs sorted by key and joined by ``_``; ``base`` for no values."""
+    return "_".join(f"{key}={format_value(values[key])}" for key in sorted(values)) or SINGLE_POINT
+
+
+def expand_points(axes: Mapping[str, Sequence[Any]]) -> dict[str, dict[str, str]]:
+    """Mapping point name -> ``{axis: canonical text}`` over the product of the axes.
+
+    Axes are taken in sorted order, each in its listed value order (the first point is the
+    first value of every axis). A sweep without axes has the single point ``base``. Raises
+    :class:`SweepError` when two values of an axis print the same (``0.1`` and ``0.10``).
+    """
+    keys = sorted(axes)
+    points: dict[str, dict[str, str]] = {}
+    for combo in itertools.product(*(axes[key] for key in keys)):
+        values = {key: format_value(value) for key, value in zip(keys, combo, strict=True)}
+        name = point_name(values)
+        if name in points:
+            raise SweepError(f"two axis values give the same point '{name}'")
+        points[name] = values
+    return points
+
+
+def seed_range(seeds: int) -> str:
+    """``lga run --seeds`` text for replicates 0 .. seeds-1."""
+    return "0" if seeds == 1 else f"0-{seeds - 1}"
+
+
+def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` updated by ``override``, neither changed.
+
+    Mappings (``set``, ``axes``, ``resources``) merge key by key; any other value (a number, a
+    list such as an axis) replaces the one in ``base``; ``None`` (YAML ``null``) removes the key.
+    """
+    out = copy.deepcopy(dict(base))
+    for key, value in override.items():
+        if value is None:
+            out.pop(key, None)
+        elif isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+# ---------------------------------------------------------------------------- schema
+def sweep_schema(base: Mapping[str, Any]) -> dict[str, Any]:
+    """The complete sweep schema: ``base`` (the non-scene part, as in
+    ``workflow/schemas/sweep.schema.yaml``) plus the part generated from :mod:`lga.scenes` and
+    :data:`OUTPUT_FILES`: the ``scene`` names, the ``outputs`` names and, per scene, which
+    parameters ``set`` and ``axes`` take with their types, ranges and choices.
+    """
+    schema = copy.deepcopy(dict(base))
+    props = schema["properties"]
+    props["scene"] = {**props["scene"], "enum": list(SCENES)}
+    props["outputs"] = {**props["outputs"], "items": {"enum": list(OUTPUT_FILES)}}
+    defs = schema.setdefault("$defs", {})
+    branches = []
+    for scene, params in scene_schemas().items():
+        names = {"enum": list(params)}
+        defs[f"{scene}_set"] = {"type": "object", "propertyNames": names, "properties": params}
+        defs[f"{scene}_axes"] = {
+            "type": "object",
+            "propertyNames": names,
+            "properties": {
+                key: {"type": "array", "minItems": 1, "uniqueItems": True, "items": fragment}
+                for key, fragment in params.items()
+            },
+        }
+        branches.append(
+            {
+                "if": {"properties": {"scene": {"const": scene}}, "required": ["scene"]},
+                "then": {
+                    "properties": {
+                        "set": {"$ref": f"#/$defs/{scene}_set"},
+                        "axes": {"$ref": f"#/$defs/{scene}_axes"},
+                    }
+                },
+            }
+        )
+    schema["allOf"] = [*schema.get("allOf", []), *branches]
+    return schema
+
+
+def read_yaml(path: str | Path) -> Any:
+    import yaml
+
+    with open(path) as handle:
+        return yaml.safe_load(handle)
+
+
+def read_schema(path: str | Path) -> dict[str, Any]:
+    """:func:`sweep_schema` of the non-scene part in the YAML file ``path``."""
+    return sweep_schema(read_yaml(path))
+
+
+def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
+    """Check ``sweep`` against ``schema`` and fill in the schema's defaults, in place.
+
+    Raises :class:`SweepError` naming the key (``key 'set/g': 1.2 is greater than ...``), from
+    the first error found, as ``snakemake.utils.validate`` reports it.
+    """
+    from jsonschema import Draft202012Validator, validators
+
+    check_properties = Draft202012Validator.VALIDATORS["properties"]
+
+    def properties_with_defaults(validator, properties, instance, subschema):
+        if isinstance(instance, dict):
+            for key, prop in properties.items():
+                if "default" in prop:
+                    instance.setdefault(key, copy.deepcopy(prop["default"]))
+        yield from check_properties(validator, properties, instance, subschema)
+
+    filling = validators.extend(Draft202012Validator, {"properties": properties_with_defaults})
+    error = next(iter(filling(schema).iter_errors(sweep)), None)
+    if error is not None:
+        where = "/".join(str(part) for part in error.absolute_path)
+        raise SweepError(f"key '{where}': {error.message}" if where else error.message)
+
+
+# ---------------------------------------------------------------------------- sweeps
+@dataclass(frozen=True)
+class Sweep:
+    """A checked sweep: canonical parameter text, its points and the ``lga run`` options."""
+
+    name: str
+    scene: str
+    file: str  # the sweep file (or "" for a sweep not read from a file)
+    where: str  # "sweep file F" (+ " with config key 'sweep_overrides/NAME'"), for messages
+    steps: int
+    seeds: int
+    fixed: dict[str, str]  # `set` as canonical text, in file order
+    axes: dict[str, list[str]]  # axis values as canonical text, axes in file order
+    points: dict[str, dict[str, str]]  # point name -> {axis: text}, see expand_points
+    outputs: list[str]
+    record_every: int
+    snapshot_every: int
+    quiet_steps: int
+    precision_bits: int
+    resources: dict[str, int]
+    description: str = ""
+
+    def params(self, point: str) -> dict[str, str]:
+        """Every parameter the sweep gives at ``point`` (fixed first, then the axes), as text."""
+        return {**self.fixed, **self.points[point]}
+
+
+def expand(
+    raw: Any,
+    schema: Mapping[str, Any],
+    *,
+    name: str | None = None,
+    file: str = "",
+    where: str = "sweep",
+) -> Sweep:
+    """Validate ``raw`` (a sweep file's mapping) and expand it into a :class:`Sweep`.
+
+    ``name`` is the default of the key ``name`` (the file name without ``.yaml``). Besides the
+    schema, checks what it cannot: a valid name, no parameter both fixed and swept, distinct
+    points, and every point through :func:`lga.scenes.resolve` (ranges that depend on other
+    parameters: ``outlet_width`` against ``W``, an even ``W`` with periodic wrap, a fill the
+    particles fit in, ...). Raises :class:`SweepError` starting with ``where``.
+    """
+    if not isinstance(raw, dict):
+        raise SweepError(f"{where}: expected a mapping of sweep keys")
+    sweep = copy.deepcopy(raw)
+    try:
+        validate(sweep, schema)
+    except SweepError as err:
+        raise SweepError(f"{where}: {err}") from None
+    sweep_name = sweep.get("name", name)
+    if sweep_name is None or not re.fullmatch(NAME_PATTERN, sweep_name):
+        raise SweepError(
+            f"{where}: the file name is not a valid sweep name; set key 'name' "
+            "(letters, digits, underscores)"
+        )
+    both = sorted(set(sweep["set"]) & set(sweep["axes"]))
+    if both:
+        raise SweepError(f"{where}: key 'axes/{both[0]}' is also in 'set'; keep one")
+    try:
+        points = expand_points(sweep["axes"])
+    except SweepError as err:
+        raise SweepError(f"{where}: {err}") from None
+    fixed = {key: format_value(value) for key, value in sweep["set"].items()}
+    for point, values in points.items():
+        try:
+            resolve(sweep["scene"], {**fixed, **values})
+        except ParameterError as err:
+            raise SweepError(f"{where}: point {point}: {err}") from None
+    return Sweep(
+        name=sweep_name,
+        scene=sweep["scene"],
+        file=file,
+        where=where,
+        steps=int(sweep["steps"]),
+        seeds=int(sweep["seeds"]),
+        fixed=fixed,
+        axes={key: [format_value(v) for v in values] for key, values in sweep["axes"].items()},
+        points=points,
+        outputs=list(sweep["outputs"]),
+        record_every=int(sweep["record_every"]),
+        snapshot_every=int(sweep["snapshot_every"]),
+        quiet_steps=int(sweep["quiet_steps"]),
+        precision_bits=int(sweep["precision_bits"]),
+        resources={key: int(value) for key, value in sweep["resources"].items()},
+        description=sweep["description"],
+    )
+
+
+def load_sweeps(
+    folder: str | Path,
+    schema: Mapping[str, Any],
+    overrides: Mapping[str, Mapping[str, Any]] | None = None,
+) -> dict[str, Sweep]:
+    """Every sweep of ``folder`` (``*.yaml``, ``*.yml``, in file-name order), by name.
+
+    ``overrides`` maps a sweep name to keys merged onto its file (:func:`merge`) before it is
+    checked; an override of a sweep that does not exist is an error.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise SweepError(f"config key 'sweeps_dir': folder '{folder}' does not exist")
+    pending = dict(overrides or {})
+    sweeps: dict[str, Sweep] = {}
+    for path in sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]):
+        raw = read_yaml(path)
+        where = f"sweep file {path}"
+        if isinstance(raw, dict):
+            key = raw.get("name", path.stem)
+            override = pending.pop(key, None) if isinstance(key, str) else None
+            if override is not None:
+                if "name" in override:
+                    raise SweepError(
+                        f"config key 'sweep_overrides/{key}/name': an override cannot rename "
+                        "a sweep (it is found by its name)"
+                    )
+                raw = merge(raw, override)
+                where += f" with config key 'sweep_overrides/{key}'"
+        sweep = expand(raw, schema, name=path.stem, file=str(path), where=where)
+        if sweep.name in sweeps:
+            raise SweepError(
+                f"sweep file {path}: duplicate sweep name '{sweep.name}' (key 'name'), "
+                f"also used by {sweeps[sweep.name].file}"
+            )
+        sweeps[sweep.name] = sweep
+    for key in pending:
+        known = ", ".join(sweeps) or "none"
+        raise SweepError(
+            f"config key 'sweep_overrides/{key}': no sweep '{key}' in {folder} (sweeps: {known})"
+        )
+    return sweeps
+
+
+def main(argv: list[str] | None = None) -> int:
+    import json
+
+    args = sys.argv[1:] if argv is None else argv
+    path = args[0] if args else "workflow/schemas/sweep.schema.yaml"
+    print(json.dumps(read_schema(path), indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,427 @@
+"""Sweep expansion (lga.sweep) and the two doors: `lga run` and the workflow's sweep files.
+
+The workflow checks a sweep file with lga.sweep.expand (the schema, its scene part generated from
+lga.scenes, then lga.scenes.resolve for every point); `lga run` checks its options with
+lga.scenes.resolve and RunOptions.check. The door tests feed the same values to both and require
+the same verdict; the command line gets each value as the workflow writes it (format_value).
+"""
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+import lga.sim
+from lga import cli
+from lga.scenes import SCENES, Param
+from lga.sweep import (
+    OUTPUT_FILES,
+    OUTPUT_FLAGS,
+    SINGLE_POINT,
+    SweepError,
+    expand,
+    expand_points,
+    format_value,
+    load_sweeps,
+    main,
+    merge,
+    point_name,
+    read_schema,
+    read_yaml,
+    seed_range,
+    sweep_schema,
+)
+
+pytest.importorskip("jsonschema")
+pytest.importorskip("yaml")
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE_SCHEMA = ROOT / "workflow" / "schemas" / "sweep.schema.yaml"
+SCHEMA = read_schema(BASE_SCHEMA)
+
+TINY_JAM = {
+    "scene": "jam",
+    "steps": 300,
+    "seeds": 2,
+    "set": {"g": 0.2, "p": 0.1, "mu": 0.02, "friction": True, "H": 60, "W": 20},
+    "axes": {"density": [0.1, 0.4]},
+    "outputs": ["summary", "snapshots"],
+    "snapshot_every": 100,
+}
+
+
+# ---------------------------------------------------------------------------- points
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [
+        (0.1, "0.1"),
+        (0.10, "0.1"),
+        (1, "1"),
+        (1.0, "1"),
+        (-0.0, "0"),
+        (0.30000000000000004, "0.3"),
+        (1e-7, "1e-07"),
+        (200, "200"),
+        (True, "true"),
+        (False, "false"),
+        ("narrow", "narrow"),
+    ],
+)
+def test_format_value(value, text):
+    assert format_value(value) == text
+
+
+def test_format_value_numpy():
+    np = pytest.importorskip("numpy")
+    assert format_value(np.float64(0.10)) == "0.1"
+    assert format_value(np.int64(4)) == "4"
+    assert format_value(np.bool_(True)) == "true"
+    assert format_value(np.round(np.arange(0.15, 0.3, 0.01), 2)[5]) == "0.2"
+
+
+def test_point_name_sorts_keys():
+    assert point_name({"outlet_width": 4, "density": 0.05}) == "density=0.05_outlet_width=4"
+    assert point_name({}) == SINGLE_POINT == "base"
+
+
+def test_expand_points_product_in_value_order():
+    points = expand_points({"outlet_width": [6, 4], "density": [0.10, 0.05]})
+    assert list(points) == [
+        "density=0.1_outlet_width=6",
+        "density=0.1_outlet_width=4",
+        "density=0.05_outlet_width=6",
+        "density=0.05_outlet_width=4",
+    ]
+    assert points["density=0.05_outlet_width=4"] == {"density": "0.05", "outlet_width": "4"}
+    assert expand_points({}) == {"base": {}}
+
+
+def test_expand_points_same_text_twice():
+    with pytest.raises(SweepError, match="same point 'density=0.1'"):
+        expand_points({"density": [0.1, 0.1000000000001]})
+
+
+def test_seed_range():
+    assert seed_range(1) == "0"
+    assert seed_range(30) == "0-29"
+
+
+def test_merge():
+    base = {"steps": 5000, "set": {"H": 200, "g": 0.2}, "axes": {"density": [0.1, 0.2]}}
+    override = {"steps": 1500, "set": {"g": 0.1, "mu": 0.0}, "axes": {"density": [0.3]}}
+    merged = merge(base, override)
+    assert merged == {
+        "steps": 1500,
+        "set": {"H": 200, "g": 0.1, "mu": 0.0},
+        "axes": {"density": [0.3]},
+    }
+    assert list(merged["set"]) == ["H", "g", "mu"]  # file order kept: same --set order
+    assert base["set"] == {"H": 200, "g": 0.2}  # inputs unchanged
+    assert merge(base, {"axes": None, "set": {"g": None}}) == {"steps": 5000, "set": {"H": 200}}
+
+
+# ---------------------------------------------------------------------------- the schema
+KIND_TYPES = {int: "integer", float: "number", bool: "boolean", str: "string"}
+
+
+def test_schema_file_defines_no_scene_part():
+    """Scene names, parameters, types and ranges are only in lga/scenes.py."""
+    base = read_yaml(BASE_SCHEMA)
+    assert "$defs" not in base and "allOf" not in base
+    assert "enum" not in base["properties"]["scene"]
+    assert "items" not in base["properties"]["outputs"]
+    for key in ("set", "axes"):
+        assert set(base["properties"][key]) <= {"type", "default", "description"}
+    text = BASE_SCHEMA.read_text()
+    for scene in SCENES.values():
+        for param in scene.params:
+            assert f"{param.name}:" not in text, param.name
+
+
+@pytest.mark.parametrize("scene", list(SCENES))
+def test_schema_equals_parameter_table(scene):
+    params = SCENES[scene].params
+    defs = SCHEMA["$defs"]
+    names = [param.name for param in params]
+    assert defs[f"{scene}_set"]["propertyNames"]["enum"] == names
+    assert defs[f"{scene}_axes"]["propertyNames"]["enum"] == names
+    for param in params:
+        fragment = defs[f"{scene}_set"]["properties"][param.name]
+        assert fragment["type"] == KIND_TYPES[param.kind]
+        assert fragment.get("minimum") == param.low
+        assert fragment.get("maximum") == param.high
+        assert fragment.get("enum", []) == list(param.choices)
+        assert "default" not in fragment  # defaults are the scene's, filled in by resolve
+        axis = defs[f"{scene}_axes"]["properties"][param.name]
+        assert axis == {"type": "array", "minItems": 1, "uniqueItems": True, "items": fragment}
+    assert SCHEMA["properties"]["scene"]["enum"] == list(SCENES)
+    assert SCHEMA["properties"]["outputs"]["items"]["enum"] == list(OUTPUT_FILES)
+
+
+def test_new_parameter_needs_no_schema_edit(monkeypatch):
+    box = SCENES["box"]
+    extra = Param("stickiness", float, 0.0, 0, 0.5, help="a new parameter")
+    monkeypatch.setitem(SCENES, "box", dataclasses.replace(box, params=(*box.params, extra)))
+    schema = read_schema(BASE_SCHEMA)
+    sweep = {"scene": "box", "set": {"stickiness": 0.25}, "axes": {"stickiness": []}}
+    with pytest.raises(SweepError, match="axes/stickiness"):
+        expand(sweep, schema, name="box_new")
+    del sweep["axes"]
+    assert expand(sweep, schema, name="box_new").fixed == {"stickiness": "0.25"}
+    with pytest.raises(SweepError, match="set/stickiness.*maximum"):
+        expand({**sweep, "set": {"stickiness": 0.75}}, schema, name="box_new")
+
+
+def test_schema_main_prints_the_whole_schema(capsys):
+    assert main([str(BASE_SCHEMA)]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(SCHEMA))
+
+
+def test_sweep_schema_does_not_change_its_argument():
+    base = read_yaml(BASE_SCHEMA)
+    copy = json.loads(json.dumps(base))
+    sweep_schema(base)
+    assert base == copy
+
+
+# ---------------------------------------------------------------------------- expand
+def test_expand_tiny_sweep():
+    sweep = expand(TINY_JAM, SCHEMA, name="tiny_jam", file="tiny_jam.yaml")
+    assert sweep.name == "tiny_jam" and sweep.scene == "jam" and sweep.file == "tiny_jam.yaml"
+    assert list(sweep.points) == ["density=0.1", "density=0.4"]
+    assert sweep.fixed == {"g": "0.2", "p": "0.1", "mu": "0.02", "friction": "true",
+                           "H": "60", "W": "20"}  # fmt: skip
+    assert sweep.params("density=0.4") == {**sweep.fixed, "density": "0.4"}
+    # schema defaults
+    assert (sweep.record_every, sweep.quiet_steps, sweep.precision_bits) == (1, 500, 16)
+    assert sweep.resources == {} and sweep.description == ""
+    assert TINY_JAM["set"]["g"] == 0.2 and "record_every" not in TINY_JAM  # input unchanged
+
+
+def test_expand_run_options_are_ints():
+    """`steps: 300.0` passes the schema (an integer); lga run gets `--steps 300`."""
+    sweep = expand({**TINY_JAM, "steps": 300.0, "seeds": 2.0}, SCHEMA, name="tiny")
+    assert (type(sweep.steps), sweep.steps, sweep.seeds) == (int, 300, 2)
+
+
+@pytest.mark.parametrize(
+    ("change", "names"),
+    [
+        ({"colour": "red"}, ["colour"]),
+        ({"set": {**TINY_JAM["set"], "g": 1.2}}, ["set/g", "1.2"]),
+        ({"set": {**TINY_JAM["set"], "H": 100_001}}, ["set/H", "100001", "maximum"]),
+        ({"axes": {"density": []}}, ["axes/density"]),
+        ({"axes": {"density": [0.1, 0.10]}}, ["axes/density", "non-unique"]),
+        ({"scene": "silo"}, ["scene", "silo"]),
+        ({"set": {**TINY_JAM["set"], "fill_h": 5}}, ["set", "fill_h"]),
+        ({"set": {**TINY_JAM["set"], "density": 0.2}}, ["axes/density", "set"]),
+        ({"set": {**TINY_JAM["set"], "outlet_width": 19}}, ["outlet_width=19", "[1, 18]"]),
+        ({"outputs": ["pictures"]}, ["outputs/0", "pictures"]),
+        ({"name": "2fast"}, ["name"]),
+    ],
+)
+def test_expand_names_the_key(change, names):
+    with pytest.raises(SweepError) as err:
+        expand({**TINY_JAM, **change}, SCHEMA, name="bad", where="sweep file bad.yaml")
+    message = str(err.value)
+    assert message.startswith("sweep file bad.yaml: ")
+    for name in names:
+        assert name in message
+
+
+def test_expand_needs_a_mapping():
+    with pytest.raises(SweepError, match="expected a mapping"):
+        expand(["scene", "jam"], SCHEMA, name="bad")
+
+
+# ---------------------------------------------------------------------------- load_sweeps
+def write_sweeps(folder, sweeps):
+    import yaml
+
+    folder.mkdir(parents=True, exist_ok=True)
+    for stem, sweep in sweeps.items():
+        (folder / f"{stem}.yaml").write_text(yaml.safe_dump(sweep, sort_keys=False))
+    return folder
+
+
+def test_load_sweeps_with_overrides(tmp_path):
+    folder = write_sweeps(tmp_path / "sweeps", {"tiny": TINY_JAM, "other": {"scene": "pipe"}})
+    overrides = {"tiny": {"seeds": 1, "set": {"g": 0.1}, "axes": {"density": [0.3]}}}
+    sweeps = load_sweeps(folder, SCHEMA, overrides)
+    assert list(sweeps) == ["other", "tiny"]  # file-name order
+    tiny = sweeps["tiny"]
+    assert tiny.seeds == 1 and list(tiny.points) == ["density=0.3"]
+    assert tiny.fixed["g"] == "0.1" and list(tiny.fixed) == list(TINY_JAM["set"])
+    assert "sweep_overrides/tiny" in tiny.where
+    assert sweeps["other"].points == {"base": {}}
+
+
+def test_load_sweeps_bad_override_names_both(tmp_path):
+    folder = write_sweeps(tmp_path / "sweeps", {"tiny": TINY_JAM})
+    with pytest.raises(SweepError) as err:
+        load_sweeps(folder, SCHEMA, {"tiny": {"set": {"g": 2}}})
+    message = str(err.value)
+    assert "tiny.yaml" in message and "sweep_overrides/tiny" in message and "set/g" in message
+
+
+def test_load_sweeps_override_of_no_sweep(tmp_path):
+    folder = write_sweeps(tmp_path / "sweeps", {"tiny": TINY_JAM})
+    with pytest.raises(SweepError, match="sweep_overrides/tyni.*no sweep 'tyni'.*tiny"):
+        load_sweeps(folder, SCHEMA, {"tyni": {"seeds": 1}})
+
+
+def test_load_sweeps_override_cannot_rename(tmp_path):
+    folder = write_sweeps(tmp_path / "sweeps", {"tiny": TINY_JAM})
+    with pytest.raises(SweepError, match="sweep_overrides/tiny/name.*cannot rename"):
+        load_sweeps(folder, SCHEMA, {"tiny": {"name": "other"}})
+
+
+def test_load_sweeps_override_by_sweep_name(tmp_path):
+    folder = write_sweeps(tmp_path / "sweeps", {"file_stem": {**TINY_JAM, "name": "named"}})
+    sweeps = load_sweeps(folder, SCHEMA, {"named": {"seeds": 5}})
+    assert sweeps["named"].seeds == 5
+
+
+def test_load_sweeps_duplicate_name(tmp_path):
+    folder = write_sweeps(
+        tmp_path / "sweeps",
+        {"one": {**TINY_JAM, "name": "same"}, "two": {**TINY_JAM, "name": "same"}},
+    )
+    with pytest.raises(SweepError, match="duplicate sweep name 'same'.*one.yaml"):
+        load_sweeps(folder, SCHEMA)
+
+
+def test_load_sweeps_missing_folder(tmp_path):
+    with pytest.raises(SweepError, match="sweeps_dir"):
+        load_sweeps(tmp_path / "nowhere", SCHEMA)
+
+
+def test_repository_sweeps_and_their_point_names():
+    """The result paths results/sweeps/{sweep}/{point}/ of the shipped sweeps."""
+    sweeps = load_sweeps(ROOT / "config" / "sweeps", SCHEMA)
+    assert list(sweeps["box_entropy"].points) == ["base"]
+    assert list(sweeps["jam_snapshots"].points) == ["density=0.15", "density=0.3"]
+    density = list(sweeps["jam_density"].points)
+    assert density[:3] == ["density=0.05", "density=0.1", "density=0.15"]
+    assert density[-1] == "density=1" and len(density) == 32
+
+
+# ---------------------------------------------------------------------------- the two doors
+class Accepted(Exception):
+    """Raised instead of building the geometry: `lga run` has checked everything."""
+
+
+def cli_door(monkeypatch, capsys, tmp_path, sweep):
+    """(accepted, message) of the `lga run` command the workflow would run for ``sweep``
+    (the shell command of workflow/rules/simulate.smk), stopped before anything is simulated."""
+
+    def stop(*args, **kwargs):
+        raise Accepted
+
+    monkeypatch.setattr(lga.sim, "build", stop)  # run_scene: resolve, options.check, build
+    args = [sweep["scene"]]
+    for key, value in sweep.get("set", {}).items():
+        args += ["--set", f"{key}={format_value(value)}"]
+    args += ["--seeds", seed_range(sweep.get("seeds", 1))]
+    options = {"steps": "--steps", "record_every": "--record-every",
+               "quiet_steps": "--quiet-steps", "precision_bits": "--precision-bits"}  # fmt: skip
+    for key, flag in options.items():
+        if key in sweep:
+            args += [flag, format_value(sweep[key])]
+    for kind in sweep.get("outputs", ["summary"]):
+        args += [OUTPUT_FLAGS[kind], str(tmp_path / kind)]
+    if "snapshots" in sweep.get("outputs", []):
+        args += ["--every", format_value(sweep.get("snapshot_every", 100))]
+    try:
+        status = cli.main(["run", *args, "--no-progress"])
+    except Accepted:
+        return True, ""
+    err = capsys.readouterr().err
+    assert status == 2, err
+    return False, err
+
+
+def workflow_door(sweep):
+    try:
+        expand(sweep, SCHEMA, name="door", where="sweep file door.yaml")
+    except SweepError as err:
+        return False, str(err)
+    return True, ""
+
+
+def parameter_cases():
+    """(scene, parameter, value, must_fail) from the parameter tables: each bound and a step
+    beyond it, a non-integer for an integer, every choice and a wrong one, both flags and a
+    word that is not one. Values at a bound may still be refused by a check that involves
+    other parameters (H = 3 leaves no room for the neck): then both doors must refuse."""
+    for scene, spec in SCENES.items():
+        for param in spec.params:
+            values = []
+            if param.kind is bool:
+                values = [(True, False), (False, False), ("maybe", True)]
+            elif param.kind is str:
+                values = [(choice, False) for choice in param.choices] + [("nowhere", True)]
+            else:
+                step = 1 if param.kind is int else 0.01
+                if param.low is not None:
+                    values += [(param.low, False), (param.low - step, True)]
+                if param.high is not None:
+                    values += [(param.high, False), (param.high + step, True)]
+                if param.kind is int:
+                    values += [((param.low or 0) + 1.5, True)]
+            for value, must_fail in values:
+                yield pytest.param(scene, param.name, value, must_fail,
+                                   id=f"{scene}-{param.name}={value}")  # fmt: skip
+
+
+@pytest.mark.parametrize(("scene", "name", "value", "must_fail"), parameter_cases())
+def test_doors_agree_on_parameters(monkeypatch, capsys, tmp_path, scene, name, value, must_fail):
+    sweep = {"scene": scene, "set": {name: value}, "steps": 10, "outputs": ["summary"]}
+    workflow_ok, workflow_message = workflow_door(sweep)
+    cli_ok, cli_message = cli_door(monkeypatch, capsys, tmp_path, sweep)
+    assert workflow_ok == cli_ok, (workflow_message, cli_message)
+    if must_fail:
+        assert not workflow_ok
+        assert name in workflow_message and name in cli_message
+
+
+BASE_RUN = {
+    "scene": "jam",
+    "set": {"H": 60, "W": 20},
+    "steps": 10,
+    "seeds": 2,
+    "outputs": ["summary", "trace", "snapshots"],  # so lga run checks --record-every, --every
+}
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "ok"),
+    [
+        ("steps", 0, False),
+        ("steps", -5, False),
+        ("steps", 1.5, False),
+        ("steps", 1, True),
+        ("steps", 10.0, True),
+        ("seeds", 0, False),
+        ("seeds", 1, True),
+        ("precision_bits", 0, False),
+        ("precision_bits", 33, False),
+        ("precision_bits", 1, True),
+        ("precision_bits", 32, True),
+        ("quiet_steps", -1, False),
+        ("quiet_steps", 0, True),
+        ("record_every", 0, False),
+        ("record_every", 1, True),
+        ("snapshot_every", 0, False),
+        ("snapshot_every", 1, True),
+    ],
+)
+def test_doors_agree_on_run_options(monkeypatch, capsys, tmp_path, key, value, ok):
+    sweep = {**BASE_RUN, key: value}
+    workflow_ok, workflow_message = workflow_door(sweep)
+    cli_ok, cli_message = cli_door(monkeypatch, capsys, tmp_path, sweep)
+    assert (workflow_ok, cli_ok) == (ok, ok), (workflow_message, cli_message)
+    if not ok:
+        assert key in workflow_message
+        assert {"snapshot_every": "every"}.get(key, key) in cli_message
