@@ -307,6 +307,27 @@ def test_repository_sweeps_and_their_point_names():
     assert density[-1] == "density=1" and len(density) == 32
 
 
+def test_ci_overrides_downsample_the_same_sweeps():
+    """config/ci.yaml runs every sweep of config/sweeps, with the same scene and fixed
+    parameters and the same axes, in less work (seeds x steps x points)."""
+    overrides = read_yaml(ROOT / "config" / "ci.yaml")["sweep_overrides"]
+    full = load_sweeps(ROOT / "config" / "sweeps", SCHEMA)
+    ci = load_sweeps(ROOT / "config" / "sweeps", SCHEMA, overrides)
+    assert set(overrides) <= set(full) and list(ci) == list(full)
+    for name, sweep in ci.items():
+        assert (sweep.scene, sweep.fixed, list(sweep.axes)) == (
+            full[name].scene,
+            full[name].fixed,
+            list(full[name].axes),
+        )
+        assert sweep.outputs == full[name].outputs
+
+        def work(s):
+            return s.seeds * s.steps * len(s.points)
+
+        assert work(sweep) <= work(full[name]), name
+
+
 # ---------------------------------------------------------------------------- the two doors
 class Accepted(Exception):
     """Raised instead of building the geometry: `lga run` has checked everything."""

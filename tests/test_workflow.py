@@ -154,6 +154,34 @@ def test_point_paths_are_canonical(tmp_path):
     assert "density=0.10" not in result.stdout
 
 
+def test_sweep_overrides_change_the_jobs(tmp_path):
+    """config sweep_overrides (as config/ci.yaml uses them) are merged onto the sweep file."""
+    overrides = {"tiny_jam": {"seeds": 1, "steps": 100, "axes": {"density": [0.3]}}}
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM}, sweep_overrides=overrides)
+    result = snakemake(tmp_path, "-n", "--cores", "1", "--printshellcmds")
+    assert result.returncode == 0, result.stderr
+    assert "results/sweeps/tiny_jam/density=0.3/summary.parquet" in result.stdout
+    assert "density=0.1" not in result.stdout and "density=0.4" not in result.stdout
+    assert "--seeds 0 --steps 100 " in result.stdout
+    assert "--set g=0.2" in result.stdout  # the file's fixed parameters stay
+
+
+@pytest.mark.parametrize(
+    ("overrides", "names"),
+    [
+        ({"tiny_jma": {"seeds": 1}}, ["sweep_overrides/tiny_jma", "no sweep", "tiny_jam"]),
+        ({"tiny_jam": {"set": {"g": 2}}}, ["tiny_jam.yaml", "sweep_overrides/tiny_jam", "set/g"]),
+        ({"tiny_jam": {"name": "other"}}, ["sweep_overrides/tiny_jam/name", "rename"]),
+    ],
+    ids=["unknown-sweep", "bad-value", "renames"],
+)
+def test_bad_sweep_override(tmp_path, overrides, names):
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM}, sweep_overrides=overrides)
+    message = dry_run_error(tmp_path)
+    for name in names:
+        assert name in message
+
+
 # ~20 s with the jam kernel compiled (the engine tests compile it first), 60-90 s from cold
 @pytest.mark.skipif(not importable("lga.cli"), reason="the lga package (CLI) is not importable")
 def test_tiny_workflow_end_to_end(tmp_path):

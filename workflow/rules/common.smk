@@ -41,12 +41,12 @@ def schema_problem(err):
 
 
 def read_sweeps():
-    """Every sweep of config `sweeps_dir`, expanded and checked by lga.sweep (schema:
-    sweep.schema.yaml plus the scene part from lga.scenes).
+    """Every sweep of config `sweeps_dir` with config `sweep_overrides` merged on, expanded
+    and checked by lga.sweep (schema: sweep.schema.yaml plus the scene part from lga.scenes).
     """
     schema = read_schema(workflow.source_path("../schemas/sweep.schema.yaml"))
     try:
-        return load_sweeps(config["sweeps_dir"], schema)
+        return load_sweeps(config["sweeps_dir"], schema, config["sweep_overrides"])
     except SweepError as err:
         raise WorkflowError(str(err)) from None
 

@@ -13,6 +13,20 @@ properties:
     description: >
       Folder of sweep files (*.yaml), relative to the working directory. Every file is one
       sweep; adding a sweep means dropping a file here.
+  sweep_overrides:
+    type: object
+    default: {}
+    description: >
+      Changes to sweeps of `sweeps_dir`, by sweep name: each value holds keys of a sweep file
+      (sweep.schema.yaml) merged onto that sweep before it is checked. Mappings (`set`, `axes`,
+      `resources`) merge key by key, any other value (a number, an axis's list) replaces the
+      file's, `null` removes a key. An override of a sweep that does not exist is an error.
+      config/ci.yaml uses this to run the same sweeps downsampled.
+    propertyNames:
+      pattern: "^[A-Za-z][A-Za-z0-9_]*$"
+    additionalProperties:
+      type: object
+      description: Any key of a sweep file except `name` (the override is found by it).
   master_seed:
     type: integer
     minimum: 0
