@@ -29,6 +29,35 @@ FIGURE_NEEDS = {
     "fig12": "snapshots",
     "fig13": "summary",
 }
+# The snapshot figures, each made by its own copy of the snapshot rule in figures.smk. Per
+# figure its title, number of panels, report category, and whether every point of the sweep is
+# drawn (one row each) or only the figure's point.
+SNAPSHOT_FIGURES = {
+    "fig06": {
+        "title": "Box: particles spreading from the corner",
+        "panels": 6,
+        "category": "Box",
+        "every_point": False,
+    },
+    "fig08": {
+        "title": "Hopper: discharge through the funnel",
+        "panels": 6,
+        "category": "Hopper",
+        "every_point": False,
+    },
+    "fig10": {
+        "title": "Pipe: density waves in a periodic pipe",
+        "panels": 8,
+        "category": "Pipe",
+        "every_point": False,
+    },
+    "fig12": {
+        "title": "Jamming: flowing and jammed states",
+        "panels": 5,
+        "category": "Jamming",
+        "every_point": True,
+    },
+}
 
 
 def schema_problem(err):
@@ -173,15 +202,21 @@ def critical_by(wildcards):
 # ---- figures and animations -----------------------------------------------------------------
 
 
+def every_point(fig):
+    """Whether a figure draws every point of its sweep."""
+    return SNAPSHOT_FIGURES.get(fig, {}).get("every_point", False)
+
+
 def figure_input(fig, kind=None):
-    """Input file of a figure: its point's output, or every point's for fig12."""
+    """Input file of a figure: its point's output, or every point's for a snapshot figure
+    that draws every point (SNAPSHOT_FIGURES)."""
     if fig not in FIGURES:
         raise WorkflowError(
             f"figure {fig} is switched off (config key 'figures/{fig}')"
         )
     sweep, point = FIGURES[fig]
     kind = kind or FIGURE_NEEDS[fig]
-    if fig == "fig12":
+    if every_point(fig):
         return sweep_files(sweep, kind)
     return point_file(sweep, point, kind)
 
@@ -199,7 +234,7 @@ def figure_labels(fig):
     """Label of each input point of a figure: its axis values ("density = 0.15")."""
     sweep, point = FIGURES[fig]
     points = SWEEPS[sweep].points
-    chosen = list(points) if fig == "fig12" else [point]
+    chosen = list(points) if every_point(fig) else [point]
     return [
         ", ".join(f"{k} = {v}" for k, v in points[p].items()) or sweep for p in chosen
     ]

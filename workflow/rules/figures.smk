@@ -1,26 +1,32 @@
 # The paper's Figs. 6-13 (PNG in the report, PDF beside it) and one GIF per scene.
 
 
-rule fig06:
-    input:
-        lambda wildcards: figure_input("fig06"),
-    output:
-        png=report(
-            "results/figures/fig06.png",
-            caption="../report/fig06.rst",
-            category="Box",
-        ),
-        pdf="results/figures/fig06.pdf",
-    log:
-        "results/logs/figures/fig06.log",
-    conda:
-        "../envs/lga.yaml"
-    params:
-        labels=lambda wildcards: figure_labels("fig06"),
-        title="Box: particles spreading from the corner",
-        panels=6,
-    script:
-        "../scripts/snapshots.py"
+# The snapshot figures (Figs. 6, 8, 10, 12): one rule each, named after the figure, from the
+# table SNAPSHOT_FIGURES in common.smk (title, panels, report category, points drawn).
+for fig, snapshot_figure in SNAPSHOT_FIGURES.items():
+
+    rule:
+        name:
+            fig
+        input:
+            lambda wildcards, fig=fig: figure_input(fig),
+        output:
+            png=report(
+                f"results/figures/{fig}.png",
+                caption=f"../report/{fig}.rst",
+                category=snapshot_figure["category"],
+            ),
+            pdf=f"results/figures/{fig}.pdf",
+        log:
+            f"results/logs/figures/{fig}.log",
+        conda:
+            "../envs/lga.yaml"
+        params:
+            labels=lambda wildcards, fig=fig: figure_labels(fig),
+            title=snapshot_figure["title"],
+            panels=snapshot_figure["panels"],
+        script:
+            "../scripts/snapshots.py"
 
 
 rule fig07:
@@ -39,28 +45,6 @@ rule fig07:
         "../envs/lga.yaml"
     script:
         "../scripts/entropy.py"
-
-
-rule fig08:
-    input:
-        lambda wildcards: figure_input("fig08"),
-    output:
-        png=report(
-            "results/figures/fig08.png",
-            caption="../report/fig08.rst",
-            category="Hopper",
-        ),
-        pdf="results/figures/fig08.pdf",
-    log:
-        "results/logs/figures/fig08.log",
-    conda:
-        "../envs/lga.yaml"
-    params:
-        labels=lambda wildcards: figure_labels("fig08"),
-        title="Hopper: discharge through the funnel",
-        panels=6,
-    script:
-        "../scripts/snapshots.py"
 
 
 rule fig09:
@@ -83,28 +67,6 @@ rule fig09:
         "../scripts/outflow.py"
 
 
-rule fig10:
-    input:
-        lambda wildcards: figure_input("fig10"),
-    output:
-        png=report(
-            "results/figures/fig10.png",
-            caption="../report/fig10.rst",
-            category="Pipe",
-        ),
-        pdf="results/figures/fig10.pdf",
-    log:
-        "results/logs/figures/fig10.log",
-    conda:
-        "../envs/lga.yaml"
-    params:
-        labels=lambda wildcards: figure_labels("fig10"),
-        title="Pipe: density waves in a periodic pipe",
-        panels=8,
-    script:
-        "../scripts/snapshots.py"
-
-
 rule fig11:
     input:
         lambda wildcards: figure_input("fig11"),
@@ -123,28 +85,6 @@ rule fig11:
         zoom=500,
     script:
         "../scripts/spacetime.py"
-
-
-rule fig12:
-    input:
-        lambda wildcards: figure_input("fig12"),
-    output:
-        png=report(
-            "results/figures/fig12.png",
-            caption="../report/fig12.rst",
-            category="Jamming",
-        ),
-        pdf="results/figures/fig12.pdf",
-    log:
-        "results/logs/figures/fig12.log",
-    conda:
-        "../envs/lga.yaml"
-    params:
-        labels=lambda wildcards: figure_labels("fig12"),
-        title="Jamming: flowing and jammed states",
-        panels=5,
-    script:
-        "../scripts/snapshots.py"
 
 
 rule fig13:
