@@ -5,7 +5,9 @@
 Copies the workflow into a temporary folder (so results/ is not touched), runs
 ``snakemake -j2`` there with an empty Numba cache (cold: every kernel compiles), deletes the
 results and runs it again with the cache kept (warm). Writes ``endtoend.json`` and
-``endtoend.md`` with the times, the number of jobs and the machine's load.
+``endtoend.md`` with the times, the work done (sweep points = simulation jobs, runs, simulated
+steps: the config's sweeps expanded by lga.sweep, as the workflow expands them), the number of
+Parquet files written and the machine's load.
 """
 
 from __future__ import annotations
@@ -37,6 +39,25 @@ def run(folder: Path, cache: Path, configfile: str) -> tuple[float, str]:
     return dt, proc.stdout + proc.stderr
 
 
+def workload(configfile: str) -> dict:
+    """Sweeps, simulation jobs (sweep points), runs and simulated steps under ``configfile``:
+    config/config.yaml updated by it as Snakemake does, sweeps and overrides by lga.sweep."""
+    from snakemake.utils import update_config
+
+    from lga.sweep import load_sweeps, read_schema, read_yaml
+
+    config = read_yaml(ROOT / "config" / "config.yaml")
+    update_config(config, read_yaml(ROOT / configfile))  # an absolute path stays as it is
+    schema = read_schema(ROOT / "workflow" / "schemas" / "sweep.schema.yaml")
+    sweeps = load_sweeps(ROOT / config["sweeps_dir"], schema, config.get("sweep_overrides"))
+    return {
+        "sweeps": len(sweeps),
+        "simulation_jobs": sum(len(sw.points) for sw in sweeps.values()),
+        "runs": sum(len(sw.points) * sw.seeds for sw in sweeps.values()),
+        "run_steps": sum(len(sw.points) * sw.seeds * sw.steps for sw in sweeps.values()),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--configfile", default="config/config.yaml")
@@ -44,6 +65,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    work = workload(args.configfile)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "wf"
         folder.mkdir()
@@ -56,12 +78,13 @@ def main(argv=None) -> int:
         shutil.rmtree(folder / "results")
         shutil.rmtree(folder / ".snakemake", ignore_errors=True)
         warm, log = run(folder, cache, args.configfile)
-        n_jobs = sum(1 for _ in (folder / "results").rglob("*.parquet"))
+        n_parquet = sum(1 for _ in (folder / "results").rglob("*.parquet"))
     result = {
         "configfile": args.configfile,
         "cold_cache_seconds": cold,
         "warm_cache_seconds": warm,
-        "parquet_files": n_jobs,
+        **work,
+        "parquet_files": n_parquet,
         "load_average": os.getloadavg(),
         "cores": os.cpu_count(),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
@@ -69,8 +92,9 @@ def main(argv=None) -> int:
     (out / "endtoend.json").write_text(json.dumps(result, indent=2))
     (out / "endtoend.md").write_text(
         f"`snakemake -j2 --configfile {args.configfile}` (every figure): cold Numba cache "
-        f"{cold:.0f} s, warm cache {warm:.0f} s; {n_jobs} Parquet files; load average "
-        f"{result['load_average']} on {result['cores']} cores, {result['date']}.\n"
+        f"{cold:.0f} s, warm cache {warm:.0f} s; {work['simulation_jobs']} simulation jobs, "
+        f"{work['runs']} runs, {work['run_steps']} run steps; {n_parquet} Parquet files; "
+        f"load average {result['load_average']} on {result['cores']} cores, {result['date']}.\n"
     )
     print(json.dumps(result, indent=2))
     return 0

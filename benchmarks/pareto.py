@@ -24,20 +24,34 @@ sys.path.insert(0, str(ROOT))
 
 from lga.sim import RunOptions, run_scene  # noqa: E402
 from lga.stats import critical_density, peak_flow_density, point_stats  # noqa: E402
+from lga.sweep import expand, read_schema  # noqa: E402
+
+SWEEP_SCHEMA = ROOT / "workflow" / "schemas" / "sweep.schema.yaml"
 
 FINE = np.round(np.r_[np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01),
                       np.arange(0.30, 1.001, 0.05)], 2)  # fmt: skip
 
 
 def sweep(grid, seeds, steps, bits=16, over=None, threads=2):
+    """Summary rows of a jam sweep over the densities ``grid`` and its run time.
+
+    The setting is written as a sweep file would be and expanded by lga.sweep as the workflow
+    expands it (checked first, then its points with the values `lga run` would get).
+    """
+    spec = expand(
+        {"scene": "jam", "steps": steps, "seeds": seeds, "precision_bits": bits,
+         "set": dict(over or {}), "axes": {"density": [float(rho) for rho in grid]}},
+        read_schema(SWEEP_SCHEMA), name="pareto",
+    )  # fmt: skip
     frames = []
     t = time.perf_counter()
-    for rho in grid:
-        res = run_scene("jam", {**(over or {}), "density": float(rho)},
-                        RunOptions(steps=steps, seeds=list(range(seeds)), bits=bits,
-                                   record_every=0, threads=threads))  # fmt: skip
+    for point in spec.points:
+        options = RunOptions(steps=spec.steps, seeds=list(range(spec.seeds)),
+                             bits=spec.precision_bits, record_every=0,
+                             quiet_steps=spec.quiet_steps, threads=threads)  # fmt: skip
+        res = run_scene(spec.scene, spec.params(point), options)
         s = res.summary()
-        frames.append(pd.DataFrame({"density": float(rho), "seed": s["seed"],
+        frames.append(pd.DataFrame({"density": res.params["density"], "seed": s["seed"],
                                     "flow_rate": s["flow_rate"], "jammed": s["jammed"]}))  # fmt: skip
     return pd.concat(frames, ignore_index=True), time.perf_counter() - t
 
