@@ -97,6 +97,23 @@ def _pdep_bmi2(typingctx, src, mask):
     return types.uint64(types.uint64, types.uint64), codegen
 
 
+@intrinsic
+def _readcyclecounter(typingctx):
+    def codegen(context, builder, signature, args):
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter"
+        )
+        return builder.call(fn, [])
+
+    return types.int64(), codegen
+
+
+@njit(cache=True)
+def tsc():
+    """The CPU's time-stamp counter (for the phase benchmark)."""
+    return _readcyclecounter()
+
+
 def _fast_pdep() -> bool:
     """True when the host has BMI2 and its ``pdep`` is not microcoded (AMD before Zen 3)."""
     try:
@@ -146,7 +163,7 @@ def _shr(x, n):
     return U0
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def take(state, src, avail, t, bits, cand):
     """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 
@@ -174,7 +191,7 @@ def _shr128(lo, hi, m):
     return (lo >> m) | ((hi << U1) << (_S63 - m)), hi >> m
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
     """Six masks of one probability at once, as six successive calls of :func:`take` would.
 

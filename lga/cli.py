@@ -23,6 +23,28 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+class ProgressBar:
+    """A one-line progress bar on stderr, the ``progress`` callback of :func:`lga.engine.simulate`.
+
+    Called with (steps done, replicas stopped early); ends its line once every step is done or
+    every replica has stopped.
+    """
+
+    def __init__(self, steps: int, replicas: int, width: int = 30, stream=None):
+        self.steps = steps
+        self.replicas = replicas
+        self.width = width
+        self.stream = stream if stream is not None else sys.stderr
+
+    def __call__(self, done: int, stopped: int) -> None:
+        n = int(self.width * done / max(self.steps, 1))
+        bar = "#" * n + "-" * (self.width - n)
+        end = "\n" if done >= self.steps or stopped >= self.replicas else ""
+        self.stream.write(f"\r[{bar}] {done}/{self.steps} steps, {self.replicas} runs, "
+                          f"{stopped} stopped early{end}")  # fmt: skip
+        self.stream.flush()
+
+
 def parse_seeds(text: str) -> list[int]:
     """``0-29``, ``0,3,7`` or combinations like ``0-4,10`` -> list of ints."""
     seeds: list[int] = []
@@ -141,8 +163,9 @@ def cmd_run(args) -> int:
         spacetime=bool(args.spacetime),
         quiet_steps=args.quiet_steps,
         threads=args.threads,
-        progress=sys.stderr.isatty() and not args.no_progress,
     )
+    if sys.stderr.isatty() and not args.no_progress:
+        opts.progress = ProgressBar(opts.steps, len(seeds))
     if args.out and opts.record_every < 1:
         raise ParameterError(f"record_every={args.record_every}: must be int in [1, inf]")
     from . import io

@@ -1,99 +1,24 @@
-"""The engine's Python side: geometry, packing between bytes and bit planes, and running.
+"""The engine's Python side: packing between bytes and bit planes, and running the kernel.
 
-The engine never imports pandas or pyarrow; it takes and returns NumPy arrays.
+The engine never imports pandas, pyarrow or matplotlib; it takes and returns NumPy arrays.
+:class:`Geometry` lives in :mod:`lga.geometry` (and is importable from here too).
 """
 
 from __future__ import annotations
 
-import sys
+import weakref
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import kernels
 from .bitops import threshold
-from .lattice import MOVING, SOLID_BIT, neighbour_grid, opposite
-from .rules import mirror_direction
+from .geometry import Geometry
+from .lattice import MOVING, SOLID_BIT, opposite
 
-
-@dataclass(frozen=True, eq=False)
-class Geometry:
-    """Static shape of a scene.
-
-    Attributes
-    ----------
-    solid : bool array, shape (H, W)
-        Wall cells.
-    fill : bool array, shape (H, W)
-        Cells the initial particles are placed in (a subset of the fluid cells).
-    friction_region : bool array, shape (H, W)
-        Fluid cells that may lock by friction.
-    periodic_y, periodic_x : bool
-        Wrap top-bottom (rows) and left-right (columns; needs an even number of columns).
-    """
-
-    solid: np.ndarray
-    fill: np.ndarray
-    friction_region: np.ndarray
-    periodic_y: bool = False
-    periodic_x: bool = False
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return self.solid.shape
-
-    @property
-    def fluid(self) -> np.ndarray:
-        return ~self.solid
-
-    @property
-    def n_fluid(self) -> int:
-        return int(self.fluid.sum())
-
-    def exit_directions(self) -> np.ndarray:
-        """bool (7, H, W): ``[d, r, c]`` is set when fluid cell (r, c) opens off the grid in ``d``."""
-        if "exits" not in self._cache:
-            H, W = self.shape
-            ex = np.zeros((7, H, W), dtype=bool)
-            for d in MOVING:
-                _, _, inside = neighbour_grid(H, W, d, self.periodic_y, self.periodic_x)
-                ex[d] = self.fluid & ~inside
-            self._cache["exits"] = ex
-        return self._cache["exits"]
-
-    def outlet_cells(self) -> np.ndarray:
-        """bool (H, W): fluid cells from which a particle can leave the system."""
-        return self.exit_directions().any(axis=0)
-
-    def wall_neighbours(self) -> np.ndarray:
-        """bool (7, H, W): ``[d, r, c]`` is set when the neighbour of (r, c) in ``d`` is a wall."""
-        if "nbwall" not in self._cache:
-            H, W = self.shape
-            nb = np.zeros((7, H, W), dtype=bool)
-            for d in MOVING:
-                rr, cc, inside = neighbour_grid(H, W, d, self.periodic_y, self.periodic_x)
-                nb[d] = inside & self.solid[rr, cc]
-            self._cache["nbwall"] = nb
-        return self._cache["nbwall"]
-
-    def mirror_map(self) -> np.ndarray:
-        """int8 (7, H, W): direction after mirror deflection of a particle blocked by a wall.
-
-        Entries equal ``opposite(d)`` where the mirror degenerates to bounce-back, 0 where
-        direction ``d`` is not blocked by a wall.
-        """
-        if "mirror" not in self._cache:
-            H, W = self.shape
-            nb = self.wall_neighbours()
-            out = np.zeros((7, H, W), dtype=np.int8)
-            for r, c in zip(*np.nonzero(self.fluid & nb.any(axis=0)), strict=True):
-                solid = frozenset(d for d in MOVING if nb[d, r, c])
-                for d in solid:
-                    out[d, r, c] = mirror_direction(d, solid)
-            self._cache["mirror"] = out
-        return self._cache["mirror"]
+__all__ = ["Geometry", "Output", "Probabilities", "rules_for", "simulate"]
 
 
 # ----------------------------------------------------------------------------- packing
@@ -169,11 +94,15 @@ class Probabilities:
             "tland": threshold(self.landing, b),
         }
 
-    def landing_thresholds(self) -> np.ndarray:
-        """int64 (4,): landing, 1/4, 1/5, 1/6 (the uniform choice among landing particles)."""
+    def kernel_thresholds(self) -> kernels.Thresholds:
+        """The integers ``t`` of every decision the kernel takes, as it takes them."""
         b = self.bits
-        return np.array([threshold(self.landing, b), threshold(0.25, b), threshold(0.2, b),
-                         threshold(1.0 / 6.0, b)], dtype=np.int64)  # fmt: skip
+        t = self.thresholds()
+        return kernels.Thresholds(bits=b, half=1 << (b - 1), third=t["t3"],
+                                  quarter=threshold(0.25, b), fifth=threshold(0.2, b),
+                                  sixth=threshold(1.0 / 6.0, b), g=t["tg"], p=t["tp"],
+                                  mu=t["tmu"], roughness=t["trough"],
+                                  landing=t["tland"])  # fmt: skip
 
     def realised(self) -> dict[str, float]:
         """The probabilities the kernel actually uses."""
@@ -239,9 +168,14 @@ def pad_planes(planes: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(out.reshape(planes.shape[:-2] + ((W + 2) * (NW + 2),)))
 
 
-def _static_arrays(geometry: Geometry):
-    if "static" in geometry._cache:
-        return geometry._cache["static"]
+_STATIC: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def static_arrays(geometry: Geometry) -> kernels.Static:
+    """The kernel's padded static planes of a geometry (built once per geometry)."""
+    static = _STATIC.get(geometry)
+    if static is not None:
+        return static
     H, W = geometry.shape
     wall = pack_plane(geometry.solid)
     valid = pack_plane(np.ones((H, W), dtype=bool))
@@ -250,15 +184,6 @@ def _static_arrays(geometry: Geometry):
     exitm = pack_plane(geometry.exit_directions())
     flags = ((nbwall[1:] != 0).any(axis=0) * kernels.F_WALL) | (
         (exitm[1:] != 0).any(axis=0) * kernels.F_EXIT
-    )
-    geo = (
-        pad_planes(wall),
-        pad_planes(valid & ~wall),
-        pad_planes(region),
-        pad_planes(flags.astype(np.uint64)).astype(np.uint8),
-        pad_planes(nbwall),
-        pad_planes(exitm),
-        valid,
     )
     mirror = geometry.mirror_map()
     nw = words_per_column(H)
@@ -283,9 +208,29 @@ def _static_arrays(geometry: Geometry):
         k0, k1 = lo // 64, (hi + 63) // 64
     else:
         k0, k1 = 0, nw
-    static = (geo, wp_start, wp, er.astype(np.int64), ec.astype(np.int64), k0, k1)
-    geometry._cache["static"] = static
+    static = kernels.Static(
+        h=int(H),
+        wall=pad_planes(wall),
+        opn=pad_planes(valid & ~wall),
+        region=pad_planes(region),
+        flags=pad_planes(flags.astype(np.uint64)).astype(np.uint8),
+        nbwall=pad_planes(nbwall),
+        exitm=pad_planes(exitm),
+        valid=valid,
+        wp_start=wp_start,
+        wp=wp,
+        exits_r=er.astype(np.int64),
+        exits_c=ec.astype(np.int64),
+        fr_k0=int(k0),
+        fr_k1=int(k1),
+    )
+    _STATIC[geometry] = static
     return static
+
+
+def _rows(arrays, a: int, b: int):
+    """The same NamedTuple with every array sliced to replicas ``a:b`` (scalars kept)."""
+    return type(arrays)(*(x[a:b] if isinstance(x, np.ndarray) else x for x in arrays))
 
 
 def simulate(
@@ -303,7 +248,7 @@ def simulate(
     rules: kernels.Rules | None = None,
     decisions: np.ndarray | None = None,
     locked: np.ndarray | None = None,
-    progress: bool = False,
+    progress: Callable[[int, int], None] | bool | None = None,
     chunk: int | None = None,
 ) -> Output:
     """Run replicas of one scene point from their initial byte grids.
@@ -324,15 +269,17 @@ def simulate(
     threads : int
         Worker threads; replicas are distributed over them, results do not depend on it.
     rules : kernels.Rules, optional
-        Override the specialisation (tests: the generic kernel with a rule at probability 0).
+        Override the rule set (tests: the generic kernel with a rule at probability 0).
     decisions : uint64 array (steps, N_KINDS, W, NW), optional
         Random decisions to use instead of the generator (tests only).
     locked : bool array (R, H, W), optional
         Cells locked at the start (to continue a run from its final state).
-    progress : bool
-        Draw a progress bar on stderr.
+    progress : callable ``(steps done, replicas stopped) -> None``, optional
+        Called after every chunk of steps (the command line draws its bar with it). ``True``
+        draws :class:`lga.cli.ProgressBar` on stderr (kept for older callers); ``False`` or
+        ``None``: no progress.
     chunk : int, optional
-        Steps per kernel call (progress granularity).
+        Steps per kernel call (progress granularity; the result does not depend on it).
     """
     cells = np.asarray(cells, dtype=np.uint8)
     R, H, W = cells.shape
@@ -346,56 +293,59 @@ def simulate(
         rules = rules._replace(given=True)
         decisions = np.ascontiguousarray(decisions, dtype=np.uint64)
     else:
+        rules = rules._replace(given=False)
         decisions = np.zeros((1, 1, 1, 1), dtype=np.uint64)
-    run = kernels.make_runner(rules)
-    static = _static_arrays(geometry)
-    t = probs.thresholds()
-    tl = probs.landing_thresholds()
+    rules = kernels.Rules(*(bool(x) for x in rules))
+    static = static_arrays(geometry)
+    thr = probs.kernel_thresholds()
     nw = words_per_column(H)
+    if progress is True:
+        from .cli import ProgressBar
 
-    states = np.ascontiguousarray(pack_cells(cells & 0x7F))
+        progress = ProgressBar(steps, R)
+    elif progress is False:
+        progress = None
+
     locks = np.zeros((R, W, nw), dtype=np.uint64)
     if locked is not None:
         locks[:] = pack_plane(np.asarray(locked, dtype=bool) & geometry.fluid)
     # per replica: the SplitMix64 state and its Bernoulli-bit pools (empty at the start)
     rngs = np.zeros((R, kernels.RNG_WORDS), dtype=np.uint64)
     rngs[:, 0] = np.asarray(rng_states, dtype=np.uint64)
+    state = kernels.State(np.ascontiguousarray(pack_cells(cells & 0x7F)), locks, rngs)
     n_rec_max = (steps // record_every + 1) if record_every > 0 else 1
-    # per replica (contiguous, so a group of replicas is a contiguous slice): step, outflow,
-    # particles, moving
-    rec = np.zeros((R, 4, n_rec_max), dtype=np.int64)
-    rec_step, rec_out, rec_part, rec_mov = (rec[:, i] for i in range(4))
-    n_rec = np.zeros(R, dtype=np.int64)
-    acc = np.zeros(R, dtype=np.int64)
     n_snap = steps // snap_every + 1 if snap_every > 0 else 1
-    snaps = np.zeros((R, n_snap if snap_every > 0 else 1, 8, W, nw), dtype=np.uint64)
     n_occ = steps // occ_every + 1 if occ_every > 0 else 1
-    occs = np.zeros((R, n_occ, W, nw), dtype=np.uint64)
     n_rows = steps // rows_every + 1 if rows_every > 0 else 1
-    rows = np.zeros((R, n_rows, H), dtype=np.int32)
-    stopped = np.zeros(R, dtype=np.uint8)
-    stop_step = np.zeros(R, dtype=np.int64)
-    exits = np.zeros(R, dtype=np.int64)
-    last_exit = np.zeros(R, dtype=np.int64)
+    # per replica (contiguous, so a group of replicas is a contiguous slice)
+    rec = kernels.Records(
+        record_every=int(record_every),
+        rec=np.zeros((R, 4, n_rec_max), dtype=np.int64),  # step, outflow, particles, moving
+        snap_every=int(snap_every),
+        snaps=np.zeros((R, n_snap, 8, W, nw), dtype=np.uint64),
+        occ_every=int(occ_every),
+        occs=np.zeros((R, n_occ, W, nw), dtype=np.uint64),
+        rows_every=int(rows_every),
+        rows=np.zeros((R, n_rows, H), dtype=np.int32),
+    )
+    cnt = kernels.Counters(*(np.zeros(R, dtype=np.uint8 if name == "stopped" else np.int64)
+                             for name in kernels.Counters._fields))  # fmt: skip
     initial = np.array([int(np.unpackbits(c & 0x7F).sum()) for c in cells], dtype=np.int64)
 
     if chunk is None:
         chunk = max(1, steps // 100) if progress else max(steps, 1)
-    bar = _Progress(steps, R) if progress else None
     groups = np.array_split(np.arange(R), max(1, min(threads, R)))
     groups = [(int(g[0]), int(g[-1]) + 1) for g in groups if len(g)]
+    no_ticks = np.zeros(0, dtype=np.int64)
 
     def advance(a: int, b: int, done: int, n: int) -> None:
-        run(states[a:b], locks[a:b], rngs[a:b], decisions, *static, H, done, n, steps,
-            probs.bits, t["tg"], t["tp"], t["t3"], t["tmu"], t["trough"], tl, record_every,
-            rec[a:b], n_rec[a:b], acc[a:b], snap_every, snaps[a:b], occ_every, occs[a:b],
-            rows_every, rows[a:b], stopped[a:b], stop_step[a:b], exits[a:b],
-            last_exit[a:b])  # fmt: skip
+        kernels.run(rules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
+                    decisions, done, n, steps, no_ticks)  # fmt: skip
 
     pool = ThreadPoolExecutor(len(groups)) if len(groups) > 1 else None
     done = 0
     try:
-        while done < steps and not stopped.all():
+        while done < steps and not cnt.stopped.all():
             n = min(chunk, steps - done)
             if pool is None:
                 advance(0, R, done, n)
@@ -403,59 +353,35 @@ def simulate(
                 for f in [pool.submit(advance, a, b, done, n) for a, b in groups]:
                     f.result()
             done += n
-            if bar:
-                bar.update(done, int(stopped.sum()))
+            if progress is not None:
+                progress(done, int(cnt.stopped.sum()))
     finally:
         if pool is not None:
             pool.shutdown()
-        if bar:
-            bar.close()
 
-    locked_final = unpack_plane(locks, H)
+    locked_final = unpack_plane(state.locks, H)
     out = Output(
-        final=unpack_cells(states, H, solid=geometry.solid[None] | locked_final),
+        final=unpack_cells(state.planes, H, solid=geometry.solid[None] | locked_final),
         locked=locked_final,
-        rec_step=rec_step,
-        rec_out=rec_out,
-        rec_part=rec_part,
-        rec_mov=rec_mov,
-        n_rec=n_rec,
-        stop_step=stop_step,
-        exits=exits,
-        last_exit=last_exit,
+        rec_step=rec.rec[:, 0],
+        rec_out=rec.rec[:, 1],
+        rec_part=rec.rec[:, 2],
+        rec_mov=rec.rec[:, 3],
+        n_rec=cnt.n_rec,
+        stop_step=cnt.stop_step,
+        exits=cnt.exits,
+        last_exit=cnt.last_exit,
         initial=initial,
     )
     if snap_every > 0:
-        sl = unpack_plane(snaps[:, :, 7], H)
+        sl = unpack_plane(rec.snaps[:, :, 7], H)
         out.snap_steps = np.arange(n_snap, dtype=np.int64) * snap_every
-        out.snaps = unpack_cells(snaps[:, :, :7], H, solid=geometry.solid[None, None] | sl)
+        out.snaps = unpack_cells(rec.snaps[:, :, :7], H, solid=geometry.solid[None, None] | sl)
         out.snap_locked = sl
     if occ_every > 0:
         out.occ_steps = np.arange(n_occ, dtype=np.int64) * occ_every
-        out.occupancy = unpack_plane(occs, H)
+        out.occupancy = unpack_plane(rec.occs, H)
     if rows_every > 0:
         out.rows_steps = np.arange(n_rows, dtype=np.int64) * rows_every
-        out.rows = rows
+        out.rows = rec.rows
     return out
-
-
-class _Progress:
-    """A one-line progress bar on stderr."""
-
-    def __init__(self, steps: int, replicas: int):
-        self.steps = steps
-        self.replicas = replicas
-        self.width = 30
-
-    def update(self, done: int, stopped: int) -> None:
-        frac = done / max(self.steps, 1)
-        n = int(self.width * frac)
-        bar = "#" * n + "-" * (self.width - n)
-        sys.stderr.write(
-            f"\r[{bar}] {done}/{self.steps} steps, {self.replicas} runs, {stopped} stopped early"
-        )
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        sys.stderr.write("\n")
-        sys.stderr.flush()

@@ -1,10 +1,20 @@
-"""Bit-plane kernels, compiled once per rule set.
+"""Bit-plane kernels: one compiled step serves every rule set.
 
-:func:`make_runner` returns a Numba function specialised for the rules a scene uses: gravity,
-dissipation, friction, outlets and periodic wrap are compile-time constants, so a rule that is
-off costs nothing. The kernel releases the GIL; the caller runs groups of replicas on separate
-threads, one replica on one thread for its whole run, so a replica's result never depends on the
-thread count or on which other replicas share its batch.
+The rule set (:class:`Rules`) is an ordinary argument, not a compile-time constant: a rule that
+is off is skipped by a test of its flag (once per word or once per step, never per cell) and
+draws no random bits, so one compiled kernel serves every scene, the tests and the benchmarks.
+Each phase of a step (:func:`local_rules`, :func:`friction`, :func:`land`, :func:`stream`) is a
+function of its own, compiled and cached once; :func:`step` calls them in order and
+:func:`run` loops over replicas and steps. The kernel releases the GIL; the caller runs groups
+of replicas on separate threads, one replica on one thread for its whole run, so a replica's
+result never depends on the thread count or on which other replicas share its batch.
+
+Arguments are a few NamedTuples: :class:`State` (planes, locks, random state), :class:`Static`
+(padded geometry), :class:`Thresholds` (realised probabilities), :class:`Records` (what is
+recorded and where) and :class:`Counters` (per-replica bookkeeping). To add a rule: a field of
+:class:`Rules`, its probability in :class:`Thresholds` (and a pool ``Q_*`` and a decision kind
+``K_*`` if it draws), and one phase function called from :func:`step`; random decisions go
+through :func:`decide` / :func:`decide6`, which also serve the tests' given decisions.
 
 Inside a run the planes are *padded*: a guard column on each side and a guard word above and
 below each column, flattened to one vector per plane (word ``(c, k)`` at index
@@ -15,18 +25,18 @@ bounds checks; guards read as empty, or hold the wrapped rows and columns of a p
 
 from __future__ import annotations
 
-import functools
 import hashlib
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.core.caching import FunctionCache
 
-from .bitops import ONES, U0, U1, dn, popcount, take, take6, up
+from .bitops import ONES, U0, U1, dn, popcount, take, take6, tsc, up
 
 # kinds of random decisions; in "given decisions" mode (tests) they are read from an array
-K_G2, K_G6, K_G1, K_SIDE, K_G0, K_G3, K_G5, K_H4, K_T4 = range(9)
+K_G2, K_G6, K_G1, K_G0, K_G3, K_G5, K_SIDE, K_H4, K_T4 = range(9)  # gravity: six in a row
 K_CD, K_CT, K_CH, K_MU = 9, 10, 11, 12
 K_ROUGH = 13  # + (i - 1) for direction i
 K_LAND = 19  # + (i - 1): the particle in channel i wants to stop on a resting grain
@@ -38,11 +48,12 @@ Q_G, Q_P, Q_THIRD, Q_HALF, Q_MU, Q_ROUGH = range(6)
 Q_LAND, Q_QUARTER, Q_FIFTH, Q_SIXTH = range(6, 10)
 #: per replica: the SplitMix64 state, then (bits, count) of each pool
 RNG_WORDS = 1 + 2 * 10
-#: indices into the landing thresholds ``tl``: landing, 1/4, 1/5, 1/6
-TL_LAND, TL_QUARTER, TL_FIFTH, TL_SIXTH = range(4)
 
 #: steps between two checks for a permanent jam
 JAM_CHECK_EVERY = 32
+
+#: phases timed by :func:`step` when it is given a ``ticks`` array (benchmarks/phases.py)
+PHASES = ("local rules", "friction", "landing", "streaming", "bookkeeping")
 
 # per-word flags of the static geometry (padded uint8 plane)
 F_WALL = np.uint8(1)  # some cell of the word has a wall neighbour
@@ -50,7 +61,7 @@ F_EXIT = np.uint8(2)  # some cell of the word opens off the grid
 
 
 class Rules(NamedTuple):
-    """Which parts of the step are compiled in (all are compile-time constants)."""
+    """Which parts of the step run. A rule that is off draws no random bits."""
 
     gravity: bool
     collisions: bool
@@ -64,13 +75,126 @@ class Rules(NamedTuple):
     given: bool = False  # random decisions read from an array (tests only)
 
 
-@njit(cache=True)
+class Thresholds(NamedTuple):
+    """Realised probabilities ``t / 2**bits`` of every decision (integers ``t``)."""
+
+    bits: int
+    half: int  # 1/2, a fair coin
+    third: int  # 1/3
+    quarter: int  # 1/4, 1/5, 1/6: the uniform choice among landing particles
+    fifth: int
+    sixth: int
+    g: int
+    p: int
+    mu: int
+    roughness: int
+    landing: int
+
+
+class Static(NamedTuple):
+    """The padded static planes of a geometry (built once per geometry by the engine)."""
+
+    h: int  # rows
+    wall: np.ndarray  # uint64 (size,): wall cells
+    opn: np.ndarray  # uint64 (size,): fluid cells of the grid
+    region: np.ndarray  # uint64 (size,): cells that may lock by friction
+    flags: np.ndarray  # uint8 (size,): F_WALL, F_EXIT per word
+    nbwall: np.ndarray  # uint64 (7, size): neighbour in direction d is a wall
+    exitm: np.ndarray  # uint64 (7, size): the cell opens off the grid in direction d
+    valid: np.ndarray  # uint64 (W, NW), unpadded: rows < H
+    wp_start: np.ndarray  # int64 (W * NW + 1,): mirror pairs of word c * NW + k ...
+    wp: np.ndarray  # uint64 (n, 4): ... are wp[wp_start[j]:wp_start[j + 1]] = (i, o, opp o, cells)
+    exits_r: np.ndarray  # int64: outlet cells
+    exits_c: np.ndarray
+    fr_k0: int  # words fr_k0 .. fr_k1 - 1 hold the friction band
+    fr_k1: int
+
+
+class State(NamedTuple):
+    """Per replica: channel planes (R, 7, W, NW), locks (R, W, NW), random state (R, RNG_WORDS)."""
+
+    planes: np.ndarray
+    locks: np.ndarray
+    rngs: np.ndarray
+
+
+class Records(NamedTuple):
+    """What is recorded (intervals, 0 = off) and where; the arrays are per replica."""
+
+    record_every: int
+    rec: np.ndarray  # int64 (R, 4, n): step, outflow, particles, moving
+    snap_every: int
+    snaps: np.ndarray  # uint64 (R, S, 8, W, NW): channels and locks
+    occ_every: int
+    occs: np.ndarray  # uint64 (R, n, W, NW)
+    rows_every: int
+    rows: np.ndarray  # int32 (R, n, H)
+
+
+class Counters(NamedTuple):
+    """Per-replica bookkeeping, carried over between the chunks of a long run."""
+
+    n_rec: np.ndarray  # int64 (R,): records written
+    acc: np.ndarray  # int64 (R,): outflow since the last record
+    stopped: np.ndarray  # uint8 (R,)
+    stop_step: np.ndarray  # int64 (R,)
+    exits: np.ndarray  # int64 (R,)
+    last_exit: np.ndarray  # int64 (R,)
+
+
+class Work(NamedTuple):
+    """Scratch of one replica during a run (padded planes of size ``(W + 2) * (NW + 2)``)."""
+
+    buf: np.ndarray  # uint64 (2, 7, size): the state before and after a step
+    L: np.ndarray  # uint64 (size,): locks
+    lcol: np.ndarray  # uint64 (W + 2,): union of each column's locks
+    pool: np.ndarray  # uint64 (RNG_WORDS - 1,): Bernoulli-bit pools
+    yl: np.ndarray  # uint64 (size,): friction sweeps
+    yr: np.ndarray
+    comp: np.ndarray
+    lr: np.ndarray  # uint64 (size,): new rest particles of the landing pass
+    scr: np.ndarray  # uint64 (4, 7): streaming scratch
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    for name in ("kernels.py", "bitops.py"):
+        h.update((Path(__file__).parent / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+_SOURCE_HASH = _source_hash()
+
+
+class _SourceCache(FunctionCache):
+    """Numba's on-disk cache with the hash of kernels.py and bitops.py in the key.
+
+    Numba checks only the file of the cached function itself; a kernel compiled against an
+    older bitops.py (whose helpers it has inlined) would otherwise be loaded again.
+    """
+
+    def _index_key(self, sig, codegen):
+        return (*super()._index_key(sig, codegen), _SOURCE_HASH)
+
+
+def kernel(fn=None, **options):
+    """``njit(cache=True, **options)`` with :class:`_SourceCache`."""
+
+    def wrap(f):
+        d = njit(**options)(f)
+        d._cache = _SourceCache(f)
+        return d
+
+    return wrap(fn) if fn is not None else wrap
+
+
+@kernel
 def _cell(plane, r, c, npad):
     """Bit of cell (r, c) of a padded plane."""
     return (plane[(c + 1) * npad + (r >> 6) + 1] >> np.uint64(r & 63)) & U1
 
 
-@njit(inline="always", cache=True)
+@kernel
 def _neighbour_rc(r, c, d, h, w, per_y, per_x):
     """Neighbour of (r, c) in direction d as (row, col); (-1, -1) if off the grid."""
     even = (c & 1) == 0
@@ -103,7 +227,7 @@ def _neighbour_rc(r, c, d, h, w, per_y, per_x):
     return rr, cc
 
 
-@njit(cache=True)
+@kernel
 def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw):
     """True when no particle can ever leave again.
 
@@ -168,28 +292,50 @@ def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw):
     return True
 
 
-def _source_hash() -> int:
-    h = hashlib.sha256()
-    for name in ("kernels.py", "bitops.py"):
-        h.update((Path(__file__).parent / name).read_bytes())
-    return int.from_bytes(h.digest()[:7], "little")
+@kernel
+def decide(given, dec, step, kind, c, k, cand, rng, src, avail, t, bits):
+    """Decisions for the cells of ``cand``: each with probability ``t / 2**bits`` from the pool
+    ``(src, avail)`` (:func:`take`), or, in the tests' given mode, the decision word of kind
+    ``kind`` read from ``dec[step, kind, c, k]``. Returns (mask, rng, src, avail)."""
+    if given:
+        return dec[step, kind, c, k] & cand, rng, src, avail
+    return take(rng, src, avail, t, bits, cand)
 
 
-_SOURCE_HASH = _source_hash()
+@kernel
+def decide6(given, dec, step, kind, c, k, c1, c2, c3, c4, c5, c6, rng, src, avail, t, bits):
+    """Six masks of one probability (kinds ``kind .. kind + 5`` in given mode), see
+    :func:`bitops.take6`. Returns (m1, ..., m6, rng, src, avail)."""
+    if given:
+        return (dec[step, kind, c, k] & c1, dec[step, kind + 1, c, k] & c2,
+                dec[step, kind + 2, c, k] & c3, dec[step, kind + 3, c, k] & c4,
+                dec[step, kind + 4, c, k] & c5, dec[step, kind + 5, c, k] & c6,
+                rng, src, avail)  # fmt: skip
+    return take6(rng, src, avail, t, bits, c1, c2, c3, c4, c5, c6)
 
 
-@njit(inline="always", cache=True)
-def local_rules(GRAV, COLL, DISS, FRIC, LAND, PER_Y, GIVEN, S, L, rng, pool, dec, step, h, w, nw,
-                bits, tg, tp, t3):  # fmt: skip
+@kernel
+def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
     """Gravity then collisions, cell by cell (64 cells per word); skips empty words.
 
-    With ``LAND`` a rest particle turns down (0 -> 4) only if the cell below held no rest
+    With ``landing`` a rest particle turns down (0 -> 4) only if the cell below held no rest
     particle and is not locked before this step: the words of a column are done top to bottom,
     so the word below is still unchanged when it is read, and the wrapped row 0 of a periodic
     column is kept from before the column was touched.
     """
+    GRAV = rules.gravity
+    COLL = rules.collisions
+    DISS = rules.dissipation
+    FRIC = rules.friction
+    LAND = rules.landing
+    PER_Y = rules.periodic_y
+    GIVEN = rules.given
+    bits = thr.bits
+    th = thr.half
+    t3 = thr.third
+    tg = thr.g
+    tp = thr.p
     npad = nw + 2
-    th = 1 << (bits - 1)  # a fair coin
     gs, ga = pool[2 * Q_G], pool[2 * Q_G + 1]
     hs, ha = pool[2 * Q_HALF], pool[2 * Q_HALF + 1]
     es, ea = pool[2 * Q_THIRD], pool[2 * Q_THIRD + 1]
@@ -238,33 +384,20 @@ def local_rules(GRAV, COLL, DISS, FRIC, LAND, PER_Y, GIVEN, S, L, rng, pool, dec
                     c0 &= ~full
                 c3 = n3 & free4
                 c5 = n5 & free4
-                if GIVEN:
-                    w2 = dec[step, K_G2, c, k] & c2
-                    w6 = dec[step, K_G6, c, k] & c6
-                    w1 = dec[step, K_G1, c, k] & c1
-                    w0 = dec[step, K_G0, c, k] & c0
-                    w3 = dec[step, K_G3, c, k] & c3
-                    w5 = dec[step, K_G5, c, k] & c5
-                else:
-                    w2, w6, w1, w0, w3, w5, rng, gs, ga = take6(rng, gs, ga, tg, bits, c2, c6, c1,
-                                                                c0, c3, c5)  # fmt: skip
-                if GIVEN:
-                    side = dec[step, K_SIDE, c, k] & (w1)
-                else:
-                    side, rng, hs, ha = take(rng, hs, ha, th, bits, w1)
+                w2, w6, w1, w0, w3, w5, rng, gs, ga = decide6(GIVEN, dec, step, np.int64(K_G2), c, k, c2, c6,
+                                                              c1, c0, c3, c5, rng, gs, ga, tg,
+                                                              bits)  # fmt: skip
+                side, rng, hs, ha = decide(GIVEN, dec, step, np.int64(K_SIDE), c, k, w1, rng, hs, ha, th,
+                                           bits)  # fmt: skip
                 m12 = side & ~n2
                 m16 = w1 & ~side & ~n6
                 multi = (w0 & w3) | (w0 & w5) | (w3 & w5)
                 if multi != U0:
-                    if GIVEN:
-                        hh = dec[step, K_H4, c, k] & (multi)
-                    else:
-                        hh, rng, hs, ha = take(rng, hs, ha, th, bits, multi)
+                    hh, rng, hs, ha = decide(GIVEN, dec, step, np.int64(K_H4), c, k, multi, rng, hs, ha, th,
+                                             bits)  # fmt: skip
                     all3 = w0 & w3 & w5
-                    if GIVEN:
-                        tt = dec[step, K_T4, c, k] & (all3)
-                    else:
-                        tt, rng, es, ea = take(rng, es, ea, t3, bits, all3)
+                    tt, rng, es, ea = decide(GIVEN, dec, step, np.int64(K_T4), c, k, all3, rng, es, ea, t3,
+                                             bits)  # fmt: skip
                     s0 = (
                         (w0 & ~w3 & ~w5) | (w0 & w3 & ~w5 & hh) | (w0 & w5 & ~w3 & hh) | (all3 & tt)
                     )
@@ -310,38 +443,27 @@ def local_rules(GRAV, COLL, DISS, FRIC, LAND, PER_Y, GIVEN, S, L, rng, pool, dec
                     pairs = p1 | p2 | p3 | p4 | p5 | p6
                 e1 = ho | tr | pairs
                 if e1 != U0:
+                    dd = U0
                     if DISS:
-                        if GIVEN:
-                            dd = dec[step, K_CD, c, k] & (pairs | tr)
-                        else:
-                            dd, rng, ps, pa = take(rng, ps, pa, tp, bits, pairs | tr)
-                    else:
-                        dd = U0
+                        dd, rng, ps, pa = decide(GIVEN, dec, step, np.int64(K_CD), c, k, pairs | tr, rng, ps,
+                                                 pa, tp, bits)  # fmt: skip
                     tdis = tr & dd & ~n0
                     three = ho | tdis
-                    if GIVEN:
-                        ax1 = dec[step, K_CT, c, k] & (three)
-                    else:
-                        ax1, rng, es, ea = take(rng, es, ea, t3, bits, three)
-                    if GIVEN:
-                        hh = dec[step, K_CH, c, k] & (three & ~ax1)
-                    else:
-                        hh, rng, hs, ha = take(rng, hs, ha, th, bits, three & ~ax1)
+                    ax1, rng, es, ea = decide(GIVEN, dec, step, np.int64(K_CT), c, k, three, rng, es, ea, t3,
+                                              bits)  # fmt: skip
+                    hh, rng, hs, ha = decide(GIVEN, dec, step, np.int64(K_CH), c, k, three & ~ax1, rng, hs,
+                                             ha, th, bits)  # fmt: skip
                     ax2 = three & ~ax1 & hh
                     ax3 = three & ~ax1 & ~hh
                     trot = tr & ~dd
                     pd = pairs & dd
-                    changed = ho | trot | tdis | pd
-                    keep = ~changed
-                    a1 = ax1
-                    a2 = ax2
-                    a3 = ax3
-                    n1 = (n1 & keep) | a1 | (trot & tr2) | (p6 & dd)
-                    n2 = (n2 & keep) | a2 | (trot & tr1) | (p1 & dd)
-                    n3 = (n3 & keep) | a3 | (trot & tr2) | (p2 & dd)
-                    n4 = (n4 & keep) | a1 | (trot & tr1) | (p3 & dd)
-                    n5 = (n5 & keep) | a2 | (trot & tr2) | (p4 & dd)
-                    n6 = (n6 & keep) | a3 | (trot & tr1) | (p5 & dd)
+                    keep = ~(ho | trot | tdis | pd)
+                    n1 = (n1 & keep) | ax1 | (trot & tr2) | (p6 & dd)
+                    n2 = (n2 & keep) | ax2 | (trot & tr1) | (p1 & dd)
+                    n3 = (n3 & keep) | ax3 | (trot & tr2) | (p2 & dd)
+                    n4 = (n4 & keep) | ax1 | (trot & tr1) | (p3 & dd)
+                    n5 = (n5 & keep) | ax2 | (trot & tr2) | (p4 & dd)
+                    n6 = (n6 & keep) | ax3 | (trot & tr1) | (p5 & dd)
                     n0 = n0 | tdis | pd
             S[0, x] = n0
             S[1, x] = n1
@@ -357,7 +479,7 @@ def local_rules(GRAV, COLL, DISS, FRIC, LAND, PER_Y, GIVEN, S, L, rng, pool, dec
     return rng
 
 
-@njit(cache=True)
+@kernel
 def _ghost_column(P, b, h, nw):
     """Periodic rows for one column (base index ``b`` of its word 0) of a single plane.
 
@@ -374,7 +496,7 @@ def _ghost_column(P, b, h, nw):
         P[b + nw] = P[b] & U1
 
 
-@njit(cache=True)
+@kernel
 def set_ghosts(per_y, per_x, P, h, w, nw):
     """Fill the guards of a padded plane with the wrapped rows and columns.
 
@@ -391,19 +513,27 @@ def set_ghosts(per_y, per_x, P, h, w, nw):
             P[(w + 1) * npad + j] = P[npad + j]
 
 
-@njit(inline="always", cache=True)
-def friction(PER_Y, PER_X, GIVEN, S, L, lcol, wall, region, rng, pool, dec, step, h, w, nw, bits,
-             tmu, k0, k1, yl, yr, comp):  # fmt: skip
+@kernel
+def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, comp):
     """Lock compressed cells of the friction region (prob. mu); unlock uncompressed ones.
 
     A cell is compressed when it holds a particle and has, on the left (neighbours 5 or 6) and
     on the right (2 or 3), a wall, a locked cell or a cell compressed on that side: two sweeps,
     left to right and right to left, the second one also updating the locks. Only words
-    ``k0 .. k1 - 1`` are swept: the band of rows that holds the friction region and every chain
-    that can reach it (a chain across W columns moves at most W / 2 rows), so the result is
-    exact. ``lcol[c + 1]`` is set to the union of column c's locks (0 = no lock in the column).
-    Returns the new random state.
+    ``fr_k0 .. fr_k1 - 1`` are swept: the band of rows that holds the friction region and every
+    chain that can reach it (a chain across W columns moves at most W / 2 rows), so the result
+    is exact. ``lcol[c + 1]`` is set to the union of column c's locks (0 = no lock in the
+    column). Returns the new random state.
     """
+    PER_Y = rules.periodic_y
+    GIVEN = rules.given
+    h = geo.h
+    k0 = geo.fr_k0
+    k1 = geo.fr_k1
+    wall = geo.wall
+    region = geo.region
+    bits = thr.bits
+    tmu = thr.mu
     npad = nw + 2
     ms, ma = pool[2 * Q_MU], pool[2 * Q_MU + 1]
     # L sweep, left to right: yl = wall, lock or compressed from the left
@@ -440,23 +570,22 @@ def friction(PER_Y, PER_X, GIVEN, S, L, lcol, wall, region, rng, pool, dec, step
             yr[x] = wall[x] | old | rr
             cp = comp[x] & rr
             cand = cp & ~old & region[x]
-            if GIVEN:
-                new = dec[step, K_MU, c, k] & cand
-            else:
-                new, rng, ms, ma = take(rng, ms, ma, tmu, bits, cand)
+            new, rng, ms, ma = decide(
+                GIVEN, dec, step, np.int64(K_MU), c, k, cand, rng, ms, ma, tmu, bits
+            )
             L[x] = (old & cp) | new
         col = U0
         for k in range(nw):
             col |= L[b + k]
         lcol[c + 1] = col
-    if PER_X:
+    if rules.periodic_x:
         lcol[0] = lcol[w]
         lcol[w + 1] = lcol[1]
     pool[2 * Q_MU], pool[2 * Q_MU + 1] = ms, ma
     return rng
 
 
-@njit(inline="always", cache=True)
+@kernel
 def _nbr6(P, x, xl, xr, even):
     """Words of plane ``P`` at the six neighbours of word ``x`` (bit r = neighbour of row r)."""
     l1 = dn(P[x], P[x - 1])
@@ -474,8 +603,8 @@ def _nbr6(P, x, xl, xr, even):
     return l1, l2, l3, l4, l5, l6
 
 
-@njit(inline="always", cache=True)
-def _pick(GIVEN, a, b0, b1, b2, rng, pool, dec, step, c, k, bits, t3, tl):
+@kernel
+def _pick(given, thr, a, b0, b1, b2, rng, pool, dec, step, c, k):
     """One step of a uniform choice among a cell's wanting particles (reservoir sampling).
 
     ``a``: cells where the particle of the current direction wants to stop; ``b0..b2``: a
@@ -495,17 +624,19 @@ def _pick(GIVEN, a, b0, b1, b2, rng, pool, dec, step, c, k, bits, t3, tl):
             sel &= b2 if (m & 4) else ~b2
             if sel == U0:
                 continue
-            if GIVEN:
-                r = dec[step, K_PICK + j - 2, c, k] & sel
+            if j == 2:
+                q, t = Q_HALF, thr.half
+            elif j == 3:
+                q, t = Q_THIRD, thr.third
+            elif j == 4:
+                q, t = Q_QUARTER, thr.quarter
+            elif j == 5:
+                q, t = Q_FIFTH, thr.fifth
             else:
-                if j == 2:
-                    q, t = Q_HALF, 1 << (bits - 1)
-                elif j == 3:
-                    q, t = Q_THIRD, t3
-                else:
-                    q, t = Q_QUARTER + j - 4, tl[TL_QUARTER + j - 4]
-                r, rng, pool[2 * q], pool[2 * q + 1] = take(rng, pool[2 * q], pool[2 * q + 1], t,
-                                                            bits, sel)  # fmt: skip
+                q, t = Q_SIXTH, thr.sixth
+            r, rng, pool[2 * q], pool[2 * q + 1] = decide(given, dec, step, K_PICK + j - 2, c, k,
+                                                          sel, rng, pool[2 * q], pool[2 * q + 1],
+                                                          t, thr.bits)  # fmt: skip
             rep |= r
     carry0 = b0 & a
     b0 ^= a
@@ -515,23 +646,28 @@ def _pick(GIVEN, a, b0, b1, b2, rng, pool, dec, step, c, k, bits, t3, tl):
     return rep, b0, b1, b2, rng
 
 
-@njit(cache=True)
-def land(FRIC, PER_Y, PER_X, GIVEN, S, L, opn, lr, rng, pool, dec, step, h, w, nw, bits, t3, tl):
+@kernel
+def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
     """Landing (rest-particle exclusion), between friction and streaming.
 
     In an unlocked fluid cell with an empty rest channel, each moving particle whose neighbour
     in its direction is an unlocked fluid cell holding a rest particle wants to stop (prob.
-    ``tl[TL_LAND]``); one of the wanting particles, chosen uniformly, goes into the cell's rest
+    ``thr.landing``); one of the wanting particles, chosen uniformly, goes into the cell's rest
     channel instead of streaming. Decisions read the state after friction only: the new rest
     particles are collected in ``lr`` and merged after the sweep (which also clears the
     wrapped rows that :func:`set_ghosts` left in plane 0). Returns the new random state.
     """
+    FRIC = rules.friction
+    PER_Y = rules.periodic_y
+    PER_X = rules.periodic_x
+    GIVEN = rules.given
+    h = geo.h
+    opn = geo.opn
     npad = nw + 2
     if PER_Y or PER_X:
         set_ghosts(PER_Y, PER_X, S[0], h, w, nw)
         if FRIC:
             set_ghosts(PER_Y, PER_X, L, h, w, nw)
-    tland = tl[TL_LAND]
     ls, la = pool[2 * Q_LAND], pool[2 * Q_LAND + 1]
     for c in range(w):
         b = (c + 1) * npad + 1
@@ -568,46 +704,33 @@ def land(FRIC, PER_Y, PER_X, GIVEN, S, L, opn, lr, rng, pool, dec, step, h, w, n
             c6 = m6 & own & r6
             if (c1 | c2 | c3 | c4 | c5 | c6) == U0:
                 continue
-            if GIVEN:
-                a1 = dec[step, K_LAND, c, k] & c1
-                a2 = dec[step, K_LAND + 1, c, k] & c2
-                a3 = dec[step, K_LAND + 2, c, k] & c3
-                a4 = dec[step, K_LAND + 3, c, k] & c4
-                a5 = dec[step, K_LAND + 4, c, k] & c5
-                a6 = dec[step, K_LAND + 5, c, k] & c6
-            else:
-                a1, a2, a3, a4, a5, a6, rng, ls, la = take6(rng, ls, la, tland, bits, c1, c2, c3,
-                                                            c4, c5, c6)  # fmt: skip
+            a1, a2, a3, a4, a5, a6, rng, ls, la = decide6(GIVEN, dec, step, np.int64(K_LAND), c, k, c1, c2,
+                                                          c3, c4, c5, c6, rng, ls, la,
+                                                          thr.landing, thr.bits)  # fmt: skip
             anyw = a1 | a2 | a3 | a4 | a5 | a6
             if anyw == U0:
                 continue
             # uniform choice among the wanting particles: directions 1..6 in turn
             b0 = b1 = b2 = U0
-            s1, b0, b1, b2, rng = _pick(GIVEN, a1, b0, b1, b2, rng, pool, dec, step, c, k, bits,
-                                        t3, tl)  # fmt: skip
-            s2, b0, b1, b2, rng = _pick(GIVEN, a2, b0, b1, b2, rng, pool, dec, step, c, k, bits,
-                                        t3, tl)  # fmt: skip
+            s1, b0, b1, b2, rng = _pick(GIVEN, thr, a1, b0, b1, b2, rng, pool, dec, step, c, k)
+            s2, b0, b1, b2, rng = _pick(GIVEN, thr, a2, b0, b1, b2, rng, pool, dec, step, c, k)
             s1 &= ~s2
-            s3, b0, b1, b2, rng = _pick(GIVEN, a3, b0, b1, b2, rng, pool, dec, step, c, k, bits,
-                                        t3, tl)  # fmt: skip
+            s3, b0, b1, b2, rng = _pick(GIVEN, thr, a3, b0, b1, b2, rng, pool, dec, step, c, k)
             keep = ~s3
             s1 &= keep
             s2 &= keep
-            s4, b0, b1, b2, rng = _pick(GIVEN, a4, b0, b1, b2, rng, pool, dec, step, c, k, bits,
-                                        t3, tl)  # fmt: skip
+            s4, b0, b1, b2, rng = _pick(GIVEN, thr, a4, b0, b1, b2, rng, pool, dec, step, c, k)
             keep = ~s4
             s1 &= keep
             s2 &= keep
             s3 &= keep
-            s5, b0, b1, b2, rng = _pick(GIVEN, a5, b0, b1, b2, rng, pool, dec, step, c, k, bits,
-                                        t3, tl)  # fmt: skip
+            s5, b0, b1, b2, rng = _pick(GIVEN, thr, a5, b0, b1, b2, rng, pool, dec, step, c, k)
             keep = ~s5
             s1 &= keep
             s2 &= keep
             s3 &= keep
             s4 &= keep
-            s6, b0, b1, b2, rng = _pick(GIVEN, a6, b0, b1, b2, rng, pool, dec, step, c, k, bits,
-                                        t3, tl)  # fmt: skip
+            s6, b0, b1, b2, rng = _pick(GIVEN, thr, a6, b0, b1, b2, rng, pool, dec, step, c, k)
             keep = ~s6
             s1 &= keep
             s2 &= keep
@@ -631,18 +754,32 @@ def land(FRIC, PER_Y, PER_X, GIVEN, S, L, opn, lr, rng, pool, dec, step, h, w, n
     return rng
 
 
-@njit(inline="always", cache=True)
-def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm, flags, opn,
-           wp_start, wp, rng, pool, dec, step, h, w, nw, bits, trough, scr, lb0, lb1):  # fmt: skip
+@kernel
+def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0, lb1):
     """Move every free particle into ``N``; reflect those blocked by walls or locked cells.
 
     A particle in channel i arrives at cell x from x's neighbour in direction opp(i), unless that
     neighbour is locked (its particles are frozen) or x is a wall or locked (then it is blocked
-    where it is and reflected). ``wp_start`` / ``wp`` list, per word (``c * nw + k``), the mirror
+    where it is and reflected). ``geo.wp_start`` / ``geo.wp`` list, per word (``c * nw + k``), the mirror
     pairs (i, o, opposite of o, cells) present in it. Lock neighbours are computed only in words
     ``lb0 .. lb1 - 1`` (the rows locks can reach) of columns next to a column with a lock
     (``lcol``, see :func:`friction`). Returns (particles that left, random state).
     """
+    FRIC = rules.friction
+    WRAND = rules.walls_random
+    OUT = rules.outlets
+    PER_Y = rules.periodic_y
+    PER_X = rules.periodic_x
+    GIVEN = rules.given
+    h = geo.h
+    nbwall = geo.nbwall
+    exitm = geo.exitm
+    flags = geo.flags
+    opn = geo.opn
+    wp_start = geo.wp_start
+    wp = geo.wp
+    bits = thr.bits
+    trough = thr.roughness
     npad = nw + 2
     if PER_Y or PER_X:
         for ch in range(1, 7):
@@ -743,16 +880,9 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm, 
                 m5 = k5_ & w5
                 m6 = k6_ & w6
                 if WRAND:
-                    if GIVEN:
-                        r1 = dec[step, K_ROUGH, c, k] & m1
-                        r2 = dec[step, K_ROUGH + 1, c, k] & m2
-                        r3 = dec[step, K_ROUGH + 2, c, k] & m3
-                        r4 = dec[step, K_ROUGH + 3, c, k] & m4
-                        r5 = dec[step, K_ROUGH + 4, c, k] & m5
-                        r6 = dec[step, K_ROUGH + 5, c, k] & m6
-                    else:
-                        r1, r2, r3, r4, r5, r6, rng, rs, ra = take6(rng, rs, ra, trough, bits, m1,
-                                                                    m2, m3, m4, m5, m6)  # fmt: skip
+                    r1, r2, r3, r4, r5, r6, rng, rs, ra = decide6(GIVEN, dec, step, np.int64(K_ROUGH), c, k, m1,
+                                                                  m2, m3, m4, m5, m6, rng, rs, ra,
+                                                                  trough, bits)  # fmt: skip
                     m1 &= ~r1
                     m2 &= ~r2
                     m3 &= ~r3
@@ -824,7 +954,7 @@ def stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm, 
     return out, rng
 
 
-@njit(cache=True)
+@kernel
 def count(S, ch0, ch1, w, nw):
     """Particles in channels ``ch0`` .. ``ch1 - 1`` of a padded state."""
     npad = nw + 2
@@ -837,7 +967,7 @@ def count(S, ch0, ch1, w, nw):
     return n
 
 
-@njit(cache=True)
+@kernel
 def _unpad(P, dest, w, nw, valid):
     """Copy a padded plane to an unpadded ``(W, NW)`` one, rows < h only."""
     npad = nw + 2
@@ -847,7 +977,7 @@ def _unpad(P, dest, w, nw, valid):
             dest[c, k] = P[b + k] & valid[c, k]
 
 
-@njit(cache=True)
+@kernel
 def _snapshot(S, L, dest, w, nw, valid):
     """A padded state and its locks as an unpadded ``(8, W, NW)`` snapshot (plane 7 = locks)."""
     for ch in range(7):
@@ -855,7 +985,7 @@ def _snapshot(S, L, dest, w, nw, valid):
     _unpad(L, dest[7], w, nw, valid)
 
 
-@njit(cache=True)
+@kernel
 def _store_occ(S, dest, w, nw):
     """Occupied-cell plane of a padded state."""
     npad = nw + 2
@@ -866,7 +996,7 @@ def _store_occ(S, dest, w, nw):
             dest[c, k] = S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
 
 
-@njit(cache=True)
+@kernel
 def _store_rows(S, dest, h, w, nw):
     """Number of particles in each row of a padded state."""
     npad = nw + 2
@@ -885,152 +1015,163 @@ def _store_rows(S, dest, h, w, nw):
                     x ^= low
 
 
-@functools.cache
-def make_runner(rules: Rules):
-    """Compile (or load from Numba's cache) the run function for one rule set.
+@kernel
+def new_work(w, nw, landing):
+    """Zeroed scratch of one replica (:class:`Work`)."""
+    size = (w + 2) * (nw + 2)
+    return Work(
+        np.zeros((2, 7, size), dtype=np.uint64),
+        np.zeros(size, dtype=np.uint64),
+        np.zeros(w + 2, dtype=np.uint64),
+        np.zeros(RNG_WORDS - 1, dtype=np.uint64),
+        np.zeros(size, dtype=np.uint64),
+        np.zeros(size, dtype=np.uint64),
+        np.zeros(size, dtype=np.uint64),
+        np.zeros(size if landing else 1, dtype=np.uint64),
+        np.zeros((4, 7), dtype=np.uint64),
+    )
 
-    The flags are captured as constants, so Numba folds every disabled branch away; the
-    source hash is captured too so that a cached kernel is never reused after an edit of the
-    kernel sources (Numba only watches the file of the cached function itself).
+
+@kernel
+def step(rules, thr, geo, work, cur, rng, dec, t, lb0, lb1, ticks):
+    """One step of one replica, from ``work.buf[cur]`` into ``work.buf[1 - cur]``.
+
+    The phases in order; a rule that is off is skipped. ``t`` is the number of the step
+    (0-based, the row of given decisions). ``lb0 .. lb1 - 1``: the words whose lock
+    neighbours can be non-empty. With a non-empty ``ticks`` the time-stamp counter is read
+    around each phase and the differences added to ``ticks[0..3]`` (local rules, friction,
+    landing, streaming). Returns (particles that left, random state).
     """
-    GRAV = rules.gravity
-    COLL = rules.collisions
-    DISS = rules.dissipation
-    FRIC = rules.friction
-    WRAND = rules.walls_random
+    S = work.buf[cur]
+    N = work.buf[1 - cur]
+    L = work.L
+    w = work.lcol.shape[0] - 2
+    nw = S.shape[1] // (w + 2) - 2
+    timed = ticks.shape[0] > 0
+    c0 = tsc() if timed else 0
+    if rules.gravity or rules.collisions:
+        rng = local_rules(rules, thr, S, L, rng, work.pool, dec, t, geo.h, w, nw)
+    c1 = tsc() if timed else 0
+    if rules.friction:
+        rng = friction(rules, thr, geo, S, L, work.lcol, rng, work.pool, dec, t, w, nw, work.yl,
+                       work.yr, work.comp)  # fmt: skip
+    c2 = tsc() if timed else 0
+    if rules.landing:
+        rng = land(rules, thr, geo, S, L, rng, work.pool, dec, t, w, nw, work.lr)
+    c3 = tsc() if timed else 0
+    o, rng = stream(rules, thr, geo, S, N, L, work.lcol, rng, work.pool, dec, t, w, nw, work.scr,
+                    lb0, lb1)  # fmt: skip
+    if timed:
+        ticks[0] += c1 - c0
+        ticks[1] += c2 - c1
+        ticks[2] += c3 - c2
+        ticks[3] += tsc() - c3
+    return o, rng
+
+
+@kernel(nogil=True)
+def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks):
+    """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
+
+    ``state``, ``rec`` and ``cnt`` hold per-replica arrays (a group of replicas is a slice of
+    each); ``cnt`` carries over between calls, so a long run can be done in chunks. ``dec``:
+    given decisions (``rules.given``), else unused. ``ticks``: see :func:`step`; ``ticks[4]``
+    gets the bookkeeping after each step (counts, records, the jam check).
+    """
+    n_rep = state.planes.shape[0]
+    w = state.planes.shape[2]
+    nw = state.planes.shape[3]
+    h = geo.h
+    npad = nw + 2
     OUT = rules.outlets
-    PER_Y = rules.periodic_y
-    PER_X = rules.periodic_x
-    LAND = rules.landing
-    GIVEN = rules.given
-    SOURCE = _SOURCE_HASH
+    timed = ticks.shape[0] > 0
+    for rep in range(n_rep):
+        if cnt.stopped[rep]:
+            continue
+        work = new_work(w, nw, rules.landing)
+        L = work.L
+        # rows whose lock neighbours can be non-empty: the friction band and any lock
+        lb0 = geo.fr_k0
+        lb1 = geo.fr_k1
+        for c in range(w):
+            b = (c + 1) * npad + 1
+            for k in range(nw):
+                for ch in range(7):
+                    work.buf[0, ch, b + k] = state.planes[rep, ch, c, k]
+                lk = state.locks[rep, c, k]
+                L[b + k] = lk
+                work.lcol[c + 1] |= lk
+                if lk != U0:
+                    lb0 = min(lb0, k)
+                    lb1 = max(lb1, k + 1)
+        if rules.periodic_x:
+            work.lcol[0] = work.lcol[w]
+            work.lcol[w + 1] = work.lcol[1]
+        lb0 = max(lb0 - 1, 0)
+        lb1 = min(lb1 + 1, nw)
+        rng = state.rngs[rep, 0]
+        work.pool[:] = state.rngs[rep, 1:]  # a contiguous copy: a strided view is much slower
+        cur = np.int64(0)  # not a literal: step is compiled for one type of it
+        S = work.buf[0]
+        particles = count(S, np.int64(0), np.int64(7), w, nw)
+        acc_out = cnt.acc[rep]
+        total_out = cnt.exits[rep]
+        last = cnt.last_exit[rep]
+        nr = cnt.n_rec[rep]
+        if step0 == 0:
+            _record(rec, rep, step0, S, L, h, w, nw, geo.valid)
+        done = step0 + nsteps
+        for t in range(step0 + 1, step0 + nsteps + 1):
+            o, rng = step(rules, thr, geo, work, cur, rng, dec, t - 1, lb0, lb1, ticks)
+            c4 = tsc() if timed else 0
+            cur = 1 - cur
+            S = work.buf[cur]
+            if OUT and o > 0:
+                particles -= o
+                total_out += o
+                acc_out += o
+                last = t
+            stop = False
+            if OUT:
+                if particles == 0:
+                    stop = True
+                elif rules.friction and t % JAM_CHECK_EVERY == 0 and t - last >= JAM_CHECK_EVERY:
+                    stop = jam_is_permanent(S, L, geo.wall, geo.exits_r, geo.exits_c, h, w, nw)
+            if rec.record_every > 0 and (t % rec.record_every == 0 or (stop and t < total_steps)):
+                rec.rec[rep, 0, nr] = t
+                rec.rec[rep, 1, nr] = acc_out
+                rec.rec[rep, 2, nr] = particles
+                rec.rec[rep, 3, nr] = particles - count(S, np.int64(0), np.int64(1), w, nw)
+                acc_out = 0
+                nr += 1
+            _record(rec, rep, t, S, L, h, w, nw, geo.valid)
+            if timed:
+                ticks[4] += tsc() - c4
+            if stop:
+                done = t
+                cnt.stopped[rep] = 1
+                break
+        if cnt.stopped[rep] and rec.snap_every > 0:
+            for j in range(done // rec.snap_every + 1, rec.snaps.shape[1]):
+                _snapshot(S, L, rec.snaps[rep, j], w, nw, geo.valid)
+        for ch in range(7):
+            _unpad(S[ch], state.planes[rep, ch], w, nw, geo.valid)
+        _unpad(L, state.locks[rep], w, nw, geo.valid)
+        state.rngs[rep, 0] = rng
+        state.rngs[rep, 1:] = work.pool
+        cnt.n_rec[rep] = nr
+        cnt.acc[rep] = acc_out
+        cnt.stop_step[rep] = done
+        cnt.exits[rep] = total_out
+        cnt.last_exit[rep] = last
 
-    @njit(nogil=True, cache=True)
-    def run(states, locks, rngs, dec, geo, wp_start, wp, exits_r, exits_c, fr_k0, fr_k1, h, step0,
-            nsteps, total_steps, bits, tg, tp, t3, tmu, trough, tl, record_every, rec, n_rec, acc,
-            snap_every, snaps, occ_every, occs, rows_every, rows, stopped, stop_step, exits,
-            last_exit):  # fmt: skip
-        """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
 
-        ``geo`` holds the padded static planes (wall, open cells, friction region, flags, the
-        6 wall-neighbour and 6 exit planes) and the unpadded ``valid`` plane; ``rec`` the
-        trace arrays (step, outflow, particles, moving). Per-replica counters (``n_rec``,
-        ``acc``, ``stopped``, ``stop_step``, ``exits``, ``last_exit``) carry over between calls,
-        so a long run can be done in chunks.
-        """
-        if SOURCE < 0:  # never true: ties the compiled kernel to the source version
-            return
-        wall, opn, region, flags, nbwall, exitm, valid = geo
-        n_rep = states.shape[0]
-        w = states.shape[2]
-        nw = states.shape[3]
-        npad = nw + 2
-        size = (w + 2) * npad
-        for rep in range(n_rep):
-            if stopped[rep]:
-                continue
-            buf = np.zeros((2, 7, size), dtype=np.uint64)
-            L = np.zeros(size, dtype=np.uint64)
-            lcol = np.zeros(w + 2, dtype=np.uint64)
-            # rows whose lock neighbours can be non-empty: the friction band and any lock
-            lb0 = fr_k0
-            lb1 = fr_k1
-            for c in range(w):
-                b = (c + 1) * npad + 1
-                for k in range(nw):
-                    for ch in range(7):
-                        buf[0, ch, b + k] = states[rep, ch, c, k]
-                    lk = locks[rep, c, k]
-                    L[b + k] = lk
-                    lcol[c + 1] |= lk
-                    if lk != U0:
-                        lb0 = min(lb0, k)
-                        lb1 = max(lb1, k + 1)
-            if PER_X:
-                lcol[0] = lcol[w]
-                lcol[w + 1] = lcol[1]
-            lb0 = max(lb0 - 1, 0)
-            lb1 = min(lb1 + 1, nw)
-            rng = rngs[rep, 0]
-            pool = rngs[rep, 1:].copy()  # a contiguous copy: a strided view is much slower
-            yl = np.zeros(size, dtype=np.uint64)
-            yr = np.zeros(size, dtype=np.uint64)
-            comp = np.zeros(size, dtype=np.uint64)
-            lr = np.zeros(size if LAND else 1, dtype=np.uint64)
-            scr = np.zeros((4, 7), dtype=np.uint64)  # blocked, mirror candidates, mirrored, out
-            cur = 0
-            S = buf[0]
-            particles = count(S, 0, 7, w, nw)
-            acc_out = acc[rep]
-            total_out = exits[rep]
-            last = last_exit[rep]
-            nr = n_rec[rep]
-            if step0 == 0:
-                if snap_every > 0:
-                    _snapshot(S, L, snaps[rep, 0], w, nw, valid)
-                if occ_every > 0:
-                    _store_occ(S, occs[rep, 0], w, nw)
-                if rows_every > 0:
-                    _store_rows(S, rows[rep, 0], h, w, nw)
-            done = step0 + nsteps
-            for step in range(step0 + 1, step0 + nsteps + 1):
-                S = buf[cur]
-                N = buf[1 - cur]
-                if GRAV or COLL:
-                    rng = local_rules(GRAV, COLL, DISS, FRIC, LAND, PER_Y, GIVEN, S, L, rng, pool,
-                                      dec, step - 1, h, w, nw, bits, tg, tp, t3)  # fmt: skip
-                if FRIC:
-                    rng = friction(PER_Y, PER_X, GIVEN, S, L, lcol, wall, region, rng, pool, dec,
-                                   step - 1, h, w, nw, bits, tmu, fr_k0, fr_k1, yl, yr,
-                                   comp)  # fmt: skip
-                if LAND:
-                    rng = land(FRIC, PER_Y, PER_X, GIVEN, S, L, opn, lr, rng, pool, dec, step - 1,
-                               h, w, nw, bits, t3, tl)  # fmt: skip
-                o, rng = stream(FRIC, WRAND, OUT, PER_Y, PER_X, GIVEN, S, N, L, lcol, nbwall, exitm,
-                                flags, opn, wp_start, wp, rng, pool, dec, step - 1, h, w, nw,
-                                bits, trough, scr, lb0, lb1)  # fmt: skip
-                cur = 1 - cur
-                S = N
-                if OUT and o > 0:
-                    particles -= o
-                    total_out += o
-                    acc_out += o
-                    last = step
-                stop = False
-                if OUT:
-                    if particles == 0:
-                        stop = True
-                    elif FRIC and step % JAM_CHECK_EVERY == 0 and step - last >= JAM_CHECK_EVERY:
-                        stop = jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw)
-                if record_every > 0 and (step % record_every == 0 or (stop and step < total_steps)):
-                    rec[rep, 0, nr] = step
-                    rec[rep, 1, nr] = acc_out
-                    rec[rep, 2, nr] = particles
-                    rec[rep, 3, nr] = particles - count(S, 0, 1, w, nw)
-                    acc_out = 0
-                    nr += 1
-                if snap_every > 0 and step % snap_every == 0:
-                    _snapshot(S, L, snaps[rep, step // snap_every], w, nw, valid)
-                if occ_every > 0 and step % occ_every == 0:
-                    _store_occ(S, occs[rep, step // occ_every], w, nw)
-                if rows_every > 0 and step % rows_every == 0:
-                    _store_rows(S, rows[rep, step // rows_every], h, w, nw)
-                if stop:
-                    done = step
-                    stopped[rep] = 1
-                    break
-            if stopped[rep] and snap_every > 0:
-                for j in range(done // snap_every + 1, snaps.shape[1]):
-                    _snapshot(S, L, snaps[rep, j], w, nw, valid)
-            for ch in range(7):
-                _unpad(S[ch], states[rep, ch], w, nw, valid)
-            _unpad(L, locks[rep], w, nw, valid)
-            rngs[rep, 0] = rng
-            rngs[rep, 1:] = pool
-            n_rec[rep] = nr
-            acc[rep] = acc_out
-            stop_step[rep] = done
-            exits[rep] = total_out
-            last_exit[rep] = last
-
-    return run
+@kernel
+def _record(rec, rep, t, S, L, h, w, nw, valid):
+    """Snapshot, occupancy and row counts of step ``t`` where their interval says so."""
+    if rec.snap_every > 0 and t % rec.snap_every == 0:
+        _snapshot(S, L, rec.snaps[rep, t // rec.snap_every], w, nw, valid)
+    if rec.occ_every > 0 and t % rec.occ_every == 0:
+        _store_occ(S, rec.occs[rep, t // rec.occ_every], w, nw)
+    if rec.rows_every > 0 and t % rec.rows_every == 0:
+        _store_rows(S, rec.rows[rep, t // rec.rows_every], h, w, nw)
