@@ -18,6 +18,10 @@ import numpy as np
 
 from .engine import Geometry
 
+#: default rest-particle exclusion of the scenes with gravity, chosen by the calibration in
+#: docs/validation.md (upward pipe waves with the jam curve kept in its bounds)
+LANDING = 0.3
+
 
 class ParameterError(ValueError):
     """A scene parameter or run option has a bad name or value."""
@@ -107,6 +111,9 @@ def _funnel(outlet_width, neck_length, funnel_slope) -> list[Param]:
               help="rows the funnel wall rises per column away from the neck (0 = flat floor)"),
         Param("fill_top", int, 1, 1, 100_000,
               help="first row of the initial fill (the fill reaches down to the outlet)"),
+        Param("fill_mode", str, "random", choices=("random", "settled"),
+              help="initial fill: random cells and directions, or grains at rest packed "
+                   "from the bottom up, one per cell"),
     ]  # fmt: skip
 
 
@@ -244,7 +251,7 @@ SCENES: dict[str, Scene] = {
     "hopper": Scene(
         "hopper",
         "hopper: a funnel above a bottom outlet (density waves, discharge; Figs. 8-9)",
-        tuple(_common(0.2, 0.1, 200, 50, 0.7)) + tuple(_funnel(10, 2, 2)),
+        tuple(_common(0.2, 0.1, 200, 50, 0.7, landing=LANDING)) + tuple(_funnel(10, 2, 2)),
         build_funnel,
         3000,
         _check_funnel,
@@ -252,14 +259,16 @@ SCENES: dict[str, Scene] = {
     "pipe": Scene(
         "pipe",
         "narrow vertical pipe, periodic top-bottom (upward density waves; Figs. 10-11)",
-        tuple(_common(0.2, 0.1, 200, 10, 0.85)),
+        tuple(_common(0.2, 0.1, 200, 10, 0.85, landing=LANDING)),
         build_pipe,
         10_000,
     ),
     "jam": Scene(
         "jam",
         "narrow-outlet hopper with friction (jamming transition; Figs. 12-13)",
-        tuple(_common(0.2, 0.1, 200, 20, 0.3, mu=0.02, roughness=0.5, friction=True))
+        tuple(
+            _common(0.2, 0.1, 200, 20, 0.3, mu=0.02, roughness=0.5, friction=True, landing=LANDING)
+        )
         + tuple(_funnel(6, 4, 1))
         + (
             Param(
@@ -312,6 +321,35 @@ def resolve(scene: str, overrides: Mapping[str, Any] | None = None) -> dict:
 def build(scene: str, params: Mapping[str, Any]) -> Geometry:
     """Geometry of a scene from resolved parameters."""
     return get_scene(scene).build(dict(params))
+
+
+def settled_cells(geometry: Geometry, density: float, rng: np.random.Generator) -> np.ndarray:
+    """Initial byte grid of a settled packing: grains at rest, one per cell, bottom up.
+
+    The N = round(density * fluid cells) particles fill the fill region's cells row by row
+    from the lowest row up, each in the rest channel; in the highest, partly filled row the
+    cells are chosen at random. Beyond one grain per cell the remaining particles go to random
+    free moving channels as in :func:`initial_cells`.
+    """
+    H, W = geometry.shape
+    n = int(round(density * geometry.n_fluid))
+    fill = geometry.fill
+    cells = np.zeros((H, W), dtype=np.uint8)
+    left = n
+    for r in range(H - 1, -1, -1):
+        cols = np.flatnonzero(fill[r])
+        if left <= 0 or cols.size == 0:
+            continue
+        take = cols if cols.size <= left else rng.choice(cols, size=left, replace=False)
+        cells[r, take] = 1
+        left -= take.size
+    if left > 0:
+        flat = cells.ravel()
+        idx = np.flatnonzero(fill.ravel())
+        slots = ((idx[:, None] * 8) + np.arange(1, 7)[None, :]).ravel()
+        pick = rng.choice(slots, size=min(left, slots.size), replace=False)
+        np.bitwise_or.at(flat, pick // 8, (1 << (pick % 8)).astype(np.uint8))
+    return cells
 
 
 def initial_cells(geometry: Geometry, density: float, rng: np.random.Generator) -> np.ndarray:

@@ -19,7 +19,7 @@ from .observables import (
     expected_entropy,
     row_density,
 )
-from .scenes import ParameterError, build, get_scene, initial_cells, resolve
+from .scenes import ParameterError, build, get_scene, initial_cells, resolve, settled_cells
 
 DEFAULT_BITS = 16
 
@@ -29,15 +29,15 @@ def canonical(params: dict) -> str:
     return json.dumps(params, sort_keys=True, separators=(",", ":"))
 
 
-#: parameters added after the first release, left out of the seed key while they are 0 (off),
-#: so that runs of the earlier model keep their random streams bit for bit
-_NEW_WHEN_NONZERO = ("landing",)
+#: parameters added after the first release, with the value that means "as before": left out
+#: of the seed key at that value, so that runs of the earlier model keep their streams bit for bit
+_ADDED_LATER = {"landing": 0.0, "fill_mode": "random"}
 
 
 def seed_sequence(master_seed: int, scene: str, params: dict, replicate: int):
     """The replicate's ``SeedSequence``: from the master seed, the scene, its parameters and the
     replicate number, so every sweep point and replicate has its own independent stream."""
-    key = {k: v for k, v in params.items() if not (k in _NEW_WHEN_NONZERO and v == 0)}
+    key = {k: v for k, v in params.items() if not (k in _ADDED_LATER and v == _ADDED_LATER[k])}
     digest = hashlib.sha256(f"{scene}|{canonical(key)}".encode()).digest()
     words = [int.from_bytes(digest[i : i + 4], "little") for i in range(0, 16, 4)]
     return np.random.SeedSequence(entropy=int(master_seed), spawn_key=(*words, int(replicate)))
@@ -169,9 +169,8 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         ss = seed_sequence(options.master_seed, scene, params, rep)
         kernel_seed, placement_seed = ss.spawn(2)
         states.append(kernel_seed.generate_state(1, np.uint64)[0])
-        cells.append(
-            initial_cells(geometry, params["density"], np.random.default_rng(placement_seed))
-        )
+        place = settled_cells if params.get("fill_mode") == "settled" else initial_cells
+        cells.append(place(geometry, params["density"], np.random.default_rng(placement_seed)))
     probs = Probabilities(params["g"], params["p"], params["mu"], params["wall_roughness"],
                           options.bits, params["landing"])  # fmt: skip
     out = simulate(

@@ -930,3 +930,67 @@ def velocity_ci(
         return RunCI(np.nan, np.nan, np.nan, 0, "empty")
     ci = mean_ci(x, confidence=confidence, n_resamples=n_resamples, seed=seed)
     return RunCI(ci.estimate, ci.low, ci.high, int(x.size), ci.method)
+
+
+# --------------------------------------------------------------------------------------------
+# the pipe's measurement protocol (docs/validation.md), shared by the workflow and the tests
+
+#: steps of each block mean: removes the free-falling movers (1 row per step, so they cross a
+#: block's 20 rows) and keeps the slow shocks (about 0.1 rows per step)
+PIPE_BLOCK = 20
+#: initial steps left out (the fill relaxes from its random start)
+PIPE_SKIP = 500
+#: lag of the coherence (steps)
+PIPE_COHERENCE_LAG = 500
+#: spectrum of the density of rows 95-104, Welch segments of 2048 steps, fitted over
+#: 5 / 2048 <= f <= 0.05 cycles per step: above the leakage-biased lowest bins, below the
+#: frequencies where a 10-row segment averages a shock's passage out
+PIPE_SEGMENT = slice(95, 105)
+PIPE_NPERSEG = 2048
+PIPE_FIT = (5 / 2048, 0.05)
+
+
+def pipe_wave_summary(rho, block: int = PIPE_BLOCK, skip: int = PIPE_SKIP) -> dict:
+    """The pipe's wave numbers for one run: speed, coherence, shock counts, spectrum exponent.
+
+    Parameters
+    ----------
+    rho : array_like, shape (T, H)
+        Row density of one run at every step (``T`` records, ``dt = 1``), periodic rows.
+    block : int
+        The space-time diagram is averaged over blocks of ``block`` steps before the speed,
+        coherence and shocks are measured (see :data:`PIPE_BLOCK`).
+    skip : int
+        Records left out at the start.
+
+    Returns
+    -------
+    dict
+        ``velocity`` (rows per step, negative = upward; :func:`wave_velocity` on the block
+        means with lags of 1..10 blocks), ``coherence`` (:func:`ridge_coherence` at
+        :data:`PIPE_COHERENCE_LAG` steps), ``shocks_early`` / ``shocks_late`` (mean shock count
+        in the first and last 10 % of the blocks, :func:`count_shocks` with ``smooth=5``),
+        ``alpha`` and ``alpha_se`` (spectrum exponent of the segment density, unblocked, fitted
+        over :data:`PIPE_FIT`) and ``status`` of the speed estimate.
+    """
+    x = _as_spacetime(rho)[skip:]
+    T, H = x.shape
+    n = (T // block) * block
+    if n < 12 * block:
+        raise ValueError(f"need at least {skip + 12 * block} records, got {T + skip}")
+    xb = x[:n].reshape(-1, block, H).mean(axis=1)
+    v = wave_velocity(xb, lags=10, dt=block)
+    coh = ridge_coherence(xb, lag=max(1, PIPE_COHERENCE_LAG // block), velocity=v.velocity,
+                          dt=block)  # fmt: skip
+    trend = shock_trend(count_shocks(xb, smooth=5))
+    freqs, power = power_spectrum(segment_density(x, PIPE_SEGMENT), nperseg=min(PIPE_NPERSEG, T))
+    fit = spectrum_exponent(freqs, power, fmin=PIPE_FIT[0], fmax=PIPE_FIT[1])
+    return {
+        "velocity": float(v.velocity),
+        "coherence": float(coh),
+        "shocks_early": float(trend.early),
+        "shocks_late": float(trend.late),
+        "alpha": float(fit.alpha),
+        "alpha_se": float(fit.stderr),
+        "status": v.status,
+    }

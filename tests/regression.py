@@ -20,10 +20,19 @@ from lga.sim import RunOptions, run_scene
 FIXTURE = Path(__file__).parent / "fixtures" / "regression.npz"
 
 CASES = {
-    "jam": ("jam", {"H": 60, "density": 0.3}, 400),
-    "hopper": ("hopper", {"H": 60, "W": 20, "outlet_width": 4}, 300),
-    "pipe": ("pipe", {"H": 64}, 300),
+    # the model without rest-particle exclusion (landing = 0): unchanged since it was stored
+    "jam": ("jam", {"H": 60, "density": 0.3, "landing": 0.0}, 400),
+    "hopper": ("hopper", {"H": 60, "W": 20, "outlet_width": 4, "landing": 0.0}, 300),
+    "pipe": ("pipe", {"H": 64, "landing": 0.0}, 300),
     "box": ("box", {"H": 30, "W": 30, "fill_h": 10, "fill_w": 10}, 300),
+    # the default model (landing on), and a settled fill
+    "jam_landing": ("jam", {"H": 60, "density": 0.3}, 400),
+    "hopper_settled": (
+        "hopper",
+        {"H": 60, "W": 20, "outlet_width": 4, "fill_mode": "settled"},
+        300,
+    ),
+    "pipe_landing": ("pipe", {"H": 64}, 300),
 }
 
 

@@ -106,19 +106,46 @@ def wave_speed(rows: np.ndarray, lag: int) -> float:
     return shifts[int(np.argmax(cc))] / lag
 
 
-def test_pipe_density_pattern_speed():
-    """Fig. 11. Measured from the space-time diagram by cross-correlation, per seed, with the
-    spread over 8 seeds as the uncertainty. With the rules of docs/model.md and density <= 1,
-    every particle ends in channel 4 (gravity turns everything down and nothing turns it back
-    when no cell holds two falling particles), so the pattern falls rigidly at 1 row per step;
-    the paper's upward waves need more than one falling particle per cell (docs/validation.md)."""
-    res = run_scene("pipe", {}, RunOptions(steps=3000, seeds=list(range(8)), record_every=1,
-                                           spacetime=True, threads=2))  # fmt: skip
+def test_pipe_without_rest_particle_exclusion_falls_freely():
+    """The earlier model (landing = 0): every particle ends in channel 4 and the pattern falls
+    rigidly at 1 row per step, so no wave can form (docs/validation.md)."""
+    res = run_scene("pipe", {"landing": 0.0}, RunOptions(steps=3000, seeds=list(range(8)),
+                                                         record_every=1, spacetime=True))  # fmt: skip
     rows = res.output.rows[:, 1000:].astype(float)
     speeds = np.array([wave_speed(r, 20) for r in rows])
-    print(f"\npipe pattern speed {speeds.mean():.3f} +- {speeds.std(ddof=1):.3f} rows/step")
     assert np.allclose(speeds, 1.0)
     assert (res.output.rec_mov[:, -2] == res.output.initial).all()
+
+
+def test_pipe_waves_travel_upward_coherently_and_merge():
+    """Figs. 10-11 with the default model: 10 runs x 10,000 steps at 85 %.
+
+    Per run (lga.waves.pipe_wave_summary): the speed of the space-time ridge, its coherence
+    after 500 steps, the shock counts early and late. The 95 % bootstrap CI of the mean speed
+    over runs must exclude 0 on the upward side; the mean coherence must exceed 0.3, where pure
+    noise gives |R| < 5 / sqrt(samples) ~ 0.01 (lga.waves tests) and a rigidly carried pattern
+    gives 1; shocks merge: the late count is below the early one, by more than 3 standard
+    errors of the paired difference over runs."""
+    from lga.observables import row_density
+    from lga.waves import pipe_wave_summary, velocity_ci
+
+    res = run_scene("pipe", {}, RunOptions(steps=10_000, seeds=list(range(10)), record_every=0,
+                                           spacetime=True))  # fmt: skip
+    dens = row_density(res.output.rows, res.fluid_per_row)
+    runs = [pipe_wave_summary(d) for d in dens]
+    v = velocity_ci([r["velocity"] for r in runs])
+    coh = np.array([r["coherence"] for r in runs])
+    change = np.array([r["shocks_late"] - r["shocks_early"] for r in runs])
+    alpha = np.array([r["alpha"] for r in runs])
+    print(
+        f"\npipe wave speed {v.estimate:.4f} [{v.low:.4f}, {v.high:.4f}] rows/step; coherence "
+        f"{coh.mean():.2f}; shocks {np.mean([r['shocks_early'] for r in runs]):.2f} -> "
+        f"{np.mean([r['shocks_late'] for r in runs]):.2f}; alpha {alpha.mean():.2f} "
+        f"+- {alpha.std(ddof=1) / np.sqrt(len(alpha)):.2f}"
+    )
+    assert v.high < 0
+    assert coh.mean() > 0.3
+    assert change.mean() < -3 * change.std(ddof=1) / np.sqrt(len(change))
 
 
 def test_jam_calibration_meets_the_paper():
