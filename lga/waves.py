@@ -994,3 +994,54 @@ def pipe_wave_summary(rho, block: int = PIPE_BLOCK, skip: int = PIPE_SKIP) -> di
         "alpha_se": float(fit.stderr),
         "status": v.status,
     }
+
+
+class Front(NamedTuple):
+    """Speed of a packing's lower edge (:func:`front_speed`)."""
+
+    speed: float  # rows per step, negative = the edge climbs
+    r2: float  # coefficient of determination of the linear fit: 1 for a steady front
+    n: int  # records used
+    status: str  # "ok", or "too-few" when fewer than 5 records lie in the window
+
+
+def front_position(occupancy, threshold: float = 0.6, smooth: int = 5, below: int | None = None):
+    """Lowest row of a packing: per record, the largest row index whose (row-smoothed)
+    occupancy exceeds ``threshold``; -1 where no row does.
+
+    Parameters
+    ----------
+    occupancy : array_like, shape (T, H)
+        Fraction of occupied cells per row of a band of columns (row 0 at the top).
+    threshold : float
+        Occupancy above which a row belongs to the packing (a settled packing holds 1).
+    smooth : int
+        Rows of the centred moving average applied first.
+    below : int, optional
+        Only rows ``< below`` are searched (leave out a funnel that stays crowded).
+    """
+    from scipy.ndimage import uniform_filter1d
+
+    x = _as_spacetime(occupancy, min_steps=1)
+    if smooth > 1:
+        x = uniform_filter1d(x, smooth, axis=1, mode="nearest")
+    if below is not None:
+        x = x[:, :below]
+    dense = x > threshold
+    last = x.shape[1] - 1 - np.argmax(dense[:, ::-1], axis=1)
+    return np.where(dense.any(axis=1), last, -1)
+
+
+def front_speed(position, dt: float = 1.0, window: tuple[int, int] = (0, 10**9)) -> Front:
+    """Linear fit of a front's row against time over the records with ``window[0] < row <
+    window[1]`` (the front between two heights); ``r2`` says whether it moves steadily."""
+    pos = np.asarray(position, dtype=float)
+    t = np.arange(pos.size) * float(dt)
+    sel = (pos > window[0]) & (pos < window[1])
+    if sel.sum() < 5:
+        return Front(float("nan"), float("nan"), int(sel.sum()), "too-few")
+    slope, icpt = np.polyfit(t[sel], pos[sel], 1)
+    resid = pos[sel] - (slope * t[sel] + icpt)
+    tot = ((pos[sel] - pos[sel].mean()) ** 2).sum()
+    r2 = 1.0 - (resid**2).sum() / tot if tot > 0 else 0.0
+    return Front(float(slope), float(r2), int(sel.sum()), "ok")

@@ -458,3 +458,24 @@ def test_velocity_ci_of_spread_values():
     half = 1.96 * v.std(ddof=1) / np.sqrt(30)
     assert (ci.high - ci.low) / 2 == pytest.approx(half, rel=0.3)
     assert velocity_ci(v, seed=1) == ci
+
+
+def test_front_position_and_speed_of_a_climbing_packing_edge():
+    """A packing (occupancy 1 above its edge, a noisy dilute 0.2 below) whose edge climbs at
+    0.2 rows per step: the fitted speed is -0.2 within a tolerance of the one-row
+    quantisation over the fitted span (1 row / 400 steps), r2 near 1; a fixed edge gives 0."""
+    from lga.waves import front_position, front_speed
+
+    rng = np.random.default_rng(4)
+    T, H, dt = 120, 200, 5
+    t = np.arange(T) * dt
+    edge = np.clip(180 - 0.2 * t, 0, None).astype(int)
+    occ = np.where(np.arange(H)[None, :] <= edge[:, None], 1.0, 0.2)
+    occ = np.clip(occ + rng.normal(0, 0.05, occ.shape), 0, 1)
+    pos = front_position(occ, below=190)
+    assert np.abs(pos - edge).max() <= 2
+    fit = front_speed(pos, dt=dt, window=(40, 170))
+    assert fit.status == "ok" and abs(fit.speed + 0.2) < 1 / 400 + 0.005 and fit.r2 > 0.99
+    still = front_speed(front_position(np.tile(occ[:1], (T, 1))), dt=dt, window=(40, 190))
+    assert abs(still.speed) < 1e-9
+    assert front_speed(pos[:3], dt=dt).status == "too-few"

@@ -81,8 +81,9 @@ def test_hopper_discharge_is_steady_and_independent_of_fill_height():
     fill-height comparison, 100-200 against 200-300 for steadiness. Equal within 3 standard
     errors of the difference of the 30-run means."""
     opts = dict(steps=400, seeds=list(range(30)), record_every=1, threads=2)
-    full = _outflow_matrix(run_scene("hopper", {}, RunOptions(**opts)), 400)
-    half = _outflow_matrix(run_scene("hopper", {"fill_top": 100, "density": 0.35},
+    settled = {"fill_mode": "settled"}  # as in the workflow's hopper sweep (Figs. 8-9)
+    full = _outflow_matrix(run_scene("hopper", settled, RunOptions(**opts)), 400)
+    half = _outflow_matrix(run_scene("hopper", {**settled, "fill_top": 100, "density": 0.35},
                                      RunOptions(**opts)), 400)  # fmt: skip
     r_full = full[:, 100:150].mean(axis=1)
     r_half = half[:, 100:150].mean(axis=1)
