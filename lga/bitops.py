@@ -191,15 +191,13 @@ def _shr128(lo, hi, m):
     return (lo >> m) | ((hi << U1) << (_S63 - m)), hi >> m
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
     """Six masks of one probability at once, as six successive calls of :func:`take` would.
 
-    The pool is checked once: when it holds fewer bits than the six masks need (and they need
-    fewer than 64) it is topped up with one fresh word and the masks are dealt from the 128-bit
-    concatenation, which draws the same word at the same point of the stream as the six calls
-    would. Only very dense words fall back to six separate calls.
-    Returns (m1, ..., m6, state, src, avail).
+    The pool is checked once. The common case is small enough for LLVM to inline into every
+    caller: the pool holds the (fewer than 64) bits the six masks need. Otherwise
+    :func:`_take6_refill` tops it up. Returns (m1, ..., m6, state, src, avail).
     """
     n1 = _ctpop(c1)
     n2 = _ctpop(c2)
@@ -208,36 +206,48 @@ def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
     n5 = _ctpop(c5)
     n6 = _ctpop(c6)
     n = n1 + n2 + n3 + n4 + n5 + n6
+    if n < U64 and n <= avail and 0 < t < (1 << bits):  # enough bits in the pool
+        m1 = deposit(src, c1)
+        src >>= n1
+        m2 = deposit(src, c2)
+        src >>= n2
+        m3 = deposit(src, c3)
+        src >>= n3
+        m4 = deposit(src, c4)
+        src >>= n4
+        m5 = deposit(src, c5)
+        src >>= n5
+        m6 = deposit(src, c6)
+        return m1, m2, m3, m4, m5, m6, state, src >> n6, avail - n
+    return _take6_refill(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6, n)
+
+
+@njit(cache=True)
+def _take6_refill(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6, n):
+    """:func:`take6` when the pool runs short (or the probability is 0 or 1).
+
+    When the six masks need fewer than 64 bits the pool is topped up with one fresh word and
+    the masks are dealt from the 128-bit concatenation, which draws the same word at the same
+    point of the stream as six calls of :func:`take` would. Only very dense words fall back to
+    six separate calls.
+    """
     if n < U64 and 0 < t < (1 << bits):
-        if n <= avail:  # enough bits in the pool
-            m1 = deposit(src, c1)
-            src >>= n1
-            m2 = deposit(src, c2)
-            src >>= n2
-            m3 = deposit(src, c3)
-            src >>= n3
-            m4 = deposit(src, c4)
-            src >>= n4
-            m5 = deposit(src, c5)
-            src >>= n5
-            m6 = deposit(src, c6)
-            return m1, m2, m3, m4, m5, m6, state, src >> n6, avail - n
         # avail < n < 64: one fresh word after the avail old bits
         fresh, state = bernoulli(state, t, bits, ONES)
         lo = src | (fresh << avail)
         hi = (fresh >> U1) >> (_S63 - avail)
         m1 = deposit(lo, c1)
-        lo, hi = _shr128(lo, hi, n1)
+        lo, hi = _shr128(lo, hi, _ctpop(c1))
         m2 = deposit(lo, c2)
-        lo, hi = _shr128(lo, hi, n2)
+        lo, hi = _shr128(lo, hi, _ctpop(c2))
         m3 = deposit(lo, c3)
-        lo, hi = _shr128(lo, hi, n3)
+        lo, hi = _shr128(lo, hi, _ctpop(c3))
         m4 = deposit(lo, c4)
-        lo, hi = _shr128(lo, hi, n4)
+        lo, hi = _shr128(lo, hi, _ctpop(c4))
         m5 = deposit(lo, c5)
-        lo, hi = _shr128(lo, hi, n5)
+        lo, hi = _shr128(lo, hi, _ctpop(c5))
         m6 = deposit(lo, c6)
-        lo, hi = _shr128(lo, hi, n6)
+        lo, hi = _shr128(lo, hi, _ctpop(c6))
         return m1, m2, m3, m4, m5, m6, state, lo, avail + U64 - n
     m1, state, src, avail = take(state, src, avail, t, bits, c1)
     m2, state, src, avail = take(state, src, avail, t, bits, c2)

@@ -292,7 +292,7 @@ def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw):
     return True
 
 
-@kernel
+@kernel(_nrt=False)
 def decide(given, dec, step, kind, c, k, cand, rng, src, avail, t, bits):
     """Decisions for the cells of ``cand``: each with probability ``t / 2**bits`` from the pool
     ``(src, avail)`` (:func:`take`), or, in the tests' given mode, the decision word of kind
@@ -302,7 +302,7 @@ def decide(given, dec, step, kind, c, k, cand, rng, src, avail, t, bits):
     return take(rng, src, avail, t, bits, cand)
 
 
-@kernel
+@kernel(inline="always")
 def decide6(given, dec, step, kind, c, k, c1, c2, c3, c4, c5, c6, rng, src, avail, t, bits):
     """Six masks of one probability (kinds ``kind .. kind + 5`` in given mode), see
     :func:`bitops.take6`. Returns (m1, ..., m6, rng, src, avail)."""
@@ -314,7 +314,7 @@ def decide6(given, dec, step, kind, c, k, c1, c2, c3, c4, c5, c6, rng, src, avai
     return take6(rng, src, avail, t, bits, c1, c2, c3, c4, c5, c6)
 
 
-@kernel
+@kernel(_nrt=False)
 def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
     """Gravity then collisions, cell by cell (64 cells per word); skips empty words.
 
@@ -479,7 +479,7 @@ def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
     return rng
 
 
-@kernel
+@kernel(_nrt=False)
 def _ghost_column(P, b, h, nw):
     """Periodic rows for one column (base index ``b`` of its word 0) of a single plane.
 
@@ -496,7 +496,7 @@ def _ghost_column(P, b, h, nw):
         P[b + nw] = P[b] & U1
 
 
-@kernel
+@kernel(_nrt=False)
 def set_ghosts(per_y, per_x, P, h, w, nw):
     """Fill the guards of a padded plane with the wrapped rows and columns.
 
@@ -513,7 +513,7 @@ def set_ghosts(per_y, per_x, P, h, w, nw):
             P[(w + 1) * npad + j] = P[npad + j]
 
 
-@kernel
+@kernel(_nrt=False)
 def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, comp):
     """Lock compressed cells of the friction region (prob. mu); unlock uncompressed ones.
 
@@ -585,7 +585,7 @@ def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, c
     return rng
 
 
-@kernel
+@kernel(_nrt=False)
 def _nbr6(P, x, xl, xr, even):
     """Words of plane ``P`` at the six neighbours of word ``x`` (bit r = neighbour of row r)."""
     l1 = dn(P[x], P[x - 1])
@@ -603,7 +603,7 @@ def _nbr6(P, x, xl, xr, even):
     return l1, l2, l3, l4, l5, l6
 
 
-@kernel
+@kernel(_nrt=False)
 def _pick(given, thr, a, b0, b1, b2, rng, pool, dec, step, c, k):
     """One step of a uniform choice among a cell's wanting particles (reservoir sampling).
 
@@ -646,7 +646,7 @@ def _pick(given, thr, a, b0, b1, b2, rng, pool, dec, step, c, k):
     return rep, b0, b1, b2, rng
 
 
-@kernel
+@kernel(_nrt=False)
 def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
     """Landing (rest-particle exclusion), between friction and streaming.
 
@@ -754,7 +754,7 @@ def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
     return rng
 
 
-@kernel
+@kernel(_nrt=False)
 def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0, lb1):
     """Move every free particle into ``N``; reflect those blocked by walls or locked cells.
 
@@ -1032,7 +1032,7 @@ def new_work(w, nw, landing):
     )
 
 
-@kernel
+@kernel(_nrt=False)
 def step(rules, thr, geo, work, cur, rng, dec, t, lb0, lb1, ticks):
     """One step of one replica, from ``work.buf[cur]`` into ``work.buf[1 - cur]``.
 
