@@ -1,4 +1,5 @@
-# Per-sweep tables: all summaries, per-point statistics, critical density and peak flow.
+# Per-sweep tables: all summaries, per-point statistics, critical density and peak flow, and
+# the density-wave numbers of sweeps with space-time output.
 
 
 rule aggregate:
@@ -39,3 +40,19 @@ rule critical:
         seed=config["master_seed"],
     script:
         "../scripts/critical.py"
+
+
+rule waves:
+    input:
+        lambda wildcards: sweep_files(wildcards.sweep, "spacetime"),
+    output:
+        "results/sweeps/{sweep}/waves.parquet",
+    log:
+        "results/logs/waves/{sweep}.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        sweep="{sweep}",
+        points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
+    script:
+        "../scripts/waves.py"

@@ -69,7 +69,8 @@ rule fig09:
 
 rule fig11:
     input:
-        lambda wildcards: figure_input("fig11"),
+        spacetime=lambda wildcards: figure_input("fig11"),
+        waves=lambda wildcards: figure_table("fig11", "waves"),
     output:
         png=report(
             "results/figures/fig11.png",

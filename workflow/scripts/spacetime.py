@@ -1,15 +1,18 @@
 """Fig. 11: space-time diagram of the pipe's row density (rows down, steps across).
 
-Top: the whole run. Bottom: its last `zoom` steps, where the slope of the stripes (the speed
-of the density waves; up = negative slope) can be read.
+Top: the whole run. Middle: its last `zoom` steps, where the slope of the stripes (the speed
+of the density waves; up = negative slope) can be read. Bottom: the power spectrum of the
+density of one pipe segment with the fitted power law over the protocol's fit range, and the
+measured wave speed with its CI over the sweep's runs (the waves table).
 """
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import plotting
-import pyarrow.parquet as pq
-from workflow_io import read_meta
+
+from lga import waves
+from lga.io import read_meta
 
 
 def draw(ax, grid, low, high):
@@ -28,13 +31,33 @@ def draw(ax, grid, low, high):
     return image
 
 
-def plot(path, zoom, png, pdf):
-    seeds = pq.read_table(path, columns=["seed"])["seed"].to_numpy()
+def spectrum(ax, grid):
+    """Welch spectrum of the segment density with the fitted power law (lga.waves protocol)."""
+    rho = grid.to_numpy().T[waves.PIPE_SKIP :]  # (T, H)
+    seg = waves.segment_density(rho, waves.PIPE_SEGMENT)
+    freqs, power = waves.power_spectrum(seg, nperseg=min(waves.PIPE_NPERSEG, seg.size))
+    fit = waves.spectrum_exponent(freqs, power, *waves.PIPE_FIT)
+    ax.loglog(freqs[1:], power[1:], lw=0.8, color="0.3", label="segment density, this run")
+    f = np.geomspace(*waves.PIPE_FIT, 20)
+    ax.loglog(f, fit.amplitude * f ** (-fit.alpha), "r-", lw=2,
+              label=f"fit: f^-{fit.alpha:.2f} (s.e. {fit.stderr:.2f})")  # fmt: skip
+    ax.loglog(f, fit.amplitude * f ** (-4 / 3) * (f[0] ** (4 / 3 - fit.alpha)), "b--", lw=1,
+              label="f^-4/3 (Peng and Herrmann)")  # fmt: skip
+    ax.axvspan(*waves.PIPE_FIT, color="r", alpha=0.07)
+    ax.set_xlabel("frequency (1 / step)")
+    ax.set_ylabel("power")
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def plot(path, waves_path, zoom, png, pdf):
+    seeds = pd.read_parquet(path, columns=["seed"])["seed"].to_numpy()
     seed = int(seeds.min())
     table = pd.read_parquet(path, filters=[("seed", "==", seed)])
     grid = table.pivot(index="row", columns="step", values="density").sort_index()
     low, high = np.nanpercentile(grid.to_numpy(), [1, 99])  # robust colour range
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5), layout="constrained")
+    fig, (top, bottom, spec) = plt.subplots(
+        3, 1, figsize=(9, 9.5), layout="constrained", height_ratios=(1, 1, 1.1)
+    )
     image = draw(top, grid, low, high)
     last = grid.columns[-min(zoom, grid.shape[1]) :]
     draw(bottom, grid[last], low, high)
@@ -42,6 +65,16 @@ def plot(path, zoom, png, pdf):
     bottom.set_title(f"last {len(last)} steps", fontsize=9)
     bottom.set_xlabel("step")
     fig.colorbar(image, ax=[top, bottom], label="row density (1st-99th percentile)", extend="both")
+    spectrum(spec, grid)
+    table = pd.read_parquet(waves_path)
+    v = waves.velocity_ci(table["velocity"].to_numpy())
+    a = waves.velocity_ci(table["alpha"].to_numpy())
+    spec.set_title(
+        f"segment rows {waves.PIPE_SEGMENT.start}-{waves.PIPE_SEGMENT.stop - 1}, seed {seed}; "
+        f"over the point's {v.n} runs: wave speed {v.estimate:.3f} [{v.low:.3f}, {v.high:.3f}] "
+        f"rows/step, exponent {a.estimate:.2f} [{a.low:.2f}, {a.high:.2f}] (95 % CI, {v.method})",
+        fontsize=8,
+    )
     meta = plotting.describe(read_meta(path))
     fig.suptitle(f"Pipe: row density vs time, seed {seed} ({meta})", fontsize=10)
     plotting.save(fig, png, pdf)
@@ -51,4 +84,4 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     plotting.setup(smk)
-    plot(smk.input[0], smk.params.zoom, smk.output.png, smk.output.pdf)
+    plot(smk.input.spacetime, smk.input.waves, smk.params.zoom, smk.output.png, smk.output.pdf)
