@@ -145,6 +145,11 @@ def all_targets():
             targets += [f"results/sweeps/{name}/summary.parquet"]
             targets += [f"results/sweeps/{name}/stats.parquet"]
     targets += [f"results/sweeps/{name}/critical.parquet" for name in density_sweeps()]
+    targets += [
+        f"results/sweeps/{name}/waves.parquet"
+        for name, sweep in SWEEPS.items()
+        if "spacetime" in sweep.outputs
+    ]
     for fig in FIGURES:
         targets += [f"results/figures/{fig}.png", f"results/figures/{fig}.pdf"]
     targets += [f"results/animations/{name}.gif" for name in ANIMATIONS]
