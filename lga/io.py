@@ -1,10 +1,23 @@
-"""Parquet and npz writing: atomic (temporary name, then rename), metadata on every file."""
+"""Reading and writing the package's files: one writer and one reader per kind of file.
+
+* :func:`write_parquet` writes a table (columns, a data frame or a pyarrow table) with JSON
+  metadata under a schema key; :func:`write_npz` writes arrays. Both are atomic: the file is
+  written under a temporary name in the target folder and renamed when complete
+  (:func:`atomic_path`), so a half-written file never appears at the final path.
+* :func:`read_meta` reads the JSON metadata of a Parquet file (key ``lga``, or the workflow's
+  ``lga_sweep``); :func:`read_npz` the arrays of an ``.npz``, :func:`read_snapshots` a snapshot
+  file with its parsed metadata.
+* :func:`check_output_path` checks, before any work, that a file can be written at a path.
+
+The workflow scripts use these too (``workflow/scripts``).
+"""
 
 from __future__ import annotations
 
 import json
 import os
 import tempfile
+import zipfile
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -12,12 +25,32 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+#: schema key of a run's metadata (``lga run`` files)
 META_KEY = b"lga"
+#: schema key of a sweep table's metadata (the workflow's aggregate tables)
+SWEEP_KEY = b"lga_sweep"
+#: arrays of a snapshot file (``lga run --snapshots``)
+SNAPSHOT_ARRAYS = ("cells", "locked", "steps", "seeds", "meta")
+
+
+def _bad(message: str) -> Exception:
+    """A :class:`lga.scenes.ParameterError` (imported here: lga.scenes loads the kernels)."""
+    from .scenes import ParameterError
+
+    return ParameterError(message)
+
+
+def _key(key: bytes | str) -> bytes:
+    return key.encode() if isinstance(key, str) else key
 
 
 @contextmanager
 def atomic_path(path: str | os.PathLike):
-    """Yield a temporary path beside ``path``; rename it to ``path`` only on success."""
+    """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
+
+    The folder is created if missing. On any exception (or interrupt) the temporary file is
+    removed and ``path`` is left as it was: absent, or the previous complete file.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
@@ -31,23 +64,61 @@ def atomic_path(path: str | os.PathLike):
         raise
 
 
-def table(columns: dict[str, np.ndarray], meta: dict) -> pa.Table:
-    """A pyarrow table from equal-length columns, with ``meta`` as JSON under key ``lga``."""
-    tab = pa.table({k: pa.array(np.asarray(v)) for k, v in columns.items()})
-    return tab.replace_schema_metadata({META_KEY: json.dumps(meta, sort_keys=True).encode()})
+def check_output_path(path: str | os.PathLike, option: str) -> Path:
+    """Raise :class:`lga.scenes.ParameterError` naming ``option`` unless a file can be written at ``path``.
+
+    Nothing is created: the path must not be a folder, and its nearest existing parent must be
+    a folder this process may write into (missing folders below it are created when writing).
+    """
+    text = os.fspath(path)
+    if not text or text.endswith(("/", os.sep)):
+        raise _bad(f"{option}={text!r}: must be a file path, not a folder")
+    path = Path(text)
+    if path.is_dir():
+        raise _bad(f"{option}={text!r}: must be a file path, not a folder")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise _bad(f"{option}={text!r}: must be in a folder, but {str(parent)!r} is a file")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise _bad(f"{option}={text!r}: must be in a writable folder ({str(parent)!r} is not)")
+    return path
 
 
-def write_parquet(columns: dict[str, np.ndarray], path, meta: dict) -> None:
-    """Write columns as one Parquet file, atomically."""
-    tab = table(columns, meta)
+# ----------------------------------------------------------------------------- Parquet
+def table(data, meta: dict, key: bytes | str = META_KEY) -> pa.Table:
+    """A pyarrow table with ``meta`` as JSON under schema key ``key``.
+
+    ``data`` is a mapping of equal-length columns, a pandas data frame (its index is dropped)
+    or a pyarrow table.
+    """
+    if isinstance(data, pa.Table):
+        tab = data
+    elif hasattr(data, "columns") and hasattr(data, "iloc"):  # a pandas DataFrame
+        tab = pa.Table.from_pandas(data, preserve_index=False)
+    else:
+        tab = pa.table({k: pa.array(np.asarray(v)) for k, v in data.items()})
+    metadata = {**(tab.schema.metadata or {}), _key(key): json.dumps(meta, sort_keys=True).encode()}
+    return tab.replace_schema_metadata(metadata)
+
+
+def write_parquet(data, path, meta: dict, key: bytes | str = META_KEY) -> None:
+    """Write ``data`` (see :func:`table`) as one Parquet file, atomically, with ``meta``."""
+    tab = table(data, meta, key)
     with atomic_path(path) as tmp:
         pq.write_table(tab, tmp, compression="zstd")
 
 
-def read_meta(path) -> dict:
-    """The ``lga`` metadata of a Parquet file."""
-    md = pq.read_schema(path).metadata or {}
-    return json.loads(md[META_KEY])
+def write_table(frame, path, meta: dict, key: bytes | str = SWEEP_KEY) -> None:
+    """A workflow table: :func:`write_parquet` with the metadata under ``lga_sweep``."""
+    write_parquet(frame, path, meta, key)
+
+
+def read_meta(path, key: bytes | str = META_KEY) -> dict:
+    """The JSON metadata stored under ``key`` in a Parquet file's schema ({} if absent)."""
+    raw = (pq.read_schema(path).metadata or {}).get(_key(key))
+    return json.loads(raw) if raw else {}
 
 
 def with_params(columns: dict[str, np.ndarray], scene: str, params: dict) -> dict:
@@ -69,6 +140,7 @@ def with_params(columns: dict[str, np.ndarray], scene: str, params: dict) -> dic
     return out
 
 
+# ----------------------------------------------------------------------------- npz
 def write_npz(path, **arrays) -> None:
     """Write a compressed ``.npz`` atomically (no pickled objects)."""
     with atomic_path(path) as tmp:
@@ -77,5 +149,31 @@ def write_npz(path, **arrays) -> None:
 
 
 def read_npz(path) -> dict[str, np.ndarray]:
+    """Every array of an ``.npz`` file (pickled objects are refused)."""
     with np.load(path, allow_pickle=False) as data:
         return {k: data[k] for k in data.files}
+
+
+def read_snapshots(path, option: str = "snapshots") -> dict:
+    """A snapshot file of ``lga run --snapshots``: its arrays, ``meta`` parsed from JSON.
+
+    Raises :class:`lga.scenes.ParameterError` naming ``option`` if the file is missing or is not a
+    snapshot file.
+    """
+    try:
+        data = read_npz(path)
+    except FileNotFoundError:
+        raise _bad(f"{option}={os.fspath(path)!r}: must be an existing file") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError):
+        raise _bad(
+            f"{option}={os.fspath(path)!r}: must be a snapshot file of lga run --snapshots "
+            "(an .npz)"
+        ) from None
+    missing = [name for name in SNAPSHOT_ARRAYS if name not in data]
+    if missing:
+        raise _bad(
+            f"{option}={os.fspath(path)!r}: must be a snapshot file of lga run --snapshots "
+            f"(no array {missing[0]!r})"
+        )
+    data["meta"] = json.loads(str(data["meta"]))
+    return data

@@ -3,8 +3,9 @@
 import logging
 
 import pandas as pd
-from workflow_io import log_to, read_meta, write_table
+from workflow_io import log_to
 
+from lga.io import read_meta, write_table
 from lga.stats import point_stats
 
 

@@ -9,14 +9,14 @@ low <= estimate <= high for every interval. Exits 1 and lists the problems if an
 """
 
 import argparse
-import json
 import math
 import numbers
 import sys
 from pathlib import Path
 
 import pandas as pd
-import pyarrow.parquet as pq
+
+from lga.io import SWEEP_KEY, read_meta
 
 SUMMARY_COLUMNS = ["sweep", "point", "scene", "seed", "steps", "exits", "flow_rate", "jammed"]
 STATS_INTERVALS = [("flow_low", "flow_mean", "flow_high"), ("jam_low", "jam_prob", "jam_high")]
@@ -28,11 +28,6 @@ CRITICAL_INTERVALS = [
 ]
 CRITICAL_COLUMNS = ["rho_c_width", "rho_c_status", "rho_c_method", "rho_peak_method"]
 TOLERANCE = 1e-9
-
-
-def sweep_meta(path):
-    raw = (pq.read_schema(path).metadata or {}).get(b"lga_sweep")
-    return json.loads(raw) if raw else {}
 
 
 def check_intervals(table, intervals, where):
@@ -57,7 +52,7 @@ def check_summary(path):
     problems = check_columns(table, SUMMARY_COLUMNS, path)
     if problems:
         return problems
-    points = sweep_meta(path).get("points", {})
+    points = read_meta(path, SWEEP_KEY).get("points", {})
     expected = sum(len(meta.get("seeds", [])) for meta in points.values())
     if expected and len(table) != expected:
         problems.append(f"{path}: {len(table)} rows, expected one per run ({expected})")

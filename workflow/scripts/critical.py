@@ -9,8 +9,9 @@ flow itself: flow_peak, flow_peak_low, flow_peak_high.
 import logging
 
 import pandas as pd
-from workflow_io import log_to, write_table
+from workflow_io import log_to
 
+from lga.io import write_table
 from lga.stats import critical_density, peak_flow_density
 
 CRITICAL_NAMES = {"rho_c": "rho_c"}

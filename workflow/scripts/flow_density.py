@@ -9,7 +9,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import plotting
-from workflow_io import read_meta
+
+from lga.io import SWEEP_KEY, read_meta
 
 FLOW, JAM = "C0", "C3"
 
@@ -97,7 +98,7 @@ def draw(ax, stats, crit, confidence):
 def plot(stats_path, critical_path, confidence, png, pdf):
     stats = pd.read_parquet(stats_path)
     critical = pd.read_parquet(critical_path)
-    by = read_meta(critical_path, b"lga_sweep")["by"]
+    by = read_meta(critical_path, SWEEP_KEY)["by"]
     fig, axes = plt.subplots(
         len(critical), 1, figsize=(7, 4 * len(critical)), squeeze=False, layout="constrained"
     )

@@ -11,6 +11,8 @@ import numpy as np
 import plotting
 from matplotlib.cm import ScalarMappable
 
+from lga.io import read_snapshots
+
 MAX_WIDTH, MAX_HEIGHT = 10.0, 8.5  # inches of the panel area
 
 
@@ -31,7 +33,7 @@ def panel_indices(cells, n_panels):
 
 
 def plot(paths, labels, title, n_panels, png, pdf):
-    runs = [plotting.load_snapshots(path) for path in paths]
+    runs = [read_snapshots(path) for path in paths]
     with_locked = any(run["locked"].any() for run in runs)
     cmap, norm, codes, code_names = plotting.cell_colours(with_locked)
     height, width = runs[0]["cells"].shape[2:]

@@ -1,24 +1,16 @@
-"""Logging and Parquet helpers shared by the workflow scripts (no plotting imports)."""
+"""Logging of the workflow scripts' jobs (no plotting imports).
 
-import json
+Files are read and written with :mod:`lga.io` (``read_meta``, ``write_table``,
+``read_snapshots``: atomic writers, one reader); the two names below are re-exported from there
+for scripts that import them from here.
+"""
+
 import logging
 import sys
 
-import pyarrow as pa
-import pyarrow.parquet as pq
+from lga.io import read_meta, write_table
 
-
-def read_meta(path, key=b"lga"):
-    """JSON metadata stored under `key` in a Parquet file's schema ({} if absent)."""
-    raw = (pq.read_schema(path).metadata or {}).get(key)
-    return json.loads(raw) if raw else {}
-
-
-def write_table(frame, path, meta, key=b"lga_sweep"):
-    """Write a data frame to Parquet with JSON metadata under `key`."""
-    table = pa.Table.from_pandas(frame, preserve_index=False)
-    metadata = {**(table.schema.metadata or {}), key: json.dumps(meta).encode()}
-    pq.write_table(table.replace_schema_metadata(metadata), path)
+__all__ = ["log_to", "read_meta", "write_table"]
 
 
 def log_to(snakemake):
