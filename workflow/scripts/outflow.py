@@ -1,9 +1,14 @@
-"""Fig. 9: hopper outflow per step and its running mean, and the particles left."""
+"""Fig. 9: hopper outflow per step and its running mean, and the particles left.
+
+The running mean is trailing (pandas ``rolling``); its first window-1 values average what is
+there so far.
+"""
 
 import matplotlib.pyplot as plt
 import pandas as pd
 import plotting
-from workflow_io import read_meta
+
+from lga.io import read_meta
 
 
 def plot(path, window, png, pdf):
@@ -21,7 +26,7 @@ def plot(path, window, png, pdf):
     top.plot(run["step"], per_step, color="0.7", linewidth=0.6, label="outflow per step")
     top.plot(
         run["step"],
-        plotting.running_mean(per_step, rows),
+        per_step.rolling(rows, min_periods=1).mean(),
         color="C0",
         linewidth=1.4,
         label=f"{rows * interval}-step running mean",
@@ -30,7 +35,7 @@ def plot(path, window, png, pdf):
         mean = trace.groupby("step")["outflow"].mean() / interval
         top.plot(
             mean.index,
-            plotting.running_mean(mean.to_numpy(), rows),
+            mean.rolling(rows, min_periods=1).mean(),
             color="C3",
             linewidth=1,
             linestyle="--",

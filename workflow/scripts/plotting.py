@@ -1,6 +1,5 @@
 """Shared helpers of the figure scripts: style, deterministic saving, hexagonal rasters."""
 
-import json
 import logging
 
 import matplotlib
@@ -36,18 +35,12 @@ def save(fig, png, pdf):
     logging.info("wrote %s and %s", png, pdf)
 
 
-def load_snapshots(path):
-    """Snapshot arrays of an `lga run --snapshots` file and its parsed metadata."""
-    with np.load(path, allow_pickle=False) as data:
-        snaps = {key: data[key] for key in ("cells", "locked", "steps", "seeds")}
-        snaps["meta"] = json.loads(str(data["meta"]))
-    return snaps
-
-
 def describe(meta):
     """Short text of a run's main parameters, for figure titles."""
     params = meta.get("params", {})
-    keys = ("g", "p", "mu") if params.get("friction") else ("g", "p")
+    # mu only where the friction rule runs: `friction` true and mu > 0 (see lga scenes)
+    friction = params.get("friction") and params.get("mu", 0) > 0
+    keys = ("g", "p", "mu") if friction else ("g", "p")
     parts = [f"{key} = {params[key]:g}" for key in keys if key in params]
     if "density" in params:
         parts.append(f"density {100 * params['density']:.0f} %")
@@ -99,12 +92,3 @@ def draw_cells(ax, cells, locked, cmap, norm):
     ax.set_yticks([])
     for spine in ax.spines.values():
         spine.set_visible(False)
-
-
-def running_mean(values, window):
-    """Trailing running mean; the first window-1 entries average what is there so far."""
-    values = np.asarray(values, dtype=float)
-    sums = np.cumsum(values)
-    sums[window:] = sums[window:] - sums[:-window]
-    counts = np.minimum(np.arange(1, len(values) + 1), window)
-    return sums / counts
