@@ -250,6 +250,7 @@ def simulate(
     locked: np.ndarray | None = None,
     progress: Callable[[int, int], None] | bool | None = None,
     chunk: int | None = None,
+    ticks: np.ndarray | None = None,
 ) -> Output:
     """Run replicas of one scene point from their initial byte grids.
 
@@ -280,6 +281,8 @@ def simulate(
         ``None``: no progress.
     chunk : int, optional
         Steps per kernel call (progress granularity; the result does not depend on it).
+    ticks : int64 array (len(kernels.PHASES),), optional
+        Add the time-stamp-counter ticks spent in each phase of the step (benchmarks/phases.py).
     """
     cells = np.asarray(cells, dtype=np.uint8)
     R, H, W = cells.shape
@@ -336,11 +339,12 @@ def simulate(
         chunk = max(1, steps // 100) if progress else max(steps, 1)
     groups = np.array_split(np.arange(R), max(1, min(threads, R)))
     groups = [(int(g[0]), int(g[-1]) + 1) for g in groups if len(g)]
-    no_ticks = np.zeros(0, dtype=np.int64)
+    if ticks is None:
+        ticks = np.zeros(0, dtype=np.int64)
 
     def advance(a: int, b: int, done: int, n: int) -> None:
         kernels.run(rules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
-                    decisions, done, n, steps, no_ticks)  # fmt: skip
+                    decisions, done, n, steps, ticks)  # fmt: skip
 
     pool = ThreadPoolExecutor(len(groups)) if len(groups) > 1 else None
     done = 0

@@ -307,10 +307,17 @@ def decide6(given, dec, step, kind, c, k, c1, c2, c3, c4, c5, c6, rng, src, avai
     """Six masks of one probability (kinds ``kind .. kind + 5`` in given mode), see
     :func:`bitops.take6`. Returns (m1, ..., m6, rng, src, avail)."""
     if given:
-        return (dec[step, kind, c, k] & c1, dec[step, kind + 1, c, k] & c2,
-                dec[step, kind + 2, c, k] & c3, dec[step, kind + 3, c, k] & c4,
-                dec[step, kind + 4, c, k] & c5, dec[step, kind + 5, c, k] & c6,
-                rng, src, avail)  # fmt: skip
+        return (
+            dec[step, kind, c, k] & c1,
+            dec[step, kind + 1, c, k] & c2,
+            dec[step, kind + 2, c, k] & c3,
+            dec[step, kind + 3, c, k] & c4,
+            dec[step, kind + 4, c, k] & c5,
+            dec[step, kind + 5, c, k] & c6,
+            rng,
+            src,
+            avail,
+        )
     return take6(rng, src, avail, t, bits, c1, c2, c3, c4, c5, c6)
 
 
@@ -384,20 +391,39 @@ def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
                     c0 &= ~full
                 c3 = n3 & free4
                 c5 = n5 & free4
-                w2, w6, w1, w0, w3, w5, rng, gs, ga = decide6(GIVEN, dec, step, np.int64(K_G2), c, k, c2, c6,
-                                                              c1, c0, c3, c5, rng, gs, ga, tg,
-                                                              bits)  # fmt: skip
-                side, rng, hs, ha = decide(GIVEN, dec, step, np.int64(K_SIDE), c, k, w1, rng, hs, ha, th,
-                                           bits)  # fmt: skip
+                w2, w6, w1, w0, w3, w5, rng, gs, ga = decide6(
+                    GIVEN,
+                    dec,
+                    step,
+                    np.int64(K_G2),
+                    c,
+                    k,
+                    c2,
+                    c6,
+                    c1,
+                    c0,
+                    c3,
+                    c5,
+                    rng,
+                    gs,
+                    ga,
+                    tg,
+                    bits,
+                )
+                side, rng, hs, ha = decide(
+                    GIVEN, dec, step, np.int64(K_SIDE), c, k, w1, rng, hs, ha, th, bits
+                )
                 m12 = side & ~n2
                 m16 = w1 & ~side & ~n6
                 multi = (w0 & w3) | (w0 & w5) | (w3 & w5)
                 if multi != U0:
-                    hh, rng, hs, ha = decide(GIVEN, dec, step, np.int64(K_H4), c, k, multi, rng, hs, ha, th,
-                                             bits)  # fmt: skip
+                    hh, rng, hs, ha = decide(
+                        GIVEN, dec, step, np.int64(K_H4), c, k, multi, rng, hs, ha, th, bits
+                    )
                     all3 = w0 & w3 & w5
-                    tt, rng, es, ea = decide(GIVEN, dec, step, np.int64(K_T4), c, k, all3, rng, es, ea, t3,
-                                             bits)  # fmt: skip
+                    tt, rng, es, ea = decide(
+                        GIVEN, dec, step, np.int64(K_T4), c, k, all3, rng, es, ea, t3, bits
+                    )
                     s0 = (
                         (w0 & ~w3 & ~w5) | (w0 & w3 & ~w5 & hh) | (w0 & w5 & ~w3 & hh) | (all3 & tt)
                     )
@@ -445,14 +471,28 @@ def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
                 if e1 != U0:
                     dd = U0
                     if DISS:
-                        dd, rng, ps, pa = decide(GIVEN, dec, step, np.int64(K_CD), c, k, pairs | tr, rng, ps,
-                                                 pa, tp, bits)  # fmt: skip
+                        dd, rng, ps, pa = decide(
+                            GIVEN,
+                            dec,
+                            step,
+                            np.int64(K_CD),
+                            c,
+                            k,
+                            pairs | tr,
+                            rng,
+                            ps,
+                            pa,
+                            tp,
+                            bits,
+                        )
                     tdis = tr & dd & ~n0
                     three = ho | tdis
-                    ax1, rng, es, ea = decide(GIVEN, dec, step, np.int64(K_CT), c, k, three, rng, es, ea, t3,
-                                              bits)  # fmt: skip
-                    hh, rng, hs, ha = decide(GIVEN, dec, step, np.int64(K_CH), c, k, three & ~ax1, rng, hs,
-                                             ha, th, bits)  # fmt: skip
+                    ax1, rng, es, ea = decide(
+                        GIVEN, dec, step, np.int64(K_CT), c, k, three, rng, es, ea, t3, bits
+                    )
+                    hh, rng, hs, ha = decide(
+                        GIVEN, dec, step, np.int64(K_CH), c, k, three & ~ax1, rng, hs, ha, th, bits
+                    )
                     ax2 = three & ~ax1 & hh
                     ax3 = three & ~ax1 & ~hh
                     trot = tr & ~dd
@@ -634,9 +674,20 @@ def _pick(given, thr, a, b0, b1, b2, rng, pool, dec, step, c, k):
                 q, t = Q_FIFTH, thr.fifth
             else:
                 q, t = Q_SIXTH, thr.sixth
-            r, rng, pool[2 * q], pool[2 * q + 1] = decide(given, dec, step, K_PICK + j - 2, c, k,
-                                                          sel, rng, pool[2 * q], pool[2 * q + 1],
-                                                          t, thr.bits)  # fmt: skip
+            r, rng, pool[2 * q], pool[2 * q + 1] = decide(
+                given,
+                dec,
+                step,
+                K_PICK + j - 2,
+                c,
+                k,
+                sel,
+                rng,
+                pool[2 * q],
+                pool[2 * q + 1],
+                t,
+                thr.bits,
+            )
             rep |= r
     carry0 = b0 & a
     b0 ^= a
@@ -704,9 +755,25 @@ def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
             c6 = m6 & own & r6
             if (c1 | c2 | c3 | c4 | c5 | c6) == U0:
                 continue
-            a1, a2, a3, a4, a5, a6, rng, ls, la = decide6(GIVEN, dec, step, np.int64(K_LAND), c, k, c1, c2,
-                                                          c3, c4, c5, c6, rng, ls, la,
-                                                          thr.landing, thr.bits)  # fmt: skip
+            a1, a2, a3, a4, a5, a6, rng, ls, la = decide6(
+                GIVEN,
+                dec,
+                step,
+                np.int64(K_LAND),
+                c,
+                k,
+                c1,
+                c2,
+                c3,
+                c4,
+                c5,
+                c6,
+                rng,
+                ls,
+                la,
+                thr.landing,
+                thr.bits,
+            )
             anyw = a1 | a2 | a3 | a4 | a5 | a6
             if anyw == U0:
                 continue
@@ -880,9 +947,25 @@ def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0
                 m5 = k5_ & w5
                 m6 = k6_ & w6
                 if WRAND:
-                    r1, r2, r3, r4, r5, r6, rng, rs, ra = decide6(GIVEN, dec, step, np.int64(K_ROUGH), c, k, m1,
-                                                                  m2, m3, m4, m5, m6, rng, rs, ra,
-                                                                  trough, bits)  # fmt: skip
+                    r1, r2, r3, r4, r5, r6, rng, rs, ra = decide6(
+                        GIVEN,
+                        dec,
+                        step,
+                        np.int64(K_ROUGH),
+                        c,
+                        k,
+                        m1,
+                        m2,
+                        m3,
+                        m4,
+                        m5,
+                        m6,
+                        rng,
+                        rs,
+                        ra,
+                        trough,
+                        bits,
+                    )
                     m1 &= ~r1
                     m2 &= ~r2
                     m3 &= ~r3
@@ -1053,14 +1136,30 @@ def step(rules, thr, geo, work, cur, rng, dec, t, lb0, lb1, ticks):
         rng = local_rules(rules, thr, S, L, rng, work.pool, dec, t, geo.h, w, nw)
     c1 = tsc() if timed else 0
     if rules.friction:
-        rng = friction(rules, thr, geo, S, L, work.lcol, rng, work.pool, dec, t, w, nw, work.yl,
-                       work.yr, work.comp)  # fmt: skip
+        rng = friction(
+            rules,
+            thr,
+            geo,
+            S,
+            L,
+            work.lcol,
+            rng,
+            work.pool,
+            dec,
+            t,
+            w,
+            nw,
+            work.yl,
+            work.yr,
+            work.comp,
+        )
     c2 = tsc() if timed else 0
     if rules.landing:
         rng = land(rules, thr, geo, S, L, rng, work.pool, dec, t, w, nw, work.lr)
     c3 = tsc() if timed else 0
-    o, rng = stream(rules, thr, geo, S, N, L, work.lcol, rng, work.pool, dec, t, w, nw, work.scr,
-                    lb0, lb1)  # fmt: skip
+    o, rng = stream(
+        rules, thr, geo, S, N, L, work.lcol, rng, work.pool, dec, t, w, nw, work.scr, lb0, lb1
+    )
     if timed:
         ticks[0] += c1 - c0
         ticks[1] += c2 - c1

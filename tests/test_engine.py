@@ -242,3 +242,38 @@ def test_early_stop_when_empty_and_when_permanently_jammed():
                    Probabilities(0.2, 0.1, 0.02, 0.5), friction=True,
                    locked=res.output.locked)  # fmt: skip
     assert out.exits[0] == 0 and out.rec_part[0, 0] == s["final_particles"][0]
+
+
+def test_simulation_code_does_not_import_pandas_pyarrow_or_matplotlib():
+    """Importing the engine, the kernels and the simulation driver stays light (a fresh
+    interpreter, so modules loaded by other tests do not count)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; import lga.engine, lga.kernels, lga.sim; "
+        "print(','.join(m for m in ('pandas', 'pyarrow', 'matplotlib') if m in sys.modules))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip() == ""
+
+
+def test_progress_is_a_callback_and_does_not_change_the_result():
+    geo = helpers.walled_geometry(30, 10, outlet=(4, 5))
+    cells = helpers.random_cells(np.random.default_rng(4), geo, 2, 0.2)
+    probs = Probabilities(0.2, 0.1, 0.0, 0.5)
+    seeds = np.array([1, 2], np.uint64)
+    calls = []
+    a = simulate(geo, cells, seeds, 50, probs, progress=lambda d, s: calls.append((d, s)))
+    b = simulate(geo, cells, seeds, 50, probs)
+    assert calls and calls[-1][0] == max(a.stop_step) and all(0 <= s <= 2 for _, s in calls)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert np.array_equal(a.final, b.final) and np.array_equal(a.rec_out, b.rec_out)
+
+
+def test_geometry_moved_but_importable_from_the_engine():
+    from lga import engine, geometry
+
+    assert engine.Geometry is geometry.Geometry
+    geo = helpers.walled_geometry(10, 6, outlet=(2,))
+    assert geo.exit_directions() is geo.exit_directions()  # computed once
