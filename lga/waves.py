@@ -1045,3 +1045,198 @@ def front_speed(position, dt: float = 1.0, window: tuple[int, int] = (0, 10**9))
     tot = ((pos[sel] - pos[sel].mean()) ** 2).sum()
     r2 = 1.0 - (resid**2).sum() / tot if tot > 0 else 0.0
     return Front(float(slope), float(r2), int(sel.sum()), "ok")
+
+
+# --------------------------------------------------------------------------------------------
+# particle flux along the pipe and the kinematic-wave test (c = dJ/drho)
+
+
+def vertical_flux(cells, periodic: bool = True) -> np.ndarray:
+    """Particles crossing a row boundary per step, from byte grids taken right after a step.
+
+    A particle in moving channel ``d`` of cell ``x`` after a step either streamed into ``x``
+    from its source cell (the neighbour of ``x`` in direction ``d + 3``) during that step, or
+    was reflected in ``x`` (bounce-back, or a mirror, which the model allows only when the
+    neighbour behind the new direction is solid). So a particle whose source is fluid moved
+    from the source to ``x``; one whose source is solid (bit 7: wall or locked cell) or off the
+    grid did not move; a rest particle did not move. The step's signed row-boundary crossings
+    are therefore exact: ``sum (r - r_source)`` over the moving particles with a fluid source
+    (``+1`` for a move down into the next row, ``-1`` up, ``0`` for a diagonal move that stays
+    in its row index; on this lattice half of the diagonal moves change the row index).
+
+    Parameters
+    ----------
+    cells : array_like of uint8, shape (..., H, W)
+        Byte grids (bit ``d`` = channel ``d``, bit 7 = solid) as written by ``lga run
+        --snapshots``, each taken right after a step.
+    periodic : bool
+        Rows wrap top to bottom (the pipe): there are ``H`` row boundaries; otherwise ``H - 1``
+        and sources off the grid do not count.
+
+    Returns
+    -------
+    ndarray of float, shape (...)
+        Net downward crossings per row boundary in the step that ended at each grid (positive
+        = along gravity): the mean flux ``J`` through a row, in particles per step. Exact for
+        that step; the mean over grids sampled at steady state is an unbiased estimate of the
+        mean flux.
+    """
+    from .lattice import neighbour_offset, opposite
+
+    x = np.asarray(cells)
+    if x.dtype != np.uint8 or x.ndim < 2:
+        raise ValueError(f"cells must be uint8 byte grids (..., H, W); got {x.dtype}, {x.shape}")
+    H, W = x.shape[-2:]
+    solid = (x >> 7) & 1
+    rows = np.arange(H)
+    total = np.zeros(x.shape[:-2], dtype=np.int64)
+    for c in range(W):
+        for d in range(1, 7):
+            dr, dc = neighbour_offset(opposite(d), c)
+            cs = c + dc
+            if not 0 <= cs < W:
+                continue  # source off the grid sideways: reflected
+            rs = rows + dr
+            if periodic:
+                rs = rs % H
+                ok = np.ones(H, dtype=bool)
+            else:
+                ok = (rs >= 0) & (rs < H)
+                rs = np.clip(rs, 0, H - 1)
+            moved = ((x[..., :, c] >> d) & 1) * (1 - solid[..., rs, cs]) * ok
+            total += -dr * moved.sum(axis=-1, dtype=np.int64)
+    return total / float(H if periodic else H - 1)
+
+
+class FluxFit(NamedTuple):
+    """Smoothing fit of a flux-density relation (:func:`fit_flux`).
+
+    Attributes
+    ----------
+    degree : int
+        Polynomial degree chosen by AIC.
+    coef : ndarray
+        Coefficients, highest power first (``numpy.polyval``).
+    chi2, dof, aic : float, int, float
+        Weighted residual sum of squares, degrees of freedom, ``chi2 + 2 (degree + 1)``.
+    grid : ndarray
+        Densities at which ``value`` and ``slope`` are tabulated.
+    value, value_low, value_high : ndarray
+        Fitted flux and its bootstrap percentile band.
+    slope, slope_low, slope_high : ndarray
+        ``dJ/drho`` of the fit and its bootstrap percentile band.
+    n_resamples : int
+    """
+
+    degree: int
+    coef: np.ndarray
+    chi2: float
+    dof: int
+    aic: float
+    grid: np.ndarray
+    value: np.ndarray
+    value_low: np.ndarray
+    value_high: np.ndarray
+    slope: np.ndarray
+    slope_low: np.ndarray
+    slope_high: np.ndarray
+    n_resamples: int
+
+
+def _wpoly(x, m, se, degree):
+    coef = np.polyfit(x, m, degree, w=1.0 / se)
+    chi2 = float(np.sum(((m - np.polyval(coef, x)) / se) ** 2))
+    return coef, chi2
+
+
+def _means_se(per_point):
+    m = np.array([v.mean() for v in per_point])
+    se = np.array([v.std(ddof=1) / np.sqrt(v.size) for v in per_point])
+    floor = se[se > 0].min() if np.any(se > 0) else 1.0
+    return m, np.where(se > 0, se, floor)
+
+
+def fit_flux(
+    rho,
+    J_per_seed,
+    degrees=(2, 3, 4, 5, 6),
+    grid=None,
+    n_resamples: int = 1000,
+    confidence: float = 0.95,
+    seed=0,
+) -> FluxFit:
+    """Weighted polynomial fit of ``J(rho)`` and its slope, with bootstrap bands over seeds.
+
+    The per-density mean flux is fitted by least squares with weights ``1 / se`` (``se`` =
+    standard error over the seeds of that density); the degree is the one of ``degrees`` with
+    the smallest ``AIC = chi2 + 2 (degree + 1)`` (degrees with no residual degree of freedom are
+    skipped). The band: resample the seeds with replacement within each density, refit with
+    the chosen degree, take percentiles of the fitted value and slope at each grid point. The
+    smoothing bias of a polynomial that is too stiff is not in the band; the AIC choice is what
+    guards against it (check ``chi2 / dof`` near 1).
+
+    Parameters
+    ----------
+    rho : array_like, shape (n,)
+        Distinct densities.
+    J_per_seed : sequence of array_like
+        Per density, the flux of each seed (at least 2 each).
+    degrees : sequence of int
+        Candidate degrees.
+    grid : array_like, optional
+        Where to tabulate; default 200 points over ``[min(rho), max(rho)]``.
+    n_resamples, confidence, seed : optional
+        Bootstrap settings.
+
+    Returns
+    -------
+    FluxFit
+    """
+    x = np.asarray(rho, dtype=float).ravel()
+    per = [np.asarray(v, dtype=float).ravel() for v in J_per_seed]
+    if len(per) != x.size:
+        raise ValueError(f"J_per_seed has {len(per)} densities, rho has {x.size}")
+    if np.unique(x).size != x.size:
+        raise ValueError("rho must hold distinct densities")
+    if any(v.size < 2 for v in per):
+        raise ValueError("fit_flux needs at least 2 seeds per density")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1); got {confidence!r}")
+    cands = [int(d) for d in degrees if int(d) + 1 < x.size]
+    if not cands:
+        raise ValueError(
+            f"no degree in {tuple(degrees)} leaves a residual dof with {x.size} points"
+        )
+    g = np.linspace(x.min(), x.max(), 200) if grid is None else np.asarray(grid, dtype=float)
+    m, se = _means_se(per)
+    best = None
+    for d in cands:
+        coef, chi2 = _wpoly(x, m, se, d)
+        aic = chi2 + 2 * (d + 1)
+        if best is None or aic < best[3]:
+            best = (d, coef, chi2, aic)
+    deg, coef, chi2, aic = best
+    rng = np.random.default_rng(seed)
+    vals, slopes = [], []
+    for _ in range(int(n_resamples)):
+        mb, seb = _means_se([v[rng.integers(0, v.size, v.size)] for v in per])
+        cb, _ = _wpoly(x, mb, seb, deg)
+        vals.append(np.polyval(cb, g))
+        slopes.append(np.polyval(np.polyder(cb), g))
+    a = (1.0 - confidence) / 2
+    vals, slopes = np.array(vals), np.array(slopes)
+    return FluxFit(
+        deg,
+        coef,
+        float(chi2),
+        int(x.size - deg - 1),
+        float(aic),
+        g,
+        np.polyval(coef, g),
+        np.quantile(vals, a, axis=0),
+        np.quantile(vals, 1 - a, axis=0),
+        np.polyval(np.polyder(coef), g),
+        np.quantile(slopes, a, axis=0),
+        np.quantile(slopes, 1 - a, axis=0),
+        int(n_resamples),
+    )

@@ -479,3 +479,133 @@ def test_front_position_and_speed_of_a_climbing_packing_edge():
     still = front_speed(front_position(np.tile(occ[:1], (T, 1))), dt=dt, window=(40, 190))
     assert abs(still.speed) < 1e-9
     assert front_speed(pos[:3], dt=dt).status == "too-few"
+
+
+# ---- flux along the pipe and the flux-density fit ------------------------------------------
+
+from lga.waves import fit_flux, vertical_flux  # noqa: E402
+
+
+def pipe_grid(H=6, W=4):
+    """Empty byte grid of a pipe: walls (bit 7) in the outer columns."""
+    cells = np.zeros((H, W), dtype=np.uint8)
+    cells[:, 0] = cells[:, -1] = 0x80
+    return cells
+
+
+@pytest.mark.parametrize(
+    "row, col, channel, crossings",
+    [
+        (2, 1, 4, 1),  # down from (1, 1)
+        (2, 2, 1, -1),  # up from (3, 2)
+        (0, 1, 4, 1),  # down across the periodic seam, from row H - 1
+        (2, 2, 3, 1),  # down-right into an even column: from (1, 1), one row down
+        (2, 2, 2, 0),  # up-right into an even column: from (2, 1), same row index
+        (2, 1, 5, 0),  # down-left into an odd column: from (2, 2), same row index
+        (2, 1, 3, 0),  # down-right into column 1: its source is the wall, so it was reflected
+        (2, 2, 6, 0),  # up-left into column 2 (W - 2): source is the right wall, reflected
+        (2, 1, 0, 0),  # a rest particle does not move
+    ],
+)
+def test_vertical_flux_counts_one_particle(row, col, channel, crossings):
+    cells = pipe_grid()
+    cells[row, col] |= 1 << channel
+    assert vertical_flux(cells) == pytest.approx(crossings / cells.shape[0])
+
+
+def test_vertical_flux_down_left_into_an_even_column():
+    cells = pipe_grid(W=5)
+    cells[2, 2] |= 1 << 5  # from the odd column 3, one row up
+    assert vertical_flux(cells) == pytest.approx(1 / 6)
+
+
+def test_vertical_flux_source_locked_or_solid_does_not_count():
+    cells = pipe_grid()
+    cells[2, 1] |= 1 << 4
+    cells[1, 1] |= 0x80  # the source is locked (solid in the snapshot): a bounce-back
+    assert vertical_flux(cells) == 0.0
+
+
+def test_vertical_flux_free_fall_and_batch_shape():
+    # every fluid cell falling: each of the 2 fluid cells of a row crosses the row below
+    cells = pipe_grid()
+    cells[:, 1:3] |= 1 << 4
+    up = pipe_grid()
+    up[:, 1:3] |= 1 << 1
+    J = vertical_flux(np.stack([cells, up, pipe_grid()]))
+    assert J.shape == (3,)
+    np.testing.assert_allclose(J, [2.0, -2.0, 0.0])
+
+
+def test_vertical_flux_open_column_and_bad_input():
+    cells = pipe_grid()
+    cells[0, 1] |= 1 << 4  # source off the grid (row -1) on an open column: not a move
+    assert vertical_flux(cells, periodic=False) == 0.0
+    with pytest.raises(ValueError, match="uint8"):
+        vertical_flux(cells.astype(np.int64))
+
+
+def test_vertical_flux_matches_row_counts_of_a_simulation():
+    """Continuity, exactly: the per-boundary crossings of the step ending at each snapshot
+    change the row counts by exactly the recorded amount (a 20 x 6 pipe, 40 steps)."""
+    from lga.lattice import neighbour_offset, opposite
+    from lga.sim import RunOptions, run_scene
+
+    res = run_scene("pipe", {"density": 0.5, "H": 20, "W": 6},
+                    RunOptions(steps=40, seeds=[0], spacetime=True, snapshot_every=1))  # fmt: skip
+    out = res.output
+    H, W = 20, 6
+    for t in range(1, 41):
+        x = out.snaps[0, t]
+        into = np.zeros(H)  # net crossings downward into row r from row r - 1
+        for c in range(W):
+            for d in range(1, 7):
+                dr, dc = neighbour_offset(opposite(d), c)
+                if not 0 <= c + dc < W:
+                    continue
+                for r in range(H):
+                    if (x[r, c] >> d) & 1 and not (x[(r + dr) % H, c + dc] >> 7) & 1:
+                        if dr == -1:
+                            into[r] += 1
+                        elif dr == 1:
+                            into[(r + 1) % H] -= 1
+        np.testing.assert_array_equal(out.rows[0, t] - out.rows[0, t - 1],
+                                      into - np.roll(into, -1))  # fmt: skip
+        assert vertical_flux(x) == pytest.approx(into.sum() / H)
+
+
+def test_fit_flux_recovers_a_known_relation_and_its_slope():
+    """q = rho (1 - rho) + noise (s.d. 0.01, 10 seeds): the AIC picks a low degree, the fit and
+    its slope are within a few band widths of the truth, and the band covers the truth at
+    most densities (95 % pointwise bands; the grid points are strongly correlated)."""
+    rng = np.random.default_rng(1)
+    rho = np.linspace(0.1, 1.0, 10)
+    per = [r * (1 - r) + rng.normal(0, 0.01, 10) for r in rho]
+    fit = fit_flux(rho, per, n_resamples=400, seed=0)
+    assert fit.degree in (2, 3)
+    assert 0.2 < fit.chi2 / fit.dof < 3
+    truth = 1 - 2 * fit.grid
+    inside = (fit.slope_low <= truth) & (truth <= fit.slope_high)
+    assert inside.mean() > 0.7
+    half = 0.5 * (fit.slope_high - fit.slope_low)
+    assert np.all(np.abs(fit.slope - truth) < 4 * half + 1e-3)
+    vt = fit.grid * (1 - fit.grid)
+    assert np.max(np.abs(fit.value - vt)) < 0.01
+    assert np.all(fit.value_low <= fit.value + 1e-12) and np.all(
+        fit.value <= fit.value_high + 1e-12
+    )
+
+
+def test_fit_flux_band_shrinks_with_more_seeds_and_checks_input():
+    rng = np.random.default_rng(2)
+    rho = np.linspace(0.1, 1.0, 8)
+    few = fit_flux(rho, [r * (1 - r) + rng.normal(0, 0.01, 4) for r in rho], n_resamples=300)
+    many = fit_flux(rho, [r * (1 - r) + rng.normal(0, 0.01, 64) for r in rho], n_resamples=300)
+    width = lambda f: np.mean(f.slope_high - f.slope_low)  # noqa: E731
+    assert width(many) < 0.5 * width(few)
+    with pytest.raises(ValueError, match="2 seeds"):
+        fit_flux([0.1, 0.2, 0.3], [[1.0], [1.0, 2.0], [1.0, 2.0]])
+    with pytest.raises(ValueError, match="distinct"):
+        fit_flux([0.1, 0.1, 0.3], [[1.0, 2.0]] * 3)
+    with pytest.raises(ValueError, match="residual"):
+        fit_flux([0.1, 0.2], [[1.0, 2.0]] * 2)
