@@ -7,11 +7,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
 from . import __version__
 from .scenes import SCENES, ParameterError
+from .sim import DEFAULT_BITS
+
+#: default snapshot interval, as a sweep file's `snapshot_every`
+DEFAULT_SNAPSHOT_EVERY = 100
+#: the output options of `lga run` (``--out`` ... as named in messages)
+RUN_OUTPUTS = ("out", "summary", "snapshots", "entropy", "spacetime")
+#: at most this many replicates in one `lga run`
+MAX_SEEDS = 1_000_000
+FPS_RANGE = "(0, 100]"
+SCALE_RANGE = "[1, 16]"
 
 
 class UsageError(Exception):
@@ -56,9 +67,15 @@ def parse_seeds(text: str) -> list[int]:
                 lo, hi = int(a), int(b)
                 if hi < lo:
                     raise ValueError
+                if len(seeds) + hi - lo + 1 > MAX_SEEDS:
+                    raise ParameterError(
+                        f"seeds={text!r}: must name at most {MAX_SEEDS} replicates"
+                    )
                 seeds.extend(range(lo, hi + 1))
             else:
                 seeds.append(int(part))
+    except ParameterError:
+        raise
     except ValueError:
         raise ParameterError(
             f"seeds={text!r}: must be ints >= 0 as a list or ranges, e.g. 0-29 or 0,3,7"
@@ -91,18 +108,22 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scene parameter (repeatable)")  # fmt: skip
     run.add_argument("--seeds", default="0", help="replicates, e.g. 0-29 or 0,3,7")
-    run.add_argument("--steps", type=int, help="steps per run (default: the scene's)")
-    run.add_argument("--master-seed", type=int, default=0)
-    run.add_argument("--precision-bits", type=int, default=16,
+    # integers are read as text and checked by name and range in cmd_run (lga.sim.OPTION_RANGES)
+    run.add_argument("--steps", help="steps per run (default: the scene's)")
+    run.add_argument("--master-seed", default="0")
+    run.add_argument("--precision-bits", default=str(DEFAULT_BITS),
                      help="random bits per probability (realised as t / 2**bits)")  # fmt: skip
-    run.add_argument("--record-every", type=int, default=1, help="trace interval")
-    run.add_argument("--quiet-steps", type=int, default=500,
+    run.add_argument("--record-every", default="1", help="trace interval (default 1)")
+    run.add_argument("--quiet-steps", default="500",
                      help="a run is jammed when no particle left in its last N steps")  # fmt: skip
-    run.add_argument("--threads", type=int, default=1)
+    run.add_argument("--threads", default="1")
     run.add_argument("--out", help="trace Parquet file")
     run.add_argument("--summary", help="per-seed summary Parquet file")
     run.add_argument("--snapshots", help="snapshot .npz file")
-    run.add_argument("--every", type=int, default=0, help="snapshot interval")
+    run.add_argument("--snapshot-every", "--every", dest="snapshot_every",
+                     default=str(DEFAULT_SNAPSHOT_EVERY),
+                     help=f"snapshot interval (default {DEFAULT_SNAPSHOT_EVERY}; "
+                          "--every is a deprecated spelling)")  # fmt: skip
     run.add_argument("--entropy", help="ensemble entropy Parquet file (Fig. 7)")
     run.add_argument("--spacetime", help="row density per step Parquet file (Fig. 11)")
     run.add_argument("--no-progress", action="store_true", help="never draw a progress bar")
@@ -110,9 +131,9 @@ def _parser() -> argparse.ArgumentParser:
     an = sub.add_parser("animate", help="turn a snapshot file into a GIF")
     an.add_argument("snapshots")
     an.add_argument("--out", required=True)
-    an.add_argument("--seed", type=int, help="replicate to show (default: the first)")
-    an.add_argument("--fps", type=float, default=10.0)
-    an.add_argument("--scale", type=int, default=3)
+    an.add_argument("--seed", help="replicate to show (default: the first)")
+    an.add_argument("--fps", default="10", help=f"frames per second, in {FPS_RANGE}")
+    an.add_argument("--scale", default="3", help=f"pixels per cell, int in {SCALE_RANGE}")
     return ap
 
 
@@ -142,39 +163,61 @@ def cmd_scenes(args) -> int:
     return 0
 
 
+def check_outputs(paths: dict[str, str | None]) -> None:
+    """Every output path (name -> path or None) can be written, and no two are the same file."""
+    from .io import check_output_path
+
+    seen: dict[str, str] = {}
+    for name, path in paths.items():
+        if path is None:
+            continue
+        real = os.path.realpath(check_output_path(path, name))
+        if real in seen:
+            raise ParameterError(
+                f"{name}={path!r}: must differ from {seen[real]}= (one file per output)"
+            )
+        seen[real] = name
+
+
 def cmd_run(args) -> int:
-    from .sim import RunOptions
+    from .sim import RunOptions, check_option
 
     scene = SCENES.get(args.scene)
     if scene is None:
         raise ParameterError(f"scene={args.scene!r}: must be one of {', '.join(SCENES)}")
     overrides = parse_sets(args.set)
     seeds = parse_seeds(args.seeds)
-    if args.snapshots and args.every < 1:
-        raise ParameterError(f"every={args.every}: must be int in [1, inf] with --snapshots")
+    # every option is checked, whether or not the output that uses it is asked for
+    number = {name: check_option(name, getattr(args, name))
+              for name in ("master_seed", "precision_bits", "record_every", "snapshot_every",
+                           "quiet_steps", "threads")}  # fmt: skip
+    steps = check_option("steps", args.steps) if args.steps is not None else scene.steps
+    outputs = {name: getattr(args, name) for name in RUN_OUTPUTS}
+    check_outputs(outputs)
     opts = RunOptions(
-        steps=args.steps if args.steps is not None else scene.steps,
+        steps=steps,
         seeds=seeds,
-        master_seed=args.master_seed,
-        bits=args.precision_bits,
-        record_every=args.record_every if args.out else 0,
-        snap_every=args.every if args.snapshots else 0,
+        master_seed=number["master_seed"],
+        precision_bits=number["precision_bits"],
+        record_every=number["record_every"] if args.out else 0,
+        snapshot_every=number["snapshot_every"] if args.snapshots else 0,
         entropy=bool(args.entropy),
         spacetime=bool(args.spacetime),
-        quiet_steps=args.quiet_steps,
-        threads=args.threads,
+        quiet_steps=number["quiet_steps"],
+        threads=number["threads"],
     )
     if sys.stderr.isatty() and not args.no_progress:
         opts.progress = ProgressBar(opts.steps, len(seeds))
-    if args.out and opts.record_every < 1:
-        raise ParameterError(f"record_every={args.record_every}: must be int in [1, inf]")
     from . import io
     from .sim import run_scene
 
     t0 = time.perf_counter()
-    res = run_scene(args.scene, overrides, opts)  # validates everything before it simulates
-    if not (args.out or args.summary or args.snapshots or args.entropy or args.spacetime):
+    res = run_scene(args.scene, overrides, opts)  # checks parameters and memory, then simulates
+    if not any(outputs.values()):
         print("lga: note: no output file given; printing the summary only", file=sys.stderr)
+    if res.params["mu"] > 0 and not res.params["friction"]:
+        print(f"lga: note: mu={res.params['mu']:g} had no effect: friction is false",
+              file=sys.stderr)  # fmt: skip
     wall = time.perf_counter() - t0
     meta = res.meta
     summary = res.summary()
@@ -205,21 +248,42 @@ def cmd_run(args) -> int:
     return 0
 
 
-def cmd_animate(args) -> int:
-    from .io import read_npz
-    from .render import raster, write_gif
+def _number(name: str, text: str, kind: type, low: float, high: float, allowed: str,
+            open_low: bool = False):  # fmt: skip
+    """``text`` as ``kind`` in [low, high] (or (low, high] with ``open_low``), else ParameterError."""
+    bad = ParameterError(f"{name}={text!r}: must be {kind.__name__} in {allowed}")
+    try:
+        value = kind(text)
+    except (TypeError, ValueError):
+        raise bad from None
+    if not (low < value if open_low else low <= value) or not value <= high:
+        raise bad
+    return value
 
-    data = read_npz(args.snapshots)
-    seeds = list(data["seeds"])
+
+def cmd_animate(args) -> int:
+    from .io import check_output_path, read_snapshots
+
+    fps = _number("fps", args.fps, float, 0, 100, FPS_RANGE, open_low=True)
+    scale = _number("scale", args.scale, int, 1, 16, SCALE_RANGE)
+    check_output_path(args.out, "out")
+    if os.path.realpath(args.out) == os.path.realpath(args.snapshots):
+        raise ParameterError(f"out={args.out!r}: must differ from the snapshot file")
+    data = read_snapshots(args.snapshots)
+    seeds = [int(s) for s in data["seeds"]]
     j = 0
     if args.seed is not None:
-        if args.seed not in seeds:
-            raise ParameterError(f"seed={args.seed}: must be one of {seeds}")
-        j = seeds.index(args.seed)
+        try:
+            j = seeds.index(int(args.seed))
+        except ValueError:
+            raise ParameterError(f"seed={args.seed!r}: must be one of {seeds}") from None
+
+    from .render import raster, write_gif
+
     frames = [
         raster(data["cells"][j, t], data["locked"][j, t]) for t in range(data["cells"].shape[1])
     ]
-    write_gif(frames, args.out, fps=args.fps, scale=args.scale)
+    write_gif(frames, args.out, fps=fps, scale=scale)
     return 0
 
 
@@ -235,7 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ParameterError, UsageError) as err:
         print(f"lga: error: {err}", file=sys.stderr)
         return 2
-    except FileNotFoundError as err:
+    except OSError as err:  # a file that went away or could not be written after the checks
         print(f"lga: error: {err}", file=sys.stderr)
         return 2
     return 1

@@ -95,7 +95,9 @@ def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False, landing=
         Param("wall_roughness", float, roughness, 0, 1,
               help="probability that a particle hitting a wall bounces back (else mirror)"),
         Param("density", float, density, 0, 1, help="particles / fluid cells of the container"),
-        Param("friction", bool, friction, help="enable the friction rule"),
+        Param("friction", bool, friction,
+              help="switch of the friction rule: it runs only if true and mu > 0 "
+                   "(false = mu 0, mu then ignored)"),
         Param("landing", float, landing, 0, 1,
               help="rest-particle exclusion: probability that a mover stops on a resting grain"),
     ]  # fmt: skip

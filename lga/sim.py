@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass, field
+import os
+import warnings
+from collections.abc import Callable
+from dataclasses import InitVar, dataclass, field
 
 import numpy as np
 
@@ -23,9 +26,47 @@ from .scenes import ParameterError, build, get_scene, initial_cells, resolve, se
 
 DEFAULT_BITS = 16
 
+#: run options: (lowest, highest) allowed value, None = unbounded; the command line and
+#: :meth:`RunOptions.check` use the same table. ``record_every`` and ``snapshot_every`` may
+#: also be 0 (off) in :class:`RunOptions`; the command line always asks for an interval.
+OPTION_RANGES: dict[str, tuple[int, int | None]] = {
+    "steps": (1, None),
+    "master_seed": (0, None),
+    "precision_bits": (1, 32),
+    "record_every": (1, None),
+    "snapshot_every": (1, None),
+    "quiet_steps": (0, None),
+    "threads": (1, None),
+}
 
-def canonical(params: dict) -> str:
-    """Canonical JSON of resolved parameters (sorted keys, floats as repr)."""
+#: fraction of the available memory a run may plan to use (see :func:`check_memory`)
+MEMORY_FRACTION = 0.8
+
+
+def allowed(name: str) -> str:
+    """The allowed range of run option ``name`` as messages spell it: ``int in [1, 32]``."""
+    low, high = OPTION_RANGES[name]
+    return f"int in [{low}, {'inf' if high is None else high}]"
+
+
+def check_option(name: str, value) -> int:
+    """``value`` as an int within the range of run option ``name``, else ParameterError."""
+    low, high = OPTION_RANGES[name]
+    try:
+        if isinstance(value, bool):
+            raise ValueError
+        number = int(value) if not isinstance(value, str) else int(value.strip())
+        if not isinstance(value, str) and number != value:
+            raise ValueError
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(f"{name}={value!r}: must be {allowed(name)}") from None
+    if number < low or (high is not None and number > high):
+        raise ParameterError(f"{name}={value!r}: must be {allowed(name)}")
+    return number
+
+
+def params_json(params: dict) -> str:
+    """Resolved parameters as compact JSON with sorted keys (the seed key of a scene point)."""
     return json.dumps(params, sort_keys=True, separators=(",", ":"))
 
 
@@ -38,41 +79,158 @@ def seed_sequence(master_seed: int, scene: str, params: dict, replicate: int):
     """The replicate's ``SeedSequence``: from the master seed, the scene, its parameters and the
     replicate number, so every sweep point and replicate has its own independent stream."""
     key = {k: v for k, v in params.items() if not (k in _ADDED_LATER and v == _ADDED_LATER[k])}
-    digest = hashlib.sha256(f"{scene}|{canonical(key)}".encode()).digest()
+    digest = hashlib.sha256(f"{scene}|{params_json(key)}".encode()).digest()
     words = [int.from_bytes(digest[i : i + 4], "little") for i in range(0, 16, 4)]
     return np.random.SeedSequence(entropy=int(master_seed), spawn_key=(*words, int(replicate)))
 
 
 @dataclass
 class RunOptions:
+    """How to run the replicas of one scene point.
+
+    ``record_every``, ``snapshot_every``: intervals of the trace and of the snapshots (0 = not
+    recorded); ``entropy``, ``spacetime``: record the occupancy of every cell and the particles
+    of every row at every step. ``bits`` and ``snap_every`` are deprecated spellings of
+    ``precision_bits`` and ``snapshot_every`` (keywords only).
+    """
+
     steps: int
     seeds: list[int]
     master_seed: int = 0
-    bits: int = DEFAULT_BITS
+    precision_bits: int = DEFAULT_BITS
     record_every: int = 1
-    snap_every: int = 0
+    snapshot_every: int = 0
     entropy: bool = False
     spacetime: bool = False
     quiet_steps: int = 500
     threads: int = 1
-    progress: bool = False
+    progress: Callable[[int, int], None] | bool | None = False
+    bits: InitVar[int | None] = None
+    snap_every: InitVar[int | None] = None
+
+    def __post_init__(self, bits, snap_every):
+        for old, new, value in (("bits", "precision_bits", bits),
+                                ("snap_every", "snapshot_every", snap_every)):  # fmt: skip
+            if value is not None:
+                warnings.warn(f"RunOptions({old}=...) is deprecated; use {new}",
+                              DeprecationWarning, stacklevel=3)  # fmt: skip
+                setattr(self, new, value)
 
     def check(self) -> None:
-        if not isinstance(self.steps, int) or self.steps < 1:
-            raise ParameterError(f"steps={self.steps!r}: must be int in [1, inf]")
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int | np.integer):
+            raise ParameterError(f"steps={self.steps!r}: must be {allowed('steps')}")
+        check_option("steps", self.steps)
         if not self.seeds:
             raise ParameterError("seeds: must name at least one replicate")
         if any(s < 0 for s in self.seeds) or len(set(self.seeds)) != len(self.seeds):
             raise ParameterError(f"seeds={self.seeds!r}: must be distinct ints >= 0")
-        if not 1 <= self.bits <= 32:
-            raise ParameterError(f"precision_bits={self.bits}: must be int in [1, 32]")
-        for name in ("record_every", "snap_every", "quiet_steps"):
-            if getattr(self, name) < 0:
-                raise ParameterError(f"{name}={getattr(self, name)}: must be int in [0, inf]")
-        if self.threads < 1:
-            raise ParameterError(f"threads={self.threads}: must be int in [1, inf]")
-        if self.master_seed < 0:
-            raise ParameterError(f"master_seed={self.master_seed}: must be int in [0, inf]")
+        for name in ("master_seed", "precision_bits", "quiet_steps", "threads"):
+            check_option(name, getattr(self, name))
+        for name in ("record_every", "snapshot_every"):
+            value = getattr(self, name)
+            if value != 0:
+                try:
+                    check_option(name, value)
+                except ParameterError:
+                    raise ParameterError(
+                        f"{name}={value!r}: must be {allowed(name)}, or 0 (not recorded)"
+                    ) from None
+
+
+# ----------------------------------------------------------------------------- memory
+def memory_estimate(options: RunOptions, H: int, W: int) -> dict[str, int]:
+    """Bytes a run needs at its peak, by part: the arrays :func:`lga.engine.simulate` allocates
+    for ``options`` on an H x W grid, what it unpacks them into, and the tables made from them.
+
+    Parts: ``grids`` (state, packing), ``trace`` (seeds x steps / record_every), ``snapshots``
+    (seeds x steps / snapshot_every x H x W), ``entropy`` (occupancy planes, seeds x steps x
+    H x W), ``spacetime`` (row counts, seeds x steps x H). An estimate within a small factor.
+    """
+    R, steps = len(options.seeds), int(options.steps)
+    Hp = 64 * ((H + 63) // 64)  # rows as the bit planes hold them
+    cells = R * Hp * W
+
+    def records(every: int) -> int:
+        return steps // every + 1 if every > 0 else 1
+
+    return {
+        # packed state, locks, the byte grids and their unpacking/packing temporaries
+        "grids": 24 * cells,
+        # engine records (4 int64), the trace columns (5 int64) with copies, the Arrow table
+        "trace": 160 * R * records(options.record_every),
+        # packed 8 planes (1 byte per cell), unpacked cells and locks, unpacking temporaries
+        "snapshots": 8 * cells * records(options.snapshot_every) if options.snapshot_every else 0,
+        # packed and unpacked occupancy, float64 probability planes over the seeds
+        "entropy": (2 * cells + 48 * Hp * W) * records(1) if options.entropy else 0,
+        # int32 counts, float64 densities and the four int64/float64 columns with copies
+        "spacetime": 140 * R * H * records(1) if options.spacetime else 0,
+    }
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to this process now: MemAvailable of /proc/meminfo (or the
+    free physical pages), and no more than a cgroup (container, batch job) limit leaves free;
+    None if unknown."""
+    avail = None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    avail = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    if avail is None:
+        try:
+            avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (ValueError, OSError, AttributeError):
+            pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as fh:
+            limit = fh.read().strip()
+        with open("/sys/fs/cgroup/memory.current") as fh:
+            used = int(fh.read().strip())
+        if limit != "max":
+            room = max(int(limit) - used, 0)
+            avail = room if avail is None else min(avail, room)
+    except (OSError, ValueError):
+        pass
+    return avail
+
+
+#: the options to change for each part of the memory estimate
+_MEMORY_OPTIONS = {
+    "grids": "fewer --seeds or a smaller H x W",
+    "trace": "fewer --seeds or --steps, or a larger --record-every",
+    "snapshots": "fewer --seeds or --steps, a larger --snapshot-every, or a smaller H x W",
+    "entropy": "fewer --seeds or --steps, or a smaller H x W",
+    "spacetime": "fewer --seeds or --steps, or a smaller H",
+}
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:,.1f} GiB" if n >= 2**30 else f"{n / 2**20:,.1f} MiB"
+
+
+def check_memory(options: RunOptions, H: int, W: int, available: int | None = None) -> int:
+    """Refuse (ParameterError) a run whose arrays would need more than :data:`MEMORY_FRACTION`
+    of the available memory; the message gives the estimate, the limit and what to change.
+    Returns the estimate in bytes."""
+    parts = memory_estimate(options, H, W)
+    need = sum(parts.values())
+    if available is None:
+        available = available_memory()
+    if available is None:
+        return need
+    limit = MEMORY_FRACTION * available
+    if need > limit:
+        part = max(parts, key=parts.get)
+        raise ParameterError(
+            f"memory: the run needs about {_gib(need)} ({part} {_gib(parts[part])}), above the "
+            f"limit of {_gib(limit)} ({100 * MEMORY_FRACTION:.0f} % of the {_gib(available)} "
+            f"available); use {_MEMORY_OPTIONS[part]}"
+        )
+    return need
 
 
 @dataclass
@@ -158,10 +316,23 @@ class Result:
         }
 
 
+def grid_shape(scene: str, overrides: dict | None) -> tuple[int, int]:
+    """(H, W) of a scene point, from the defaults and ``overrides`` (checked as resolve does)."""
+    spec = get_scene(scene)
+    given = overrides or {}
+    return tuple(spec.param(k).convert(given[k]) if k in given else spec.param(k).default
+                 for k in ("H", "W"))  # fmt: skip
+
+
 def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result:
-    """Resolve parameters, place particles for every seed, run them, return the result."""
-    params = resolve(scene, overrides)
+    """Resolve parameters, place particles for every seed, run them, return the result.
+
+    Everything is checked before anything is simulated: the parameters, the options and the
+    memory the recorded arrays need (:func:`check_memory`); a ParameterError names the key.
+    """
     options.check()
+    check_memory(options, *grid_shape(scene, overrides))  # before resolve builds the geometry
+    params = resolve(scene, overrides)
     geometry = build(scene, params)
     cells = []
     states = []
@@ -172,7 +343,7 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         place = settled_cells if params.get("fill_mode") == "settled" else initial_cells
         cells.append(place(geometry, params["density"], np.random.default_rng(placement_seed)))
     probs = Probabilities(params["g"], params["p"], params["mu"], params["wall_roughness"],
-                          options.bits, params["landing"])  # fmt: skip
+                          options.precision_bits, params["landing"])  # fmt: skip
     out = simulate(
         geometry,
         np.stack(cells),
@@ -181,7 +352,7 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         probs,
         friction=params["friction"],
         record_every=options.record_every,
-        snap_every=options.snap_every,
+        snap_every=options.snapshot_every,
         occ_every=1 if options.entropy else 0,
         rows_every=1 if options.spacetime else 0,
         threads=options.threads,
@@ -193,7 +364,7 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         "seeds": [int(s) for s in options.seeds],
         "master_seed": int(options.master_seed),
         "steps": int(options.steps),
-        "precision_bits": int(options.bits),
+        "precision_bits": int(options.precision_bits),
         "realised": probs.realised(),
         "record_every": int(options.record_every),
         "quiet_steps": int(options.quiet_steps),

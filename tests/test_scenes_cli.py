@@ -1,8 +1,10 @@
 """Scenes build as stated; bad input is rejected by name; outputs round-trip with metadata."""
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -84,7 +86,7 @@ BAD = [
     (["run", "jam", "--seeds", "a"], "seeds"),
     (["run", "jam", "--steps", "0"], "steps"),
     (["run", "jam", "--precision-bits", "0"], "precision_bits"),
-    (["run", "jam", "--snapshots", "x.npz"], "every"),
+    (["run", "jam", "--snapshots", "x.npz", "--snapshot-every", "0"], "every"),
     (["run", "jam", "--set", "g"], "g"),
     (["run", "jam", "--bogus-flag"], "bogus"),
 ]
@@ -100,6 +102,202 @@ def test_bad_input_exits_2_naming_the_key(argv, key, capsys, tmp_path):
     assert not (tmp_path / "t.parquet").exists()
 
 
+# Bad run options and output paths: (arguments, with {tmp} for the test's folder; the option
+# the message names; what the message says is allowed). None of them may simulate anything.
+HUGE = ["--seeds", "0-999", "--steps", "100000000"]
+BAD_RUNS = {
+    # every option has a range, whether or not the output that uses it is asked for
+    "steps-zero": (["--steps", "0"], "steps", "int in [1, inf]"),
+    "steps-negative": (["--steps", "-5"], "steps", "int in [1, inf]"),
+    "steps-not-int": (["--steps", "1.5"], "steps", "int in [1, inf]"),
+    "steps-word": (["--steps", "many"], "steps", "int in [1, inf]"),
+    "master-seed": (["--master-seed", "-1"], "master_seed", "int in [0, inf]"),
+    "precision-bits-low": (["--precision-bits", "0"], "precision_bits", "int in [1, 32]"),
+    "precision-bits-high": (["--precision-bits", "33"], "precision_bits", "int in [1, 32]"),
+    "record-every-without-out": (["--record-every", "0"], "record_every", "int in [1, inf]"),
+    "record-every-with-out": (
+        ["--record-every", "-1", "--out", "{tmp}/t.parquet"],
+        "record_every",
+        "int in [1, inf]",
+    ),  # fmt: skip
+    "snapshot-every-without-snapshots": (
+        ["--snapshot-every", "0"],
+        "snapshot_every",
+        "int in [1, inf]",
+    ),  # fmt: skip
+    "every-alias": (
+        ["--every", "0", "--snapshots", "{tmp}/s.npz"],
+        "snapshot_every",
+        "int in [1, inf]",
+    ),  # fmt: skip
+    "quiet-steps": (["--quiet-steps", "-1"], "quiet_steps", "int in [0, inf]"),
+    "threads": (["--threads", "0"], "threads", "int in [1, inf]"),
+    "too-many-seeds": (["--seeds", "0-99999999999"], "seeds", "at most 1000000"),
+    # output paths, checked before anything runs
+    "out-is-a-folder": (["--out", "{tmp}"], "out", "must be a file path, not a folder"),
+    "out-ends-in-slash": (["--out", "{tmp}/new/"], "out", "must be a file path"),
+    "summary-is-a-folder": (["--summary", "{tmp}/sub"], "summary", "not a folder"),
+    "snapshots-is-a-folder": (["--snapshots", "{tmp}/sub"], "snapshots", "not a folder"),
+    "entropy-is-a-folder": (["--entropy", "{tmp}/sub"], "entropy", "not a folder"),
+    "spacetime-is-a-folder": (["--spacetime", "{tmp}/sub"], "spacetime", "not a folder"),
+    "out-under-a-file": (["--out", "{tmp}/file.txt/t.parquet"], "out", "must be in a folder"),
+    "out-in-unwritable-folder": (
+        ["--summary", "{tmp}/locked/new/s.parquet"],
+        "summary",
+        "must be in a writable folder",
+    ),  # fmt: skip
+    "two-outputs-one-file": (
+        ["--out", "{tmp}/a.parquet", "--summary", "{tmp}/a.parquet"],
+        "summary",
+        "must differ from out",
+    ),  # fmt: skip
+    # memory: refused up front with the estimate, the limit and the options to change
+    "memory-snapshots": (
+        HUGE + ["--snapshots", "{tmp}/s.npz", "--snapshot-every", "1"],
+        "memory",
+        "--snapshot-every",
+    ),  # fmt: skip
+    "memory-trace": (HUGE + ["--out", "{tmp}/t.parquet"], "memory", "--record-every"),
+    "memory-entropy": (HUGE + ["--entropy", "{tmp}/e.parquet"], "memory", "--steps"),
+    "memory-spacetime": (HUGE + ["--spacetime", "{tmp}/st.parquet"], "memory", "--steps"),
+    "memory-grid": (
+        ["--set", "H=100000", "--set", "W=100000", "--summary", "{tmp}/s.parquet"],
+        "memory",
+        "H x W",
+    ),  # fmt: skip
+}
+
+
+@pytest.fixture
+def run_folder(tmp_path, monkeypatch):
+    """A folder with a sub-folder, a plain file and a folder this process may not write into;
+    nothing may be simulated (the checks come first)."""
+    import lga.sim
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("simulated despite bad input")
+
+    monkeypatch.setattr(lga.sim, "simulate", no_simulation)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "file.txt").write_text("x")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    if os.geteuid() == 0:  # root writes anywhere: refuse access to that folder explicitly
+        real_access = os.access
+        monkeypatch.setattr(
+            io.os, "access", lambda p, mode: Path(p) != locked and real_access(p, mode)
+        )
+    before = sorted(tmp_path.rglob("*"))
+    yield tmp_path
+    assert sorted(tmp_path.rglob("*")) == before, "a file or folder was written"
+    locked.chmod(0o755)
+
+
+@pytest.mark.parametrize("args,option,allowed", BAD_RUNS.values(), ids=BAD_RUNS.keys())
+def test_bad_run_exits_2_before_any_work(run_folder, capsys, args, option, allowed):
+    argv = ["run", "jam", "--no-progress", *(a.format(tmp=run_folder) for a in args)]
+    rc = cli.main(argv)
+    out, err = capsys.readouterr()
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith(f"lga: error: {option}"), lines[0]
+    assert allowed in lines[0], lines[0]
+    assert out == ""
+
+
+def test_memory_limit_follows_the_available_memory(run_folder, capsys, monkeypatch):
+    import lga.sim
+
+    monkeypatch.setattr(lga.sim, "available_memory", lambda: 2**20)  # 1 MiB
+    argv = ["run", "jam", "--seeds", "0-99", "--summary", str(run_folder / "s.parquet")]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "memory" in err and "limit of 0.8 MiB" in err and len(err.splitlines()) == 1
+
+
+def test_memory_estimate_scales_with_the_records():
+    from lga.sim import RunOptions, memory_estimate
+
+    def need(**kw):
+        return memory_estimate(RunOptions(**{"steps": 1000, "seeds": [0], **kw}), 64, 64)
+
+    base = need(record_every=0)
+    assert base["snapshots"] == base["entropy"] == base["spacetime"] == 0
+    # seeds x (steps / interval + 1) records, initial state included
+    assert need(snapshot_every=10)["snapshots"] * 1001 == need(snapshot_every=1)["snapshots"] * 101
+    assert (
+        need(seeds=list(range(10)), spacetime=True)["spacetime"]
+        == 10 * need(spacetime=True)["spacetime"]
+    )
+    # the arrays simulate allocates: at least the packed snapshots, 1 byte per cell
+    assert need(snapshot_every=1)["snapshots"] >= 1001 * 64 * 64
+
+
+def fake_snapshots(path, seeds=(3, 4)):
+    n = len(seeds)
+    io.write_npz(path, cells=np.zeros((n, 2, 5, 4), np.uint8), locked=np.zeros((n, 2, 5, 4), bool),
+                 steps=np.array([0, 10]), seeds=np.array(seeds),
+                 meta=json.dumps({"scene": "box"}))  # fmt: skip
+
+
+BAD_ANIMATIONS = {
+    "fps-zero": (["--fps", "0"], "fps", "float in (0, 100]"),
+    "fps-high": (["--fps", "1000"], "fps", "float in (0, 100]"),
+    "fps-word": (["--fps", "fast"], "fps", "float in (0, 100]"),
+    "scale-zero": (["--scale", "0"], "scale", "int in [1, 16]"),
+    "scale-high": (["--scale", "17"], "scale", "int in [1, 16]"),
+    "seed-absent": (["--seed", "7"], "seed", "must be one of [3, 4]"),
+    "seed-word": (["--seed", "x"], "seed", "must be one of [3, 4]"),
+    "out-is-a-folder": (["--out", "{tmp}/sub"], "out", "not a folder"),
+    "out-is-the-input": (["--out", "{tmp}/s.npz"], "out", "must differ"),
+    "no-such-input": (["{tmp}/none.npz"], "snapshots", "must be an existing file"),
+    "input-not-npz": (["{tmp}/file.txt"], "snapshots", "must be a snapshot file"),
+    "input-not-snapshots": (["{tmp}/other.npz"], "snapshots", "no array 'cells'"),
+}
+
+
+@pytest.mark.parametrize("args,option,allowed", BAD_ANIMATIONS.values(),
+                         ids=BAD_ANIMATIONS.keys())  # fmt: skip
+def test_bad_animation_exits_2_writing_nothing(tmp_path, capsys, args, option, allowed):
+    fake_snapshots(tmp_path / "s.npz")
+    io.write_npz(tmp_path / "other.npz", x=np.zeros(3))
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "file.txt").write_text("x")
+    before = sorted(tmp_path.rglob("*"))
+    args = [a.format(tmp=tmp_path) for a in args]
+    source = args.pop(0) if not args[0].startswith("--") else str(tmp_path / "s.npz")
+    if "--out" not in args:
+        args += ["--out", str(tmp_path / "a.gif")]
+    rc = cli.main(["animate", source, *args])
+    err = capsys.readouterr().err
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"lga: error: {option}"), err
+    assert allowed in lines[0], lines[0]
+    assert sorted(tmp_path.rglob("*")) == before
+
+
+def test_animation_of_a_snapshot_file(tmp_path):
+    fake_snapshots(tmp_path / "s.npz")
+    gif = tmp_path / "new" / "a.gif"
+    assert cli.main(["animate", str(tmp_path / "s.npz"), "--out", str(gif), "--seed", "4",
+                     "--fps", "100", "--scale", "1"]) == 0  # fmt: skip
+    assert gif.stat().st_size > 0
+
+
+def test_deprecated_spellings_still_work():
+    args = cli._parser().parse_args(["run", "jam", "--every", "7"])
+    assert args.snapshot_every == "7"
+    assert cli._parser().parse_args(["run", "jam"]).snapshot_every == "100"
+    from lga.sim import RunOptions
+
+    with pytest.warns(DeprecationWarning):
+        opts = RunOptions(steps=5, seeds=[0], bits=8, snap_every=5)
+    assert (opts.precision_bits, opts.snapshot_every) == (8, 5)
+
+
 def test_resolve_checks_python_callers_too():
     with pytest.raises(ParameterError, match="g=1.2"):
         resolve("hopper", {"g": 1.2})
@@ -111,7 +309,7 @@ def test_run_writes_tables_that_round_trip_with_metadata(tmp_path):
     out, summ = tmp_path / "trace.parquet", tmp_path / "summary.parquet"
     snaps = tmp_path / "snaps.npz"
     argv = ["run", "jam", "--set", "density=0.2", "--seeds", "0-2", "--steps", "300",
-            "--out", str(out), "--summary", str(summ), "--snapshots", str(snaps), "--every", "100"]  # fmt: skip
+            "--out", str(out), "--summary", str(summ), "--snapshots", str(snaps), "--snapshot-every", "100"]  # fmt: skip
     assert cli.main(argv) == 0
     trace = pq.read_table(out)
     assert trace.column_names == ["seed", "step", "outflow", "particles", "moving"]
