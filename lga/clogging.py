@@ -7,6 +7,8 @@ PRE 71, 051303, 2005; Janda et al., EPL 84, 44002, 2008; Thomas & Durian, PRL 11
 * :func:`critical_width`: the outlet width ``D_c`` at which a run jams with probability 1/2,
   from a maximum-likelihood logistic fit of ``P(jam | D)``, decreasing in ``D``, with a
   bootstrap CI (resampling runs within each width) and labelled brackets for degenerate data;
+* :func:`first_clog`: the step of the first clog of each run from its per-step trace, with
+  right-censoring of runs that never clogged;
 * :func:`kaplan_meier`, :func:`clog_time` and :func:`exponential_gof`: the survival function
   of the time to the first clog with right-censoring (runs that never clogged), the
   maximum-likelihood mean time to clog ``tau`` with an exact chi-square interval, and a
@@ -49,6 +51,7 @@ __all__ = [
     "compare_size_laws",
     "critical_width",
     "exponential_gof",
+    "first_clog",
     "fit_avalanche_tail",
     "kaplan_meier",
     "mean_size",
@@ -252,6 +255,115 @@ def critical_width(
 
 # --------------------------------------------------------------------------------------------
 # 2. time to clog
+
+
+def first_clog(trace, steps, quiet_steps=500) -> pd.DataFrame:
+    """Step of the first clog of each run, from its per-step trace (``record_every`` 1).
+
+    A run is *jammed* (:mod:`lga.sim`) when particles remain and none has left in its last
+    ``quiet_steps`` steps. The first clog is the same event at its first occurrence: the first
+    step ``t`` such that no particle leaves in ``[t, t + quiet_steps)`` while particles remain
+    (at least one particle in the container after step ``t - 1``), with the whole window inside
+    the run (``t + quiet_steps - 1 <= steps``). So ``t`` is one plus the step of the last exit
+    before the quiet window (``t = 1``: nothing ever left in the first ``quiet_steps``
+    steps). A run that stopped early (``stop_step < steps``: a jam that can no longer unlock)
+    has no exits after its last trace row. For a run that ends jammed with no earlier pause of
+    ``quiet_steps`` steps, ``t = last_exit_step + 1`` of its summary; a run that paused that
+    long and flowed again clogged at the start of the pause.
+
+    Runs that never clog are right-censored (``clogged`` false) at the last step up to which
+    a clog is excluded by the data:
+
+    * ``"emptied"``: the container emptied at step ``E`` (its last exit) before any clog; it is
+      no longer at risk after ``E``, censored at ``E`` (a competing end, not a clog);
+    * ``"end"``: particles remain and the flow did not stop for ``quiet_steps`` steps up to the
+      end: censored at ``steps - quiet_steps + 1``, the last start of a window that fits in
+      the run (a later start cannot be checked).
+
+    Parameters
+    ----------
+    trace : pandas.DataFrame
+        Columns ``seed``, ``step``, ``outflow``, ``particles`` (``lga run --out`` with
+        ``--record-every 1``): per seed, steps ``1, 2, ...`` without gaps.
+    steps : int
+        Steps requested per run (the run length; a trace may end earlier).
+    quiet_steps : int, optional
+        Length of the quiet window (``lga run --quiet-steps``), at least 1.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per seed (sorted): ``seed``, ``time`` (the first-clog step if ``clogged``,
+        else the censoring step; >= 1), ``clogged`` (bool), ``end`` (``"clogged"``,
+        ``"emptied"``, ``"end"`` or ``"empty-start"``: no particle at the start, never at risk,
+        ``time`` 0; leave such runs out of the survival statistics), ``initial_particles``,
+        ``exits_before`` (particles that left before ``time``; all exits if censored).
+
+    Raises
+    ------
+    ValueError
+        If columns are missing, ``steps`` or ``quiet_steps`` is not positive, ``steps <
+        quiet_steps``, or a seed's
+        steps are not ``1, 2, ..., n`` with ``n <= steps`` (a coarser trace cannot date a
+        clog to the step).
+    """
+    missing = [c for c in ("seed", "step", "outflow", "particles") if c not in trace.columns]
+    if missing:
+        raise ValueError(f"trace lacks columns {missing}")
+    steps, quiet = int(steps), int(quiet_steps)
+    if steps < 1:
+        raise ValueError(f"steps must be >= 1; got {steps}")
+    if quiet < 1:
+        raise ValueError(f"quiet_steps must be >= 1; got {quiet_steps}")
+    if steps < quiet:
+        raise ValueError(
+            f"steps = {steps} < quiet_steps = {quiet}: no quiet window fits in the run, so no "
+            "clog can be seen"
+        )
+    rows = []
+    for seed, run in trace.groupby("seed", sort=True):
+        run = run.sort_values("step")
+        step = run["step"].to_numpy(dtype=np.int64)
+        n = step.size
+        if n > steps or not np.array_equal(step, np.arange(1, n + 1)):
+            raise ValueError(
+                f"seed {seed}: steps must run 1, 2, ..., n <= {steps} without gaps "
+                "(record the trace with --record-every 1)"
+            )
+        out = run["outflow"].to_numpy(dtype=np.int64)
+        part = run["particles"].to_numpy(dtype=np.int64)
+        initial = int(part[0] + out[0]) if n else 0
+        exits = step[out > 0]
+        # particles after each exit step, and after "step 0" (the initial fill)
+        starts = np.concatenate(([0], exits))
+        after = np.concatenate(([initial], part[out > 0]))
+        nxt = np.concatenate((exits, [np.iinfo(np.int64).max]))
+        row = {"seed": int(seed), "initial_particles": initial}
+        if initial == 0:
+            rows.append({**row, "time": 0, "clogged": False, "end": "empty-start",
+                         "exits_before": 0})  # fmt: skip
+            continue
+        fits = starts + quiet <= steps
+        quiet_after = (nxt - starts > quiet) & (after > 0) & fits
+        emptied = after == 0
+        first_q = int(np.argmax(quiet_after)) if quiet_after.any() else None
+        first_e = int(np.argmax(emptied)) if emptied.any() else None
+        total = int(out.sum())
+        if first_q is not None and (first_e is None or first_q < first_e):
+            t = int(starts[first_q]) + 1
+            before = int(out[: t - 1].sum())
+            rows.append({**row, "time": t, "clogged": True, "end": "clogged",
+                         "exits_before": before})  # fmt: skip
+        elif first_e is not None:
+            rows.append({**row, "time": int(starts[first_e]), "clogged": False,
+                         "end": "emptied", "exits_before": total})  # fmt: skip
+        else:
+            rows.append({**row, "time": steps - quiet + 1, "clogged": False, "end": "end",
+                         "exits_before": total})  # fmt: skip
+    columns = ["seed", "time", "clogged", "end", "initial_particles", "exits_before"]
+    table = pd.DataFrame(rows, columns=columns)
+    return table.astype({"seed": np.int64, "time": np.int64, "clogged": bool,
+                         "initial_particles": np.int64, "exits_before": np.int64})  # fmt: skip
 
 
 class Survival(NamedTuple):

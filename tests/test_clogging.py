@@ -25,6 +25,7 @@ from lga.clogging import (
     compare_size_laws,
     critical_width,
     exponential_gof,
+    first_clog,
     fit_avalanche_tail,
     kaplan_meier,
     mean_size,
@@ -198,6 +199,122 @@ def test_kaplan_meier_follows_true_survival_with_censoring():
 def test_kaplan_meier_no_events():
     km = kaplan_meier([10, 10, 10], [0, 0, 0])
     assert km.method == "no-events" and km.time.size == 0 and km.n_censored == 3
+
+
+def make_trace(runs):
+    """Trace table from {seed: (initial particles, outflow per step)}."""
+    frames = []
+    for seed, (initial, outflow) in runs.items():
+        outflow = np.asarray(outflow, dtype=np.int64)
+        frames.append(
+            pd.DataFrame(
+                {
+                    "seed": seed,
+                    "step": np.arange(1, outflow.size + 1),
+                    "outflow": outflow,
+                    "particles": initial - np.cumsum(outflow),
+                    "moving": 0,
+                }
+            )
+        )
+    return pd.concat(frames, ignore_index=True)
+
+
+def brute_first_clog(initial, outflow, steps, quiet):
+    """The definition, step by step: the first t with no exit in [t, t + quiet) while particles
+    remain, the window inside the run; steps after the trace's end have no exits. A run that
+    empties first is censored at its last exit (every later window start is empty or holds
+    that exit), one that does neither at the last window start that fits."""
+    out = np.zeros(steps + 1, dtype=np.int64)
+    out[1 : len(outflow) + 1] = outflow
+    left = initial - np.cumsum(out)  # left[t] = particles after step t (left[0] = initial)
+    for t in range(1, steps + 2):
+        if left[t - 1] == 0:  # emptied at its last exit, step t - 1
+            return t - 1, False, "emptied"
+        if t <= steps - quiet + 1 and out[t : t + quiet].sum() == 0:
+            return t, True, "clogged"
+    return steps - quiet + 1, False, "end"
+
+
+def test_first_clog_hand_examples():
+    steps, quiet = 100, 10
+    runs = {
+        0: (50, [1] * 20 + [0] * 5),  # last exit 20, stopped early at 25: clog at 21
+        1: (50, [1] * 5 + [0] * 12 + [1] * 3),  # a 12-step pause from step 6: clog at 6
+        2: (50, [0] * 30),  # nothing ever left: clog at step 1
+        3: (4, [1, 1, 0, 1, 1] + [0] * 5),  # emptied at step 5: censored there
+        4: (80, ([1] + [0] * 8) * 11 + [1]),  # pauses of 8 < 10 steps to the end: censored
+        5: (50, [0] * 89 + [1] + [0] * 10),  # last exit 90: window 91..100 fits: clog at 91
+        6: (50, [0] * 90 + [1] + [0] * 9),  # last exit 91: 92..101 does not fit: censored
+        7: (0, [0] * 10),  # no particles: never at risk
+    }
+    fc = first_clog(make_trace(runs), steps, quiet).set_index("seed")
+    assert fc.loc[0, ["time", "clogged", "end"]].tolist() == [21, True, "clogged"]
+    assert fc.loc[1, ["time", "clogged", "end", "exits_before"]].tolist() == [6, True, "clogged", 5]
+    assert fc.loc[2, ["time", "clogged", "end", "exits_before"]].tolist() == [1, True, "clogged", 0]
+    assert fc.loc[3, ["time", "clogged", "end"]].tolist() == [5, False, "emptied"]
+    assert fc.loc[4, ["time", "clogged", "end"]].tolist() == [91, False, "end"]
+    assert fc.loc[5, ["time", "clogged"]].tolist() == [1, True]  # 89 quiet steps from step 1
+    assert fc.loc[6, ["time", "clogged"]].tolist() == [1, True]
+    assert fc.loc[7, ["time", "clogged", "end"]].tolist() == [0, False, "empty-start"]
+    assert fc["initial_particles"].tolist() == [50, 50, 50, 4, 80, 50, 50, 0]
+    # the boundary of the window: the last exit at steps - quiet clogs (the summary's jammed:
+    # steps - last_exit >= quiet), one step later it does not
+    late = {0: (200, [1] * 90 + [0] * 10), 1: (200, [1] * 91 + [0] * 9)}
+    fc = first_clog(make_trace(late), steps, quiet).set_index("seed")
+    assert fc.loc[0, ["time", "clogged"]].tolist() == [91, True]
+    assert fc.loc[1, ["time", "clogged", "end"]].tolist() == [91, False, "end"]
+
+
+def test_first_clog_matches_the_definition_on_random_traces():
+    # bursty random outflows: runs of exits with pauses of geometric length (mean 4), so that
+    # pauses of >= quiet = 8 steps occur in some runs and not in others; some runs empty
+    rng = np.random.default_rng(5)
+    steps, quiet = 120, 8
+    runs = {}
+    for seed in range(300):
+        initial = int(rng.integers(1, 150))
+        out, left = [], initial
+        length = steps if seed % 2 else int(rng.integers(1, steps + 1))
+        while len(out) < length:
+            k = min(left, int(rng.random() < 0.7))
+            out.append(k)
+            left -= k
+            if rng.random() < 0.05:
+                out += [0] * int(rng.geometric(1 / 4))
+        runs[seed] = (initial, out[:steps])
+    fc = first_clog(make_trace(runs), steps, quiet).set_index("seed")
+    ends = set()
+    for seed, (initial, out) in runs.items():
+        t, clogged, end = brute_first_clog(initial, out, steps, quiet)
+        assert fc.loc[seed, ["time", "clogged", "end"]].tolist() == [t, clogged, end], seed
+        ends.add(end)
+    assert ends == {"clogged", "emptied", "end"}
+
+
+def test_first_clog_feeds_the_survival_fits():
+    # a degenerate sweep point: every run clogs at step 1, and one where none clogs
+    steps, quiet = 50, 10
+    fc = first_clog(make_trace({s: (5, [0] * 10) for s in range(6)}), steps, quiet)
+    assert clog_time(fc["time"], fc["clogged"]).status == "all-first-step"
+    fc = first_clog(make_trace({s: (500, [1] * 50) for s in range(6)}), steps, quiet)
+    r = clog_time(fc["time"], fc["clogged"])
+    assert r.status == "no-clog" and r.exposure == 6 * (steps - quiet + 1)
+    assert kaplan_meier(fc["time"], fc["clogged"]).method == "no-events"
+
+
+def test_first_clog_errors():
+    trace = make_trace({0: (5, [1, 0, 0])})
+    with pytest.raises(ValueError, match="quiet_steps"):
+        first_clog(trace, 10, 0)
+    with pytest.raises(ValueError, match="no quiet window"):
+        first_clog(trace, 10, 11)
+    with pytest.raises(ValueError, match="record-every 1"):
+        first_clog(trace[trace["step"] != 2], 10, 2)
+    with pytest.raises(ValueError, match="record-every 1"):
+        first_clog(trace, 2, 1)  # trace longer than the run
+    with pytest.raises(ValueError, match="lacks columns"):
+        first_clog(trace.drop(columns="outflow"), 10, 2)
 
 
 def censored_sample(rng, n, tau=100.0, length=150):
