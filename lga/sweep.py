@@ -11,7 +11,9 @@ are computed in one place:
   parameters each has, their types and ranges) is generated from the tables of
   :mod:`lga.scenes`, so a parameter added there is accepted by the workflow as it is by
   ``lga run``;
-* :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`.
+* :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`;
+* :func:`points_per_job`, :func:`chunks`: how many points one simulation job runs (the key
+  ``points_per_job``, or chosen from the work of a point) and the points of each job.
 
 Nothing here simulates. Checking a sweep against its schema needs ``jsonschema`` and reading
 files needs ``pyyaml`` (both come with Snakemake); they are imported only when used.
@@ -53,6 +55,19 @@ OUTPUT_FLAGS = {
     "entropy": "--entropy",
     "spacetime": "--spacetime",
 }
+
+
+# Automatic chunking (sweep key `points_per_job: auto`): a job starts one process (about a
+# second: Python, NumPy, Numba, loading the kernel from its cache), so it should carry at least
+# JOB_SECONDS of simulation, estimated from steps x seeds x cells at SITE_RATE site updates per
+# second (one core, the jam scene with every rule, docs/performance.md; early stops make the
+# estimate an upper bound) plus POINT_SECONDS per point (building the scene, writing its files).
+# A sweep is split into at least MIN_JOBS jobs when it has that many points, so that small
+# sweeps still use every core.
+JOB_SECONDS = 10.0
+SITE_RATE = 1.0e9
+POINT_SECONDS = 0.02
+MIN_JOBS = 4
 
 
 class SweepError(ValueError):
@@ -217,6 +232,8 @@ class Sweep:
     precision_bits: int
     resources: dict[str, int]
     description: str = ""
+    cells: int = 0  # cells (H x W) of the sweep's largest grid
+    job_points: int | str = "auto"  # key `points_per_job`: a number or "auto"
 
     def params(self, point: str) -> dict[str, str]:
         """Every parameter the sweep gives at ``point`` (fixed first, then the axes), as text."""
@@ -260,11 +277,13 @@ def expand(
     except SweepError as err:
         raise SweepError(f"{where}: {err}") from None
     fixed = {key: format_value(value) for key, value in sweep["set"].items()}
+    cells = 0
     for point, values in points.items():
         try:
-            resolve(sweep["scene"], {**fixed, **values})
+            params = resolve(sweep["scene"], {**fixed, **values})
         except ParameterError as err:
             raise SweepError(f"{where}: point {point}: {err}") from None
+        cells = max(cells, int(params["H"]) * int(params["W"]))
     return Sweep(
         name=sweep_name,
         scene=sweep["scene"],
@@ -282,7 +301,42 @@ def expand(
         precision_bits=int(sweep["precision_bits"]),
         resources={key: int(value) for key, value in sweep["resources"].items()},
         description=sweep["description"],
+        cells=cells,
+        job_points=sweep["points_per_job"],
     )
+
+
+def point_seconds(sweep: Sweep) -> float:
+    """Estimated wall time of one point of ``sweep`` in a running process (seconds)."""
+    return sweep.steps * sweep.seeds * sweep.cells / SITE_RATE + POINT_SECONDS
+
+
+def points_per_job(sweep: Sweep) -> int:
+    """Points one simulation job of ``sweep`` runs: the key ``points_per_job`` (at most the
+    number of points), or for ``auto`` enough points for about :data:`JOB_SECONDS` of
+    simulation, with at least :data:`MIN_JOBS` jobs when the sweep has that many points."""
+    n = len(sweep.points)
+    if sweep.job_points != "auto":
+        return max(1, min(int(sweep.job_points), n))
+    size = max(1, int(JOB_SECONDS // point_seconds(sweep)))
+    return max(1, min(size, -(-n // MIN_JOBS)))
+
+
+def chunk_slices(n_points: int, size: int) -> list[tuple[int, int]]:
+    """``(start, stop)`` of each job's points in the expansion order: consecutive blocks of
+    ``size`` points, the last one possibly shorter."""
+    return [(start, min(start + size, n_points)) for start in range(0, n_points, size)]
+
+
+def chunks(sweep: Sweep) -> list[list[str]]:
+    """The point names of each simulation job of ``sweep``, in point order (one list per job).
+
+    Blocks of :func:`points_per_job` consecutive points of :attr:`Sweep.points`, so the same
+    sweep always gives the same jobs. Adding values to an axis can change which points share a
+    job; only the jobs whose points changed run again.
+    """
+    names = list(sweep.points)
+    return [names[a:b] for a, b in chunk_slices(len(names), points_per_job(sweep))]
 
 
 def load_sweeps(

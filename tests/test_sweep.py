@@ -16,10 +16,14 @@ import lga.sim
 from lga import cli
 from lga.scenes import SCENES, Param
 from lga.sweep import (
+    JOB_SECONDS,
+    MIN_JOBS,
     OUTPUT_FILES,
     OUTPUT_FLAGS,
     SINGLE_POINT,
     SweepError,
+    chunk_slices,
+    chunks,
     expand,
     expand_points,
     format_value,
@@ -27,6 +31,8 @@ from lga.sweep import (
     main,
     merge,
     point_name,
+    point_seconds,
+    points_per_job,
     read_schema,
     read_yaml,
     seed_range,
@@ -233,6 +239,40 @@ def test_expand_names_the_key(change, names):
 def test_expand_needs_a_mapping():
     with pytest.raises(SweepError, match="expected a mapping"):
         expand(["scene", "jam"], SCHEMA, name="bad")
+
+
+# ---------------------------------------------------------------------------- chunks
+BIG = {**TINY_JAM, "steps": 300, "seeds": 1, "set": {"g": 0.2, "mu": 0.02}, "outputs": ["summary"],
+       "axes": {"density": [round(0.05 * k, 2) for k in range(1, 21)], "p": [0.1, 0.2]}}  # fmt: skip
+
+
+def test_points_per_job_auto_and_explicit():
+    small = expand(TINY_JAM, SCHEMA, name="tiny")  # 2 points: one job each (>= MIN_JOBS jobs)
+    assert small.job_points == "auto" and points_per_job(small) == 1
+    big = expand(BIG, SCHEMA, name="big")  # 40 short points: MIN_JOBS jobs
+    assert big.cells == 200 * 20
+    assert points_per_job(big) == 10 and len(chunks(big)) == MIN_JOBS
+    axes = {**BIG["axes"], "p": [0.1, 0.2, 0.3, 0.4]}  # 80 points of 0.6 s each
+    long = expand({**BIG, "steps": 5000, "seeds": 30, "axes": axes}, SCHEMA, name="long")
+    assert points_per_job(long) == int(JOB_SECONDS // point_seconds(long)) == 16
+    assert points_per_job(expand({**BIG, "points_per_job": 7}, SCHEMA, name="b")) == 7
+    assert points_per_job(expand({**BIG, "points_per_job": 1}, SCHEMA, name="b")) == 1
+    assert points_per_job(expand({**BIG, "points_per_job": 500}, SCHEMA, name="b")) == 40
+
+
+def test_chunks_cover_the_points_in_order():
+    sweep = expand({**BIG, "points_per_job": 7}, SCHEMA, name="big")
+    parts = chunks(sweep)
+    assert [len(part) for part in parts] == [7] * 5 + [5]
+    assert [p for part in parts for p in part] == list(sweep.points)
+    assert chunk_slices(40, 7)[-1] == (35, 40) and chunk_slices(3, 5) == [(0, 3)]
+    assert chunks(sweep) == parts  # the same sweep always gives the same jobs
+
+
+@pytest.mark.parametrize("value", [0, -1, "some", 2.5, True])
+def test_points_per_job_bad_values(value):
+    with pytest.raises(SweepError, match="points_per_job"):
+        expand({**TINY_JAM, "points_per_job": value}, SCHEMA, name="bad")
 
 
 # ---------------------------------------------------------------------------- load_sweeps

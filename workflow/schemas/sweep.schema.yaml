@@ -2,7 +2,8 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: lga sweep
 description: >
   One sweep of lga simulations: a scene, fixed parameters (`set`) and axes whose cartesian
-  product is the set of sweep points. Each point is one simulation job that runs all seeds.
+  product is the set of sweep points. Each point runs all its seeds; one simulation job runs
+  one or several points (`points_per_job`).
   One YAML file in the sweeps folder (config `sweeps_dir`) is one sweep.
 # This file is the part of the schema that is not about scenes. The scene part (the `scene`
 # names, the `outputs` names, and for each scene which parameters `set` and `axes` take, with
@@ -88,6 +89,17 @@ properties:
     description: >
       Random bits per probability: each probability is realised as t / 2**bits
       (`lga run --precision-bits`).
+  points_per_job:
+    oneOf:
+      - type: integer
+        minimum: 1
+      - const: auto
+    default: auto
+    description: >
+      Sweep points run by one simulation job (one process). `auto`: enough points for about 10 s
+      of simulation per job (estimated from steps x seeds x cells), with at least 4 jobs when
+      the sweep has 4 points or more; 1: one job per point. Each point still writes its own
+      files (results/sweeps/NAME/POINT/...); a job that is stopped reruns whole.
   resources:
     type: object
     default: {}
