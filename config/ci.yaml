@@ -17,3 +17,24 @@ sweep_overrides:
       density: [0.05, 0.10, 0.15, 0.18, 0.20, 0.22, 0.24, 0.26, 0.30, 0.40, 0.60, 1.00]
   jam_snapshots: {seeds: 1, steps: 1000}
   pipe: {seeds: 1, steps: 2000, snapshot_every: 250}
+  # Figs. 16-18, downsampled: a 200 x 60 silo, 3 widths x 3 runs x 1500 steps; 2 container
+  # widths at one outlet; 3 fill heights; the pipe at 3 densities and a 2 x 2 map, 2 runs x
+  # 2000 steps each (the wave protocol needs >= 740 steps).
+  discharge_width:
+    seeds: 3
+    steps: 1500
+    set: {H: 200, W: 60, density: 0.9}
+    axes: {outlet_width: [3, 5, 8]}
+  discharge_walls:
+    seeds: 2
+    steps: 1500
+    set: {H: 200, density: 0.9}
+    axes: {W: [40, 80], outlet_width: [5]}
+  discharge_height:
+    seeds: 2
+    steps: 1500
+    set: {H: 200, W: 60}
+    axes: {density: [0.2, 0.5, 0.9]}
+  kinematic_density: {seeds: 2, steps: 2000, axes: {density: [0.2, 0.5, 0.7, 0.85, 1.0]}}
+  kinematic_map: {seeds: 2, steps: 2000, axes: {density: [0.5, 0.85], landing: [0.1, 0.3]}}
+  kinematic_checks: {seeds: 2, steps: 2000, axes: {density: [0.85]}}

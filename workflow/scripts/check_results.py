@@ -88,6 +88,21 @@ def check_critical(path):
     return problems + check_intervals(table, CRITICAL_INTERVALS, path)
 
 
+def check_discharge(path):
+    """Discharge rates (Fig. 16): finite Q inside its interval, a plateau found."""
+    table = pd.read_parquet(path)
+    problems = check_columns(table, ["Q", "Q_low", "Q_high", "plateau_status"], path)
+    return problems or check_intervals(table, [("Q_low", "Q", "Q_high")], path)
+
+
+def check_kinematic(path):
+    """Pipe flux and waves per point (Figs. 17-18): finite estimates inside their intervals."""
+    table = pd.read_parquet(path)
+    triples = [(f"{m}_low", m, f"{m}_high") for m in ("q", "velocity", "coherence", "alpha")]
+    problems = check_columns(table, [c for t in triples for c in t] + ["pattern"], path)
+    return problems or check_intervals(table, triples, path)
+
+
 def check_files(paths):
     return [f"{path}: missing or empty" for path in paths if not _nonempty(path)]
 
@@ -111,6 +126,8 @@ def check(results, figures, animations, report):
         (check_summary, "summary"),
         (check_stats, "stats"),
         (check_critical, "critical"),
+        (check_discharge, "discharge"),
+        (check_kinematic, "kinematic"),
     ):
         for path in sorted((results / "sweeps").glob(f"*/{name}.parquet")):
             problems += check_table(path)

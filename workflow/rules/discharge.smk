@@ -1,0 +1,225 @@
+# Beyond the paper, part 2: discharge against outlet width and fill height (Fig. 16), the pipe's
+# flux-density relation and kinematic waves (Fig. 17), the spectrum exponent map and the
+# conditions for waves (Fig. 18). The hopper sweeps are simulated by simulate.smk (trace); the
+# pipe sweeps are simulated again here, one job per point, measuring flux and waves in memory
+# (workflow/scripts/kinematic_point.py), since their space-time diagrams are too large to keep.
+
+# Source sweeps (config/sweeps/NAME.yaml); a figure whose sweeps are missing is skipped.
+DISCHARGE_SWEEPS = {
+    "width": "discharge_width",
+    "walls": "discharge_walls",
+    "height": "discharge_height",
+}
+KINEMATIC_SWEEPS = {
+    "density": "kinematic_density",
+    "map": "kinematic_map",
+    "checks": "kinematic_checks",
+}
+BEYOND_FIGURES = {
+    "fig16": [DISCHARGE_SWEEPS[key] for key in ("width", "walls", "height")],
+    "fig17": [KINEMATIC_SWEEPS["density"]],
+    "fig18": [KINEMATIC_SWEEPS[key] for key in ("map", "checks")],
+}
+# Steps between the byte grids the flux is measured on (lga.waves.vertical_flux).
+FLUX_EVERY = 10
+# Ridge coherence at and above which (with a speed CI excluding 0) waves count as present.
+COHERENCE_MIN = 0.3
+
+
+def present(names):
+    return [name for name in names if name in SWEEPS]
+
+
+def beyond_figures():
+    return [fig for fig, names in BEYOND_FIGURES.items() if set(names) <= set(SWEEPS)]
+
+
+def kinematic_tables(sweep):
+    files = {
+        "runs": f"results/sweeps/{sweep}/kinematic_runs.parquet",
+        "stats": f"results/sweeps/{sweep}/kinematic.parquet",
+    }
+    if sweep == KINEMATIC_SWEEPS["density"]:
+        files["fit"] = f"results/sweeps/{sweep}/flux_fit.parquet"
+        files["compare"] = f"results/sweeps/{sweep}/kinematic_compare.parquet"
+    return files
+
+
+def discharge_tables(sweep):
+    files = {
+        "stats": f"results/sweeps/{sweep}/discharge.parquet",
+        "runs": f"results/sweeps/{sweep}/discharge_runs.parquet",
+    }
+    if sweep == DISCHARGE_SWEEPS["width"]:
+        files["fit"] = f"results/sweeps/{sweep}/beverloo.parquet"
+    return files
+
+
+def discharge_targets():
+    targets = []
+    for name in present(DISCHARGE_SWEEPS.values()):
+        targets += list(discharge_tables(name).values())
+    for name in present(KINEMATIC_SWEEPS.values()):
+        targets += list(kinematic_tables(name).values())
+    for fig in beyond_figures():
+        targets += [f"results/figures/{fig}.png", f"results/figures/{fig}.pdf"]
+    return targets
+
+
+def sweep_choice(names):
+    return "|".join(present(names)) or "no_sweep"
+
+
+def sweep_axes(wildcards):
+    return list(SWEEPS[wildcards.sweep].axes)
+
+
+def sweep_points(wildcards):
+    return list(SWEEPS[wildcards.sweep].points)
+
+
+for role, sweep_name in DISCHARGE_SWEEPS.items():
+    if sweep_name not in SWEEPS:
+        continue
+
+    rule:
+        name:
+            f"discharge_{role}_table"
+        input:
+            lambda wildcards, sweep_name=sweep_name: sweep_files(sweep_name, "trace"),
+        output:
+            **discharge_tables(sweep_name),
+        log:
+            f"results/logs/discharge/{sweep_name}.log",
+        conda:
+            "../envs/lga.yaml"
+        params:
+            points=list(SWEEPS[sweep_name].points),
+            axes=list(SWEEPS[sweep_name].axes),
+            confidence=config["confidence"],
+            n_resamples=config["bootstrap_resamples"],
+            seed=config["master_seed"],
+        script:
+            "../scripts/discharge_stats.py"
+
+
+for role, sweep_name in KINEMATIC_SWEEPS.items():
+    if sweep_name not in SWEEPS:
+        continue
+
+    rule:
+        name:
+            f"kinematic_{role}_table"
+        input:
+            lambda wildcards, sweep_name=sweep_name: [
+                f"results/sweeps/{sweep_name}/{point}/kinematic.parquet"
+                for point in SWEEPS[sweep_name].points
+            ],
+        output:
+            **kinematic_tables(sweep_name),
+        log:
+            f"results/logs/kinematic/{sweep_name}.log",
+        conda:
+            "../envs/lga.yaml"
+        params:
+            points=list(SWEEPS[sweep_name].points),
+            axes=list(SWEEPS[sweep_name].axes),
+            confidence=config["confidence"],
+            n_resamples=config["bootstrap_resamples"],
+            seed=config["master_seed"],
+            coherence_min=COHERENCE_MIN,
+        script:
+            "../scripts/kinematic_table.py"
+
+
+rule kinematic_point:
+    output:
+        "results/sweeps/{sweep}/{point}/kinematic.parquet",
+    log:
+        "results/logs/kinematic/{sweep}/{point}.log",
+    wildcard_constraints:
+        sweep=sweep_choice(KINEMATIC_SWEEPS.values()),
+    conda:
+        "../envs/lga.yaml"
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    params:
+        scene=lambda wildcards: SWEEPS[wildcards.sweep].scene,
+        values=lambda wildcards: SWEEPS[wildcards.sweep].params(wildcards.point),
+        point_values=lambda wildcards: SWEEPS[wildcards.sweep].points[wildcards.point],
+        point="{point}",
+        steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
+        seeds=lambda wildcards: SWEEPS[wildcards.sweep].seeds,
+        master_seed=config["master_seed"],
+        flux_every=FLUX_EVERY,
+    script:
+        "../scripts/kinematic_point.py"
+
+
+rule fig16:
+    input:
+        width=f"results/sweeps/{DISCHARGE_SWEEPS['width']}/discharge.parquet",
+        runs=f"results/sweeps/{DISCHARGE_SWEEPS['width']}/discharge_runs.parquet",
+        fit=f"results/sweeps/{DISCHARGE_SWEEPS['width']}/beverloo.parquet",
+        walls=f"results/sweeps/{DISCHARGE_SWEEPS['walls']}/discharge.parquet",
+        height=f"results/sweeps/{DISCHARGE_SWEEPS['height']}/discharge.parquet",
+    output:
+        png=report(
+            "results/figures/fig16.png",
+            caption="../report/fig16.rst",
+            category="Beyond the paper",
+        ),
+        pdf="results/figures/fig16.pdf",
+    log:
+        "results/logs/figures/fig16.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        confidence=config["confidence"],
+    script:
+        "../scripts/discharge_fig16.py"
+
+
+rule fig17:
+    input:
+        stats=f"results/sweeps/{KINEMATIC_SWEEPS['density']}/kinematic.parquet",
+        fit=f"results/sweeps/{KINEMATIC_SWEEPS['density']}/flux_fit.parquet",
+        compare=f"results/sweeps/{KINEMATIC_SWEEPS['density']}/kinematic_compare.parquet",
+    output:
+        png=report(
+            "results/figures/fig17.png",
+            caption="../report/fig17.rst",
+            category="Beyond the paper",
+        ),
+        pdf="results/figures/fig17.pdf",
+    log:
+        "results/logs/figures/fig17.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        confidence=config["confidence"],
+    script:
+        "../scripts/kinematic_fig17.py"
+
+
+rule fig18:
+    input:
+        grid=f"results/sweeps/{KINEMATIC_SWEEPS['map']}/kinematic.parquet",
+        checks=f"results/sweeps/{KINEMATIC_SWEEPS['checks']}/kinematic.parquet",
+    output:
+        png=report(
+            "results/figures/fig18.png",
+            caption="../report/fig18.rst",
+            category="Beyond the paper",
+        ),
+        pdf="results/figures/fig18.pdf",
+    log:
+        "results/logs/figures/fig18.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        confidence=config["confidence"],
+        coherence_min=COHERENCE_MIN,
+    script:
+        "../scripts/kinematic_fig18.py"
