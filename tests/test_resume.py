@@ -1,5 +1,6 @@
 """An interrupted sweep resumes with a plain rerun and gives the same tables as an uninterrupted
-run; the same sweep in two directories gives identical tables; no partial file is accepted."""
+run; the same sweep in two directories gives identical tables; no partial file is accepted.
+A killed chunk job (several points in one process) reruns whole."""
 
 import os
 import signal
@@ -34,12 +35,15 @@ def tables(folder):
     return {name: pd.read_parquet(sweep / f"{name}.parquet") for name in ("summary", "stats")}
 
 
-def test_killed_workflow_resumes_to_the_same_result(tmp_path):
+# one job per point (lga run), and chunks of points (lga.batch: `auto` gives 2 points a job here)
+@pytest.mark.parametrize("per_job", [1, "auto"])
+def test_killed_workflow_resumes_to_the_same_result(tmp_path, per_job):
     whole, broken = tmp_path / "whole", tmp_path / "broken"
     whole.mkdir()
     broken.mkdir()
-    make_workflow(whole, {"tiny": SWEEP})
-    make_workflow(broken, {"tiny": SWEEP})
+    sweep = {**SWEEP, "points_per_job": per_job}
+    make_workflow(whole, {"tiny": sweep})
+    make_workflow(broken, {"tiny": sweep})
     assert start(whole, "-j1").wait(timeout=600) == 0
 
     proc = start(broken, "-j1")

@@ -4,6 +4,9 @@
 # and expanding the sweeps (overrides, canonical values, point names, the product of the axes)
 # is done by lga.sweep (unit tests: tests/test_sweep.py); this file adds paths and rule inputs.
 
+import json
+import shlex
+
 import jsonschema
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
@@ -13,7 +16,9 @@ from lga.sweep import (
     OUTPUT_FILES,
     OUTPUT_FLAGS,
     SweepError,
+    chunk_slices,
     load_sweeps,
+    points_per_job,
     read_schema,
     seed_range,
 )
@@ -183,6 +188,26 @@ def sim_output_args(wildcards, output):
 
 def sim_resource(sweep, key):
     return SWEEPS[sweep].resources.get(key, config["sim_resources"][key])
+
+
+def sim_chunks(sweep):
+    """(start, stop) in the point order of each chunk job of a sweep (lga.sweep.chunks)."""
+    return chunk_slices(len(SWEEPS[sweep].points), points_per_job(SWEEPS[sweep]))
+
+
+def chunk_outputs(sweep, start, stop):
+    """Every file of the points [start, stop) of a sweep: the outputs of its chunk job."""
+    points = list(SWEEPS[sweep].points)[start:stop]
+    kinds = SWEEPS[sweep].outputs
+    return [point_file(sweep, p, kind) for p in points for kind in kinds]
+
+
+def chunk_args(sweep):
+    """`python -m lga.batch` options of a sweep: fixed parameters, axes (JSON), outputs."""
+    sw = SWEEPS[sweep]
+    sets = [f"--set {key}={text}" for key, text in sw.fixed.items()]
+    axes = shlex.quote(json.dumps(sw.axes, separators=(",", ":")))
+    return " ".join([*sets, f"--axes {axes}", f"--outputs {','.join(sw.outputs)}"])
 
 
 # ---- aggregate ------------------------------------------------------------------------------

@@ -1,0 +1,185 @@
+"""Run several points of a sweep in one process: ``python -m lga.batch``.
+
+A sweep point run through ``lga run`` costs a process start (Python, NumPy, Numba, the kernel
+loaded from its cache: about a second), which is more than the simulation of a small point. The
+workflow therefore gives one job a *chunk* of consecutive points (``lga.sweep.chunks``) and runs
+them here, one after the other, in one process. Each point gets exactly the files ``lga run``
+would write for it (same columns, values and metadata), each written atomically (under a
+temporary name, renamed when complete), in ``ROOT/POINT/``, and its own log
+``LOG_DIR/POINT.log`` with the lines ``lga run`` prints::
+
+    python -m lga.batch jam --set g=0.2 --set p=0.1 --axes '{"density": ["0.1", "0.2"]}' \\
+        --slice 0:2 --seeds 0-29 --steps 5000 --outputs summary,trace --record-every 10 \\
+        --root results/sweeps/jam_density --log-dir results/logs/simulate/jam_density
+
+The points are the product of ``--axes`` expanded by :func:`lga.sweep.expand_points`, so their
+names are the workflow's; ``--slice START:STOP`` picks a chunk of them (default: all).
+``--skip-complete`` leaves out a point whose every output file already exists (a file with its
+final name is complete, since it was renamed only after it was written): a killed batch, rerun
+with it, does only the points it had not finished. The workflow does not pass it, because
+Snakemake removes a job's outputs before it runs the job; there a killed chunk reruns whole.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import io
+from .cli import parse_seeds, parse_sets
+from .scenes import SCENES, ParameterError
+from .sweep import OUTPUT_FILES, expand_points
+
+
+def write_outputs(res, paths: dict[str, Path]) -> None:
+    """Write a :class:`lga.sim.Result` as ``lga run`` does, each kind of ``OUTPUT_FILES`` to its
+    path in ``paths``, every file atomically."""
+    meta = res.meta
+    if "trace" in paths:
+        io.write_parquet(res.trace(), paths["trace"], meta)
+    if "summary" in paths:
+        summary = io.with_params(res.summary(), res.scene, res.params)
+        io.write_parquet(summary, paths["summary"], meta)
+    if "entropy" in paths:
+        io.write_parquet(res.entropy(), paths["entropy"], meta)
+    if "spacetime" in paths:
+        io.write_parquet(res.spacetime(), paths["spacetime"], meta)
+    if "snapshots" in paths:
+        o = res.output
+        io.write_npz(paths["snapshots"], cells=o.snaps, locked=o.snap_locked, steps=o.snap_steps,
+                     seeds=res.seeds, meta=json.dumps(meta, sort_keys=True))  # fmt: skip
+
+
+def report_lines(res, wall: float) -> list[str]:
+    """The lines ``lga run`` prints for a result: one per seed, then the totals."""
+    s = res.summary()
+    lines = [
+        f"{res.scene} seed {seed}: {s['initial_particles'][j]} particles, "
+        f"{s['exits'][j]} exited, {s['final_particles'][j]} remain "
+        f"(flow {s['flow_rate'][j]:.4f}/step), "
+        f"last exit {s['last_exit_step'][j]}, stopped at {s['stop_step'][j]}, "
+        f"jammed {bool(s['jammed'][j])}"
+        for j, seed in enumerate(res.seeds)
+    ]
+    H, W = res.params["H"], res.params["W"]
+    simulated = int(s["stop_step"].sum())
+    lines.append(
+        f"{len(res.seeds)} runs in {wall:.2f} s "
+        f"({H * W * simulated / max(wall, 1e-9) / 1e6:.0f} M site updates/s)"
+    )
+    return lines
+
+
+def parse_slice(text: str | None, n: int) -> tuple[int, int]:
+    if text is None:
+        return 0, n
+    try:
+        a, b = (int(part) for part in text.split(":"))
+    except ValueError:
+        raise ParameterError(f"slice={text!r}: must be START:STOP, e.g. 0:10") from None
+    if not 0 <= a < b <= n:
+        raise ParameterError(f"slice={text!r}: must satisfy 0 <= START < STOP <= {n}")
+    return a, b
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m lga.batch", description="Run sweep points.")
+    ap.add_argument("scene", help=f"one of {', '.join(SCENES)}")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="scene parameter held fixed (repeatable)")  # fmt: skip
+    ap.add_argument("--axes", default="{}", help="JSON mapping axis -> list of values (text)")
+    ap.add_argument("--slice", help="START:STOP of the expanded points (default: all)")
+    ap.add_argument("--outputs", default="summary", help=f"comma list of {', '.join(OUTPUT_FILES)}")
+    ap.add_argument("--root", required=True, help="folder of the point folders")
+    ap.add_argument("--log-dir", help="one log POINT.log per point (default: stdout only)")
+    ap.add_argument("--skip-complete", action="store_true",
+                    help="skip a point whose output files all exist")  # fmt: skip
+    ap.add_argument("--seeds", default="0")
+    ap.add_argument("--steps", type=int)
+    ap.add_argument("--master-seed", type=int, default=0)
+    ap.add_argument("--precision-bits", type=int, default=16)
+    ap.add_argument("--record-every", type=int, default=1)
+    ap.add_argument("--quiet-steps", type=int, default=500)
+    ap.add_argument("--every", type=int, default=100, help="snapshot interval")
+    ap.add_argument("--threads", type=int, default=1)
+    return ap
+
+
+def run(args) -> int:
+    from .sim import RunOptions, run_scene
+
+    scene = SCENES.get(args.scene)
+    if scene is None:
+        raise ParameterError(f"scene={args.scene!r}: must be one of {', '.join(SCENES)}")
+    fixed = parse_sets(args.set)
+    try:
+        axes = json.loads(args.axes)
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"axes: not JSON ({err})") from None
+    if not isinstance(axes, dict):
+        raise ParameterError("axes: must be a JSON mapping axis -> list of values")
+    outputs = [kind for kind in args.outputs.split(",") if kind]
+    unknown = [kind for kind in outputs if kind not in OUTPUT_FILES]
+    if unknown or not outputs:
+        raise ParameterError(f"outputs={args.outputs!r}: must be a comma list of "
+                             f"{', '.join(OUTPUT_FILES)}")  # fmt: skip
+    seeds = parse_seeds(args.seeds)
+    if "snapshots" in outputs and args.every < 1:
+        raise ParameterError(f"every={args.every}: must be int in [1, inf] with snapshots")
+    if "trace" in outputs and args.record_every < 1:
+        raise ParameterError(f"record_every={args.record_every}: must be int in [1, inf]")
+    points = list(expand_points(axes).items())
+    start, stop = parse_slice(args.slice, len(points))
+    root = Path(args.root)
+    log_dir = Path(args.log_dir) if args.log_dir else None
+    t_all = time.perf_counter()
+    done = skipped = 0
+    for name, values in points[start:stop]:
+        paths = {kind: root / name / OUTPUT_FILES[kind] for kind in outputs}
+        if args.skip_complete and all(path.exists() for path in paths.values()):
+            skipped += 1
+            continue
+        # steps, seeds, master seed, precision bits, trace and snapshot intervals (0 = off)
+        opts = RunOptions(
+            args.steps if args.steps is not None else scene.steps,
+            list(seeds),
+            args.master_seed,
+            args.precision_bits,
+            args.record_every if "trace" in outputs else 0,
+            args.every if "snapshots" in outputs else 0,
+            entropy="entropy" in outputs,
+            spacetime="spacetime" in outputs,
+            quiet_steps=args.quiet_steps,
+            threads=args.threads,
+        )
+        t0 = time.perf_counter()
+        try:
+            res = run_scene(args.scene, {**fixed, **values}, opts)
+        except ParameterError as err:
+            raise ParameterError(f"point {name}: {err}") from None
+        wall = time.perf_counter() - t0
+        write_outputs(res, paths)
+        text = "\n".join(report_lines(res, wall)) + "\n"
+        if log_dir is not None:
+            log_dir.mkdir(parents=True, exist_ok=True)
+            (log_dir / f"{name}.log").write_text(text)
+        sys.stdout.write(f"{name}\n{text}")
+        done += 1
+    wall = time.perf_counter() - t_all
+    print(f"{done} points run, {skipped} skipped (complete) in {wall:.2f} s", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        return run(_parser().parse_args(argv))
+    except (ParameterError, FileNotFoundError) as err:
+        print(f"lga.batch: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

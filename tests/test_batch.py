@@ -1,0 +1,136 @@
+"""`python -m lga.batch`: several sweep points in one process give exactly the files `lga run`
+gives for each point; chunks of a sweep in the workflow give the same files as one job per point.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from lga import batch, cli
+from lga.sweep import OUTPUT_FILES, expand_points
+
+from .test_workflow import ROOT, TINY_JAM, importable, make_workflow, snakemake
+
+FIXED = ["H=60", "W=20", "g=0.2", "p=0.1", "mu=0.02", "friction=true"]
+AXES = {"density": ["0.1", "0.4"], "outlet_width": ["4", "6"]}
+RUN = ["--seeds", "0-1", "--steps", "200", "--record-every", "5", "--quiet-steps", "50"]
+
+
+def sets(items):
+    return [arg for item in items for arg in ("--set", item)]
+
+
+def batch_args(root, *extra, outputs="summary,trace,snapshots,entropy,spacetime"):
+    return ["jam", *sets(FIXED), "--axes", json.dumps(AXES), "--outputs", outputs,
+            "--every", "50", *RUN, "--root", str(root), *extra]  # fmt: skip
+
+
+def same_file(a, b):
+    if a.suffix == ".parquet":
+        ta, tb = pq.read_table(a), pq.read_table(b)
+        assert ta.equals(tb), a
+        assert ta.schema.metadata == tb.schema.metadata, a
+    else:
+        da, db = np.load(a), np.load(b)
+        assert sorted(da.files) == sorted(db.files)
+        for key in da.files:
+            assert np.array_equal(da[key], db[key]), (a, key)
+
+
+def test_batch_files_equal_lga_run(tmp_path):
+    root = tmp_path / "batch"
+    assert batch.main(batch_args(root, "--log-dir", str(tmp_path / "logs"))) == 0
+    points = expand_points(AXES)
+    assert sorted(p.name for p in root.iterdir()) == sorted(points)
+    for name, values in points.items():
+        ref = tmp_path / "ref" / name
+        flags = {"trace": "--out", "summary": "--summary", "snapshots": "--snapshots",
+                 "entropy": "--entropy", "spacetime": "--spacetime"}  # fmt: skip
+        files = [arg for kind, flag in flags.items() for arg in (flag, ref / OUTPUT_FILES[kind])]
+        point_sets = sets([*FIXED, *(f"{k}={v}" for k, v in values.items())])
+        cmd = ["run", "jam", *point_sets, *RUN, "--every", "50", "--no-progress"]
+        assert cli.main([*cmd, *map(str, files)]) == 0
+        for file in OUTPUT_FILES.values():
+            same_file(ref / file, root / name / file)
+        log = (tmp_path / "logs" / f"{name}.log").read_text()
+        assert "jam seed 0:" in log and "jam seed 1:" in log
+    assert not list(root.rglob("*.part"))  # no temporary file left
+
+
+def test_slice_and_skip_complete(tmp_path, capsys):
+    root = tmp_path / "out"
+    assert batch.main(batch_args(root, "--slice", "1:3", outputs="summary")) == 0
+    names = list(expand_points(AXES))
+    assert sorted(p.name for p in root.iterdir()) == sorted(names[1:3])
+    before = (root / names[1] / "summary.parquet").stat().st_mtime_ns
+    capsys.readouterr()
+    assert batch.main(batch_args(root, "--skip-complete", outputs="summary")) == 0
+    assert "2 points run, 2 skipped" in capsys.readouterr().err
+    assert (root / names[1] / "summary.parquet").stat().st_mtime_ns == before
+    assert sorted(p.name for p in root.iterdir()) == sorted(names)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--slice", "3:9"], "slice"),
+        (["--slice", "x"], "START:STOP"),
+        (["--set", "g=1.5"], "g="),
+        (["--axes", "[1]"], "axes"),
+        (["--outputs", "summary,movie"], "outputs"),
+        (["--seeds", "3-1"], "seeds"),
+    ],
+)
+def test_bad_input_exits_2(tmp_path, capsys, extra, message):
+    args = batch_args(tmp_path / "out", outputs="summary")
+    if extra[0] == "--outputs":
+        args = [a for a in args if a != "summary"]
+        args.remove("--outputs")
+    assert batch.main([*args, *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("lga.batch: error:") and message in err
+    assert not (tmp_path / "out").exists() or extra[0] == "--set"
+
+
+def test_module_runs_as_a_program(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "lga.batch", *batch_args(tmp_path, "--slice", "0:1", outputs="summary")],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "density=0.1_outlet_width=4" / "summary.parquet").exists()
+
+
+@pytest.mark.skipif(not importable("snakemake"), reason="snakemake is not installed")
+def test_chunked_workflow_gives_the_same_files(tmp_path):
+    """points_per_job 3 (chunk jobs through lga.batch) and 1 (lga run per point): same files."""
+    sweep = {**TINY_JAM, "axes": {"density": [0.1, 0.2, 0.3, 0.4, 0.5]},
+             "outputs": ["summary", "trace", "snapshots"]}  # fmt: skip
+    trees = {}
+    for per_job in (1, 3):
+        folder = tmp_path / f"per_job_{per_job}"
+        folder.mkdir()
+        make_workflow(folder, {"tiny": {**sweep, "points_per_job": per_job}})
+        dry = snakemake(folder, "-n", "--cores", "1", "--quiet", "rules")
+        assert dry.returncode == 0, dry.stderr
+        jobs = "simulate_tiny_chunk" if per_job == 3 else "simulate_tiny "
+        assert jobs in dry.stdout + dry.stderr
+        result = snakemake(folder, "-j2")
+        assert result.returncode == 0, result.stderr[-4000:]
+        results = folder / "results" / "sweeps" / "tiny"
+        trees[per_job] = sorted(p.relative_to(results) for p in results.rglob("*") if p.is_file())
+        again = snakemake(folder, "-n", "--cores", "1")
+        assert "Nothing to be done" in again.stdout + again.stderr
+    assert trees[1] == trees[3]
+    a, b = (tmp_path / f"per_job_{n}" / "results" / "sweeps" / "tiny" for n in (1, 3))
+    for rel in trees[1]:
+        if rel.parent.name != "":  # per-point files; the aggregate tables are compared below
+            same_file(a / rel, b / rel)
+    for table in ("summary.parquet", "stats.parquet"):
+        assert pq.read_table(a / table).equals(pq.read_table(b / table))
+    logs = tmp_path / "per_job_3" / "results" / "logs" / "simulate" / "tiny"
+    assert sorted(p.name for p in logs.iterdir()) == ["chunk0.log", "chunk1.log"]
