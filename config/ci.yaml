@@ -17,6 +17,12 @@ sweep_overrides:
       density: [0.05, 0.10, 0.15, 0.18, 0.20, 0.22, 0.24, 0.26, 0.30, 0.40, 0.60, 1.00]
   jam_snapshots: {seeds: 1, steps: 1000}
   pipe: {seeds: 1, steps: 2000, snapshot_every: 250}
+  # Figs. 14-15: 4 widths x 3 densities (each density's D_c inside the widths), 8 runs of
+  # 1000 steps (every run clogs or empties within about 500 steps).
+  clog_width:
+    seeds: 8
+    steps: 1000
+    axes: {outlet_width: [3, 6, 9, 12], density: [0.10, 0.20, 0.30]}
   # Figs. 16-18, downsampled: a 200 x 60 silo, 3 widths x 3 runs x 1500 steps; 2 container
   # widths at one outlet; 3 fill heights; the pipe at 3 densities and a 2 x 2 map, 2 runs x
   # 2000 steps each (the wave protocol needs >= 740 steps).

@@ -19,6 +19,8 @@ figures:
   fig11: pipe
   fig12: jam_snapshots
   fig13: jam_density
+  fig14: clog_width
+  fig15: clog_width
 
 # GIF animations, results/animations/NAME.gif, from a sweep's snapshots.
 animations:

@@ -33,6 +33,8 @@ FIGURE_NEEDS = {
     "fig11": "spacetime",
     "fig12": "snapshots",
     "fig13": "summary",
+    "fig14": "summary",
+    "fig15": "trace",
 }
 # The snapshot figures, each made by its own copy of the snapshot rule in figures.smk. Per
 # figure its title, number of panels, report category, and whether every point of the sweep is

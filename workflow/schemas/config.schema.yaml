@@ -110,6 +110,18 @@ properties:
         type: [string, "null"]
         default: jam_density
         description: Flow rate and jam probability vs density (needs `summary` and a density axis).
+      fig14:
+        type: [string, "null"]
+        default: clog_width
+        description: >
+          Jam probability vs outlet width and the (density, width) map (needs `summary` and
+          axes `outlet_width` and `density`).
+      fig15:
+        type: [string, "null"]
+        default: clog_width
+        description: >
+          Time to the first clog per outlet width (needs `trace` with `record_every: 1` and
+          an axis `outlet_width`).
   animations:
     type: object
     default: {}

@@ -27,6 +27,12 @@ CRITICAL_INTERVALS = [
     ("flow_peak_low", "flow_peak", "flow_peak_high"),
 ]
 CRITICAL_COLUMNS = ["rho_c_width", "rho_c_status", "rho_c_method", "rho_peak_method"]
+WIDTH_INTERVALS = [("d_c_low", "d_c", "d_c_high")]
+WIDTH_COLUMNS = ["d_c_width", "d_c_status", "d_c_method", "d_c_n_runs"]
+# tau_high is inf where no run clogged (tau is then a lower bound): checked as low <= tau only
+CLOG_TIME_INTERVALS = [("rate_low", "rate", "rate_high")]
+CLOG_TIME_COLUMNS = ["n_runs", "n_clogs", "tau", "tau_low", "tau_high", "tau_status",
+                     "gof_statistic", "gof_p_value", "weibull_shape", "gof_status"]  # fmt: skip
 TOLERANCE = 1e-9
 
 
@@ -103,6 +109,38 @@ def check_kinematic(path):
     return problems or check_intervals(table, triples, path)
 
 
+def check_width(path):
+    table = pd.read_parquet(path)
+    intervals = [column for triple in WIDTH_INTERVALS for column in triple]
+    problems = check_columns(table, intervals + WIDTH_COLUMNS, path)
+    if problems:
+        return problems
+    if table.empty:
+        return [f"{path}: no rows"]
+    return problems + check_intervals(table, WIDTH_INTERVALS, path)
+
+
+def check_clog_time(path):
+    table = pd.read_parquet(path)
+    intervals = [column for triple in CLOG_TIME_INTERVALS for column in triple]
+    problems = check_columns(table, intervals + CLOG_TIME_COLUMNS, path)
+    if problems:
+        return problems
+    problems += check_intervals(table, CLOG_TIME_INTERVALS, path)
+    for i, row in table.iterrows():
+        if not (math.isfinite(row["tau_low"]) and row["tau_low"] <= row["tau"] + TOLERANCE):
+            problems.append(f"{path} row {i}: not finite tau_low <= tau: {row['tau_low']}")
+        if row["tau_high"] < row["tau"] - TOLERANCE:
+            problems.append(f"{path} row {i}: tau_high < tau")
+        if math.isinf(row["tau_high"]) and row["tau_status"] != "no-clog":
+            problems.append(f"{path} row {i}: open tau interval with status {row['tau_status']}")
+        if not 0 <= row["gof_p_value"] <= 1:
+            problems.append(f"{path} row {i}: gof_p_value outside [0, 1]")
+    if not (table["n_clogs"] <= table["n_runs"]).all():
+        problems.append(f"{path}: more clogs than runs")
+    return problems
+
+
 def check_files(paths):
     return [f"{path}: missing or empty" for path in paths if not _nonempty(path)]
 
@@ -126,6 +164,8 @@ def check(results, figures, animations, report):
         (check_summary, "summary"),
         (check_stats, "stats"),
         (check_critical, "critical"),
+        (check_width, "critical_width"),
+        (check_clog_time, "clog_time"),
         (check_discharge, "discharge"),
         (check_kinematic, "kinematic"),
     ):

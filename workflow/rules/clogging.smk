@@ -1,0 +1,109 @@
+# Clogging against the outlet width (Figs. 14 and 15): the critical width D_c per density, the
+# step of the first clog of every run, its survival function and exponential fit per point.
+# The source sweep is config `figures/fig14` (jam probability) and `figures/fig15` (time to
+# clog); both need an `outlet_width` axis, fig14 also a density axis, fig15 a trace at every step.
+
+
+# Checked when the workflow starts: the axes and outputs each figure's sweep needs.
+for fig, need in (("fig14", ["outlet_width", "density"]), ("fig15", ["outlet_width"])):
+    if fig not in FIGURES:
+        continue
+    clog_source = SWEEPS[FIGURES[fig][0]]
+    missing = [axis for axis in need if axis not in clog_source.axes]
+    if missing:
+        raise WorkflowError(
+            f"config key 'figures/{fig}': sweep '{clog_source.name}' ({clog_source.file}) "
+            f"has no axis {', '.join(missing)}"
+        )
+    if fig == "fig15" and clog_source.record_every != 1:
+        raise WorkflowError(
+            f"config key 'figures/{fig}': sweep '{clog_source.name}' ({clog_source.file}) "
+            "must record its trace at every step (record_every: 1) to date the first clog"
+        )
+
+
+rule clog_width:
+    input:
+        "results/sweeps/{sweep}/summary.parquet",
+    output:
+        "results/sweeps/{sweep}/critical_width.parquet",
+    log:
+        "results/logs/clog_width/{sweep}.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        sweep="{sweep}",
+        # one D_c row per combination of the axes other than the outlet width
+        by=lambda wildcards: [
+            k for k in SWEEPS[wildcards.sweep].axes if k != "outlet_width"
+        ],
+        confidence=config["confidence"],
+        n_resamples=config["bootstrap_resamples"],
+        seed=config["master_seed"],
+    script:
+        "../scripts/clog_width.py"
+
+
+rule clog_times:
+    input:
+        traces=lambda wildcards: sweep_files(wildcards.sweep, "trace"),
+        summary="results/sweeps/{sweep}/summary.parquet",
+    output:
+        runs="results/sweeps/{sweep}/first_clog.parquet",
+        fits="results/sweeps/{sweep}/clog_time.parquet",
+        survival="results/sweeps/{sweep}/survival.parquet",
+    log:
+        "results/logs/clog_times/{sweep}.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        sweep="{sweep}",
+        points=lambda wildcards: SWEEPS[wildcards.sweep].points,
+        steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
+        quiet_steps=lambda wildcards: SWEEPS[wildcards.sweep].quiet_steps,
+        confidence=config["confidence"],
+    script:
+        "../scripts/clog_times.py"
+
+
+rule fig14:
+    input:
+        stats=lambda wildcards: figure_table("fig14", "stats"),
+        critical=lambda wildcards: figure_table("fig14", "critical"),
+        width=lambda wildcards: figure_table("fig14", "critical_width"),
+    output:
+        png=report(
+            "results/figures/fig14.png",
+            caption="../report/fig14.rst",
+            category="Clogging",
+        ),
+        pdf="results/figures/fig14.pdf",
+    log:
+        "results/logs/figures/fig14.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        confidence=config["confidence"],
+    script:
+        "../scripts/clog_fig14.py"
+
+
+rule fig15:
+    input:
+        fits=lambda wildcards: figure_table("fig15", "clog_time"),
+        survival=lambda wildcards: figure_table("fig15", "survival"),
+    output:
+        png=report(
+            "results/figures/fig15.png",
+            caption="../report/fig15.rst",
+            category="Clogging",
+        ),
+        pdf="results/figures/fig15.pdf",
+    log:
+        "results/logs/figures/fig15.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        confidence=config["confidence"],
+    script:
+        "../scripts/clog_fig15.py"

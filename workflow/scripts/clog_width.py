@@ -1,0 +1,61 @@
+"""Critical outlet width D_c (logistic fit of jam vs outlet width) of a sweep.
+
+One row per combination of the sweep's axes other than `outlet_width` (per density, for the
+clogging sweep). Columns from `lga.clogging.critical_width`, prefixed `d_c_` except `d_c`
+itself: d_c, d_c_low, d_c_high, d_c_width, d_c_status, d_c_method, d_c_n_runs, d_c_n_widths,
+d_c_separated_fraction, d_c_upper; then confidence and n_resamples. The physical cap of the
+width (`d_upper`, which closes brackets the data leave open) is the container's inner width
+W - 2.
+"""
+
+import logging
+
+import pandas as pd
+from workflow_io import log_to, write_table
+
+from lga.clogging import critical_width
+
+
+def width_table(summary, by, confidence, n_resamples, seed):
+    groups = summary.groupby(by, sort=True) if by else [((), summary)]
+    rows = []
+    for key, group in groups:
+        key = key if isinstance(key, tuple) else (key,)
+        res = critical_width(
+            group["outlet_width"],
+            group["jammed"],
+            d_upper=float((group["W"] - 2).max()),
+            n_resamples=n_resamples,
+            confidence=confidence,
+            seed=seed,
+        )
+        row = dict(zip(by, key, strict=True))
+        for name, value in res._asdict().items():
+            row["d_c" if name == "d_c" else f"d_c_{name.removeprefix('d_')}"] = value
+        row.update(confidence=confidence, n_resamples=n_resamples)
+        rows.append(row)
+        logging.info("%s", row)
+    return pd.DataFrame(rows)
+
+
+def main(path, sweep, by, confidence, n_resamples, seed, out):
+    summary = pd.read_parquet(path)
+    table = width_table(summary, by, confidence, n_resamples, seed)
+    table.insert(0, "sweep", sweep)
+    meta = {"sweep": sweep, "by": by, "confidence": confidence, "n_resamples": n_resamples}
+    write_table(table, out, meta)
+
+
+if __name__ == "__main__":
+    # `snakemake` is defined by Snakemake's script directive.
+    smk = snakemake  # noqa: F821
+    log_to(smk)
+    main(
+        path=smk.input[0],
+        sweep=smk.params.sweep,
+        by=smk.params.by,
+        confidence=smk.params.confidence,
+        n_resamples=smk.params.n_resamples,
+        seed=smk.params.seed,
+        out=smk.output[0],
+    )
