@@ -1,11 +1,14 @@
 """Speed benchmark: site updates per second (SUPS) of every scene, 1 and 2 threads, the plain
-NumPy reference in the same run, random-bit precision, and the cold/warm start-up cost.
+NumPy reference in the same run, and random-bit precision; before and after in one run.
 
-    python benchmarks/speed.py [--out results/benchmarks] [--quick]
+    python benchmarks/speed.py [--out results/benchmarks] [--quick] [--baseline REV]
 
 Writes ``speed.json``, ``speed.md`` and ``speed.png``. Rates are the median and the best of
 repeats (the best is the least disturbed run on a shared machine, whose speed varies by up to 2x
-from minute to minute); compare ratios within one run. Nothing here asserts a speed.
+from minute to minute); compare ratios within one run. With ``--baseline`` (default: the commit
+before the shared-kernel rewrite) the same cases are first measured on a git worktree of that
+revision (``--tree``: this script run against another checkout), and the table gives both.
+Start-up and compile times: ``benchmarks/startup.py``. Nothing here asserts a speed.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+if "--tree" in sys.argv:  # measure another checkout (the baseline) with this script
+    ROOT = Path(sys.argv[sys.argv.index("--tree") + 1]).resolve()
 sys.path.insert(0, str(ROOT))
 
 from lga import __version__, scenes  # noqa: E402
@@ -55,13 +60,29 @@ def machine() -> dict:
     }
 
 
+BASELINE = "d4ee60e"  # the last commit with one compiled kernel per rule set
+
 CASES = {
     # name: (scene, overrides, steps, replicas, close the outlet)
     "box 100x100 (g=p=0)": ("box", {}, 500, 8, False),
-    "hopper 200x50": ("hopper", {}, 2000, 8, False),
-    "pipe 200x10": ("pipe", {}, 5000, 8, False),
-    "jam 200x20, all rules, rho=0.2": ("jam", {"density": 0.2}, 5000, 8, False),
-    "jam 200x20, all rules, closed": ("jam", {"density": 0.3}, 3000, 8, True),
+    "hopper 200x50": ("hopper", {"landing": 0.0}, 2000, 8, False),
+    "pipe 200x10": ("pipe", {"landing": 0.0}, 5000, 8, False),
+    "jam 200x20, all rules, rho=0.2": ("jam", {"density": 0.2, "landing": 0.0}, 5000, 8, False),
+    "jam 200x20, all rules, closed": ("jam", {"density": 0.3, "landing": 0.0}, 3000, 8, True),
+    "jam 200x20, all rules + landing, rho=0.2": (
+        "jam",
+        {"density": 0.2, "landing": 0.3},
+        5000,
+        8,
+        False,
+    ),
+    "jam 200x20, all rules + landing, closed": (
+        "jam",
+        {"density": 0.3, "landing": 0.3},
+        3000,
+        8,
+        True,
+    ),
     "box 2000x2000, g=0.2 p=0.1": (
         "box",
         {"H": 2000, "W": 2000, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 1998, "fill_w": 1998},
@@ -86,7 +107,8 @@ def setup(scene, over, replicas, close):
 
 
 def sups(prm, geo, cells, steps, threads, bits=16, repeats=5):
-    probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], bits)
+    probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], bits,
+                          prm.get("landing", 0.0))  # fmt: skip
     seeds = np.arange(1, len(cells) + 1, dtype=np.uint64)
     simulate(geo, cells, seeds, 2, probs, friction=prm["friction"], threads=threads)  # compile
     rates = []
@@ -113,30 +135,52 @@ def reference_sups(prm, geo, cells, steps=20):
     return geo.solid.size * steps / (time.perf_counter() - t)
 
 
-def startup(cache_dir: str, cold: bool) -> float:
-    """Wall time of one `lga run jam` process (a short run), cold or warm Numba cache."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
-    cmd = [sys.executable, "-m", "lga", "run", "jam", "--steps", "10", "--seeds", "0"]
-    if cold:
-        subprocess.run(["rm", "-rf", cache_dir], check=True)
-    t = time.perf_counter()
-    subprocess.run(cmd, env=env, check=True, capture_output=True)
-    return time.perf_counter() - t
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
     ap.add_argument("--quick", action="store_true", help="fewer repeats, skip the large grid")
+    ap.add_argument("--baseline", default=BASELINE, help="revision to compare with ('' = none)")
+    ap.add_argument("--tree", help="measure this checkout instead (used for the baseline)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    repeats = 3 if args.quick else 7
+    before = None
+    if args.baseline and not args.tree:
+        before = measure_baseline(args.baseline, args.quick)
+    result = measure(args.quick)
+    if before is not None:
+        result["before"] = before
+        result["baseline"] = args.baseline
+    (out / "speed.json").write_text(json.dumps(result, indent=2))
+    if args.tree:
+        return 0
+    write_markdown(result, out / "speed.md")
+    plot(result, out / "speed.png")
+    print((out / "speed.md").read_text())
+    return 0
+
+
+def measure_baseline(rev: str, quick: bool) -> dict:
+    """This script's cases on a git worktree of ``rev``, in a subprocess."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "baseline"
+        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], cwd=ROOT,
+                       check=True, capture_output=True)  # fmt: skip
+        try:
+            cmd = [sys.executable, __file__, "--tree", str(tree), "--out", tmp]
+            subprocess.run(cmd + (["--quick"] if quick else []), check=True, cwd=tree)
+            return json.loads((Path(tmp) / "speed.json").read_text())
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT)
+
+
+def measure(quick: bool) -> dict:
+    repeats = 3 if quick else 7
     # repeats go round-robin over the cases, so a slow spell of the shared machine (they last
     # minutes) does not fall on the repeats of one case only
     todo = {}
     for name, (scene, over, steps, reps, close) in CASES.items():
-        if args.quick and "2000x2000" in name:
+        if quick and "2000x2000" in name:
             continue
         prm, geo, cells = setup(scene, over, reps, close)
         for threads in (1, 2):
@@ -162,7 +206,7 @@ def main(argv=None) -> int:
               f"{row.get('sups_numpy_reference', float('nan')) / 1e6:.2f} M/s",
               flush=True)  # fmt: skip
     # random-bit precision on the jam scene (closed: every rule on all the time)
-    prm, geo, cells = setup("jam", {"density": 0.3}, 8, True)
+    prm, geo, cells = setup("jam", {"density": 0.3, "landing": 0.0}, 8, True)
     precision = []
     for bits in (4, 8, 12, 16, 24, 32):
         med, _ = sups(prm, geo, cells, 3000, 1, bits=bits, repeats=repeats)
@@ -174,27 +218,23 @@ def main(argv=None) -> int:
         print(
             f"bits={bits}: {med / 1e6:.0f} M/s, max |realised - requested| = {err:.2e}", flush=True
         )
-    with tempfile.TemporaryDirectory() as tmp:
-        cache = str(Path(tmp) / "cache")
-        cold = startup(cache, cold=True)
-        warm = statistics.median(startup(cache, cold=False) for _ in range(3))
-    result = {"machine": machine(), "cases": rows, "precision": precision,
-              "startup_seconds": {"cold_cache": cold, "warm_cache": warm}}  # fmt: skip
-    (out / "speed.json").write_text(json.dumps(result, indent=2))
-    write_markdown(result, out / "speed.md")
-    plot(result, out / "speed.png")
-    print(f"start-up of one `lga run jam`: cold {cold:.1f} s, warm {warm:.2f} s")
-    return 0
+    return {"machine": machine(), "cases": rows, "precision": precision, "tree": str(ROOT)}
 
 
 def write_markdown(result, path):
+    before = {r["case"]: r for r in result.get("before", {}).get("cases", [])}
     lines = ["| case | cells | 1 thread, median (best), M SUPS | 2 threads, median (best) | "
-             "NumPy reference | ratio (medians) |", "|---|---|---|---|---|---|"]  # fmt: skip
+             "before: 1 thread, median (best) | after / before (best, 1 thread) | "
+             "NumPy reference | ratio to reference |",
+             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in result["cases"]:
         ref = r.get("sups_numpy_reference")
+        b = before.get(r["case"])
+        old = (f"{b['sups_1t'] / 1e6:.0f} ({b['sups_1t_best'] / 1e6:.0f}) | "
+               f"{r['sups_1t_best'] / b['sups_1t_best']:.2f} |" if b else "- | - |")  # fmt: skip
         lines.append(
             f"| {r['case']} | {r['cells']} | {r['sups_1t'] / 1e6:.0f} ({r['sups_1t_best'] / 1e6:.0f})"
-            f" | {r['sups_2t'] / 1e6:.0f} ({r['sups_2t_best'] / 1e6:.0f}) | "
+            f" | {r['sups_2t'] / 1e6:.0f} ({r['sups_2t_best'] / 1e6:.0f}) | {old} "
             + (f"{ref / 1e6:.2f} | {r['speedup_vs_reference']:.0f}x |" if ref else "- | - |")
         )
     lines += ["", "| precision bits | 1 thread (M SUPS) | max probability error |", "|---|---|---|"]
@@ -202,11 +242,10 @@ def write_markdown(result, path):
         lines.append(
             f"| {p['bits']} | {p['sups_1t'] / 1e6:.0f} | {p['max_probability_error']:.1e} |"
         )
-    s = result["startup_seconds"]
     m = result["machine"]
-    lines += ["", f"Start-up of one `lga run jam` process: cold cache {s['cold_cache']:.1f} s, "
-              f"warm cache {s['warm_cache']:.2f} s.", "",
-              f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average']}, "
+    if before:
+        lines += ["", f"Before: revision {result['baseline']}, measured in the same run."]
+    lines += ["", f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average']}, "
               f"numba {m['numba']}, {m['date']}."]  # fmt: skip
     path.write_text("\n".join(lines) + "\n")
 
