@@ -37,6 +37,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
+from lga import stats as _stats
 from lga.stats import CI, critical_density, mean_ci
 
 __all__ = [
@@ -63,38 +64,10 @@ __all__ = [
 # input checking
 
 
-def _finite_1d(values, name: str) -> np.ndarray:
-    try:
-        x = np.asarray(values, dtype=float).ravel()
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be numeric: {err}") from None
-    if x.size == 0:
-        raise ValueError(f"{name} is empty: need at least one value")
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return x
-
-
-def _bool_1d(values, name: str) -> np.ndarray:
-    a = np.asarray(values).ravel()
-    if a.size == 0:
-        raise ValueError(f"{name} is empty: need at least one outcome")
-    if a.dtype == bool:
-        return a
-    try:
-        f = a.astype(float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be booleans (or 0/1); got dtype {a.dtype}") from None
-    if not np.all((f == 0.0) | (f == 1.0)):
-        raise ValueError(f"{name} must be booleans (or 0/1); found other values or NaN")
-    return f == 1.0
-
-
-def _confidence(confidence: float) -> float:
-    c = float(confidence)
-    if not 0.0 < c < 1.0:
-        raise ValueError(f"confidence must be in (0, 1); got {confidence!r}")
-    return c
+# the same checks as lga.stats (one definition)
+_finite_1d = _stats._as_finite_1d
+_bool_1d = _stats._as_bool_1d
+_confidence = _stats._check_confidence
 
 
 def _same_length(a: np.ndarray, b: np.ndarray, na: str, nb: str) -> None:
