@@ -34,9 +34,10 @@ default-resources:              # resources of each job unless its rule sets the
                                 # CPUs per job (sbatch --cpus-per-task) = the rule's `threads:`
 
 group-components:               # batch small jobs: N jobs of one group share one SLURM job
-  - sims=5                      # 5 jobs of the simulation rule (`group: "sims"`) per SLURM job;
-                                #   every SLURM job costs seconds of scheduling and start-up,
-                                #   so raise this for many short simulations
+  - sims=5                      # 5 simulation jobs (`group: "sims"`) per SLURM job; each of
+                                #   them runs a chunk of sweep points (sweep key
+                                #   `points_per_job`). Every SLURM job costs seconds of
+                                #   scheduling and start-up, so raise this for many short jobs
 
 slurm-status-command: squeue    # poll job states with squeue, not sacct: works without an
                                 #   accounting database (slurmdbd). Needs MinJobAge >= 3 x the
