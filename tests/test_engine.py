@@ -277,3 +277,12 @@ def test_geometry_moved_but_importable_from_the_engine():
     assert engine.Geometry is geometry.Geometry
     geo = helpers.walled_geometry(10, 6, outlet=(2,))
     assert geo.exit_directions() is geo.exit_directions()  # computed once
+
+
+def test_kernel_cache_key_includes_the_kernel_sources():
+    """Numba checks only the cached function's own file; the kernels' cache key also holds a
+    hash of kernels.py and bitops.py, so an edit of either recompiles."""
+    for fn in (kernels.run, kernels.step, kernels.local_rules, kernels.stream):
+        assert isinstance(fn._cache, kernels._SourceCache)
+        key = fn._cache._index_key((), fn.targetctx.codegen())
+        assert key[-1] == kernels._SOURCE_HASH
