@@ -348,22 +348,30 @@ def test_repository_sweeps_and_their_point_names():
 
 
 def test_ci_overrides_downsample_the_same_sweeps():
-    """config/ci.yaml runs every sweep of config/sweeps, with the same scene and fixed
-    parameters and the same axes, in less work (seeds x steps x points)."""
+    """config/ci.yaml runs every sweep of config/sweeps, with the same scene, outputs, axes and
+    fixed parameters, in less work (seeds x steps x points x cells). Only the container size
+    (H, W) and the fill density may be changed by a fixed-parameter override, to make it
+    smaller."""
     overrides = read_yaml(ROOT / "config" / "ci.yaml")["sweep_overrides"]
     full = load_sweeps(ROOT / "config" / "sweeps", SCHEMA)
     ci = load_sweeps(ROOT / "config" / "sweeps", SCHEMA, overrides)
     assert set(overrides) <= set(full) and list(ci) == list(full)
+    resizable = {"H", "W", "density"}
+
+    def kept(s):
+        return {k: v for k, v in s.fixed.items() if k not in resizable}
+
     for name, sweep in ci.items():
-        assert (sweep.scene, sweep.fixed, list(sweep.axes)) == (
+        assert (sweep.scene, kept(sweep), list(sweep.axes)) == (
             full[name].scene,
-            full[name].fixed,
+            kept(full[name]),
             list(full[name].axes),
         )
         assert sweep.outputs == full[name].outputs
 
         def work(s):
-            return s.seeds * s.steps * len(s.points)
+            cells = int(s.fixed.get("H", 200)) * int(s.fixed.get("W", 20))
+            return s.seeds * s.steps * len(s.points) * cells
 
         assert work(sweep) <= work(full[name]), name
 

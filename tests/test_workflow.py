@@ -30,7 +30,8 @@ def importable(name):
 
 pytestmark = pytest.mark.skipif(not importable("snakemake"), reason="snakemake is not installed")
 
-NO_FIGURES = {f"fig{n:02d}": None for n in range(6, 14)}
+# every figure of the default config switched off (a test switches on what it needs)
+NO_FIGURES = dict.fromkeys(yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["figures"])
 NO_ANIMATIONS = {"box": None, "hopper": None, "pipe": None, "jam": None}
 
 TINY_JAM = {
