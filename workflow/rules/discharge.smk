@@ -4,78 +4,7 @@
 # pipe sweeps are simulated again here, one job per point, measuring flux and waves in memory
 # (workflow/scripts/kinematic_point.py), since their space-time diagrams are too large to keep.
 
-# Source sweeps (config/sweeps/NAME.yaml); a figure whose sweeps are missing is skipped.
-DISCHARGE_SWEEPS = {
-    "width": "discharge_width",
-    "walls": "discharge_walls",
-    "height": "discharge_height",
-}
-KINEMATIC_SWEEPS = {
-    "density": "kinematic_density",
-    "map": "kinematic_map",
-    "checks": "kinematic_checks",
-}
-BEYOND_FIGURES = {
-    "fig16": [DISCHARGE_SWEEPS[key] for key in ("width", "walls", "height")],
-    "fig17": [KINEMATIC_SWEEPS["density"]],
-    "fig18": [KINEMATIC_SWEEPS[key] for key in ("map", "checks")],
-}
-# Steps between the byte grids the flux is measured on (lga.waves.vertical_flux).
-FLUX_EVERY = 10
-# Ridge coherence at and above which (with a speed CI excluding 0) waves count as present.
-COHERENCE_MIN = 0.3
-
-
-def present(names):
-    return [name for name in names if name in SWEEPS]
-
-
-def beyond_figures():
-    return [fig for fig, names in BEYOND_FIGURES.items() if set(names) <= set(SWEEPS)]
-
-
-def kinematic_tables(sweep):
-    files = {
-        "runs": f"results/sweeps/{sweep}/kinematic_runs.parquet",
-        "stats": f"results/sweeps/{sweep}/kinematic.parquet",
-    }
-    if sweep == KINEMATIC_SWEEPS["density"]:
-        files["fit"] = f"results/sweeps/{sweep}/flux_fit.parquet"
-        files["compare"] = f"results/sweeps/{sweep}/kinematic_compare.parquet"
-    return files
-
-
-def discharge_tables(sweep):
-    files = {
-        "stats": f"results/sweeps/{sweep}/discharge.parquet",
-        "runs": f"results/sweeps/{sweep}/discharge_runs.parquet",
-    }
-    if sweep == DISCHARGE_SWEEPS["width"]:
-        files["fit"] = f"results/sweeps/{sweep}/beverloo.parquet"
-    return files
-
-
-def discharge_targets():
-    targets = []
-    for name in present(DISCHARGE_SWEEPS.values()):
-        targets += list(discharge_tables(name).values())
-    for name in present(KINEMATIC_SWEEPS.values()):
-        targets += list(kinematic_tables(name).values())
-    for fig in beyond_figures():
-        targets += [f"results/figures/{fig}.png", f"results/figures/{fig}.pdf"]
-    return targets
-
-
-def sweep_choice(names):
-    return "|".join(present(names)) or "no_sweep"
-
-
-def sweep_axes(wildcards):
-    return list(SWEEPS[wildcards.sweep].axes)
-
-
-def sweep_points(wildcards):
-    return list(SWEEPS[wildcards.sweep].points)
+# Tables, sweeps and helpers of these rules: workflow/rules/common.smk (discharge section).
 
 
 for role, sweep_name in DISCHARGE_SWEEPS.items():
