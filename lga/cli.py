@@ -18,7 +18,7 @@ from .sim import DEFAULT_BITS
 #: default snapshot interval, as a sweep file's `snapshot_every`
 DEFAULT_SNAPSHOT_EVERY = 100
 #: the output options of `lga run` (``--out`` ... as named in messages)
-RUN_OUTPUTS = ("out", "summary", "snapshots", "entropy", "spacetime")
+RUN_OUTPUTS = ("out", "summary", "snapshots", "entropy", "spacetime", "avalanches")
 #: at most this many replicates in one `lga run`
 MAX_SEEDS = 1_000_000
 FPS_RANGE = "(0, 100]"
@@ -126,6 +126,9 @@ def _parser() -> argparse.ArgumentParser:
                           "--every is a deprecated spelling)")  # fmt: skip
     run.add_argument("--entropy", help="ensemble entropy Parquet file (Fig. 7)")
     run.add_argument("--spacetime", help="row density per step Parquet file (Fig. 11)")
+    run.add_argument(
+        "--avalanches", help="clogs and avalanche sizes Parquet file (needs --set recirculate=true)"
+    )
     run.add_argument("--no-progress", action="store_true", help="never draw a progress bar")
 
     an = sub.add_parser("animate", help="turn a snapshot file into a GIF")
@@ -179,6 +182,16 @@ def check_outputs(paths: dict[str, str | None]) -> None:
         seen[real] = name
 
 
+def _recirculates(scene, overrides: dict) -> bool:
+    """Whether a scene point runs the avalanche protocol (``recirculate`` true)."""
+    names = {p.name for p in scene.params}
+    if "recirculate" not in names:
+        return False
+    spec = scene.param("recirculate")
+    return bool(spec.convert(overrides["recirculate"]) if "recirculate" in overrides
+                else spec.default)  # fmt: skip
+
+
 def cmd_run(args) -> int:
     from .sim import RunOptions, check_option
 
@@ -194,6 +207,10 @@ def cmd_run(args) -> int:
     steps = check_option("steps", args.steps) if args.steps is not None else scene.steps
     outputs = {name: getattr(args, name) for name in RUN_OUTPUTS}
     check_outputs(outputs)
+    if args.avalanches and not _recirculates(scene, overrides):
+        raise ParameterError(
+            "avalanches: needs --set recirculate=true (a parameter of the hopper and jam scenes)"
+        )
     opts = RunOptions(
         steps=steps,
         seeds=seeds,
@@ -229,6 +246,8 @@ def cmd_run(args) -> int:
         io.write_parquet(res.entropy(), args.entropy, meta)
     if args.spacetime:
         io.write_parquet(res.spacetime(), args.spacetime, meta)
+    if args.avalanches:
+        io.write_parquet(res.avalanches(), args.avalanches, meta)
     if args.snapshots:
         o = res.output
         io.write_npz(args.snapshots, cells=o.snaps, locked=o.snap_locked, steps=o.snap_steps,

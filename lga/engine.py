@@ -157,6 +157,9 @@ class Output:
     occupancy: np.ndarray | None = None  # bool (R, n, H, W)
     rows_steps: np.ndarray | None = None
     rows: np.ndarray | None = None  # int32 (R, n, H)
+    n_aval: np.ndarray | None = None  # int64 (R,): clogs broken (recirculation)
+    avalanches: np.ndarray | None = None  # int64 (R, 4, M): size, last exit, break, restart
+    pending: np.ndarray | None = None  # int64 (R,): particles waiting at a full inlet
 
 
 def pad_planes(planes: np.ndarray) -> np.ndarray:
@@ -169,6 +172,17 @@ def pad_planes(planes: np.ndarray) -> np.ndarray:
 
 
 _STATIC: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def inlet_cells(geometry: Geometry) -> np.ndarray:
+    """bool (H, W): where particles re-enter with recirculation: the fluid cells of the fill
+    region's top row."""
+    fill = geometry.fill & geometry.fluid
+    out = np.zeros(fill.shape, dtype=bool)
+    rows = np.nonzero(fill.any(axis=1))[0]
+    if rows.size:
+        out[rows[0]] = fill[rows[0]]
+    return out
 
 
 def static_arrays(geometry: Geometry) -> kernels.Static:
@@ -200,6 +214,7 @@ def static_arrays(geometry: Geometry) -> kernels.Static:
     wp_start[1:] = np.cumsum([len(x) for x in per_word])
     wp = np.array([e for x in per_word for e in x], dtype=np.uint64).reshape(-1, 4)
     er, ec = np.nonzero(geometry.outlet_cells())
+    inlet_r, inlet_c = np.nonzero(inlet_cells(geometry))
     # friction band: the region's rows widened by the reach of a chain (W / 2 rows) and a margin
     rows = np.nonzero(geometry.friction_region.any(axis=1))[0]
     if rows.size and not geometry.periodic_y:
@@ -223,6 +238,8 @@ def static_arrays(geometry: Geometry) -> kernels.Static:
         exits_c=ec.astype(np.int64),
         fr_k0=int(k0),
         fr_k1=int(k1),
+        inlet_r=inlet_r.astype(np.int64),
+        inlet_c=inlet_c.astype(np.int64),
     )
     _STATIC[geometry] = static
     return static
@@ -251,6 +268,8 @@ def simulate(
     progress: Callable[[int, int], None] | bool | None = None,
     chunk: int | None = None,
     ticks: np.ndarray | None = None,
+    clog_steps: int = 0,
+    max_avalanches: int = 0,
 ) -> Output:
     """Run replicas of one scene point from their initial byte grids.
 
@@ -283,6 +302,12 @@ def simulate(
         Steps per kernel call (progress granularity; the result does not depend on it).
     ticks : int64 array (len(kernels.PHASES),), optional
         Add the time-stamp-counter ticks spent in each phase of the step (benchmarks/phases.py).
+    clog_steps : int
+        > 0 turns on recirculation (the avalanche protocol, docs/model.md): every particle that
+        leaves re-enters at the inlet (:func:`inlet_cells`) in the same step, and when no
+        particle has left for ``clog_steps`` steps the clog is broken by releasing every lock.
+    max_avalanches : int
+        Avalanches recorded per replica (with recirculation); later ones are counted only.
     """
     cells = np.asarray(cells, dtype=np.uint8)
     R, H, W = cells.shape
@@ -292,6 +317,7 @@ def simulate(
         raise ValueError("particles placed in solid cells")
     if rules is None:
         rules = rules_for(geometry, probs, friction)
+    rules = rules._replace(recirculate=clog_steps > 0)
     if decisions is not None:
         rules = rules._replace(given=True)
         decisions = np.ascontiguousarray(decisions, dtype=np.uint64)
@@ -330,6 +356,8 @@ def simulate(
         occs=np.zeros((R, n_occ, W, nw), dtype=np.uint64),
         rows_every=int(rows_every),
         rows=np.zeros((R, n_rows, H), dtype=np.int32),
+        clog_steps=int(clog_steps),
+        aval=np.zeros((R, 4, max(int(max_avalanches), 1) if clog_steps > 0 else 1), np.int64),
     )
     cnt = kernels.Counters(*(np.zeros(R, dtype=np.uint8 if name == "stopped" else np.int64)
                              for name in kernels.Counters._fields))  # fmt: skip
@@ -377,6 +405,10 @@ def simulate(
         last_exit=cnt.last_exit,
         initial=initial,
     )
+    if clog_steps > 0:
+        out.n_aval = cnt.n_aval
+        out.avalanches = rec.aval
+        out.pending = cnt.pending
     if snap_every > 0:
         sl = unpack_plane(rec.snaps[:, :, 7], H)
         out.snap_steps = np.arange(n_snap, dtype=np.int64) * snap_every

@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 from numba.core.caching import FunctionCache
 
-from .bitops import ONES, U0, U1, dn, popcount, take, take6, tsc, up
+from .bitops import ONES, U0, U1, dn, next_word, popcount, take, take6, tsc, up
 
 # kinds of random decisions; in "given decisions" mode (tests) they are read from an array
 K_G2, K_G6, K_G1, K_G0, K_G3, K_G5, K_SIDE, K_H4, K_T4 = range(9)  # gravity: six in a row
@@ -73,6 +73,7 @@ class Rules(NamedTuple):
     periodic_x: bool
     landing: bool = False  # rest-particle exclusion (gravity needs room; movers land)
     given: bool = False  # random decisions read from an array (tests only)
+    recirculate: bool = False  # particles that leave re-enter at the inlet; clogs are broken
 
 
 class Thresholds(NamedTuple):
@@ -108,6 +109,8 @@ class Static(NamedTuple):
     exits_c: np.ndarray
     fr_k0: int  # words fr_k0 .. fr_k1 - 1 hold the friction band
     fr_k1: int
+    inlet_r: np.ndarray  # int64: cells where particles re-enter (recirculation)
+    inlet_c: np.ndarray
 
 
 class State(NamedTuple):
@@ -129,6 +132,8 @@ class Records(NamedTuple):
     occs: np.ndarray  # uint64 (R, n, W, NW)
     rows_every: int
     rows: np.ndarray  # int32 (R, n, H)
+    clog_steps: int  # recirculation: no exit for this many steps is a clog, then broken
+    aval: np.ndarray  # int64 (R, 4, M): size, last exit, break step, first exit after it
 
 
 class Counters(NamedTuple):
@@ -140,6 +145,10 @@ class Counters(NamedTuple):
     stop_step: np.ndarray  # int64 (R,)
     exits: np.ndarray  # int64 (R,)
     last_exit: np.ndarray  # int64 (R,)
+    n_aval: np.ndarray  # int64 (R,): clogs broken (avalanches recorded)
+    aval_acc: np.ndarray  # int64 (R,): exits since the last clog
+    quiet_from: np.ndarray  # int64 (R,): last exit or clog break, whichever is later
+    pending: np.ndarray  # int64 (R,): left particles not yet placed at a full inlet
 
 
 class Work(NamedTuple):
@@ -1168,6 +1177,41 @@ def step(rules, thr, geo, work, cur, rng, dec, t, lb0, lb1, ticks):
     return o, rng
 
 
+@kernel
+def inject(S, L, geo, n, rng, w, nw):
+    """Place ``n`` particles at the inlet (recirculation); returns (placed, random state).
+
+    Each particle goes to a uniformly drawn inlet cell, into the first free channel of
+    4, 3, 5, 2, 6, 1, 0 (falling first); a full or locked cell passes it to the next inlet cell.
+    Particles that find every inlet cell full are left for the next step.
+    """
+    npad = nw + 2
+    m = geo.inlet_r.shape[0]
+    placed = 0
+    for _ in range(n):
+        word, rng = next_word(rng)
+        j0 = np.int64((word >> np.uint64(33)) % np.uint64(m))
+        done = False
+        for jj in range(m):
+            j = (j0 + jj) % m
+            r = geo.inlet_r[j]
+            x = (geo.inlet_c[j] + 1) * npad + (r >> 6) + 1
+            bit = U1 << np.uint64(r & 63)
+            if L[x] & bit:
+                continue
+            for ch in (4, 3, 5, 2, 6, 1, 0):
+                if (S[ch, x] & bit) == U0:
+                    S[ch, x] |= bit
+                    done = True
+                    break
+            if done:
+                break
+        if not done:
+            break
+        placed += 1
+    return placed, rng
+
+
 @kernel(nogil=True)
 def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks):
     """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
@@ -1217,6 +1261,10 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
         total_out = cnt.exits[rep]
         last = cnt.last_exit[rep]
         nr = cnt.n_rec[rep]
+        n_aval = cnt.n_aval[rep]
+        aval_acc = cnt.aval_acc[rep]
+        quiet_from = cnt.quiet_from[rep]
+        pending = cnt.pending[rep]
         if step0 == 0:
             _record(rec, rep, step0, S, L, h, w, nw, geo.valid)
         done = step0 + nsteps
@@ -1231,7 +1279,32 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
                 acc_out += o
                 last = t
             stop = False
-            if OUT:
+            if rules.recirculate:
+                if o > 0:
+                    aval_acc += o
+                    quiet_from = t
+                    if n_aval > 0 and n_aval <= rec.aval.shape[2]:
+                        if rec.aval[rep, 3, n_aval - 1] < 0:
+                            rec.aval[rep, 3, n_aval - 1] = t  # the flow restarted
+                pending += o
+                if pending > 0:
+                    placed, rng = inject(S, L, geo, pending, rng, w, nw)
+                    pending -= placed
+                    particles += placed
+                if t - quiet_from >= rec.clog_steps:
+                    # a clog: record the avalanche before it, then break it (the air pulse:
+                    # every lock released)
+                    if n_aval < rec.aval.shape[2]:
+                        rec.aval[rep, 0, n_aval] = aval_acc
+                        rec.aval[rep, 1, n_aval] = last
+                        rec.aval[rep, 2, n_aval] = t
+                        rec.aval[rep, 3, n_aval] = -1
+                    n_aval += 1
+                    aval_acc = 0
+                    quiet_from = t
+                    L[:] = U0
+                    work.lcol[:] = U0
+            elif OUT:
                 if particles == 0:
                     stop = True
                 elif rules.friction and t % JAM_CHECK_EVERY == 0 and t - last >= JAM_CHECK_EVERY:
@@ -1263,6 +1336,10 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
         cnt.stop_step[rep] = done
         cnt.exits[rep] = total_out
         cnt.last_exit[rep] = last
+        cnt.n_aval[rep] = n_aval
+        cnt.aval_acc[rep] = aval_acc
+        cnt.quiet_from[rep] = quiet_from
+        cnt.pending[rep] = pending
 
 
 @kernel

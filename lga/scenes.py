@@ -113,6 +113,11 @@ def _funnel(outlet_width, neck_length, funnel_slope) -> list[Param]:
               help="rows the funnel wall rises per column away from the neck (0 = flat floor)"),
         Param("fill_top", int, 1, 1, 100_000,
               help="first row of the initial fill (the fill reaches down to the outlet)"),
+        Param("recirculate", bool, False,
+              help="particles that leave re-enter at the fill's top row; clogs are broken "
+                   "(avalanche protocol)"),
+        Param("clog_steps", int, 200, 1, 1_000_000,
+              help="with recirculate: steps without an exit that make a clog (then broken)"),
         Param("fill_mode", str, "random", choices=("random", "settled"),
               help="initial fill: random cells and directions, or grains at rest packed "
                    "from the bottom up, one per cell"),

@@ -72,7 +72,7 @@ def params_json(params: dict) -> str:
 
 #: parameters added after the first release, with the value that means "as before": left out
 #: of the seed key at that value, so that runs of the earlier model keep their streams bit for bit
-_ADDED_LATER = {"landing": 0.0, "fill_mode": "random"}
+_ADDED_LATER = {"landing": 0.0, "fill_mode": "random", "recirculate": False, "clog_steps": 200}
 
 
 def seed_sequence(master_seed: int, scene: str, params: dict, replicate: int):
@@ -301,6 +301,28 @@ class Result:
             "expected_binary_entropy": np.full(t, eb),
         }
 
+    def avalanches(self) -> dict[str, np.ndarray]:
+        """One row per clog of a recirculating run (the avalanche protocol, docs/model.md).
+
+        Columns: seed, index (0, 1, ... per seed), size (particles that left since the previous
+        clog: the avalanche), last_exit_step (the clog began after it), break_step (when the
+        clog was declared, ``clog_steps`` later, and broken), restart_step (first exit after
+        the break; -1 if none before the next clog or the end of the run).
+        """
+        o = self.output
+        if o.avalanches is None:
+            raise ValueError("run without recirculation (recirculate=true)")
+        cols = {k: [] for k in ("seed", "index", "size", "last_exit_step", "break_step",
+                                "restart_step")}  # fmt: skip
+        for j, seed in enumerate(self.seeds):
+            n = int(min(o.n_aval[j], o.avalanches.shape[2]))
+            cols["seed"].append(np.full(n, seed, dtype=np.int64))
+            cols["index"].append(np.arange(n, dtype=np.int64))
+            for name, row in (("size", 0), ("last_exit_step", 1), ("break_step", 2),
+                              ("restart_step", 3)):  # fmt: skip
+                cols[name].append(o.avalanches[j, row, :n])
+        return {k: np.concatenate(v).astype(np.int64) for k, v in cols.items()}
+
     def spacetime(self) -> dict[str, np.ndarray]:
         """Density of every row at every step for each seed (Fig. 11)."""
         o = self.output
@@ -357,6 +379,8 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         rows_every=1 if options.spacetime else 0,
         threads=options.threads,
         progress=options.progress,
+        clog_steps=params["clog_steps"] if params.get("recirculate") else 0,
+        max_avalanches=options.steps // max(params.get("clog_steps", 1), 1) + 1,
     )
     meta = {
         "scene": scene,

@@ -47,6 +47,7 @@ OUTPUT_FILES = {
     "snapshots": "snapshots.npz",
     "entropy": "entropy.parquet",
     "spacetime": "spacetime.parquet",
+    "avalanches": "avalanches.parquet",
 }
 OUTPUT_FLAGS = {
     "trace": "--out",
@@ -54,6 +55,7 @@ OUTPUT_FLAGS = {
     "snapshots": "--snapshots",
     "entropy": "--entropy",
     "spacetime": "--spacetime",
+    "avalanches": "--avalanches",
 }
 
 
