@@ -19,6 +19,8 @@ sweep_overrides:
   pipe: {seeds: 1, steps: 2000, snapshot_every: 250}
   # Figs. 14-15: 4 widths x 3 densities (each density's D_c inside the widths), 8 runs of
   # 1000 steps (every run clogs or empties within about 500 steps).
+  # avalanches: 3 widths, 1 run x 20,000 steps (tens of avalanches each)
+  clog_avalanches: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
   clog_width:
     seeds: 8
     steps: 1000

@@ -21,6 +21,7 @@ figures:
   fig13: jam_density
   fig14: clog_width
   fig15: clog_width
+  fig19: clog_avalanches
 
 # GIF animations, results/animations/NAME.gif, from a sweep's snapshots.
 animations:

@@ -107,3 +107,48 @@ rule fig15:
         confidence=config["confidence"],
     script:
         "../scripts/clog_fig15.py"
+
+
+# Avalanches between clogs (Fig. 19): the source sweep (config `figures/fig19`) runs the jam
+# scene with `recirculate: true` and an `outlet_width` axis, with `avalanches` output.
+rule clog_avalanches:
+    input:
+        lambda wildcards: sweep_files(wildcards.sweep, "avalanches"),
+    output:
+        runs="results/sweeps/{sweep}/avalanche_runs.parquet",
+        stats="results/sweeps/{sweep}/avalanche_stats.parquet",
+        collapse="results/sweeps/{sweep}/avalanche_collapse.parquet",
+        laws="results/sweeps/{sweep}/avalanche_laws.parquet",
+    log:
+        "results/logs/clog_avalanches/{sweep}.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        sweep="{sweep}",
+        points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
+        confidence=config["confidence"],
+        n_resamples=config["bootstrap_resamples"],
+        seed=config["master_seed"],
+    script:
+        "../scripts/clog_avalanches.py"
+
+
+rule fig19:
+    input:
+        runs=lambda wildcards: figure_table("fig19", "avalanche_runs"),
+        stats=lambda wildcards: figure_table("fig19", "avalanche_stats"),
+        collapse=lambda wildcards: figure_table("fig19", "avalanche_collapse"),
+        laws=lambda wildcards: figure_table("fig19", "avalanche_laws"),
+    output:
+        png=report(
+            "results/figures/fig19.png",
+            caption="../report/fig19.rst",
+            category="Clogging",
+        ),
+        pdf="results/figures/fig19.pdf",
+    log:
+        "results/logs/figures/fig19.log",
+    conda:
+        "../envs/lga.yaml"
+    script:
+        "../scripts/clog_fig19.py"

@@ -35,6 +35,7 @@ FIGURE_NEEDS = {
     "fig13": "summary",
     "fig14": "summary",
     "fig15": "trace",
+    "fig19": "avalanches",
 }
 # The snapshot figures, each made by its own copy of the snapshot rule in figures.smk. Per
 # figure its title, number of panels, report category, and whether every point of the sweep is

@@ -122,6 +122,12 @@ properties:
         description: >
           Time to the first clog per outlet width (needs `trace` with `record_every: 1` and
           an axis `outlet_width`).
+      fig19:
+        type: [string, "null"]
+        default: clog_avalanches
+        description: >
+          Avalanche sizes between clogs per outlet width (needs `avalanches`, i.e. the jam
+          scene with `recirculate: true`, and an axis `outlet_width`).
   animations:
     type: object
     default: {}
