@@ -301,6 +301,11 @@ def get_scene(name: str) -> Scene:
 
 def resolve(scene: str, overrides: Mapping[str, Any] | None = None) -> dict:
     """Defaults of ``scene`` updated by ``overrides``, converted and range-checked."""
+    return resolve_point(scene, overrides)[0]
+
+
+def resolve_point(scene: str, overrides: Mapping[str, Any] | None = None) -> tuple[dict, Geometry]:
+    """:func:`resolve`, and the point's geometry (built once: the density check needs it)."""
     sc = get_scene(scene)
     prm = sc.defaults()
     for key, value in (overrides or {}).items():
@@ -322,7 +327,7 @@ def resolve(scene: str, overrides: Mapping[str, Any] | None = None) -> dict:
             f"density={prm['density']:g}: {n} particles do not fit in the fill region "
             f"({capacity} channels); must be at most {capacity / max(n_fluid, 1):.4g}"
         )
-    return prm
+    return prm, geo
 
 
 def build(scene: str, params: Mapping[str, Any]) -> Geometry:

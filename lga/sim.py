@@ -22,7 +22,7 @@ from .observables import (
     expected_entropy,
     row_density,
 )
-from .scenes import ParameterError, build, get_scene, initial_cells, resolve, settled_cells
+from .scenes import ParameterError, get_scene, initial_cells, resolve_point, settled_cells
 
 DEFAULT_BITS = 16
 
@@ -354,8 +354,7 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
     """
     options.check()
     check_memory(options, *grid_shape(scene, overrides))  # before resolve builds the geometry
-    params = resolve(scene, overrides)
-    geometry = build(scene, params)
+    params, geometry = resolve_point(scene, overrides)
     cells = []
     states = []
     for rep in options.seeds:
