@@ -34,6 +34,7 @@ from numba import njit
 from numba.core.caching import FunctionCache
 
 from .bitops import ONES, U0, U1, dn, next_word, popcount, take, take6, tsc, up
+from .lattice import neighbour_offset
 
 # kinds of random decisions; in "given decisions" mode (tests) they are read from an array
 K_G2, K_G6, K_G1, K_G0, K_G3, K_G5, K_SIDE, K_H4, K_T4 = range(9)  # gravity: six in a row
@@ -203,28 +204,17 @@ def _cell(plane, r, c, npad):
     return (plane[(c + 1) * npad + (r >> 6) + 1] >> np.uint64(r & 63)) & U1
 
 
+#: (row, column) offset of the neighbour in direction d of a cell in an even (0) or odd (1)
+#: column: lga.lattice.neighbour_offset as a table the compiled code reads
+OFFSETS = np.array([[(0, 0)] + [neighbour_offset(d, parity) for d in range(1, 7)]
+                    for parity in (0, 1)], dtype=np.int64)  # fmt: skip
+
+
 @kernel
 def _neighbour_rc(r, c, d, h, w, per_y, per_x):
     """Neighbour of (r, c) in direction d as (row, col); (-1, -1) if off the grid."""
-    even = (c & 1) == 0
-    dr = 0
-    dc = 0
-    if d == 1:
-        dr = -1
-    elif d == 4:
-        dr = 1
-    elif d == 2:
-        dc = 1
-        dr = -1 if even else 0
-    elif d == 3:
-        dc = 1
-        dr = 0 if even else 1
-    elif d == 5:
-        dc = -1
-        dr = 0 if even else 1
-    else:
-        dc = -1
-        dr = -1 if even else 0
+    dr = OFFSETS[c & 1, d, 0]
+    dc = OFFSETS[c & 1, d, 1]
     rr = r + dr
     cc = c + dc
     if per_y:
