@@ -29,8 +29,13 @@ def plot(runs, stats, collapse, laws, png, pdf):
     colour = {w: cmap(i / max(len(widths) - 1, 1)) for i, w in enumerate(widths)}
     fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained")
     kept = av[(av["index"] > 0) & (av["size"] > 0)]
+    # (a) shows every other width up to the fourth (on one size axis the widest ones would
+    # squeeze the others to the left edge; (b) shows them all)
+    shown = set(widths[::2][:4])
     for _, row in st.iterrows():
         w = int(row["outlet_width"])
+        if w not in shown:
+            continue
         s = kept.loc[kept["outlet_width"] == w, "size"].to_numpy()
         if s.size < 5:
             continue
@@ -70,8 +75,8 @@ def plot(runs, stats, collapse, laws, png, pdf):
         c.semilogy(d, law_curve(lw, "divergence", d), "b--", label="A (D_c - D)^-gamma")
         pref = lw["preferred"].iloc[0]
         status = lw.loc[lw["law"] == "divergence", "status"].iloc[0]
-        note = "" if status == "ok" else f"; divergence fit: {status} (no finite D_c)"
-        c.set_title(f"(c) mean avalanche; AIC(div) - AIC(exp) = {dd:.1f}: {pref} preferred"
+        note = "" if status == "ok" else f"\ndivergence fit: {status} (best D_c at the search end)"
+        c.set_title(f"(c) mean avalanche; AIC(div) - AIC(exp) = {dd:.1f}, {pref} preferred"
                     f"{note}", fontsize=8)  # fmt: skip
     c.set_yscale("log")
     c.set_xlabel("outlet width D (cells)")
