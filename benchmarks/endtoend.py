@@ -7,14 +7,21 @@ Copies the workflow into a temporary folder (so results/ is not touched), runs
 results and runs it again with the cache kept (warm). Writes ``endtoend.json`` and
 ``endtoend.md`` with the times, the work done (sweep points = simulation jobs, runs, simulated
 steps: the config's sweeps expanded by lga.sweep, as the workflow expands them), the number of
-Parquet files written and the machine's load.
+Parquet files written and the machine's load, and where the warm run's time goes: per kind of
+job (simulation, aggregate tables, figures, animations) the number of jobs and their summed wall
+time (from Snakemake's metadata: each job's start and the time its last output was written), and
+of the simulation jobs' time the part spent simulating (the "N runs in X s" lines of their logs);
+the rest of a simulation job is its start-up (Python, imports, loading the kernel from the cache)
+and writing.
 """
 
 from __future__ import annotations
 
 import argparse
+import base64
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -39,12 +46,45 @@ def run(folder: Path, cache: Path, configfile: str) -> tuple[float, str]:
     return dt, proc.stdout + proc.stderr
 
 
+def kind(rule: str) -> str:
+    if rule.startswith("simulate"):
+        return "simulation"
+    if rule.startswith("fig") or rule.startswith("clog_fig") or rule.startswith("snapshot"):
+        return "figure"
+    return "animation" if rule.startswith("animation") else "table"
+
+
+def job_times(folder: Path) -> dict:
+    """Jobs and summed wall seconds per kind of job of the last run in ``folder``, and the
+    seconds the simulation jobs spent simulating (their logs' "runs in X s" lines)."""
+    jobs: dict[int, dict] = {}
+    for record in (folder / ".snakemake" / "metadata").iterdir():
+        try:
+            meta = json.loads(record.read_text())
+            base64.b64decode(record.name, validate=True)
+        except ValueError:
+            continue
+        job = jobs.setdefault(meta["job_hash"], {"rule": meta["rule"], "start": meta["starttime"],
+                                                 "end": meta["endtime"]})  # fmt: skip
+        job["end"] = max(job["end"], meta["endtime"])
+    out: dict = {}
+    for job in jobs.values():
+        row = out.setdefault(kind(job["rule"]), {"jobs": 0, "seconds": 0.0})
+        row["jobs"] += 1
+        row["seconds"] += job["end"] - job["start"]
+    simulating = 0.0
+    for log in (folder / "results" / "logs" / "simulate").rglob("*.log"):
+        simulating += sum(float(t) for t in re.findall(r"runs in ([0-9.]+) s", log.read_text()))
+    out.setdefault("simulation", {"jobs": 0, "seconds": 0.0})["simulating_seconds"] = simulating
+    return out
+
+
 def workload(configfile: str) -> dict:
     """Sweeps, simulation jobs (sweep points), runs and simulated steps under ``configfile``:
     config/config.yaml updated by it as Snakemake does, sweeps and overrides by lga.sweep."""
     from snakemake.utils import update_config
 
-    from lga.sweep import load_sweeps, read_schema, read_yaml
+    from lga.sweep import chunks, load_sweeps, read_schema, read_yaml
 
     config = read_yaml(ROOT / "config" / "config.yaml")
     update_config(config, read_yaml(ROOT / configfile))  # an absolute path stays as it is
@@ -52,7 +92,8 @@ def workload(configfile: str) -> dict:
     sweeps = load_sweeps(ROOT / config["sweeps_dir"], schema, config.get("sweep_overrides"))
     return {
         "sweeps": len(sweeps),
-        "simulation_jobs": sum(len(sw.points) for sw in sweeps.values()),
+        "points": sum(len(sw.points) for sw in sweeps.values()),
+        "simulation_jobs": sum(len(chunks(sw)) for sw in sweeps.values()),
         "runs": sum(len(sw.points) * sw.seeds for sw in sweeps.values()),
         "run_steps": sum(len(sw.points) * sw.seeds * sw.steps for sw in sweeps.values()),
     }
@@ -78,6 +119,7 @@ def main(argv=None) -> int:
         shutil.rmtree(folder / "results")
         shutil.rmtree(folder / ".snakemake", ignore_errors=True)
         warm, log = run(folder, cache, args.configfile)
+        times = job_times(folder)
         n_parquet = sum(1 for _ in (folder / "results").rglob("*.parquet"))
     result = {
         "configfile": args.configfile,
@@ -85,15 +127,21 @@ def main(argv=None) -> int:
         "warm_cache_seconds": warm,
         **work,
         "parquet_files": n_parquet,
+        "warm_job_times": times,
         "load_average": os.getloadavg(),
         "cores": os.cpu_count(),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
     (out / "endtoend.json").write_text(json.dumps(result, indent=2))
+    parts = ", ".join(
+        f"{name} {row['jobs']} jobs {row['seconds']:.0f} s" for name, row in sorted(times.items())
+    )
     (out / "endtoend.md").write_text(
         f"`snakemake -j2 --configfile {args.configfile}` (every figure): cold Numba cache "
-        f"{cold:.0f} s, warm cache {warm:.0f} s; {work['simulation_jobs']} simulation jobs, "
-        f"{work['runs']} runs, {work['run_steps']} run steps; {n_parquet} Parquet files; "
+        f"{cold:.0f} s, warm cache {warm:.0f} s; {work['simulation_jobs']} simulation jobs "
+        f"({work['points']} sweep points), {work['runs']} runs, {work['run_steps']} run steps; "
+        f"{n_parquet} Parquet files; warm run, summed job wall times: {parts} (of which "
+        f"simulating {times['simulation']['simulating_seconds']:.0f} s); "
         f"load average {result['load_average']} on {result['cores']} cores, {result['date']}.\n"
     )
     print(json.dumps(result, indent=2))

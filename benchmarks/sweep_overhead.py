@@ -1,0 +1,189 @@
+"""Overhead per sweep point of the workflow: large jam sweeps through ``snakemake -j2``.
+
+    python benchmarks/sweep_overhead.py [--sweeps jam400,jam12000] [--per-job auto]
+                                        [--out results/benchmarks]
+
+For each sweep (``jam400``: density 20 x g 5 x p 4, 1 seed x 300 steps; ``jam12000``: density 40
+x g 10 x p 10 x outlet_width 3, 4 seeds x 1000 steps; ``jam3000``: the same with g 5 x p 5, a
+quarter of it) the script writes the sweep file into a temporary copy of the workflow (figures
+and animations off) and measures there
+
+* the DAG: wall time and peak memory (max RSS) of ``snakemake -n`` (parsing, expanding the
+  sweep, building the DAG);
+* the simulations: wall time of ``snakemake -j2 --omit-from aggregate`` (every point's
+  files, no aggregate tables), with the number of jobs it ran;
+* the aggregate tables: ``snakemake -j2`` afterwards (summary, stats, critical density);
+* the pure simulation: every point through ``lga.sim.run_scene`` in this process, one after
+  the other on one core, without writing files (the kernel loaded once before the clock starts).
+
+``--per-job`` sets the sweep key ``points_per_job`` (``auto``, or 1 for one job per point).
+Writes ``sweep_overhead.json`` and ``sweep_overhead.md`` to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+JAM = {"H": 200, "W": 20, "mu": 0.02, "wall_roughness": 0.5, "friction": True,
+       "friction_region": "narrow", "neck_length": 4, "funnel_slope": 1}  # fmt: skip
+
+
+def grid(n, low, high):
+    return [round(low + (high - low) * k / (n - 1), 4) for k in range(n)]
+
+
+SWEEPS = {
+    "jam400": {
+        "scene": "jam", "steps": 300, "seeds": 1, "set": {**JAM, "outlet_width": 6},
+        "axes": {"density": grid(20, 0.05, 1.0), "g": grid(5, 0.1, 0.3), "p": grid(4, 0.05, 0.2)},
+    },
+    "jam3000": {
+        "scene": "jam", "steps": 1000, "seeds": 4, "set": JAM,
+        "axes": {"density": grid(40, 0.025, 1.0), "g": grid(5, 0.1, 0.3),
+                 "p": grid(5, 0.05, 0.25), "outlet_width": [4, 6, 8]},
+    },
+    "jam12000": {
+        "scene": "jam", "steps": 1000, "seeds": 4, "set": JAM,
+        "axes": {"density": grid(40, 0.025, 1.0), "g": grid(10, 0.1, 0.3),
+                 "p": grid(10, 0.05, 0.25), "outlet_width": [4, 6, 8]},
+    },
+}  # fmt: skip
+
+MEASURE = (
+    "import resource, subprocess, sys, time; t = time.perf_counter(); "
+    "r = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+    "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, "
+    "r.returncode); sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:] if r.returncode else '')"
+)
+
+
+def snakemake(folder: Path, *args: str) -> tuple[float, float]:
+    """Wall seconds and peak memory (MB) of one snakemake run in ``folder``."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(ROOT / ".numba_cache"))
+    cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args]
+    proc = subprocess.run([sys.executable, "-c", MEASURE, *cmd], cwd=folder, env=env,
+                          capture_output=True, text=True, check=False)  # fmt: skip
+    wall, rss, code = proc.stdout.split()
+    if int(code) != 0:
+        sys.stderr.write(proc.stderr)
+        raise SystemExit(f"snakemake {' '.join(args)} failed in {folder}")
+    return float(wall), int(rss) / 1024
+
+
+def make_workflow(folder: Path, name: str, sweep: dict) -> None:
+    shutil.copy(ROOT / "Snakefile", folder)
+    shutil.copytree(ROOT / "workflow", folder / "workflow",
+                    ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+    (folder / "sweeps").mkdir()
+    (folder / "sweeps" / f"{name}.yaml").write_text(yaml.safe_dump(sweep))
+    defaults = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    config = {
+        "sweeps_dir": "sweeps",
+        "figures": {fig: None for fig in defaults["figures"]},
+        "animations": {name: None for name in defaults["animations"]},
+    }
+    (folder / "config").mkdir()
+    (folder / "config" / "config.yaml").write_text(yaml.safe_dump(config))
+
+
+def pure_simulation(sweep: dict) -> float:
+    """Seconds to run every point of ``sweep`` with lga.sim.run_scene in this process."""
+    from lga.sim import RunOptions, run_scene
+    from lga.sweep import expand_points, format_value
+
+    fixed = {key: format_value(value) for key, value in sweep["set"].items()}
+    points = list(expand_points(sweep["axes"]).values())
+    seeds = list(range(sweep["seeds"]))
+    run_scene(sweep["scene"], {**fixed, **points[0]}, RunOptions(10, seeds, record_every=0))
+    t = time.perf_counter()
+    for values in points:
+        opts = RunOptions(sweep["steps"], seeds, record_every=0)
+        run_scene(sweep["scene"], {**fixed, **values}, opts)
+    return time.perf_counter() - t
+
+
+def measure(name: str, per_job, tmp: Path) -> dict:
+    sweep = {**SWEEPS[name], "outputs": ["summary"], "points_per_job": per_job}
+    folder = tmp / name
+    folder.mkdir()
+    make_workflow(folder, name, sweep)
+    from lga.sweep import load_sweeps, points_per_job, read_schema
+
+    expanded = load_sweeps(folder / "sweeps", read_schema(ROOT / "workflow" / "schemas" /
+                                                         "sweep.schema.yaml"))[name]  # fmt: skip
+    n = len(expanded.points)
+    size = points_per_job(expanded)
+    dag, dag_mb = snakemake(folder, "-n", "--quiet", "--cores", "2")
+    sims, _ = snakemake(folder, "-j2", "--quiet", "--omit-from", "aggregate")
+    done = list((folder / "results" / "sweeps" / name).glob("*/summary.parquet"))
+    assert len(done) == n, f"{len(done)} of {n} points written"
+    aggregate, _ = snakemake(folder, "-j2", "--quiet")
+    pure = pure_simulation(sweep)
+    return {
+        "sweep": name,
+        "points": n,
+        "seeds": sweep["seeds"],
+        "steps": sweep["steps"],
+        "points_per_job": per_job,
+        "points_per_job_resolved": size,
+        "simulation_jobs": -(-n // size),
+        "dag_seconds": dag,
+        "dag_peak_mb": dag_mb,
+        "simulate_seconds": sims,
+        "aggregate_seconds": aggregate,
+        "pure_simulation_seconds": pure,
+        "ratio_to_pure_plus_dag": sims / (pure + dag),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--sweeps", default="jam400,jam12000")
+    ap.add_argument("--per-job", default="auto", help="points_per_job: auto or a number")
+    ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    args = ap.parse_args(argv)
+    per_job = args.per_job if args.per_job == "auto" else int(args.per_job)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.sweeps.split(","):
+            rows.append(measure(name, per_job, Path(tmp)))
+            print(json.dumps(rows[-1]), flush=True)
+    result = {"rows": rows, "load_average": os.getloadavg(), "cores": os.cpu_count(),
+              "date": time.strftime("%Y-%m-%d %H:%M:%S")}  # fmt: skip
+    (out / "sweep_overhead.json").write_text(json.dumps(result, indent=2))
+    lines = [
+        "| sweep | points | jobs | DAG (s, peak MB) | simulations `-j2` (s) | aggregate (s) "
+        "| pure simulation, 1 core (s) | simulations / (pure + DAG) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['sweep']} | {r['points']} | {r['simulation_jobs']} "
+            f"({r['points_per_job_resolved']} points each) | {r['dag_seconds']:.1f}, "
+            f"{r['dag_peak_mb']:.0f} | {r['simulate_seconds']:.1f} | "
+            f"{r['aggregate_seconds']:.1f} | {r['pure_simulation_seconds']:.1f} | "
+            f"{r['ratio_to_pure_plus_dag']:.2f} |"
+        )
+    lines.append(f"\nLoad average {result['load_average']} on {result['cores']} cores, "
+                 f"{result['date']}.")  # fmt: skip
+    (out / "sweep_overhead.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
