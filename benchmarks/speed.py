@@ -17,6 +17,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
@@ -151,6 +152,7 @@ def main(argv=None) -> int:
     if before is not None:
         result["before"] = before
         result["baseline"] = args.baseline
+        result["interleaved"] = interleaved(args.baseline, 3 if args.quick else 5, args.quick)
     (out / "speed.json").write_text(json.dumps(result, indent=2))
     if args.tree:
         return 0
@@ -170,6 +172,71 @@ def measure_baseline(rev: str, quick: bool) -> dict:
             cmd = [sys.executable, __file__, "--tree", str(tree), "--out", tmp]
             subprocess.run(cmd + (["--quick"] if quick else []), check=True, cwd=tree)
             return json.loads((Path(tmp) / "speed.json").read_text())
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT)
+
+
+def interleaved(rev: str, rounds: int, quick: bool) -> list[dict]:
+    """Before and after in one process, repeats alternating, timed in thread CPU time.
+
+    The baseline's package is loaded under another name (``lga_before``, from a git worktree),
+    so both kernels run side by side on the same inputs; CPU time is what the load of other
+    jobs on a shared machine changes least. Also checks that both give the same result.
+    """
+    import importlib
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "baseline"
+        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], cwd=ROOT,
+                       check=True, capture_output=True)  # fmt: skip
+        try:
+            shutil.copytree(tree / "lga", Path(tmp) / "pkg" / "lga_before")
+            sys.path.insert(0, str(Path(tmp) / "pkg"))
+            old = (importlib.import_module("lga_before.scenes"),
+                   importlib.import_module("lga_before.engine"))  # fmt: skip
+            new = (scenes, importlib.import_module("lga.engine"))
+            rows = []
+            for name, (scene, over, steps, reps, close) in CASES.items():
+                if quick and "2000x2000" in name:
+                    continue
+                if "2000x2000" in name:
+                    steps, reps = 10, 1
+                runs = {}
+                for tag, (sc, en) in (("before", old), ("after", new)):
+                    prm = sc.resolve(scene, over)
+                    geo = sc.build(scene, prm)
+                    if close:
+                        solid = geo.solid.copy()
+                        solid[-1] = True
+                        geo = type(geo)(solid=solid, fill=geo.fill & ~solid,
+                                        friction_region=geo.friction_region & ~solid)  # fmt: skip
+                    rng = np.random.default_rng(0)
+                    cells = np.stack([sc.initial_cells(geo, prm["density"], rng)
+                                      for _ in range(reps)])  # fmt: skip
+                    probs = en.Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"],
+                                             16, prm.get("landing", 0.0))  # fmt: skip
+                    seeds = np.arange(1, reps + 1, dtype=np.uint64)
+                    en.simulate(geo, cells, seeds, 2, probs, friction=prm["friction"])
+                    runs[tag] = (en, geo, cells, probs, seeds, prm["friction"], [], None)
+                for _ in range(rounds):
+                    for tag in ("before", "after"):
+                        en, geo, cells, probs, seeds, fr, rates, _ = runs[tag]
+                        t = time.thread_time()
+                        out = en.simulate(geo, cells, seeds, steps, probs, friction=fr)
+                        dt = time.thread_time() - t
+                        rates.append(geo.solid.size * int(out.stop_step.sum()) / dt)
+                        runs[tag] = runs[tag][:7] + (out,)
+                a, b = runs["after"], runs["before"]
+                same = bool(np.array_equal(a[7].final, b[7].final)
+                            and np.array_equal(a[7].rec_out, b[7].rec_out))  # fmt: skip
+                row = {"case": name, "before": statistics.median(b[6]), "before_best": max(b[6]),
+                       "after": statistics.median(a[6]), "after_best": max(a[6]),
+                       "identical": same}  # fmt: skip
+                rows.append(row)
+                print(f"interleaved {name}: before {row['before'] / 1e6:.0f}, after "
+                      f"{row['after'] / 1e6:.0f} M/s (CPU time), identical {same}",
+                      flush=True)  # fmt: skip
+            return rows
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT)
 
@@ -242,6 +309,15 @@ def write_markdown(result, path):
         lines.append(
             f"| {p['bits']} | {p['sups_1t'] / 1e6:.0f} | {p['max_probability_error']:.1e} |"
         )
+    if result.get("interleaved"):
+        lines += ["", "Before and after in one process, repeats alternating, thread CPU time "
+                  "(M SUPS, 1 thread; the comparison the machine's load disturbs least):", "",
+                  "| case | before, median (best) | after, median (best) | after / before "
+                  "(medians) | same result |", "|---|---|---|---|---|"]  # fmt: skip
+        for r in result["interleaved"]:
+            lines.append(f"| {r['case']} | {r['before'] / 1e6:.0f} ({r['before_best'] / 1e6:.0f}) | "
+                         f"{r['after'] / 1e6:.0f} ({r['after_best'] / 1e6:.0f}) | "
+                         f"{r['after'] / r['before']:.2f} | {r['identical']} |")  # fmt: skip
     m = result["machine"]
     if before:
         lines += ["", f"Before: revision {result['baseline']}, measured in the same run."]
