@@ -189,6 +189,18 @@ def sim_output_args(wildcards, output):
     return " ".join(args)
 
 
+def scene_model(scene):
+    """The package version and a digest of a scene's default parameters (job provenance)."""
+    import hashlib
+    import json
+
+    import lga
+    from lga.scenes import get_scene
+
+    defaults = json.dumps(get_scene(scene).defaults(), sort_keys=True, default=str)
+    return f"lga {lga.__version__}, defaults {hashlib.sha256(defaults.encode()).hexdigest()[:12]}"
+
+
 def sim_resource(sweep, key):
     return SWEEPS[sweep].resources.get(key, config["sim_resources"][key])
 

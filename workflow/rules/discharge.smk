@@ -75,6 +75,7 @@ rule kinematic_point:
         runtime=30,
     params:
         scene=lambda wildcards: SWEEPS[wildcards.sweep].scene,
+        model=lambda wildcards: scene_model(SWEEPS[wildcards.sweep].scene),
         values=lambda wildcards: SWEEPS[wildcards.sweep].params(wildcards.point),
         point_values=lambda wildcards: SWEEPS[wildcards.sweep].points[wildcards.point],
         point="{point}",

@@ -5,6 +5,8 @@
 # gets one rule per chunk, its outputs the files of the chunk's points (an output list cannot
 # hold a wildcard that differs between its files). A killed chunk job reruns whole.
 # SWEEPS holds the expanded sweeps (lga.sweep.Sweep): points, canonical values, run options.
+# `model` (unused by the command) ties each job to the package's scene defaults, so that a
+# changed default (a parameter the sweep does not set) reruns the job.
 
 
 for sweep_name, sweep in SWEEPS.items():
@@ -37,6 +39,7 @@ for sweep_name, sweep in SWEEPS.items():
                 precision_bits=sweep.precision_bits,
                 master_seed=config["master_seed"],
                 outputs=sim_output_args,
+                model=scene_model(sweep.scene),
             shell:
                 "lga run {params.scene} {params.sets} --seeds {params.seeds}"
                 " --steps {params.steps} --master-seed {params.master_seed}"
@@ -73,6 +76,7 @@ for sweep_name, sweep in SWEEPS.items():
                     quiet_steps=sweep.quiet_steps,
                     precision_bits=sweep.precision_bits,
                     master_seed=config["master_seed"],
+                    model=scene_model(sweep.scene),
                     root=lambda wildcards, output: os.path.dirname(
                         os.path.dirname(output[0])
                     ),
