@@ -49,6 +49,8 @@ def write_outputs(res, paths: dict[str, Path]) -> None:
         io.write_parquet(res.spacetime(), paths["spacetime"], meta)
     if "avalanches" in paths:
         io.write_parquet(res.avalanches(), paths["avalanches"], meta)
+    if "avalanches" in paths:
+        io.write_parquet(res.avalanches(), paths["avalanches"], meta)
     if "snapshots" in paths:
         o = res.output
         io.write_npz(paths["snapshots"], cells=o.snaps, locked=o.snap_locked, steps=o.snap_steps,

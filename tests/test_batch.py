@@ -54,8 +54,8 @@ def test_batch_files_equal_lga_run(tmp_path):
         point_sets = sets([*FIXED, *(f"{k}={v}" for k, v in values.items())])
         cmd = ["run", "jam", *point_sets, *RUN, "--every", "50", "--no-progress"]
         assert cli.main([*cmd, *map(str, files)]) == 0
-        for file in OUTPUT_FILES.values():
-            same_file(ref / file, root / name / file)
+        for kind in flags:
+            same_file(ref / OUTPUT_FILES[kind], root / name / OUTPUT_FILES[kind])
         log = (tmp_path / "logs" / f"{name}.log").read_text()
         assert "jam seed 0:" in log and "jam seed 1:" in log
     assert not list(root.rglob("*.part"))  # no temporary file left

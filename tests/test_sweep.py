@@ -388,7 +388,7 @@ def cli_door(monkeypatch, capsys, tmp_path, sweep):
     def stop(*args, **kwargs):
         raise Accepted
 
-    monkeypatch.setattr(lga.sim, "build", stop)  # run_scene: resolve, options.check, build
+    monkeypatch.setattr(lga.sim, "simulate", stop)  # run_scene: every check, then simulate
     args = [sweep["scene"]]
     for key, value in sweep.get("set", {}).items():
         args += ["--set", f"{key}={format_value(value)}"]
