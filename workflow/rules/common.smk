@@ -293,6 +293,20 @@ def animation_input(wildcards):
     return point_file(*ANIMATIONS[wildcards.name], "snapshots")
 
 
+#: the paper's figures (`snakemake paper` draws only these, and the animations)
+PAPER_FIGURES = [f"fig{n:02d}" for n in range(6, 14)]
+
+
+def paper_targets():
+    """Figs. 6-13 (those switched on) and the animations: what `snakemake -j2 paper` makes."""
+    targets = []
+    for fig in PAPER_FIGURES:
+        if fig in FIGURES:
+            targets += [f"results/figures/{fig}.png", f"results/figures/{fig}.pdf"]
+    targets += [f"results/animations/{name}.gif" for name in ANIMATIONS]
+    return targets
+
+
 # ---- parse time: validate and expand --------------------------------------------------------
 
 try:
