@@ -35,26 +35,8 @@ from .sweep import OUTPUT_FILES, expand_points
 
 
 def write_outputs(res, paths: dict[str, Path]) -> None:
-    """Write a :class:`lga.sim.Result` as ``lga run`` does, each kind of ``OUTPUT_FILES`` to its
-    path in ``paths``, every file atomically."""
-    meta = res.meta
-    if "trace" in paths:
-        io.write_parquet(res.trace(), paths["trace"], meta)
-    if "summary" in paths:
-        summary = io.with_params(res.summary(), res.scene, res.params)
-        io.write_parquet(summary, paths["summary"], meta)
-    if "entropy" in paths:
-        io.write_parquet(res.entropy(), paths["entropy"], meta)
-    if "spacetime" in paths:
-        io.write_parquet(res.spacetime(), paths["spacetime"], meta)
-    if "avalanches" in paths:
-        io.write_parquet(res.avalanches(), paths["avalanches"], meta)
-    if "avalanches" in paths:
-        io.write_parquet(res.avalanches(), paths["avalanches"], meta)
-    if "snapshots" in paths:
-        o = res.output
-        io.write_npz(paths["snapshots"], cells=o.snaps, locked=o.snap_locked, steps=o.snap_steps,
-                     seeds=res.seeds, meta=json.dumps(meta, sort_keys=True))  # fmt: skip
+    """Write a :class:`lga.sim.Result` as ``lga run`` does (:func:`lga.io.write_result`)."""
+    io.write_result(res, paths)
 
 
 def report_lines(res, wall: float) -> list[str]:

@@ -236,22 +236,10 @@ def cmd_run(args) -> int:
         print(f"lga: note: mu={res.params['mu']:g} had no effect: friction is false",
               file=sys.stderr)  # fmt: skip
     wall = time.perf_counter() - t0
-    meta = res.meta
     summary = res.summary()
-    if args.out:
-        io.write_parquet(res.trace(), args.out, meta)
-    if args.summary:
-        io.write_parquet(io.with_params(summary, args.scene, res.params), args.summary, meta)
-    if args.entropy:
-        io.write_parquet(res.entropy(), args.entropy, meta)
-    if args.spacetime:
-        io.write_parquet(res.spacetime(), args.spacetime, meta)
-    if args.avalanches:
-        io.write_parquet(res.avalanches(), args.avalanches, meta)
-    if args.snapshots:
-        o = res.output
-        io.write_npz(args.snapshots, cells=o.snaps, locked=o.snap_locked, steps=o.snap_steps,
-                     seeds=res.seeds, meta=json.dumps(meta, sort_keys=True))  # fmt: skip
+    kinds = {"out": "trace", "summary": "summary", "snapshots": "snapshots",
+             "entropy": "entropy", "spacetime": "spacetime", "avalanches": "avalanches"}  # fmt: skip
+    io.write_result(res, {kinds[name]: path for name, path in outputs.items() if path})
     for j, seed in enumerate(res.seeds):
         print(
             f"{args.scene} seed {seed}: {summary['initial_particles'][j]} particles, "

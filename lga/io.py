@@ -177,3 +177,32 @@ def read_snapshots(path, option: str = "snapshots") -> dict:
         )
     data["meta"] = json.loads(str(data["meta"]))
     return data
+
+
+def write_result(res, paths: dict) -> None:
+    """Write the outputs of a :class:`lga.sim.Result`, each kind to its path, atomically.
+
+    ``paths`` maps output kinds (``trace``, ``summary``, ``snapshots``, ``entropy``,
+    ``spacetime``, ``avalanches``: lga.sweep.OUTPUT_FILES) to paths; the one writer that
+    ``lga run`` and ``python -m lga.batch`` share.
+    """
+    meta = res.meta
+    writers = {
+        "trace": lambda p: write_parquet(res.trace(), p, meta),
+        "summary": lambda p: write_parquet(
+            with_params(res.summary(), res.scene, res.params), p, meta
+        ),  # fmt: skip
+        "entropy": lambda p: write_parquet(res.entropy(), p, meta),
+        "spacetime": lambda p: write_parquet(res.spacetime(), p, meta),
+        "avalanches": lambda p: write_parquet(res.avalanches(), p, meta),
+        "snapshots": lambda p: write_npz(
+            p,
+            cells=res.output.snaps,
+            locked=res.output.snap_locked,
+            steps=res.output.snap_steps,
+            seeds=res.seeds,
+            meta=json.dumps(meta, sort_keys=True),
+        ),  # fmt: skip
+    }
+    for kind, path in paths.items():
+        writers[kind](path)
