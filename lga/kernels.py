@@ -642,7 +642,7 @@ def _nbr6(P, x, xl, xr, even):
     return l1, l2, l3, l4, l5, l6
 
 
-@kernel(_nrt=False)
+@kernel(inline="always", _nrt=False)
 def _pick(given, thr, a, b0, b1, b2, rng, pool, dec, step, c, k):
     """One step of a uniform choice among a cell's wanting particles (reservoir sampling).
 
