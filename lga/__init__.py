@@ -1,3 +1,3 @@
 """lga: a hexagonal lattice-gas automaton for granular flow and jamming."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
