@@ -76,7 +76,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     rows = []
-    for landing in (0.0, 0.5):
+    for landing in (0.0, 0.3, 0.5):  # off, the default, the largest calibrated
         tag = f", landing={landing:g}"
         rows.append(measure("jam 200x20, all rules, rho=0.2" + tag, 0.2, False, 5000,
                             args.trials, landing))  # fmt: skip
