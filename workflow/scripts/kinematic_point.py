@@ -70,16 +70,15 @@ def main(snakemake):
         "point": p.point,
         "flux_every": int(p.flux_every),
         "fluid_per_row": fluid_row,
-        "sim_seconds": sim_seconds,
-        "total_seconds": time.perf_counter() - start,
     }
+    # no wall times in the file: a table is the same whatever machine made it (they go to the log)
     io.write_parquet(cols, snakemake.output[0], meta)
     logging.info(
         "%s: %d runs, simulation %.1f s, total %.1f s",
         p.point,
         len(rows),
         sim_seconds,
-        meta["total_seconds"],
+        time.perf_counter() - start,
     )
 
 
