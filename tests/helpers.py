@@ -51,3 +51,15 @@ def random_decisions(rng, steps, geometry, g=0.3, p=0.3, mu=0.3, roughness=0.5, 
         for name, kind in reference.KINDS.items():
             packed[s, kind] = pack_plane(dec[name])
     return per_step, packed
+
+
+#: a two-point jam sweep small enough for the workflow tests (a sweep file's mapping)
+TINY_JAM = {
+    "scene": "jam",
+    "steps": 300,
+    "seeds": 2,
+    "set": {"g": 0.2, "p": 0.1, "mu": 0.02, "friction": True, "H": 60, "W": 20},
+    "axes": {"density": [0.1, 0.4]},
+    "outputs": ["summary", "snapshots"],
+    "snapshot_every": 100,
+}

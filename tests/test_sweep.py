@@ -39,22 +39,14 @@ from lga.sweep import (
     sweep_schema,
 )
 
+from .helpers import TINY_JAM
+
 pytest.importorskip("jsonschema")
 pytest.importorskip("yaml")
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE_SCHEMA = ROOT / "workflow" / "schemas" / "sweep.schema.yaml"
 SCHEMA = read_schema(BASE_SCHEMA)
-
-TINY_JAM = {
-    "scene": "jam",
-    "steps": 300,
-    "seeds": 2,
-    "set": {"g": 0.2, "p": 0.1, "mu": 0.02, "friction": True, "H": 60, "W": 20},
-    "axes": {"density": [0.1, 0.4]},
-    "outputs": ["summary", "snapshots"],
-    "snapshot_every": 100,
-}
 
 
 # ---------------------------------------------------------------------------- points

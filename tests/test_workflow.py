@@ -18,6 +18,8 @@ import pandas as pd
 import pytest
 import yaml
 
+from .helpers import TINY_JAM
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -33,16 +35,6 @@ pytestmark = pytest.mark.skipif(not importable("snakemake"), reason="snakemake i
 # every figure of the default config switched off (a test switches on what it needs)
 NO_FIGURES = dict.fromkeys(yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["figures"])
 NO_ANIMATIONS = {"box": None, "hopper": None, "pipe": None, "jam": None}
-
-TINY_JAM = {
-    "scene": "jam",
-    "steps": 300,
-    "seeds": 2,
-    "set": {"g": 0.2, "p": 0.1, "mu": 0.02, "friction": True, "H": 60, "W": 20},
-    "axes": {"density": [0.1, 0.4]},
-    "outputs": ["summary", "snapshots"],
-    "snapshot_every": 100,
-}
 
 
 def make_workflow(folder, sweeps, figures=None, animations=None, **config_keys):
