@@ -83,15 +83,21 @@ def check_stats(path):
     return problems
 
 
-def check_critical(path):
+def check_fitted(path, triples, columns, need_rows=True):
+    """A table of fits: its interval and other columns present, at least a row (if asked),
+    every estimate inside its interval. Returns (table, problems); the table is None when
+    columns are missing."""
     table = pd.read_parquet(path)
-    intervals = [column for triple in CRITICAL_INTERVALS for column in triple]
-    problems = check_columns(table, intervals + CRITICAL_COLUMNS, path)
+    problems = check_columns(table, [c for triple in triples for c in triple] + columns, path)
     if problems:
-        return problems
-    if table.empty:
-        return [f"{path}: no rows"]
-    return problems + check_intervals(table, CRITICAL_INTERVALS, path)
+        return None, problems
+    if need_rows and table.empty:
+        return table, [f"{path}: no rows"]
+    return table, check_intervals(table, triples, path)
+
+
+def check_critical(path):
+    return check_fitted(path, CRITICAL_INTERVALS, CRITICAL_COLUMNS)[1]
 
 
 def check_discharge(path):
@@ -110,23 +116,13 @@ def check_kinematic(path):
 
 
 def check_width(path):
-    table = pd.read_parquet(path)
-    intervals = [column for triple in WIDTH_INTERVALS for column in triple]
-    problems = check_columns(table, intervals + WIDTH_COLUMNS, path)
-    if problems:
-        return problems
-    if table.empty:
-        return [f"{path}: no rows"]
-    return problems + check_intervals(table, WIDTH_INTERVALS, path)
+    return check_fitted(path, WIDTH_INTERVALS, WIDTH_COLUMNS)[1]
 
 
 def check_clog_time(path):
-    table = pd.read_parquet(path)
-    intervals = [column for triple in CLOG_TIME_INTERVALS for column in triple]
-    problems = check_columns(table, intervals + CLOG_TIME_COLUMNS, path)
-    if problems:
+    table, problems = check_fitted(path, CLOG_TIME_INTERVALS, CLOG_TIME_COLUMNS, need_rows=False)
+    if table is None:
         return problems
-    problems += check_intervals(table, CLOG_TIME_INTERVALS, path)
     for i, row in table.iterrows():
         if not (math.isfinite(row["tau_low"]) and row["tau_low"] <= row["tau"] + TOLERANCE):
             problems.append(f"{path} row {i}: not finite tau_low <= tau: {row['tau_low']}")
