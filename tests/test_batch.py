@@ -1,5 +1,6 @@
 """`python -m lga.batch`: several sweep points in one process give exactly the files `lga run`
-gives for each point; chunks of a sweep in the workflow give the same files as one job per point.
+gives for each point. (That chunks of a sweep in the workflow give the same files as one job per
+point is tested in test_resume.py, next to the other workflow runs.)
 """
 
 import json
@@ -13,7 +14,7 @@ import pytest
 from lga import batch, cli
 from lga.sweep import OUTPUT_FILES, expand_points
 
-from .test_workflow import ROOT, TINY_JAM, importable, make_workflow, snakemake
+from .test_workflow import ROOT
 
 FIXED = ["H=60", "W=20", "g=0.2", "p=0.1", "mu=0.02", "friction=true"]
 AXES = {"density": ["0.1", "0.4"], "outlet_width": ["4", "6"]}
@@ -103,34 +104,3 @@ def test_module_runs_as_a_program(tmp_path):
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "density=0.1_outlet_width=4" / "summary.parquet").exists()
-
-
-@pytest.mark.skipif(not importable("snakemake"), reason="snakemake is not installed")
-def test_chunked_workflow_gives_the_same_files(tmp_path):
-    """points_per_job 3 (chunk jobs through lga.batch) and 1 (lga run per point): same files."""
-    sweep = {**TINY_JAM, "axes": {"density": [0.1, 0.2, 0.3, 0.4, 0.5]},
-             "outputs": ["summary", "trace", "snapshots"]}  # fmt: skip
-    trees = {}
-    for per_job in (1, 3):
-        folder = tmp_path / f"per_job_{per_job}"
-        folder.mkdir()
-        make_workflow(folder, {"tiny": {**sweep, "points_per_job": per_job}})
-        dry = snakemake(folder, "-n", "--cores", "1", "--quiet", "rules")
-        assert dry.returncode == 0, dry.stderr
-        jobs = "simulate_tiny_chunk" if per_job == 3 else "simulate_tiny "
-        assert jobs in dry.stdout + dry.stderr
-        result = snakemake(folder, "-j2")
-        assert result.returncode == 0, result.stderr[-4000:]
-        results = folder / "results" / "sweeps" / "tiny"
-        trees[per_job] = sorted(p.relative_to(results) for p in results.rglob("*") if p.is_file())
-        again = snakemake(folder, "-n", "--cores", "1")
-        assert "Nothing to be done" in again.stdout + again.stderr
-    assert trees[1] == trees[3]
-    a, b = (tmp_path / f"per_job_{n}" / "results" / "sweeps" / "tiny" for n in (1, 3))
-    for rel in trees[1]:
-        if rel.parent.name != "":  # per-point files; the aggregate tables are compared below
-            same_file(a / rel, b / rel)
-    for table in ("summary.parquet", "stats.parquet"):
-        assert pq.read_table(a / table).equals(pq.read_table(b / table))
-    logs = tmp_path / "per_job_3" / "results" / "logs" / "simulate" / "tiny"
-    assert sorted(p.name for p in logs.iterdir()) == ["chunk0.log", "chunk1.log"]

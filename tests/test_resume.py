@@ -1,6 +1,14 @@
-"""An interrupted sweep resumes with a plain rerun and gives the same tables as an uninterrupted
-run; the same sweep in two directories gives identical tables; no partial file is accepted.
-A killed chunk job (several points in one process) reruns whole."""
+"""Workflow runs of one small sweep, compared file by file with one reference run:
+
+- chunks of points in one job (``points_per_job: 3``, through ``lga.batch``) give the same files
+  as one ``lga run`` job per point;
+- an interrupted sweep (a hard kill, no clean-up) resumes with a plain rerun and gives the same
+  tables and traces as the uninterrupted run, with one job per point and with chunks (a killed
+  chunk job reruns whole); no partial file is ever accepted.
+
+The reference run starts in the background when the first test asks for it and runs next to
+that test's own workflow (the machine has two cores); every test waits for it before comparing.
+"""
 
 import os
 import signal
@@ -8,46 +16,106 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from .test_workflow import ROOT, TINY_JAM, importable, make_workflow
+from .test_workflow import TINY_JAM, importable, make_workflow
 
 pytestmark = pytest.mark.skipif(
     not (importable("snakemake") and importable("lga.cli")), reason="needs snakemake and lga"
 )
 
 SWEEP = {**TINY_JAM, "steps": 2000, "seeds": 3, "axes": {"density": [0.1, 0.2, 0.3, 0.5, 0.7]},
-         "outputs": ["summary", "trace"]}  # fmt: skip
+         "outputs": ["summary", "trace", "snapshots"], "snapshot_every": 500}  # fmt: skip
 
 
 def start(folder, *args):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(ROOT / ".numba_cache")}
     return subprocess.Popen(
         [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args], cwd=folder,
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
     )  # fmt: skip
 
 
-def tables(folder):
-    sweep = folder / "results" / "sweeps" / "tiny"
-    return {name: pd.read_parquet(sweep / f"{name}.parquet") for name in ("summary", "stats")}
+def finish(proc, timeout=600):
+    out = proc.communicate(timeout=timeout)[0].decode()
+    assert proc.returncode == 0, out[-3000:]
+    return out
+
+
+def results(folder):
+    return folder / "results" / "sweeps" / "tiny"
+
+
+def files(folder):
+    return sorted(p.relative_to(results(folder)) for p in results(folder).rglob("*") if p.is_file())
+
+
+def same_file(a, b):
+    if a.suffix == ".parquet":
+        ta, tb = pq.read_table(a), pq.read_table(b)
+        assert ta.equals(tb), a
+        assert ta.schema.metadata == tb.schema.metadata, a
+    else:
+        da, db = np.load(a), np.load(b)
+        assert sorted(da.files) == sorted(db.files)
+        for key in da.files:
+            assert np.array_equal(da[key], db[key]), (a, key)
+
+
+class Reference:
+    """The sweep run once, one job per point, uninterrupted; :meth:`folder` waits for it."""
+
+    def __init__(self, folder):
+        self._folder = folder
+        make_workflow(folder, {"tiny": {**SWEEP, "points_per_job": 1}})
+        self._proc = start(folder, "-j1")
+        self._done = False
+
+    def folder(self):
+        if not self._done:
+            finish(self._proc)
+            self._done = True
+        return self._folder
+
+    def stop(self):
+        if self._proc.poll() is None:
+            os.killpg(self._proc.pid, signal.SIGKILL)
+            self._proc.wait()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    ref = Reference(tmp_path_factory.mktemp("reference"))
+    yield ref
+    ref.stop()
+
+
+def test_chunked_workflow_gives_the_same_files(tmp_path, reference):
+    """points_per_job 3 (chunk jobs through lga.batch) and 1 (lga run per point): same files."""
+    make_workflow(tmp_path, {"tiny": {**SWEEP, "points_per_job": 3}})
+    dry = start(tmp_path, "-n", "--cores", "1", "--quiet", "rules")
+    assert "simulate_tiny_chunk" in finish(dry)
+    finish(start(tmp_path, "-j1"))
+    assert "Nothing to be done" in finish(start(tmp_path, "-n", "--cores", "1"))
+    ref = reference.folder()
+    assert files(tmp_path) == files(ref)
+    for rel in files(ref):
+        if rel.parent.name != "":  # per-point files; the aggregate tables are compared below
+            same_file(results(ref) / rel, results(tmp_path) / rel)
+    for table in ("summary.parquet", "stats.parquet"):
+        assert pq.read_table(results(ref) / table).equals(pq.read_table(results(tmp_path) / table))
+    logs = tmp_path / "results" / "logs" / "simulate" / "tiny"
+    assert sorted(p.name for p in logs.iterdir()) == ["chunk0.log", "chunk1.log"]
 
 
 # one job per point (lga run), and chunks of points (lga.batch: `auto` gives 2 points a job here)
 @pytest.mark.parametrize("per_job", [1, "auto"])
-def test_killed_workflow_resumes_to_the_same_result(tmp_path, per_job):
-    whole, broken = tmp_path / "whole", tmp_path / "broken"
-    whole.mkdir()
-    broken.mkdir()
-    sweep = {**SWEEP, "points_per_job": per_job}
-    make_workflow(whole, {"tiny": sweep})
-    make_workflow(broken, {"tiny": sweep})
-    assert start(whole, "-j1").wait(timeout=600) == 0
-
-    proc = start(broken, "-j1")
-    points = broken / "results" / "sweeps" / "tiny"
+def test_killed_workflow_resumes_to_the_same_result(tmp_path, reference, per_job):
+    make_workflow(tmp_path, {"tiny": {**SWEEP, "points_per_job": per_job}})
+    proc = start(tmp_path, "-j1")
+    points = results(tmp_path)
     deadline = time.time() + 300
     while time.time() < deadline:
         done = list(points.glob("density=*/summary.parquet"))
@@ -62,17 +130,18 @@ def test_killed_workflow_resumes_to_the_same_result(tmp_path, per_job):
         pq.read_table(f)
     # a job killed while writing leaves only a hidden temporary ".NAME.XXXX.part" file
     for f in points.rglob("*"):
-        if f.is_file() and f.suffix != ".parquet":
+        if f.is_file() and f.suffix not in (".parquet", ".npz"):
             assert f.name.startswith(".") and f.suffix == ".part", f
 
-    assert start(broken, "--unlock", "-j1").wait(timeout=120) == 0
-    resumed = start(broken, "-j1", "--rerun-incomplete")
-    out = resumed.communicate(timeout=600)[0].decode()
-    assert resumed.returncode == 0, out[-3000:]
-    a, b = tables(whole), tables(broken)
-    for name in a:
-        assert a[name].equals(b[name]), name
-    # per-point traces too: identical bytes of content
-    for f in (whole / "results" / "sweeps" / "tiny").glob("density=*/trace.parquet"):
-        g = broken / f.relative_to(whole)
-        assert pq.read_table(f).equals(pq.read_table(g))
+    finish(start(tmp_path, "--unlock", "-j1"), timeout=120)
+    finish(start(tmp_path, "-j2", "--rerun-incomplete"))
+    ref = reference.folder()
+    for name in ("summary", "stats"):
+        a = pd.read_parquet(results(ref) / f"{name}.parquet")
+        b = pd.read_parquet(points / f"{name}.parquet")
+        assert a.equals(b), name
+    # per-point files too: identical content
+    assert files(tmp_path) == files(ref)
+    for rel in files(ref):
+        if rel.parent.name != "":
+            same_file(results(ref) / rel, points / rel)

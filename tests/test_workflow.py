@@ -8,7 +8,6 @@ config/, so the repository's results/ is never touched.
 """
 
 import importlib.util
-import os
 import shutil
 import subprocess
 import sys
@@ -60,11 +59,10 @@ def make_workflow(folder, sweeps, figures=None, animations=None, **config_keys):
 
 
 def snakemake(folder, *args, timeout=600):
-    env = {"NUMBA_CACHE_DIR": str(ROOT / ".numba_cache"), **os.environ}
+    """`snakemake` in `folder`; its jobs share the suite's Numba cache (tests/conftest.py)."""
     return subprocess.run(
         [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args],
         cwd=folder,
-        env=env,
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -85,28 +83,16 @@ def test_good_sweep_dry_run(tmp_path):
     assert "simulate_tiny_jam" in out and "critical" in out and "fig13" in out
 
 
+# Every way a sweep file can be wrong is tested on lga.sweep itself (test_sweep.py: the same
+# cases, and duplicate names); these cases show that the message reaches the workflow's user,
+# for a schema error and for a check of the scene's geometry, before any job starts.
 @pytest.mark.parametrize(
     ("change", "names"),
     [
         ({"colour": "red"}, ["colour"]),
-        ({"set": {**TINY_JAM["set"], "g": 1.2}}, ["set/g", "1.2"]),
-        ({"set": {**TINY_JAM["set"], "H": 100_001}}, ["set/H", "maximum"]),  # as lga run
-        ({"axes": {"density": []}}, ["axes/density"]),
-        ({"scene": "silo"}, ["scene", "silo"]),
-        ({"set": {**TINY_JAM["set"], "fill_h": 5}}, ["fill_h"]),  # a box-only parameter
-        ({"set": {**TINY_JAM["set"], "density": 0.2}}, ["axes/density", "set"]),
         ({"set": {**TINY_JAM["set"], "outlet_width": 19}}, ["outlet_width=19", "[1, 18]"]),
     ],
-    ids=[
-        "unknown-key",
-        "g-out-of-range",
-        "H-above-maximum",
-        "empty-axis",
-        "unknown-scene",
-        "parameter-of-other-scene",
-        "set-and-axis",
-        "outlet-wider-than-container",
-    ],
+    ids=["unknown-key", "outlet-wider-than-container"],
 )
 def test_bad_sweep_names_the_key(tmp_path, change, names):
     make_workflow(tmp_path, {"bad": {**TINY_JAM, **change}})
@@ -114,14 +100,6 @@ def test_bad_sweep_names_the_key(tmp_path, change, names):
     assert "bad.yaml" in message
     for name in names:
         assert name in message
-
-
-def test_duplicate_sweep_name(tmp_path):
-    make_workflow(
-        tmp_path, {"one": {**TINY_JAM, "name": "same"}, "two": {**TINY_JAM, "name": "same"}}
-    )
-    message = dry_run_error(tmp_path)
-    assert "duplicate sweep name 'same'" in message
 
 
 def test_figure_needs_the_right_output(tmp_path):
@@ -159,19 +137,12 @@ def test_sweep_overrides_change_the_jobs(tmp_path):
     assert "--set g=0.2" in result.stdout  # the file's fixed parameters stay
 
 
-@pytest.mark.parametrize(
-    ("overrides", "names"),
-    [
-        ({"tiny_jma": {"seeds": 1}}, ["sweep_overrides/tiny_jma", "no sweep", "tiny_jam"]),
-        ({"tiny_jam": {"set": {"g": 2}}}, ["tiny_jam.yaml", "sweep_overrides/tiny_jam", "set/g"]),
-        ({"tiny_jam": {"name": "other"}}, ["sweep_overrides/tiny_jam/name", "rename"]),
-    ],
-    ids=["unknown-sweep", "bad-value", "renames"],
-)
-def test_bad_sweep_override(tmp_path, overrides, names):
+# the other bad overrides: test_sweep.py (test_load_sweeps_*)
+def test_bad_sweep_override(tmp_path):
+    overrides = {"tiny_jam": {"set": {"g": 2}}}
     make_workflow(tmp_path, {"tiny_jam": TINY_JAM}, sweep_overrides=overrides)
     message = dry_run_error(tmp_path)
-    for name in names:
+    for name in ["tiny_jam.yaml", "sweep_overrides/tiny_jam", "set/g"]:
         assert name in message
 
 
