@@ -776,33 +776,34 @@ def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
             anyw = a1 | a2 | a3 | a4 | a5 | a6
             if anyw == U0:
                 continue
-            # uniform choice among the wanting particles: directions 1..6 in turn
+            # uniform choice among the wanting particles: directions 1..6 in turn; a choice
+            # clears the earlier ones in its cells (the later ones are still empty)
             b0 = b1 = b2 = U0
-            s1, b0, b1, b2, rng = _pick(GIVEN, thr, a1, b0, b1, b2, rng, pool, dec, step, c, k)
-            s2, b0, b1, b2, rng = _pick(GIVEN, thr, a2, b0, b1, b2, rng, pool, dec, step, c, k)
-            s1 &= ~s2
-            s3, b0, b1, b2, rng = _pick(GIVEN, thr, a3, b0, b1, b2, rng, pool, dec, step, c, k)
-            keep = ~s3
-            s1 &= keep
-            s2 &= keep
-            s4, b0, b1, b2, rng = _pick(GIVEN, thr, a4, b0, b1, b2, rng, pool, dec, step, c, k)
-            keep = ~s4
-            s1 &= keep
-            s2 &= keep
-            s3 &= keep
-            s5, b0, b1, b2, rng = _pick(GIVEN, thr, a5, b0, b1, b2, rng, pool, dec, step, c, k)
-            keep = ~s5
-            s1 &= keep
-            s2 &= keep
-            s3 &= keep
-            s4 &= keep
-            s6, b0, b1, b2, rng = _pick(GIVEN, thr, a6, b0, b1, b2, rng, pool, dec, step, c, k)
-            keep = ~s6
-            s1 &= keep
-            s2 &= keep
-            s3 &= keep
-            s4 &= keep
-            s5 &= keep
+            s1 = s2 = s3 = s4 = s5 = s6 = U0
+            wanting = (a1, a2, a3, a4, a5, a6)
+            for i in range(6):
+                s, b0, b1, b2, rng = _pick(
+                    GIVEN, thr, wanting[i], b0, b1, b2, rng, pool, dec, step, c, k
+                )
+                keep = ~s
+                s1 &= keep
+                s2 &= keep
+                s3 &= keep
+                s4 &= keep
+                s5 &= keep
+                s6 &= keep
+                if i == 0:
+                    s1 = s
+                elif i == 1:
+                    s2 = s
+                elif i == 2:
+                    s3 = s
+                elif i == 3:
+                    s4 = s
+                elif i == 4:
+                    s5 = s
+                else:
+                    s6 = s
             S[1, x] = m1 & ~s1
             S[2, x] = m2 & ~s2
             S[3, x] = m3 & ~s3
