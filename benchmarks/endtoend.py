@@ -1,6 +1,11 @@
-"""End-to-end wall time of the workflow: every figure at paper scale, cold and warm Numba cache.
+"""End-to-end wall time of the workflow at paper scale, cold and warm Numba cache.
 
-    python benchmarks/endtoend.py [--configfile config/config.yaml] [--out results/benchmarks]
+    python benchmarks/endtoend.py [--target paper|all] [--configfile config/config.yaml]
+                                  [--out results/benchmarks]
+
+``--target paper`` (the default) makes the paper's figures (Figs. 6-13 and the animations),
+``all`` every figure (Figs. 6-19: the paper's and the clogging, discharge and kinematic-wave
+studies, whose sweeps are most of the work).
 
 Copies the workflow into a temporary folder (so results/ is not touched), runs
 ``snakemake -j2`` there with an empty Numba cache (cold: every kernel compiles), deletes the
@@ -32,11 +37,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(folder: Path, cache: Path, configfile: str) -> tuple[float, str]:
+def run(folder: Path, cache: Path, configfile: str, target: str) -> tuple[float, str]:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
     t = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "-j2", "--configfile", configfile, "--quiet", "all"],
+        # the target first: --quiet takes any number of words
+        [sys.executable, "-m", "snakemake", target, "-j2", "--configfile", configfile,
+         "--quiet", "all"],
         cwd=folder, env=env, capture_output=True, text=True, check=False,
     )  # fmt: skip
     dt = time.perf_counter() - t
@@ -68,20 +75,24 @@ def job_times(folder: Path) -> dict:
                                                  "end": meta["endtime"]})  # fmt: skip
         job["end"] = max(job["end"], meta["endtime"])
     out: dict = {}
+    rules: dict = {}
     for job in jobs.values():
         row = out.setdefault(kind(job["rule"]), {"jobs": 0, "seconds": 0.0})
         row["jobs"] += 1
         row["seconds"] += job["end"] - job["start"]
+        rules.setdefault(job["rule"], []).append(round(job["end"] - job["start"], 2))
     simulating = 0.0
     for log in (folder / "results" / "logs" / "simulate").rglob("*.log"):
         simulating += sum(float(t) for t in re.findall(r"runs in ([0-9.]+) s", log.read_text()))
     out.setdefault("simulation", {"jobs": 0, "seconds": 0.0})["simulating_seconds"] = simulating
+    out["per_rule"] = dict(sorted(rules.items()))
     return out
 
 
 def workload(configfile: str) -> dict:
     """Sweeps, simulation jobs (sweep points), runs and simulated steps under ``configfile``:
-    config/config.yaml updated by it as Snakemake does, sweeps and overrides by lga.sweep."""
+    config/config.yaml updated by it as Snakemake does, sweeps and overrides by lga.sweep.
+    Every sweep counts (target ``all``)."""
     from snakemake.utils import update_config
 
     from lga.sweep import chunks, load_sweeps, read_schema, read_yaml
@@ -101,12 +112,13 @@ def workload(configfile: str) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--target", default="paper", choices=["paper", "all"])
     ap.add_argument("--configfile", default="config/config.yaml")
     ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    work = workload(args.configfile)
+    work = workload(args.configfile) if args.target == "all" else {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "wf"
         folder.mkdir()
@@ -115,13 +127,14 @@ def main(argv=None) -> int:
                         ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
         shutil.copytree(ROOT / "config", folder / "config")
         cache = Path(tmp) / "numba_cache"
-        cold, _ = run(folder, cache, args.configfile)
+        cold, _ = run(folder, cache, args.configfile, args.target)
         shutil.rmtree(folder / "results")
         shutil.rmtree(folder / ".snakemake", ignore_errors=True)
-        warm, log = run(folder, cache, args.configfile)
+        warm, log = run(folder, cache, args.configfile, args.target)
         times = job_times(folder)
         n_parquet = sum(1 for _ in (folder / "results").rglob("*.parquet"))
     result = {
+        "target": args.target,
         "configfile": args.configfile,
         "cold_cache_seconds": cold,
         "warm_cache_seconds": warm,
@@ -132,17 +145,25 @@ def main(argv=None) -> int:
         "cores": os.cpu_count(),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
-    (out / "endtoend.json").write_text(json.dumps(result, indent=2))
+    stem = "endtoend" if args.target == "paper" else f"endtoend_{args.target}"
+    (out / f"{stem}.json").write_text(json.dumps(result, indent=2))
     parts = ", ".join(
-        f"{name} {row['jobs']} jobs {row['seconds']:.0f} s" for name, row in sorted(times.items())
+        f"{name} {row['jobs']} jobs {row['seconds']:.0f} s"
+        for name, row in sorted(times.items())
+        if name != "per_rule"
     )
-    (out / "endtoend.md").write_text(
-        f"`snakemake -j2 --configfile {args.configfile}` (every figure): cold Numba cache "
-        f"{cold:.0f} s, warm cache {warm:.0f} s; {work['simulation_jobs']} simulation jobs "
-        f"({work['points']} sweep points), {work['runs']} runs, {work['run_steps']} run steps; "
+    per_rule = "\n".join(f"| {rule} | {len(t)} | {sum(t):.1f} |"
+                         for rule, t in times["per_rule"].items())  # fmt: skip
+    size = (f"{work['simulation_jobs']} simulation jobs ({work['points']} sweep points), "
+            f"{work['runs']} runs, {work['run_steps']} run steps; ") if work else ""  # fmt: skip
+    (out / f"{stem}.md").write_text(
+        f"`snakemake -j2 --configfile {args.configfile} {args.target}`: cold Numba cache "
+        f"{cold:.0f} s, warm cache {warm:.0f} s; {size}"
         f"{n_parquet} Parquet files; warm run, summed job wall times: {parts} (of which "
         f"simulating {times['simulation']['simulating_seconds']:.0f} s); "
         f"load average {result['load_average']} on {result['cores']} cores, {result['date']}.\n"
+        f"\nWarm run, per rule:\n\n| rule | jobs | summed wall time (s) |\n|---|---|---|\n"
+        f"{per_rule}\n"
     )
     print(json.dumps(result, indent=2))
     return 0

@@ -8,7 +8,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import seaborn as sns  # noqa: E402
+from cycler import cycler  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from workflow_io import log_to  # noqa: E402
 
@@ -18,12 +18,51 @@ HEX_DX = np.sqrt(3) / 2  # column spacing of the hexagonal lattice, in row spaci
 WALL, LOCKED = -2, -1  # raster codes besides the particle count 0..7
 WALL_COLOUR = "#4d4d4d"
 LOCKED_COLOUR = "#e6550d"
+#: particle counts 1..7: seaborn's "mako_r" palette of 9 colours without its two lightest
+COUNT_COLOURS = ["#3eb4ad", "#3497a9", "#357aa2", "#395d9c", "#413f80", "#382a54", "#251729"]
+#: seaborn's theme (context "paper", style "ticks", palette "deep") as the rcParams it sets,
+#: so that a figure job does not import seaborn (0.9 s, most of it scipy.stats)
+STYLE = {
+    "axes.axisbelow": True,
+    "axes.edgecolor": ".15",
+    "axes.labelcolor": ".15",
+    "axes.labelsize": 9.6,
+    "axes.linewidth": 1.0,
+    "axes.prop_cycle": cycler(color=["#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3",
+                                     "#937860", "#da8bc3", "#8c8c8c", "#ccb974", "#64b5cd"]),
+    "axes.titlesize": 9.6,
+    "font.sans-serif": ["Arial", "DejaVu Sans", "Liberation Sans", "Bitstream Vera Sans",
+                        "sans-serif"],
+    "font.size": 9.6,
+    "grid.color": ".8",
+    "legend.fontsize": 8.8,
+    "legend.title_fontsize": 9.6,
+    "lines.linewidth": 1.2,
+    "lines.markersize": 4.8,
+    "lines.solid_capstyle": "round",
+    "patch.edgecolor": "w",
+    "patch.force_edgecolor": True,
+    "patch.linewidth": 0.8,
+    "text.color": ".15",
+    "xtick.color": ".15",
+    "xtick.labelsize": 8.8,
+    "xtick.major.size": 4.8,
+    "xtick.major.width": 1.0,
+    "xtick.minor.size": 3.2,
+    "xtick.minor.width": 0.8,
+    "ytick.color": ".15",
+    "ytick.labelsize": 8.8,
+    "ytick.major.size": 4.8,
+    "ytick.major.width": 1.0,
+    "ytick.minor.size": 3.2,
+    "ytick.minor.width": 0.8,
+}  # fmt: skip
 
 
 def setup(snakemake):
     """Log to the job's log file; set a fixed style and deterministic output."""
     log_to(snakemake)
-    sns.set_theme(context="paper", style="ticks")
+    plt.rcParams.update(STYLE)
     plt.rcParams.update({"svg.hashsalt": "lga", "savefig.dpi": 150, "figure.dpi": 150})
 
 
@@ -66,8 +105,7 @@ def hex_raster(cells, locked):
 
 def cell_colours(with_locked):
     """Colour map, norm and labels of the raster codes."""
-    counts = sns.color_palette("mako_r", 9)[2:]
-    colours = [WALL_COLOUR, LOCKED_COLOUR, "white", *counts]
+    colours = [WALL_COLOUR, LOCKED_COLOUR, "white", *COUNT_COLOURS]
     labels = ["wall", "locked", "0", *[str(k) for k in range(1, 8)]]
     codes = [WALL, LOCKED, *range(8)]
     if not with_locked:
