@@ -8,7 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from .lattice import MOVING, neighbour_grid
-from .rules import mirror_direction
+from .rules import mirror_table
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,13 +68,15 @@ class Geometry:
 
     @cached_property
     def _mirror(self) -> np.ndarray:
-        H, W = self.shape
         nb = self.wall_neighbours()
-        out = np.zeros((7, H, W), dtype=np.int8)
-        for r, c in zip(*np.nonzero(self.fluid & nb.any(axis=0)), strict=True):
-            solid = frozenset(d for d in MOVING if nb[d, r, c])
-            for d in solid:
-                out[d, r, c] = mirror_direction(d, solid)
+        mask = np.zeros(self.shape, dtype=np.int64)  # bit d - 1: the neighbour in d is a wall
+        for d in MOVING:
+            mask |= nb[d].astype(np.int64) << (d - 1)
+        table = mirror_table()
+        out = np.zeros((7, *self.shape), dtype=np.int8)
+        for d in MOVING:
+            blocked = self.fluid & nb[d]
+            out[d][blocked] = table[d, mask[blocked]]
         return out
 
     def exit_directions(self) -> np.ndarray:

@@ -11,6 +11,7 @@ get exact values).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from fractions import Fraction
@@ -189,15 +190,17 @@ def mirror_direction(i: int, solid: frozenset[int]) -> int:
     return opposite(i)
 
 
+@functools.cache
 def mirror_table() -> np.ndarray:
     """``table[i, mask]`` = mirror direction of ``i`` for the solid-neighbour bit mask ``mask``.
 
     ``mask`` bit ``d - 1`` is set when the neighbour in direction ``d`` is solid. Entries where
-    ``i`` is not blocked are 0.
+    ``i`` is not blocked are 0. Computed once (read-only).
     """
     table = np.zeros((7, 64), dtype=np.int8)
     for mask in range(64):
         solid = frozenset(d for d in MOVING if mask >> (d - 1) & 1)
         for i in solid:
             table[i, mask] = mirror_direction(i, solid)
+    table.flags.writeable = False
     return table

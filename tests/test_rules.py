@@ -173,3 +173,23 @@ def test_vectorised_neighbours_equal_the_scalar_definition(periodic):
                 assert (n is None) == (not inside[r, c])
                 if n is not None:
                     assert n == (rr[r, c], cc[r, c])
+
+
+def test_geometry_mirror_map_is_mirror_direction_cell_by_cell():
+    """The geometry's table look-up gives, in every blocked direction of every fluid cell,
+    mirror_direction of that cell's set of wall neighbours (a random rough-walled grid)."""
+    from lga.geometry import Geometry
+
+    rng = np.random.default_rng(5)
+    solid = rng.random((23, 17)) < 0.3
+    geometry = Geometry(solid=solid, fill=~solid, friction_region=np.zeros_like(solid))
+    nb = geometry.wall_neighbours()
+    mirror = geometry.mirror_map()
+    checked = 0
+    for r, c in zip(*np.nonzero(~solid), strict=True):
+        walls = frozenset(d for d in MOVING if nb[d, r, c])
+        for d in MOVING:
+            expected = rules.mirror_direction(d, walls) if d in walls else 0
+            assert mirror[d, r, c] == expected, (r, c, d)
+            checked += d in walls
+    assert checked > 100
