@@ -187,8 +187,16 @@ class _SourceCache(FunctionCache):
         return (*super()._index_key(sig, codegen), _SOURCE_HASH)
 
 
-def kernel(fn=None, **options):
-    """``njit(cache=True, **options)`` with :class:`_SourceCache`."""
+def kernel(fn=None, *, entry=False, **options):
+    """``njit(cache=True, **options)`` with :class:`_SourceCache`.
+
+    Only an entry point (``entry=True``: :func:`run`) can be called from Python; the other
+    functions are called from compiled code only and are compiled without the CPython and C
+    wrappers, whose unboxing of every field of the NamedTuple arguments is a large part of a
+    cold compile.
+    """
+    if not entry:
+        options = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True, **options}
 
     def wrap(f):
         d = njit(**options)(f)
@@ -1203,7 +1211,7 @@ def inject(S, L, geo, n, rng, w, nw):
     return placed, rng
 
 
-@kernel(nogil=True)
+@kernel(entry=True, nogil=True)
 def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks):
     """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
 
