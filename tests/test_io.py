@@ -121,3 +121,24 @@ def test_output_path_check_creates_nothing(tmp_path):
         with pytest.raises(ParameterError, match=f"out=.*{message}"):
             io.check_output_path(bad, "out")
     assert files(tmp_path) == ["file"]
+
+
+def test_read_many_equals_one_file_at_a_time(tmp_path):
+    """read_many gives the frame that concatenating pandas.read_parquet of each file gives,
+    each file's metadata and row count; files of different lengths, a column of strings."""
+    rng = np.random.default_rng(3)
+    paths = []
+    for i, n in enumerate([3, 1, 4, 2]):
+        path = tmp_path / f"p{i}" / "summary.parquet"
+        path.parent.mkdir()
+        columns = {"scene": np.array(["jam"] * n, dtype=object), "seed": np.arange(n) + 10 * i,
+                   "flow_rate": rng.random(n), "jammed": rng.random(n) < 0.5}  # fmt: skip
+        io.write_parquet(columns, path, {"point": i, "params": {"density": 0.1 * i}})
+        paths.append(path)
+    frame, metas, rows = io.read_many(paths)
+    expected = pd.concat([pd.read_parquet(p) for p in paths], ignore_index=True)
+    assert frame.equals(expected) and list(frame.dtypes) == list(expected.dtypes)
+    assert metas == [io.read_meta(p) for p in paths] and metas[2]["point"] == 2
+    assert rows == [3, 1, 4, 2]
+    with pytest.raises(ValueError, match="no files"):
+        io.read_many([])

@@ -2,26 +2,20 @@
 
 import logging
 
-import pandas as pd
+import numpy as np
 from workflow_io import log_to
 
-from lga.io import read_meta, write_table
+from lga.io import read_many, write_table
 from lga.stats import point_stats
 
 
 def aggregate(paths, points, sweep, by, confidence, n_resamples, seed, out_summary, out_stats):
-    frames = []
-    for path, point in zip(paths, points, strict=True):
-        frame = pd.read_parquet(path)
-        frame.insert(0, "sweep", sweep)
-        frame.insert(1, "point", point)
-        frames.append(frame)
-    summary = pd.concat(frames, ignore_index=True)
-    meta = {
-        "sweep": sweep,
-        "by": by,
-        "points": {point: read_meta(path) for path, point in zip(paths, points, strict=True)},
-    }
+    if len(paths) != len(points):
+        raise ValueError(f"{len(paths)} summary files for {len(points)} points")
+    summary, metas, rows = read_many(paths)
+    summary.insert(0, "sweep", sweep)
+    summary.insert(1, "point", np.repeat(np.array(points, dtype=object), rows))
+    meta = {"sweep": sweep, "by": by, "points": dict(zip(points, metas, strict=True))}
     write_table(summary, out_summary, meta)
     logging.info("%s: %d runs at %d points", sweep, len(summary), len(points))
 
