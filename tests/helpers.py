@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pyarrow.parquet as pq
 
 from lga import kernels
 from lga.engine import Geometry, pack_plane, words_per_column
@@ -63,3 +64,16 @@ TINY_JAM = {
     "outputs": ["summary", "snapshots"],
     "snapshot_every": 100,
 }
+
+
+def same_file(a, b):
+    """Two output files (Parquet with its metadata, or .npz) hold the same content."""
+    if a.suffix == ".parquet":
+        ta, tb = pq.read_table(a), pq.read_table(b)
+        assert ta.equals(tb), a
+        assert ta.schema.metadata == tb.schema.metadata, a
+    else:
+        da, db = np.load(a), np.load(b)
+        assert sorted(da.files) == sorted(db.files)
+        for key in da.files:
+            assert np.array_equal(da[key], db[key]), (a, key)

@@ -7,13 +7,12 @@ import json
 import subprocess
 import sys
 
-import numpy as np
-import pyarrow.parquet as pq
 import pytest
 
 from lga import batch, cli
 from lga.sweep import OUTPUT_FILES, expand_points
 
+from .helpers import same_file
 from .test_workflow import ROOT
 
 FIXED = ["H=60", "W=20", "g=0.2", "p=0.1", "mu=0.02", "friction=true"]
@@ -28,18 +27,6 @@ def sets(items):
 def batch_args(root, *extra, outputs="summary,trace,snapshots,entropy,spacetime"):
     return ["jam", *sets(FIXED), "--axes", json.dumps(AXES), "--outputs", outputs,
             "--every", "50", *RUN, "--root", str(root), *extra]  # fmt: skip
-
-
-def same_file(a, b):
-    if a.suffix == ".parquet":
-        ta, tb = pq.read_table(a), pq.read_table(b)
-        assert ta.equals(tb), a
-        assert ta.schema.metadata == tb.schema.metadata, a
-    else:
-        da, db = np.load(a), np.load(b)
-        assert sorted(da.files) == sorted(db.files)
-        for key in da.files:
-            assert np.array_equal(da[key], db[key]), (a, key)
 
 
 def test_batch_files_equal_lga_run(tmp_path):

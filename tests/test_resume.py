@@ -16,11 +16,11 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
+from .helpers import same_file
 from .test_workflow import TINY_JAM, importable, make_workflow
 
 pytestmark = pytest.mark.skipif(
@@ -50,18 +50,6 @@ def results(folder):
 
 def files(folder):
     return sorted(p.relative_to(results(folder)) for p in results(folder).rglob("*") if p.is_file())
-
-
-def same_file(a, b):
-    if a.suffix == ".parquet":
-        ta, tb = pq.read_table(a), pq.read_table(b)
-        assert ta.equals(tb), a
-        assert ta.schema.metadata == tb.schema.metadata, a
-    else:
-        da, db = np.load(a), np.load(b)
-        assert sorted(da.files) == sorted(db.files)
-        for key in da.files:
-            assert np.array_equal(da[key], db[key]), (a, key)
 
 
 class Reference:
