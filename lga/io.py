@@ -14,6 +14,7 @@ The workflow scripts use these too (``workflow/scripts``).
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import tempfile
@@ -49,7 +50,9 @@ def atomic_path(path: str | os.PathLike):
     """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
 
     The folder is created if missing. On any exception (or interrupt) the temporary file is
-    removed and ``path`` is left as it was: absent, or the previous complete file.
+    removed and ``path`` is left as it was: absent, or the previous complete file. A process
+    killed outright (no clean-up) leaves its hidden ``.NAME.XXXX.part``; the next successful
+    write of ``path`` removes such leftovers (one writer per path, as in the workflow).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -58,6 +61,9 @@ def atomic_path(path: str | os.PathLike):
     try:
         yield Path(tmp)
         os.replace(tmp, path)
+        # mkstemp's names: the prefix, 8 random characters, the suffix
+        for stale in path.parent.glob(f".{glob.escape(path.name)}.{'?' * 8}.part"):
+            stale.unlink(missing_ok=True)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)

@@ -164,6 +164,10 @@ class Work(NamedTuple):
     comp: np.ndarray
     lr: np.ndarray  # uint64 (size,): new rest particles of the landing pass
     scr: np.ndarray  # uint64 (4, 7): streaming scratch
+    perm: np.ndarray  # uint8 (H, W), seen, stack_r, stack_c: the permanent-jam check's scratch
+    seen: np.ndarray
+    stack_r: np.ndarray  # int64 (H * W,)
+    stack_c: np.ndarray
 
 
 def _source_hash() -> str:
@@ -235,16 +239,18 @@ def _neighbour_rc(r, c, d, h, w, per_y, per_x):
 
 
 @kernel
-def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw):
+def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw, perm, seen, stack_r, stack_c):
     """True when no particle can ever leave again.
 
     A locked cell whose side neighbours on the left (5 or 6) and on the right (2 or 3) are walls
     or themselves permanently locked stays compressed for ever, so it never unlocks. The largest
     such set is found by peeling. If no particle lies in the region connected to the outlet
     without crossing walls or permanently locked cells, the outflow is zero for ever.
+    ``perm``, ``seen`` (uint8 (h, w)) and ``stack_r``, ``stack_c`` (int64 (h * w,)): scratch.
     """
     npad = nw + 2
-    perm = np.zeros((h, w), dtype=np.uint8)
+    perm[:] = 0
+    seen[:] = 0
     for c in range(w):
         for r in range(h):
             if _cell(L, r, c, npad):
@@ -269,9 +275,6 @@ def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw):
                 if not (left and right):
                     perm[r, c] = 0
                     changed = True
-    seen = np.zeros((h, w), dtype=np.uint8)
-    stack_r = np.empty(h * w, dtype=np.int64)
-    stack_c = np.empty(h * w, dtype=np.int64)
     top = 0
     for j in range(exits_r.shape[0]):
         r = exits_r[j]
@@ -1106,9 +1109,8 @@ def _store_rows(S, dest, h, w, nw):
                     x ^= low
 
 
-@kernel
-def new_work(w, nw, landing):
-    """Zeroed scratch of one replica (:class:`Work`)."""
+def new_work(h, w, nw, landing):
+    """Scratch for one group of replicas (:class:`Work`); :func:`run` zeroes it per replica."""
     size = (w + 2) * (nw + 2)
     return Work(
         np.zeros((2, 7, size), dtype=np.uint64),
@@ -1120,54 +1122,43 @@ def new_work(w, nw, landing):
         np.zeros(size, dtype=np.uint64),
         np.zeros(size if landing else 1, dtype=np.uint64),
         np.zeros((4, 7), dtype=np.uint64),
+        np.zeros((h, w), dtype=np.uint8),
+        np.zeros((h, w), dtype=np.uint8),
+        np.zeros(h * w, dtype=np.int64),
+        np.zeros(h * w, dtype=np.int64),
     )
 
 
-@kernel(_nrt=False)
-def step(rules, thr, geo, work, cur, rng, dec, t, lb0, lb1, ticks):
-    """One step of one replica, from ``work.buf[cur]`` into ``work.buf[1 - cur]``.
+@kernel(inline="always")
+def step(rules, thr, geo, S, N, work, rng, dec, t, lb0, lb1, ticks):
+    """One step of one replica, from ``S`` into ``N`` (the two halves of ``work.buf``).
 
     The phases in order; a rule that is off is skipped. ``t`` is the number of the step
     (0-based, the row of given decisions). ``lb0 .. lb1 - 1``: the words whose lock
     neighbours can be non-empty. With a non-empty ``ticks`` the time-stamp counter is read
     around each phase and the differences added to ``ticks[0..3]`` (local rules, friction,
-    landing, streaming). Returns (particles that left, random state).
+    landing, streaming). Returns (particles that left, random state). Inlined into
+    :func:`run`: one level of compiled calls less (see docs/performance.md).
     """
-    S = work.buf[cur]
-    N = work.buf[1 - cur]
     L = work.L
-    w = work.lcol.shape[0] - 2
+    lcol = work.lcol
+    pool = work.pool
+    w = lcol.shape[0] - 2
     nw = S.shape[1] // (w + 2) - 2
     timed = ticks.shape[0] > 0
     c0 = tsc() if timed else 0
     if rules.gravity or rules.collisions:
-        rng = local_rules(rules, thr, S, L, rng, work.pool, dec, t, geo.h, w, nw)
+        rng = local_rules(rules, thr, S, L, rng, pool, dec, t, geo.h, w, nw)
     c1 = tsc() if timed else 0
     if rules.friction:
         rng = friction(
-            rules,
-            thr,
-            geo,
-            S,
-            L,
-            work.lcol,
-            rng,
-            work.pool,
-            dec,
-            t,
-            w,
-            nw,
-            work.yl,
-            work.yr,
-            work.comp,
+            rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, work.yl, work.yr, work.comp
         )
     c2 = tsc() if timed else 0
     if rules.landing:
-        rng = land(rules, thr, geo, S, L, rng, work.pool, dec, t, w, nw, work.lr)
+        rng = land(rules, thr, geo, S, L, rng, pool, dec, t, w, nw, work.lr)
     c3 = tsc() if timed else 0
-    o, rng = stream(
-        rules, thr, geo, S, N, L, work.lcol, rng, work.pool, dec, t, w, nw, work.scr, lb0, lb1
-    )
+    o, rng = stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, t, w, nw, work.scr, lb0, lb1)
     if timed:
         ticks[0] += c1 - c0
         ticks[1] += c2 - c1
@@ -1211,8 +1202,8 @@ def inject(S, L, geo, n, rng, w, nw):
     return placed, rng
 
 
-@kernel(entry=True, nogil=True)
-def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks):
+@kernel(entry=True, nogil=True, _nrt=False)
+def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps, ticks):
     """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
 
     ``state``, ``rec`` and ``cnt`` hold per-replica arrays (a group of replicas is a slice of
@@ -1230,7 +1221,13 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
     for rep in range(n_rep):
         if cnt.stopped[rep]:
             continue
-        work = new_work(w, nw, rules.landing)
+        work.buf[:] = U0
+        work.L[:] = U0
+        work.lcol[:] = U0
+        work.yl[:] = U0
+        work.yr[:] = U0
+        work.comp[:] = U0
+        work.lr[:] = U0
         L = work.L
         # rows whose lock neighbours can be non-empty: the friction band and any lock
         lb0 = geo.fr_k0
@@ -1252,9 +1249,12 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
         lb0 = max(lb0 - 1, 0)
         lb1 = min(lb1 + 1, nw)
         rng = state.rngs[rep, 0]
-        work.pool[:] = state.rngs[rep, 1:]  # a contiguous copy: a strided view is much slower
-        cur = np.int64(0)  # not a literal: step is compiled for one type of it
-        S = work.buf[0]
+        for j in range(RNG_WORDS - 1):  # a contiguous copy: a strided view is much slower
+            work.pool[j] = state.rngs[rep, 1 + j]
+        cur = np.int64(0)  # the half of work.buf the next step starts from
+        buf0 = work.buf[0]
+        buf1 = work.buf[1]
+        S = buf0
         particles = count(S, np.int64(0), np.int64(7), w, nw)
         acc_out = cnt.acc[rep]
         total_out = cnt.exits[rep]
@@ -1268,10 +1268,14 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
             _record(rec, rep, step0, S, L, h, w, nw, geo.valid)
         done = step0 + nsteps
         for t in range(step0 + 1, step0 + nsteps + 1):
-            o, rng = step(rules, thr, geo, work, cur, rng, dec, t - 1, lb0, lb1, ticks)
+            if cur == 0:
+                o, rng = step(rules, thr, geo, buf0, buf1, work, rng, dec, t - 1, lb0, lb1, ticks)
+                S = buf1
+            else:
+                o, rng = step(rules, thr, geo, buf1, buf0, work, rng, dec, t - 1, lb0, lb1, ticks)
+                S = buf0
             c4 = tsc() if timed else 0
             cur = 1 - cur
-            S = work.buf[cur]
             if OUT and o > 0:
                 particles -= o
                 total_out += o
@@ -1307,7 +1311,20 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
                 if particles == 0:
                     stop = True
                 elif rules.friction and t % JAM_CHECK_EVERY == 0 and t - last >= JAM_CHECK_EVERY:
-                    stop = jam_is_permanent(S, L, geo.wall, geo.exits_r, geo.exits_c, h, w, nw)
+                    stop = jam_is_permanent(
+                        S,
+                        L,
+                        geo.wall,
+                        geo.exits_r,
+                        geo.exits_c,
+                        h,
+                        w,
+                        nw,
+                        work.perm,
+                        work.seen,
+                        work.stack_r,
+                        work.stack_c,
+                    )
             if rec.record_every > 0 and (t % rec.record_every == 0 or (stop and t < total_steps)):
                 rec.rec[rep, 0, nr] = t
                 rec.rec[rep, 1, nr] = acc_out
@@ -1329,7 +1346,8 @@ def run(rules, state, geo, thr, rec, cnt, dec, step0, nsteps, total_steps, ticks
             _unpad(S[ch], state.planes[rep, ch], w, nw, geo.valid)
         _unpad(L, state.locks[rep], w, nw, geo.valid)
         state.rngs[rep, 0] = rng
-        state.rngs[rep, 1:] = work.pool
+        for j in range(RNG_WORDS - 1):
+            state.rngs[rep, 1 + j] = work.pool[j]
         cnt.n_rec[rep] = nr
         cnt.acc[rep] = acc_out
         cnt.stop_step[rep] = done

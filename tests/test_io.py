@@ -64,6 +64,24 @@ def test_atomic_path_renames_only_on_success(tmp_path):
     assert path.read_text() == "done" and files(tmp_path) == ["x.txt"]
 
 
+def test_successful_write_removes_the_leftovers_of_a_killed_one(tmp_path):
+    """A writer killed outright leaves its hidden temporary file; the next successful write of
+    the same path removes it, and leaves another file's temporary alone."""
+    path = tmp_path / "x.npz"
+    (tmp_path / ".x.npz.abc12_45.part").write_bytes(b"half")  # as a SIGKILL leaves it
+    (tmp_path / ".y.npz.def45678.part").write_bytes(b"other")
+    (tmp_path / ".x.npzz.ghi78901.part").write_bytes(b"other name")
+    (tmp_path / ".x.npz.old.jkl01234.part").write_bytes(b"x.npz.old's")
+    with io.atomic_path(path) as tmp:
+        tmp.write_text("done")
+    assert files(tmp_path) == [
+        ".x.npz.old.jkl01234.part",
+        ".x.npzz.ghi78901.part",
+        ".y.npz.def45678.part",
+        "x.npz",
+    ]
+
+
 def test_parquet_round_trip_columns_and_frames(tmp_path):
     cols = {"seed": np.array([0, 1], np.int64), "flow": np.array([0.5, 0.25])}
     io.write_parquet(cols, tmp_path / "c.parquet", {"scene": "jam", "seeds": [0, 1]})
