@@ -371,7 +371,7 @@ def simulate(
         ticks = np.zeros(0, dtype=np.int64)
 
     # scratch of each group of replicas (one thread each), reused for every replica and call
-    work = {a: kernels.new_work(H, W, nw, rules.landing) for a, _ in groups}
+    work = {a: kernels.new_work(H, W, nw, rules) for a, _ in groups}
 
     def advance(a: int, b: int, done: int, n: int) -> None:
         kernels.run(rules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),

@@ -11,10 +11,12 @@ result never depends on the thread count or on which other replicas share its ba
 
 Arguments are a few NamedTuples: :class:`State` (planes, locks, random state), :class:`Static`
 (padded geometry), :class:`Thresholds` (realised probabilities), :class:`Records` (what is
-recorded and where) and :class:`Counters` (per-replica bookkeeping). To add a rule: a field of
-:class:`Rules`, its probability in :class:`Thresholds` (and a pool ``Q_*`` and a decision kind
-``K_*`` if it draws), and one phase function called from :func:`step`; random decisions go
-through :func:`decide` / :func:`decide6`, which also serve the tests' given decisions.
+recorded and where), :class:`Counters` (per-replica bookkeeping) and :class:`Work` (scratch,
+allocated by the caller: nothing in a run allocates or counts references). To add a rule: a
+field of :class:`Rules`, its probability in :class:`Thresholds` (and a pool ``Q_*`` and a
+decision kind ``K_*`` if it draws), and one phase function called from :func:`step`; random
+decisions go through :func:`decide` / :func:`decide6`, which also serve the tests' given
+decisions.
 
 Inside a run the planes are *padded*: a guard column on each side and a guard word above and
 below each column, flattened to one vector per plane (word ``(c, k)`` at index
@@ -153,7 +155,8 @@ class Counters(NamedTuple):
 
 
 class Work(NamedTuple):
-    """Scratch of one replica during a run (padded planes of size ``(W + 2) * (NW + 2)``)."""
+    """Scratch of a group of replicas, reused replica by replica (:func:`new_work`; padded
+    planes of size ``(W + 2) * (NW + 2)``)."""
 
     buf: np.ndarray  # uint64 (2, 7, size): the state before and after a step
     L: np.ndarray  # uint64 (size,): locks
@@ -1109,9 +1112,14 @@ def _store_rows(S, dest, h, w, nw):
                     x ^= low
 
 
-def new_work(h, w, nw, landing):
-    """Scratch for one group of replicas (:class:`Work`); :func:`run` zeroes it per replica."""
+def new_work(h, w, nw, rules):
+    """Scratch for one group of replicas (:class:`Work`), allocated by the caller so that
+    nothing in :func:`run` allocates or counts references; :func:`run` zeroes it per replica.
+    Arrays of a rule that is off (landing; the permanent-jam check, which needs friction and
+    outlets) have one element."""
     size = (w + 2) * (nw + 2)
+    cells = h * w if rules.friction and rules.outlets else 1
+    jam = (h, w) if cells > 1 else (1, 1)
     return Work(
         np.zeros((2, 7, size), dtype=np.uint64),
         np.zeros(size, dtype=np.uint64),
@@ -1120,12 +1128,12 @@ def new_work(h, w, nw, landing):
         np.zeros(size, dtype=np.uint64),
         np.zeros(size, dtype=np.uint64),
         np.zeros(size, dtype=np.uint64),
-        np.zeros(size if landing else 1, dtype=np.uint64),
+        np.zeros(size if rules.landing else 1, dtype=np.uint64),
         np.zeros((4, 7), dtype=np.uint64),
-        np.zeros((h, w), dtype=np.uint8),
-        np.zeros((h, w), dtype=np.uint8),
-        np.zeros(h * w, dtype=np.int64),
-        np.zeros(h * w, dtype=np.int64),
+        np.zeros(jam, dtype=np.uint8),
+        np.zeros(jam, dtype=np.uint8),
+        np.zeros(cells, dtype=np.int64),
+        np.zeros(cells, dtype=np.int64),
     )
 
 
@@ -1207,9 +1215,14 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
     """Advance every replica from step ``step0`` by ``nsteps`` steps (or until it stops).
 
     ``state``, ``rec`` and ``cnt`` hold per-replica arrays (a group of replicas is a slice of
-    each); ``cnt`` carries over between calls, so a long run can be done in chunks. ``dec``:
-    given decisions (``rules.given``), else unused. ``ticks``: see :func:`step`; ``ticks[4]``
-    gets the bookkeeping after each step (counts, records, the jam check).
+    each); ``cnt`` carries over between calls, so a long run can be done in chunks. ``work``:
+    scratch from :func:`new_work` (zeroed here for each replica). ``dec``: given decisions
+    (``rules.given``), else unused. ``ticks``: see :func:`step`; ``ticks[4]`` gets the
+    bookkeeping after each step (counts, records, the jam check).
+
+    Compiled without reference counting (``_nrt=False``) and with :func:`step` inlined: the
+    phases are linked into one caller only, which makes a cold compile about a third shorter
+    than with ``step`` as a function of its own, at the same speed (docs/performance.md).
     """
     n_rep = state.planes.shape[0]
     w = state.planes.shape[2]
