@@ -121,10 +121,14 @@ def write_table(frame, path, meta: dict, key: bytes | str = SWEEP_KEY) -> None:
     write_parquet(frame, path, meta, key)
 
 
+def _meta_of(schema: pa.Schema, key: bytes | str) -> dict:
+    raw = (schema.metadata or {}).get(_key(key))
+    return json.loads(raw) if raw else {}
+
+
 def read_meta(path, key: bytes | str = META_KEY) -> dict:
     """The JSON metadata stored under ``key`` in a Parquet file's schema ({} if absent)."""
-    raw = (pq.read_schema(path).metadata or {}).get(_key(key))
-    return json.loads(raw) if raw else {}
+    return _meta_of(pq.read_schema(path), key)
 
 
 def read_many(paths, key: bytes | str = META_KEY):
@@ -133,16 +137,16 @@ def read_many(paths, key: bytes | str = META_KEY):
 
     Returns ``(frame, metas, rows)``: the rows of every file in order (a fresh index), as
     ``pandas.concat([pandas.read_parquet(p) for p in paths], ignore_index=True)`` gives them,
-    the list of :func:`read_meta` of each file and the number of rows of each file. Each file is opened once and the tables
-    are joined before the one conversion to pandas: about 1.4 ms a file instead of 3.5 ms
-    plus 0.2 ms for its metadata (a 12,000-point sweep has 12,000 summaries).
+    the list of :func:`read_meta` of each file and the number of rows of each file. Each file
+    is opened once and the tables are joined before the one conversion to pandas: about
+    1.4 ms a file instead of 3.5 ms plus 0.2 ms for its metadata (a 12,000-point sweep has
+    12,000 summaries).
     """
     tables = []
     metas = []
     for path in paths:
         tab = pq.ParquetFile(path).read()
-        raw = (tab.schema.metadata or {}).get(_key(key))
-        metas.append(json.loads(raw) if raw else {})
+        metas.append(_meta_of(tab.schema, key))
         tables.append(tab.replace_schema_metadata(None))
     if not tables:
         raise ValueError("read_many: no files")
