@@ -242,16 +242,24 @@ def _neighbour_rc(r, c, d, h, w, per_y, per_x):
 
 
 @kernel
-def jam_is_permanent(S, L, wall, exits_r, exits_c, h, w, nw, perm, seen, stack_r, stack_c):
+def jam_is_permanent(S, L, geo, work, h, w, nw):
     """True when no particle can ever leave again.
 
     A locked cell whose side neighbours on the left (5 or 6) and on the right (2 or 3) are walls
     or themselves permanently locked stays compressed for ever, so it never unlocks. The largest
     such set is found by peeling. If no particle lies in the region connected to the outlet
     without crossing walls or permanently locked cells, the outflow is zero for ever.
-    ``perm``, ``seen`` (uint8 (h, w)) and ``stack_r``, ``stack_c`` (int64 (h * w,)): scratch.
+    ``geo``: :class:`Static` (walls, outlet cells); ``work``: :class:`Work` (its ``perm``,
+    ``seen``, ``stack_r``, ``stack_c`` are the scratch).
     """
     npad = nw + 2
+    wall = geo.wall
+    exits_r = geo.exits_r
+    exits_c = geo.exits_c
+    perm = work.perm
+    seen = work.seen
+    stack_r = work.stack_r
+    stack_c = work.stack_c
     perm[:] = 0
     seen[:] = 0
     for c in range(w):
@@ -1324,20 +1332,7 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
                 if particles == 0:
                     stop = True
                 elif rules.friction and t % JAM_CHECK_EVERY == 0 and t - last >= JAM_CHECK_EVERY:
-                    stop = jam_is_permanent(
-                        S,
-                        L,
-                        geo.wall,
-                        geo.exits_r,
-                        geo.exits_c,
-                        h,
-                        w,
-                        nw,
-                        work.perm,
-                        work.seen,
-                        work.stack_r,
-                        work.stack_c,
-                    )
+                    stop = jam_is_permanent(S, L, geo, work, h, w, nw)
             if rec.record_every > 0 and (t % rec.record_every == 0 or (stop and t < total_steps)):
                 rec.rec[rep, 0, nr] = t
                 rec.rec[rep, 1, nr] = acc_out
