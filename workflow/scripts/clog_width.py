@@ -11,7 +11,7 @@ W - 2.
 import logging
 
 import pandas as pd
-from workflow_io import log_to, write_table
+from workflow_io import fit_job, log_to, write_table
 
 from lga.clogging import critical_width
 
@@ -50,12 +50,4 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     log_to(smk)
-    main(
-        path=smk.input[0],
-        sweep=smk.params.sweep,
-        by=smk.params.by,
-        confidence=smk.params.confidence,
-        n_resamples=smk.params.n_resamples,
-        seed=smk.params.seed,
-        out=smk.output[0],
-    )
+    main(**fit_job(smk))

@@ -9,7 +9,7 @@ flow itself: flow_peak, flow_peak_low, flow_peak_high.
 import logging
 
 import pandas as pd
-from workflow_io import log_to
+from workflow_io import fit_job, log_to
 
 from lga.io import write_table
 from lga.stats import critical_density, peak_flow_density
@@ -49,12 +49,4 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     log_to(smk)
-    critical(
-        path=smk.input[0],
-        sweep=smk.params.sweep,
-        by=smk.params.by,
-        confidence=smk.params.confidence,
-        n_resamples=smk.params.n_resamples,
-        seed=smk.params.seed,
-        out=smk.output[0],
-    )
+    critical(**fit_job(smk))

@@ -10,7 +10,7 @@ import sys
 
 from lga.io import read_meta, write_table
 
-__all__ = ["log_to", "read_meta", "write_table"]
+__all__ = ["fit_job", "log_to", "read_meta", "write_table"]
 
 
 def log_to(snakemake):
@@ -28,3 +28,17 @@ def log_to(snakemake):
         sys.__excepthook__(kind, value, tb)
 
     sys.excepthook = log_exception
+
+
+def fit_job(snakemake):
+    """The arguments of a job that fits one sweep table into another (``critical``,
+    ``clog_width``): input and output path and the rule's bootstrap parameters."""
+    return {
+        "path": snakemake.input[0],
+        "sweep": snakemake.params.sweep,
+        "by": snakemake.params.by,
+        "confidence": snakemake.params.confidence,
+        "n_resamples": snakemake.params.n_resamples,
+        "seed": snakemake.params.seed,
+        "out": snakemake.output[0],
+    }
