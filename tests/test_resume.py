@@ -58,6 +58,7 @@ class Reference:
     def __init__(self, folder):
         self._folder = folder
         make_workflow(folder, {"tiny": {**SWEEP, "points_per_job": 1}})
+        self.plan = finish(start(folder, "-n", "--cores", "1", "--quiet", "rules"))
         self._proc = start(folder, "-j1")
         self._done = False
 
@@ -65,6 +66,7 @@ class Reference:
         if not self._done:
             finish(self._proc)
             self._done = True
+            assert "Nothing to be done" in finish(start(self._folder, "-n", "--cores", "1"))
         return self._folder
 
     def stop(self):
@@ -85,6 +87,7 @@ def test_chunked_workflow_gives_the_same_files(tmp_path, reference):
     make_workflow(tmp_path, {"tiny": {**SWEEP, "points_per_job": 3}})
     dry = start(tmp_path, "-n", "--cores", "1", "--quiet", "rules")
     assert "simulate_tiny_chunk" in finish(dry)
+    assert "simulate_tiny " in reference.plan  # the reference: one `lga run` job per point
     finish(start(tmp_path, "-j1"))
     assert "Nothing to be done" in finish(start(tmp_path, "-n", "--cores", "1"))
     ref = reference.folder()
