@@ -37,8 +37,12 @@ _S27 = np.uint64(27)
 _S31 = np.uint64(31)
 _S63 = np.uint64(63)
 
+#: options of the functions here: called from compiled code only (no CPython or C wrapper),
+#: and not cached on their own (a kernel's cache entry holds its callees' machine code)
+_INNER = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 
-@njit(cache=True)
+
+@njit(**_INNER)
 def next_word(s):
     """SplitMix64: the next 64 random bits and the new state of the stream in state ``s``."""
     s = s + _GOLDEN
@@ -47,7 +51,7 @@ def next_word(s):
     return z ^ (z >> _S31), s
 
 
-@njit(cache=True)
+@njit(**_INNER)
 def bernoulli(state, t, bits, cand):
     """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 
@@ -86,18 +90,6 @@ def _ctpop(typingctx, x):
 
 
 @intrinsic
-def _pdep_bmi2(typingctx, src, mask):
-    def codegen(context, builder, signature, args):
-        i64 = ir.IntType(64)
-        fn = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(i64, [i64, i64]), "llvm.x86.bmi.pdep.64"
-        )
-        return builder.call(fn, args)
-
-    return types.uint64(types.uint64, types.uint64), codegen
-
-
-@intrinsic
 def _readcyclecounter(typingctx):
     def codegen(context, builder, signature, args):
         fn = cgutils.get_or_insert_function(
@@ -108,7 +100,7 @@ def _readcyclecounter(typingctx):
     return types.int64(), codegen
 
 
-@njit(cache=True)
+@njit(**_INNER)
 def tsc():
     """The CPU's time-stamp counter (for the phase benchmark)."""
     return _readcyclecounter()
@@ -128,13 +120,37 @@ def _fast_pdep() -> bool:
 FAST_PDEP = _fast_pdep()
 
 
-@njit(inline="always", cache=True)
-def popcount(x):
-    """Number of set bits of a uint64."""
-    return np.int64(_ctpop(x))
+def _words(context, builder, sig, args):
+    """The arguments of an intrinsic as uint64 values (a signed index is the same bits)."""
+    return [context.cast(builder, v, t, types.uint64) for v, t in zip(args, sig.args)]
 
 
-@njit(inline="always", cache=True)
+def _integers(*tys):
+    return all(isinstance(t, types.Integer) for t in tys)
+
+
+def _c64(v):
+    return ir.Constant(ir.IntType(64), v)
+
+
+# The word helpers below are intrinsics: their few LLVM instructions are emitted at each call
+# site, so a cold compile neither types nor inlines a body for each of their ~50 call sites
+# (as ``inline="always"`` functions it did, at a cost of about a second).
+
+
+@intrinsic
+def popcount(typingctx, x):
+    """Number of set bits of a word, as an int64."""
+    if not _integers(x):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.ctpop(_words(context, builder, sig, args)[0])
+
+    return types.int64(x), codegen
+
+
+@njit(inline="always")
 def deposit_soft(src, mask):
     """Software bit deposit: the same result as ``pdep`` (one step per set bit of ``mask``)."""
     res = U0
@@ -147,23 +163,42 @@ def deposit_soft(src, mask):
     return res
 
 
-@njit(inline="always", cache=True)
-def deposit(src, mask):
-    """The low bits of ``src``, in order, placed at the set bits of ``mask`` (``pdep``)."""
-    if FAST_PDEP:
-        return _pdep_bmi2(src, mask)
-    return deposit_soft(src, mask)
+@intrinsic
+def deposit(typingctx, src, mask):
+    """The low bits of ``src``, in order, placed at the set bits of ``mask`` (``pdep`` where
+    the host has a fast one, :func:`deposit_soft` otherwise)."""
+    if not _integers(src, mask):
+        return None
+
+    def codegen(context, builder, sig, args):
+        words = _words(context, builder, sig, args)
+        if FAST_PDEP:
+            i64 = ir.IntType(64)
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(i64, [i64, i64]), "llvm.x86.bmi.pdep.64"
+            )
+            return builder.call(fn, words)
+        u64 = types.uint64
+        return context.compile_internal(builder, deposit_soft.py_func, u64(u64, u64), words)
+
+    return types.uint64(src, mask), codegen
 
 
-@njit(inline="always", cache=True)
-def _shr(x, n):
+@intrinsic
+def _shr(typingctx, x, n):
     """``x >> n`` for 0 <= n <= 64 (a shift by the full width gives 0, not ``x``)."""
-    if n < U64:
-        return x >> n
-    return U0
+    if not _integers(x, n):
+        return None
+
+    def codegen(context, builder, sig, args):
+        x, n = _words(context, builder, sig, args)
+        fits = builder.icmp_unsigned("<", n, _c64(64))
+        return builder.select(fits, builder.lshr(x, n), _c64(0))
+
+    return types.uint64(x, n), codegen
 
 
-@njit(cache=True)
+@njit(**_INNER)
 def take(state, src, avail, t, bits, cand):
     """Mask with each bit of ``cand`` set independently with probability ``t / 2**bits``.
 
@@ -185,13 +220,23 @@ def take(state, src, avail, t, bits, cand):
     return deposit(src, cand), state, _shr(fresh, used), U64 - used
 
 
-@njit(inline="always", cache=True)
-def _shr128(lo, hi, m):
+@intrinsic
+def _shr128(typingctx, lo, hi, m):
     """(lo, hi) as one 128-bit value shifted right by ``m`` (0 <= m < 64)."""
-    return (lo >> m) | ((hi << U1) << (_S63 - m)), hi >> m
+    if not _integers(lo, hi, m):
+        return None
+    pair = types.UniTuple(types.uint64, 2)
+
+    def codegen(context, builder, sig, args):
+        lo, hi, m = _words(context, builder, sig, args)
+        carry = builder.shl(builder.shl(hi, _c64(1)), builder.sub(_c64(63), m))
+        new_lo = builder.or_(builder.lshr(lo, m), carry)
+        return context.make_tuple(builder, pair, [new_lo, builder.lshr(hi, m)])
+
+    return pair(lo, hi, m), codegen
 
 
-@njit(inline="always", cache=True)
+@njit(inline="always")
 def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
     """Six masks of one probability at once, as six successive calls of :func:`take` would.
 
@@ -222,7 +267,7 @@ def take6(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6):
     return _take6_refill(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6, n)
 
 
-@njit(cache=True)
+@njit(**_INNER)
 def _take6_refill(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6, n):
     """:func:`take6` when the pool runs short (or the probability is 0 or 1).
 
@@ -258,16 +303,30 @@ def _take6_refill(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6, n):
     return m1, m2, m3, m4, m5, m6, state, src, avail
 
 
-@njit(inline="always", cache=True)
-def dn(word, above):
+@intrinsic
+def dn(typingctx, word, above):
     """A word moved one row down (bit r = row r - 1), given the word above it."""
-    return (word << U1) | (above >> _S63)
+    if not _integers(word, above):
+        return None
+
+    def codegen(context, builder, sig, args):
+        w, a = _words(context, builder, sig, args)
+        return builder.or_(builder.shl(w, _c64(1)), builder.lshr(a, _c64(63)))
+
+    return types.uint64(word, above), codegen
 
 
-@njit(inline="always", cache=True)
-def up(word, below):
+@intrinsic
+def up(typingctx, word, below):
     """A word moved one row up (bit r = row r + 1), given the word below it."""
-    return (word >> U1) | (below << _S63)
+    if not _integers(word, below):
+        return None
+
+    def codegen(context, builder, sig, args):
+        w, b = _words(context, builder, sig, args)
+        return builder.or_(builder.lshr(w, _c64(1)), builder.shl(b, _c64(63)))
+
+    return types.uint64(word, below), codegen
 
 
 def threshold(prob: float, bits: int) -> int:

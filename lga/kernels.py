@@ -195,19 +195,23 @@ class _SourceCache(FunctionCache):
 
 
 def kernel(fn=None, *, entry=False, **options):
-    """``njit(cache=True, **options)`` with :class:`_SourceCache`.
+    """``njit(**options)`` for the kernels' functions.
 
-    Only an entry point (``entry=True``: :func:`run`) can be called from Python; the other
-    functions are called from compiled code only and are compiled without the CPython and C
-    wrappers, whose unboxing of every field of the NamedTuple arguments is a large part of a
-    cold compile.
+    Only an entry point (``entry=True``: :func:`run`) is called from Python: it has a CPython
+    wrapper (no C one) and is cached on disk with :class:`_SourceCache`. The other functions are
+    called from compiled code only: no wrappers (their unboxing of every field of the
+    NamedTuple arguments is a large part of a cold compile) and no cache entry of their own
+    (an entry point's cached machine code holds its callees, so theirs would never be read;
+    writing them took about 0.5 s of a cold compile).
     """
+    options = {"no_cfunc_wrapper": True, **options}
     if not entry:
-        options = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True, **options}
+        options["no_cpython_wrapper"] = True
 
     def wrap(f):
-        d = njit(**options)(f)
-        d._cache = _SourceCache(f)
+        d = njit(cache=entry, **options)(f)
+        if entry:
+            d._cache = _SourceCache(f)
         return d
 
     return wrap(fn) if fn is not None else wrap

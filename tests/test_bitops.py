@@ -40,6 +40,32 @@ def test_deposit_hardware_and_software_agree_with_the_definition():
     assert isinstance(bitops.FAST_PDEP, bool)
 
 
+def test_word_intrinsics_against_python_integers(monkeypatch):
+    """The word helpers emit their own instructions (intrinsics); checked on random words and
+    the edge shifts, with ``deposit`` compiled both ways (the flag is read when a caller is
+    compiled, so a function compiled under the patched flag takes the software path)."""
+    rng = np.random.default_rng(3)
+    words = rng.integers(0, 2**63, size=(200, 2), dtype=np.int64).astype(np.uint64) * 2 + 1
+    full = 2**64 - 1
+    for fast in sorted({bitops.FAST_PDEP, False}):  # pdep only where the host has it
+        monkeypatch.setattr(bitops, "FAST_PDEP", fast)
+
+        @njit
+        def ops(a, b, n):
+            lo, hi = bitops._shr128(a, b, n)
+            return (deposit(a, b), popcount(b), bitops.dn(a, b), bitops.up(a, b),
+                    bitops._shr(a, n), bitops._shr(a, np.uint64(64)), lo, hi)  # fmt: skip
+
+        for (a, b), n in zip(words, range(200)):
+            n = n % 64
+            ai, bi = int(a), int(b)
+            got = [int(v) for v in ops(a, b, np.uint64(n))]
+            want = [pdep_reference(ai, bi), bin(bi).count("1"), ((ai << 1) | (bi >> 63)) & full,
+                    (ai >> 1) | ((bi << 63) & full), ai >> n, 0,
+                    (((bi << 64) | ai) >> n) & full, bi >> n]  # fmt: skip
+            assert got == want, (fast, ai, bi, n)
+
+
 @njit
 def _take_run(n, seed, t, bits, density_shift):
     """Deal masks over pseudo-random candidate words; return hits, candidates, violations."""

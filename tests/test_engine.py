@@ -281,8 +281,11 @@ def test_geometry_moved_but_importable_from_the_engine():
 
 def test_kernel_cache_key_includes_the_kernel_sources():
     """Numba checks only the cached function's own file; the kernels' cache key also holds a
-    hash of kernels.py and bitops.py, so an edit of either recompiles."""
-    for fn in (kernels.run, kernels.step, kernels.local_rules, kernels.stream):
-        assert isinstance(fn._cache, kernels._SourceCache)
-        key = fn._cache._index_key((), fn.targetctx.codegen())
-        assert key[-1] == kernels._SOURCE_HASH
+    hash of kernels.py and bitops.py, so an edit of either recompiles. Only the entry point is
+    cached: its machine code holds every function it calls."""
+    fn = kernels.run
+    assert isinstance(fn._cache, kernels._SourceCache)
+    key = fn._cache._index_key((), fn.targetctx.codegen())
+    assert key[-1] == kernels._SOURCE_HASH
+    for inner in (kernels.step, kernels.local_rules, kernels.stream):
+        assert not isinstance(inner._cache, kernels._SourceCache)
