@@ -1277,9 +1277,7 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
         for j in range(RNG_WORDS - 1):  # a contiguous copy: a strided view is much slower
             work.pool[j] = state.rngs[rep, 1 + j]
         cur = np.int64(0)  # the half of work.buf the next step starts from
-        buf0 = work.buf[0]
-        buf1 = work.buf[1]
-        S = buf0
+        S = work.buf[0]
         particles = count(S, np.int64(0), np.int64(7), w, nw)
         acc_out = cnt.acc[rep]
         total_out = cnt.exits[rep]
@@ -1293,12 +1291,8 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
             _record(rec, rep, step0, S, L, h, w, nw, geo.valid)
         done = step0 + nsteps
         for t in range(step0 + 1, step0 + nsteps + 1):
-            if cur == 0:
-                o, rng = step(rules, thr, geo, buf0, buf1, work, rng, dec, t - 1, lb0, lb1, ticks)
-                S = buf1
-            else:
-                o, rng = step(rules, thr, geo, buf1, buf0, work, rng, dec, t - 1, lb0, lb1, ticks)
-                S = buf0
+            S = work.buf[1 - cur]  # a view: no reference counting in run
+            o, rng = step(rules, thr, geo, work.buf[cur], S, work, rng, dec, t - 1, lb0, lb1, ticks)
             c4 = tsc() if timed else 0
             cur = 1 - cur
             if OUT and o > 0:
