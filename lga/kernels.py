@@ -34,6 +34,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 from numba.core.caching import FunctionCache
+from numba.core.registry import cpu_target
 
 from .bitops import ONES, U0, U1, dn, next_word, popcount, take, take6, tsc, up
 from .lattice import neighbour_offset
@@ -192,6 +193,16 @@ class _SourceCache(FunctionCache):
 
     def _index_key(self, sig, codegen):
         return (*super()._index_key(sig, codegen), _SOURCE_HASH)
+
+    def load_overload(self, sig, target_context):
+        # Numba refreshes the target context here, before the typing context. When that is the
+        # first refresh of a process, the typing context ends up trying seven overload templates
+        # of `getitem`/`setitem` (typed dict, list, unicode, ...) before the array template at
+        # every array index: 21,652 template calls instead of 2,364 in a cold compile of `run`,
+        # 0.65 s. Refreshing the typing context first keeps the usual order (the same order a
+        # function without a cache gets); when nothing is new the refresh costs nothing.
+        cpu_target.typing_context.refresh()
+        return super().load_overload(sig, target_context)
 
 
 def kernel(fn=None, *, entry=False, **options):
@@ -1094,36 +1105,6 @@ def _snapshot(S, L, dest, w, nw, valid):
     _unpad(L, dest[7], w, nw, valid)
 
 
-@kernel
-def _store_occ(S, dest, w, nw):
-    """Occupied-cell plane of a padded state."""
-    npad = nw + 2
-    for c in range(w):
-        b = (c + 1) * npad + 1
-        for k in range(nw):
-            x = b + k
-            dest[c, k] = S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
-
-
-@kernel
-def _store_rows(S, dest, h, w, nw):
-    """Number of particles in each row of a padded state."""
-    npad = nw + 2
-    for r in range(h):
-        dest[r] = 0
-    for ch in range(7):
-        for c in range(w):
-            b = (c + 1) * npad + 1
-            for k in range(nw):
-                x = S[ch, b + k]
-                while x != U0:
-                    low = x & (U0 - x)
-                    r = 64 * k + popcount(low - U1)
-                    if r < h:
-                        dest[r] += 1
-                    x ^= low
-
-
 def new_work(h, w, nw, rules):
     """Scratch for one group of replicas (:class:`Work`), allocated by the caller so that
     nothing in :func:`run` allocates or counts references; :func:`run` zeroes it per replica.
@@ -1368,9 +1349,28 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
 @kernel
 def _record(rec, rep, t, S, L, h, w, nw, valid):
     """Snapshot, occupancy and row counts of step ``t`` where their interval says so."""
+    npad = nw + 2
     if rec.snap_every > 0 and t % rec.snap_every == 0:
         _snapshot(S, L, rec.snaps[rep, t // rec.snap_every], w, nw, valid)
     if rec.occ_every > 0 and t % rec.occ_every == 0:
-        _store_occ(S, rec.occs[rep, t // rec.occ_every], w, nw)
+        occ = rec.occs[rep, t // rec.occ_every]  # occupied cells
+        for c in range(w):
+            b = (c + 1) * npad + 1
+            for k in range(nw):
+                x = b + k
+                occ[c, k] = S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
     if rec.rows_every > 0 and t % rec.rows_every == 0:
-        _store_rows(S, rec.rows[rep, t // rec.rows_every], h, w, nw)
+        rows = rec.rows[rep, t // rec.rows_every]  # particles per row
+        for r in range(h):
+            rows[r] = 0
+        for ch in range(7):
+            for c in range(w):
+                b = (c + 1) * npad + 1
+                for k in range(nw):
+                    x = S[ch, b + k]
+                    while x != U0:
+                        low = x & (U0 - x)
+                        r = 64 * k + popcount(low - U1)
+                        if r < h:
+                            rows[r] += 1
+                        x ^= low
