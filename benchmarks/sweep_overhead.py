@@ -71,7 +71,7 @@ MEASURE = (
 
 def snakemake(folder: Path, *args: str) -> tuple[float, float]:
     """Wall seconds and peak memory (MB) of one snakemake run in ``folder``."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(ROOT / ".numba_cache"))
+    env = dict(os.environ)  # the kernel's usual cache (lga/__pycache__), warm after the first run
     cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args]
     proc = subprocess.run([sys.executable, "-c", MEASURE, *cmd], cwd=folder, env=env,
                           capture_output=True, text=True, check=False)  # fmt: skip

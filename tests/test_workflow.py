@@ -59,7 +59,7 @@ def make_workflow(folder, sweeps, figures=None, animations=None, **config_keys):
 
 
 def snakemake(folder, *args, timeout=600):
-    """`snakemake` in `folder`; its jobs share the suite's Numba cache (tests/conftest.py)."""
+    """`snakemake` in `folder`; its jobs share the suite's Numba cache (the kernel's usual one)."""
     return subprocess.run(
         [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args],
         cwd=folder,
