@@ -4,7 +4,8 @@ The rule set (:class:`Rules`) is an ordinary argument, not a compile-time consta
 is off is skipped by a test of its flag (once per word or once per step, never per cell) and
 draws no random bits, so one compiled kernel serves every scene, the tests and the benchmarks.
 Each phase of a step (:func:`local_rules`, :func:`friction`, :func:`land`, :func:`stream`) is a
-function of its own, compiled and cached once; :func:`step` calls them in order and
+function of its own, compiled once and linked into :func:`run`, the one entry point and the
+one function cached on disk; :func:`step` calls them in order and
 :func:`run` loops over replicas and steps. The kernel releases the GIL; the caller runs groups
 of replicas on separate threads, one replica on one thread for its whole run, so a replica's
 result never depends on the thread count or on which other replicas share its batch.
