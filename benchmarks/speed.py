@@ -17,7 +17,6 @@ import argparse
 import json
 import os
 import platform
-import shutil
 import statistics
 import subprocess
 import sys
@@ -142,7 +141,11 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer repeats, skip the large grid")
     ap.add_argument("--baseline", default=BASELINE, help="revision to compare with ('' = none)")
     ap.add_argument("--tree", help="measure this checkout instead (used for the baseline)")
+    ap.add_argument("--round", help="run every case once, write rates to this JSON (internal)")
     args = ap.parse_args(argv)
+    if args.round:
+        Path(args.round).write_text(json.dumps(one_round(args.quick)))
+        return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     before = None
@@ -176,69 +179,73 @@ def measure_baseline(rev: str, quick: bool) -> dict:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT)
 
 
+def one_round(quick: bool) -> dict:
+    """Every case once in this process (``--round``): thread CPU time of one run after a
+    2-step warm-up, and a digest of the final state and trace (to check that two trees give
+    the same result)."""
+    import hashlib
+
+    result = {}
+    for name, (scene, over, steps, reps, close) in CASES.items():
+        if quick and "2000x2000" in name:
+            continue
+        if "2000x2000" in name:
+            steps, reps = 10, 1
+        prm, geo, cells = setup(scene, over, reps, close)
+        probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16,
+                              prm.get("landing", 0.0))  # fmt: skip
+        seeds = np.arange(1, reps + 1, dtype=np.uint64)
+        simulate(geo, cells, seeds, 2, probs, friction=prm["friction"], threads=1)
+        t = time.thread_time()
+        out = simulate(geo, cells, seeds, steps, probs, friction=prm["friction"], threads=1)
+        dt = time.thread_time() - t
+        digest = hashlib.sha1(out.final.tobytes() + out.rec_out.tobytes()).hexdigest()
+        result[name] = {"rate": geo.solid.size * int(out.stop_step.sum()) / dt, "digest": digest}
+    return result
+
+
 def interleaved(rev: str, rounds: int, quick: bool) -> list[dict]:
-    """Before and after in one process, repeats alternating, timed in thread CPU time.
+    """Before and after, one process per tree and round, the trees alternating.
 
-    The baseline's package is loaded under another name (``lga_before``, from a git worktree),
-    so both kernels run side by side on the same inputs; CPU time is what the load of other
-    jobs on a shared machine changes least. Also checks that both give the same result.
+    Each tree has its own Numba cache (compiled in a first round that is not counted); each
+    round is a fresh process that runs every case once and reports thread CPU time, which the
+    load of other jobs on a shared machine changes least. Processes, not one process with both
+    packages: two copies of the kernel in one process differed by 4-8 % with identical code
+    (an A/A run, 2026-12-15), the second-loaded copy being the slower. Also checks that both
+    trees give the same final states and traces.
     """
-    import importlib
-
     with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "baseline"
-        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], cwd=ROOT,
+        base = Path(tmp) / "baseline"
+        subprocess.run(["git", "worktree", "add", "--detach", str(base), rev], cwd=ROOT,
                        check=True, capture_output=True)  # fmt: skip
         try:
-            shutil.copytree(tree / "lga", Path(tmp) / "pkg" / "lga_before")
-            sys.path.insert(0, str(Path(tmp) / "pkg"))
-            old = (importlib.import_module("lga_before.scenes"),
-                   importlib.import_module("lga_before.engine"))  # fmt: skip
-            new = (scenes, importlib.import_module("lga.engine"))
+            trees = {"before": base, "after": ROOT}
+            rates: dict = {tag: {} for tag in trees}
+            digests: dict = {}
+            for r in range(rounds + 1):  # round 0 compiles
+                for tag, tree in trees.items():
+                    f = Path(tmp) / f"{tag}_{r}.json"
+                    cmd = [sys.executable, __file__, "--tree", str(tree), "--round", str(f)]
+                    env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / f"cache_{tag}"))
+                    subprocess.run(cmd + (["--quick"] if quick else []), cwd=tree, env=env,
+                                   check=True)  # fmt: skip
+                    for case, v in json.loads(f.read_text()).items():
+                        digests[tag, case] = v["digest"]
+                        if r > 0:
+                            rates[tag].setdefault(case, []).append(v["rate"])
             rows = []
-            for name, (scene, over, steps, reps, close) in CASES.items():
-                if quick and "2000x2000" in name:
-                    continue
-                if "2000x2000" in name:
-                    steps, reps = 10, 1
-                runs = {}
-                for tag, (sc, en) in (("before", old), ("after", new)):
-                    prm = sc.resolve(scene, over)
-                    geo = sc.build(scene, prm)
-                    if close:
-                        solid = geo.solid.copy()
-                        solid[-1] = True
-                        geo = type(geo)(solid=solid, fill=geo.fill & ~solid,
-                                        friction_region=geo.friction_region & ~solid)  # fmt: skip
-                    rng = np.random.default_rng(0)
-                    cells = np.stack([sc.initial_cells(geo, prm["density"], rng)
-                                      for _ in range(reps)])  # fmt: skip
-                    probs = en.Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"],
-                                             16, prm.get("landing", 0.0))  # fmt: skip
-                    seeds = np.arange(1, reps + 1, dtype=np.uint64)
-                    en.simulate(geo, cells, seeds, 2, probs, friction=prm["friction"])
-                    runs[tag] = (en, geo, cells, probs, seeds, prm["friction"], [], None)
-                for _ in range(rounds):
-                    for tag in ("before", "after"):
-                        en, geo, cells, probs, seeds, fr, rates, _ = runs[tag]
-                        t = time.thread_time()
-                        out = en.simulate(geo, cells, seeds, steps, probs, friction=fr)
-                        dt = time.thread_time() - t
-                        rates.append(geo.solid.size * int(out.stop_step.sum()) / dt)
-                        runs[tag] = runs[tag][:7] + (out,)
-                a, b = runs["after"], runs["before"]
-                same = bool(np.array_equal(a[7].final, b[7].final)
-                            and np.array_equal(a[7].rec_out, b[7].rec_out))  # fmt: skip
-                row = {"case": name, "before": statistics.median(b[6]), "before_best": max(b[6]),
-                       "after": statistics.median(a[6]), "after_best": max(a[6]),
-                       "identical": same}  # fmt: skip
+            for case in rates["after"]:
+                b, a = rates["before"][case], rates["after"][case]
+                row = {"case": case, "before": statistics.median(b), "before_best": max(b),
+                       "after": statistics.median(a), "after_best": max(a),
+                       "identical": digests["before", case] == digests["after", case]}  # fmt: skip
                 rows.append(row)
-                print(f"interleaved {name}: before {row['before'] / 1e6:.0f}, after "
-                      f"{row['after'] / 1e6:.0f} M/s (CPU time), identical {same}",
+                print(f"interleaved {case}: before {row['before'] / 1e6:.0f}, after "
+                      f"{row['after'] / 1e6:.0f} M/s (CPU time), identical {row['identical']}",
                       flush=True)  # fmt: skip
             return rows
         finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT)
+            subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=ROOT)
 
 
 def measure(quick: bool) -> dict:

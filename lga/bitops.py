@@ -122,7 +122,7 @@ FAST_PDEP = _fast_pdep()
 
 def _words(context, builder, sig, args):
     """The arguments of an intrinsic as uint64 values (a signed index is the same bits)."""
-    return [context.cast(builder, v, t, types.uint64) for v, t in zip(args, sig.args)]
+    return [context.cast(builder, v, t, types.uint64) for v, t in zip(args, sig.args, strict=True)]
 
 
 def _integers(*tys):

@@ -53,16 +53,17 @@ def test_word_intrinsics_against_python_integers(monkeypatch):
         @njit
         def ops(a, b, n):
             lo, hi = bitops._shr128(a, b, n)
-            return (deposit(a, b), popcount(b), bitops.dn(a, b), bitops.up(a, b),
-                    bitops._shr(a, n), bitops._shr(a, np.uint64(64)), lo, hi)  # fmt: skip
+            shifts = bitops._shr(a, n), bitops._shr(a, np.uint64(64))
+            return deposit(a, b), popcount(b), bitops.dn(a, b), bitops.up(a, b), *shifts, lo, hi
 
-        for (a, b), n in zip(words, range(200)):
-            n = n % 64
+        for i, (a, b) in enumerate(words):
+            n = i % 64
             ai, bi = int(a), int(b)
             got = [int(v) for v in ops(a, b, np.uint64(n))]
-            want = [pdep_reference(ai, bi), bin(bi).count("1"), ((ai << 1) | (bi >> 63)) & full,
-                    (ai >> 1) | ((bi << 63) & full), ai >> n, 0,
-                    (((bi << 64) | ai) >> n) & full, bi >> n]  # fmt: skip
+            dn = ((ai << 1) | (bi >> 63)) & full
+            up = (ai >> 1) | ((bi << 63) & full)
+            lo128 = (((bi << 64) | ai) >> n) & full
+            want = [pdep_reference(ai, bi), bin(bi).count("1"), dn, up, ai >> n, 0, lo128, bi >> n]
             assert got == want, (fast, ai, bi, n)
 
 
