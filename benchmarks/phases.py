@@ -3,7 +3,8 @@
     python benchmarks/phases.py [--out results/benchmarks] [--trials 7]
 
 Runs the jam scene (all rules; flowing at rho = 0.2 and with the outlet closed at rho = 0.3, each
-with landing off and on) through the kernel itself: ``lga.kernels.run`` given a ``ticks`` array
+with landing off and on; and the closed jam with collisions and streaming only, the floor of a
+step on that grid) through the kernel itself: ``lga.kernels.run`` given a ``ticks`` array
 makes :func:`lga.kernels.step` read the CPU's time-stamp counter around each phase, so the phases
 timed are the ones a run executes (one replica at a time, same arguments). Reports the best of
 ``--trials`` sweeps over 8 replicas, in microseconds per step, assuming the counter ticks at the
@@ -51,15 +52,19 @@ def timed_run(geo, cells, probs, friction, steps, ticks):
     return n
 
 
-def measure(name, density, close, steps, trials, landing):
-    prm, geo, cells = setup("jam", {"density": density}, 8, close)
+def measure(name, density, close, steps, trials, landing, rules_off=False):
+    """One case; ``rules_off``: g = p = mu = roughness = 0 and no friction on the same grid and
+    state, i.e. collisions and streaming only, the floor of a step on this grid."""
+    off = {"g": 0.0, "p": 0.0, "mu": 0.0, "wall_roughness": 0.0} if rules_off else {}
+    prm, geo, cells = setup("jam", {"density": density, **off}, 8, close)
     probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16, landing)
+    friction = prm["friction"] and not rules_off
     hz = nominal_hz()
     best = None
-    timed_run(geo, cells[:1], probs, prm["friction"], 2, np.zeros(len(PHASES), np.int64))
+    timed_run(geo, cells[:1], probs, friction, 2, np.zeros(len(PHASES), np.int64))
     for _ in range(trials):
         ticks = np.zeros(len(PHASES), np.int64)
-        n = timed_run(geo, cells, probs, prm["friction"], steps, ticks)
+        n = timed_run(geo, cells, probs, friction, steps, ticks)
         per_step = ticks / n / hz * 1e6
         best = per_step if best is None else np.minimum(best, per_step)
     total = float(best.sum())
@@ -82,6 +87,8 @@ def main(argv=None) -> int:
                             args.trials, landing))  # fmt: skip
         rows.append(measure("jam 200x20, all rules, closed" + tag, 0.3, True, 3000, args.trials,
                             landing))  # fmt: skip
+    rows.append(measure("jam 200x20, closed, collisions and streaming only (floor)", 0.3, True,
+                        3000, args.trials, 0.0, rules_off=True))  # fmt: skip
     result = {"machine": machine(), "cases": rows, "seconds": time.perf_counter() - t0}
     (out / "phases.json").write_text(json.dumps(result, indent=2))
     lines = ["| case | " + " | ".join(PHASES) + " | total (us/step) | M SUPS |",

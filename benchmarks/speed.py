@@ -86,7 +86,7 @@ CASES = {
     "box 2000x2000, g=0.2 p=0.1": (
         "box",
         {"H": 2000, "W": 2000, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 1998, "fill_w": 1998},
-        20,
+        100,  # long enough that the per-call set-up (packing 4 M cells) is a small part
         2,
         False,
     ),  # fmt: skip
@@ -190,7 +190,7 @@ def one_round(quick: bool) -> dict:
         if quick and "2000x2000" in name:
             continue
         if "2000x2000" in name:
-            steps, reps = 10, 1
+            reps = 1
         prm, geo, cells = setup(scene, over, reps, close)
         probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16,
                               prm.get("landing", 0.0))  # fmt: skip
@@ -317,8 +317,9 @@ def write_markdown(result, path):
             f"| {p['bits']} | {p['sups_1t'] / 1e6:.0f} | {p['max_probability_error']:.1e} |"
         )
     if result.get("interleaved"):
-        lines += ["", "Before and after in one process, repeats alternating, thread CPU time "
-                  "(M SUPS, 1 thread; the comparison the machine's load disturbs least):", "",
+        lines += ["", "Before and after in alternating processes (one per tree and round), thread "
+                  "CPU time (M SUPS, 1 thread; the comparison the machine's load disturbs least):",
+                  "",
                   "| case | before, median (best) | after, median (best) | after / before "
                   "(medians) | same result |", "|---|---|---|---|---|"]  # fmt: skip
         for r in result["interleaved"]:

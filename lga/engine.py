@@ -46,15 +46,19 @@ def unpack_plane(words: np.ndarray, H: int) -> np.ndarray:
     return np.swapaxes(cols[..., :H], -1, -2)
 
 
+#: particles in a cell's byte (channels 0..6), by the byte's value
+_PARTICLES = np.array([bin(v & 0x7F).count("1") for v in range(256)], dtype=np.uint8)
+
+
 def pack_cells(cells: np.ndarray) -> np.ndarray:
     """Byte grid uint8 (..., H, W) -> channel planes uint64 (..., 7, W, NW)."""
     cells = np.asarray(cells, dtype=np.uint8)
     H, W = cells.shape[-2:]
     nw = words_per_column(H)
-    bits = np.unpackbits(cells[..., None], axis=-1, bitorder="little")[..., :7]  # (..., H, W, 7)
-    cols = np.zeros(cells.shape[:-2] + (7, W, nw * 64), dtype=np.uint8)
-    cols[..., :H] = np.moveaxis(bits, (-3, -2, -1), (-1, -2, -3))
-    packed = np.packbits(cols, axis=-1, bitorder="little")  # (..., 7, W, NW * 8)
+    cols = np.zeros(cells.shape[:-2] + (W, nw * 64), dtype=np.uint8)
+    cols[..., :H] = np.swapaxes(cells, -1, -2)  # one transpose of the byte grid, not of 7 bits
+    planes = [np.packbits((cols >> d) & 1, axis=-1, bitorder="little") for d in range(7)]
+    packed = np.stack(planes, axis=-3)  # (..., 7, W, NW * 8)
     return np.ascontiguousarray(packed).view("<u8").astype(np.uint64)
 
 
@@ -361,7 +365,7 @@ def simulate(
     )
     cnt = kernels.Counters(*(np.zeros(R, dtype=np.uint8 if name == "stopped" else np.int64)
                              for name in kernels.Counters._fields))  # fmt: skip
-    initial = np.array([int(np.unpackbits(c & 0x7F).sum()) for c in cells], dtype=np.int64)
+    initial = _PARTICLES[cells].sum(axis=(1, 2), dtype=np.int64)
 
     if chunk is None:
         chunk = max(1, steps // 100) if progress else max(steps, 1)
