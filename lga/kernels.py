@@ -200,7 +200,7 @@ class _SourceCache(FunctionCache):
         # first refresh of a process, the typing context ends up trying seven overload templates
         # of `getitem`/`setitem` (typed dict, list, unicode, ...) before the array template at
         # every array index: 21,652 template calls instead of 2,364 in a cold compile of `run`,
-        # 0.65 s. Refreshing the typing context first keeps the usual order (the same order a
+        # 0.7 s. Refreshing the typing context first keeps the usual order (the same order a
         # function without a cache gets); when nothing is new the refresh costs nothing.
         cpu_target.typing_context.refresh()
         return super().load_overload(sig, target_context)
@@ -214,7 +214,7 @@ def kernel(fn=None, *, entry=False, **options):
     called from compiled code only: no wrappers (their unboxing of every field of the
     NamedTuple arguments is a large part of a cold compile) and no cache entry of their own
     (an entry point's cached machine code holds its callees, so theirs would never be read;
-    writing them took about 0.5 s of a cold compile).
+    writing them took about 0.6 s of a cold compile).
     """
     options = {"no_cfunc_wrapper": True, **options}
     if not entry:
