@@ -120,17 +120,24 @@ def _fast_pdep() -> bool:
 FAST_PDEP = _fast_pdep()
 
 
-def _words(context, builder, sig, args):
-    """The arguments of an intrinsic as uint64 values (a signed index is the same bits)."""
-    return [context.cast(builder, v, t, types.uint64) for v, t in zip(args, sig.args, strict=True)]
-
-
-def _integers(*tys):
-    return all(isinstance(t, types.Integer) for t in tys)
-
-
 def _c64(v):
     return ir.Constant(ir.IntType(64), v)
+
+
+def _word_op(args, emit, restype=types.uint64):
+    """Typing result of a word intrinsic: ``(signature, codegen)``, where the code is
+    ``emit(context, builder, *words)`` of the arguments as uint64 values (a signed index is the
+    same bits); None (no match) unless every argument is an integer."""
+    if not all(isinstance(t, types.Integer) for t in args):
+        return None
+
+    def codegen(context, builder, sig, values):
+        words = [
+            context.cast(builder, v, t, types.uint64) for v, t in zip(values, args, strict=True)
+        ]
+        return emit(context, builder, *words)
+
+    return restype(*args), codegen
 
 
 # The word helpers below are intrinsics: their few LLVM instructions are emitted at each call
@@ -141,13 +148,7 @@ def _c64(v):
 @intrinsic
 def popcount(typingctx, x):
     """Number of set bits of a word, as an int64."""
-    if not _integers(x):
-        return None
-
-    def codegen(context, builder, sig, args):
-        return builder.ctpop(_words(context, builder, sig, args)[0])
-
-    return types.int64(x), codegen
+    return _word_op((x,), lambda ctx, b, x: b.ctpop(x), types.int64)
 
 
 @njit(inline="always")
@@ -163,39 +164,32 @@ def deposit_soft(src, mask):
     return res
 
 
+def _emit_deposit(context, builder, src, mask):
+    if FAST_PDEP:
+        i64 = ir.IntType(64)
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(i64, [i64, i64]), "llvm.x86.bmi.pdep.64"
+        )
+        return builder.call(fn, [src, mask])
+    u64 = types.uint64
+    return context.compile_internal(builder, deposit_soft.py_func, u64(u64, u64), [src, mask])
+
+
 @intrinsic
 def deposit(typingctx, src, mask):
     """The low bits of ``src``, in order, placed at the set bits of ``mask`` (``pdep`` where
     the host has a fast one, :func:`deposit_soft` otherwise)."""
-    if not _integers(src, mask):
-        return None
-
-    def codegen(context, builder, sig, args):
-        words = _words(context, builder, sig, args)
-        if FAST_PDEP:
-            i64 = ir.IntType(64)
-            fn = cgutils.get_or_insert_function(
-                builder.module, ir.FunctionType(i64, [i64, i64]), "llvm.x86.bmi.pdep.64"
-            )
-            return builder.call(fn, words)
-        u64 = types.uint64
-        return context.compile_internal(builder, deposit_soft.py_func, u64(u64, u64), words)
-
-    return types.uint64(src, mask), codegen
+    return _word_op((src, mask), _emit_deposit)
 
 
 @intrinsic
 def _shr(typingctx, x, n):
     """``x >> n`` for 0 <= n <= 64 (a shift by the full width gives 0, not ``x``)."""
-    if not _integers(x, n):
-        return None
 
-    def codegen(context, builder, sig, args):
-        x, n = _words(context, builder, sig, args)
-        fits = builder.icmp_unsigned("<", n, _c64(64))
-        return builder.select(fits, builder.lshr(x, n), _c64(0))
+    def emit(ctx, b, x, n):
+        return b.select(b.icmp_unsigned("<", n, _c64(64)), b.lshr(x, n), _c64(0))
 
-    return types.uint64(x, n), codegen
+    return _word_op((x, n), emit)
 
 
 @njit(**_INNER)
@@ -223,17 +217,13 @@ def take(state, src, avail, t, bits, cand):
 @intrinsic
 def _shr128(typingctx, lo, hi, m):
     """(lo, hi) as one 128-bit value shifted right by ``m`` (0 <= m < 64)."""
-    if not _integers(lo, hi, m):
-        return None
     pair = types.UniTuple(types.uint64, 2)
 
-    def codegen(context, builder, sig, args):
-        lo, hi, m = _words(context, builder, sig, args)
-        carry = builder.shl(builder.shl(hi, _c64(1)), builder.sub(_c64(63), m))
-        new_lo = builder.or_(builder.lshr(lo, m), carry)
-        return context.make_tuple(builder, pair, [new_lo, builder.lshr(hi, m)])
+    def emit(ctx, b, lo, hi, m):
+        carry = b.shl(b.shl(hi, _c64(1)), b.sub(_c64(63), m))
+        return ctx.make_tuple(b, pair, [b.or_(b.lshr(lo, m), carry), b.lshr(hi, m)])
 
-    return pair(lo, hi, m), codegen
+    return _word_op((lo, hi, m), emit, pair)
 
 
 @njit(inline="always")
@@ -306,27 +296,17 @@ def _take6_refill(state, src, avail, t, bits, c1, c2, c3, c4, c5, c6, n):
 @intrinsic
 def dn(typingctx, word, above):
     """A word moved one row down (bit r = row r - 1), given the word above it."""
-    if not _integers(word, above):
-        return None
-
-    def codegen(context, builder, sig, args):
-        w, a = _words(context, builder, sig, args)
-        return builder.or_(builder.shl(w, _c64(1)), builder.lshr(a, _c64(63)))
-
-    return types.uint64(word, above), codegen
+    return _word_op(
+        (word, above), lambda ctx, b, w, a: b.or_(b.shl(w, _c64(1)), b.lshr(a, _c64(63)))
+    )
 
 
 @intrinsic
 def up(typingctx, word, below):
     """A word moved one row up (bit r = row r + 1), given the word below it."""
-    if not _integers(word, below):
-        return None
-
-    def codegen(context, builder, sig, args):
-        w, b = _words(context, builder, sig, args)
-        return builder.or_(builder.lshr(w, _c64(1)), builder.shl(b, _c64(63)))
-
-    return types.uint64(word, below), codegen
+    return _word_op(
+        (word, below), lambda ctx, b, w, d: b.or_(b.lshr(w, _c64(1)), b.shl(d, _c64(63)))
+    )
 
 
 def threshold(prob: float, bits: int) -> int:
