@@ -82,14 +82,6 @@ def bernoulli(state, t, bits, cand):
 
 
 @intrinsic
-def _ctpop(typingctx, x):
-    def codegen(context, builder, signature, args):
-        return builder.ctpop(args[0])
-
-    return types.uint64(types.uint64), codegen
-
-
-@intrinsic
 def _readcyclecounter(typingctx):
     def codegen(context, builder, signature, args):
         fn = cgutils.get_or_insert_function(
@@ -149,6 +141,12 @@ def _word_op(args, emit, restype=types.uint64):
 def popcount(typingctx, x):
     """Number of set bits of a word, as an int64."""
     return _word_op((x,), lambda ctx, b, x: b.ctpop(x), types.int64)
+
+
+@intrinsic
+def _ctpop(typingctx, x):
+    """Number of set bits of a word, as a uint64 (to mix with the pool counts)."""
+    return _word_op((x,), lambda ctx, b, x: b.ctpop(x))
 
 
 @njit(inline="always")

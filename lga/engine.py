@@ -16,7 +16,7 @@ import numpy as np
 from . import kernels
 from .bitops import threshold
 from .geometry import Geometry
-from .lattice import MOVING, SOLID_BIT, opposite
+from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
 
 __all__ = ["Geometry", "Output", "Probabilities", "rules_for", "simulate"]
 
@@ -44,10 +44,6 @@ def unpack_plane(words: np.ndarray, H: int) -> np.ndarray:
     as_bytes = words.view(np.uint8)
     cols = np.unpackbits(as_bytes, axis=-1, bitorder="little").astype(bool)
     return np.swapaxes(cols[..., :H], -1, -2)
-
-
-#: particles in a cell's byte (channels 0..6), by the byte's value
-_PARTICLES = np.array([bin(v & 0x7F).count("1") for v in range(256)], dtype=np.uint8)
 
 
 def pack_cells(cells: np.ndarray) -> np.ndarray:
@@ -365,7 +361,7 @@ def simulate(
     )
     cnt = kernels.Counters(*(np.zeros(R, dtype=np.uint8 if name == "stopped" else np.int64)
                              for name in kernels.Counters._fields))  # fmt: skip
-    initial = _PARTICLES[cells].sum(axis=(1, 2), dtype=np.int64)
+    initial = PARTICLES[cells].sum(axis=(1, 2), dtype=np.int64)
 
     if chunk is None:
         chunk = max(1, steps // 100) if progress else max(steps, 1)

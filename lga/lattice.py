@@ -104,7 +104,10 @@ def cell_centre(r: int, c: int) -> tuple[float, float]:
     return (c * math.sqrt(3) / 2, -(r + 0.5 * (c % 2)))
 
 
+#: particles in a cell's byte (channels 0..6; bit 7, solid, is not a particle), by its value
+PARTICLES = np.array([bin(v & CHANNEL_MASK).count("1") for v in range(256)], dtype=np.uint8)
+
+
 def occupancy(cells: np.ndarray) -> np.ndarray:
     """Number of particles in each cell of a byte grid (uint8 array of any shape)."""
-    ch = cells & CHANNEL_MASK
-    return np.unpackbits(ch[..., None], axis=-1).sum(axis=-1).astype(np.int64)
+    return PARTICLES[cells].astype(np.int64)
