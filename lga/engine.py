@@ -82,6 +82,36 @@ class Probabilities:
     wall_roughness: float
     bits: int = 16
     landing: float = 0.0
+    load_ref: float = 0.0  # W0 of the load-dependent lock; 0 = off (docs/model.md, friction)
+    load_exponent: float = 3.0
+    load_saturation: float = 0.0  # W_sat of the Janssen-saturated load; 0 = no saturation
+
+    def load_probability(self, load: np.ndarray) -> np.ndarray:
+        """Lock probability of a compressed cell with ``load`` particles above it in its column:
+        ``min(1, mu * max(1, (W' / W0)^a))`` with ``W' = load`` or, with a saturation
+        ``W_sat > 0``, ``W' = W_sat * (1 - exp(-load / W_sat))`` (Janssen); ``mu`` when off."""
+        w = np.asarray(load, dtype=np.float64)
+        if self.load_ref <= 0:
+            return np.full(w.shape, self.mu)
+        if self.load_saturation > 0:
+            w = self.load_saturation * -np.expm1(-w / self.load_saturation)
+        factor = np.maximum(1.0, (w / self.load_ref) ** self.load_exponent)
+        return np.minimum(1.0, self.mu * factor)
+
+    def load_table(self, h: int) -> tuple[int, np.ndarray]:
+        """``(load_from, t)``: the smallest load whose lock probability exceeds ``mu`` (the
+        loads the kernel decides cell by cell) and the realised thresholds ``t[W]`` for
+        ``W = 0 .. 7 h`` (a column of ``h`` rows holds at most ``7 h`` particles)."""
+        loads = np.arange(7 * int(h) + 1)
+        if self.load_ref <= 0:
+            return len(loads), np.zeros(1, dtype=np.int64)
+        table = np.array([threshold(float(q), self.bits) for q in self.load_probability(loads)],
+                         dtype=np.int64)  # fmt: skip
+        w = loads.astype(np.float64)
+        if self.load_saturation > 0:
+            w = self.load_saturation * -np.expm1(-w / self.load_saturation)
+        over = np.nonzero(w > self.load_ref)[0] if self.load_ref > 0 else np.zeros(0, int)
+        return (int(over[0]) if over.size else len(loads)), table
 
     def thresholds(self) -> dict[str, int]:
         b = self.bits
@@ -94,15 +124,18 @@ class Probabilities:
             "tland": threshold(self.landing, b),
         }
 
-    def kernel_thresholds(self) -> kernels.Thresholds:
-        """The integers ``t`` of every decision the kernel takes, as it takes them."""
+    def kernel_thresholds(self, h: int = 1) -> kernels.Thresholds:
+        """The integers ``t`` of every decision the kernel takes, as it takes them (``h``: rows
+        of the grid, the length of the load table)."""
         b = self.bits
         t = self.thresholds()
+        load_from, load_t = self.load_table(h)
         return kernels.Thresholds(bits=b, half=1 << (b - 1), third=t["t3"],
                                   quarter=threshold(0.25, b), fifth=threshold(0.2, b),
                                   sixth=threshold(1.0 / 6.0, b), g=t["tg"], p=t["tp"],
                                   mu=t["tmu"], roughness=t["trough"],
-                                  landing=t["tland"])  # fmt: skip
+                                  landing=t["tland"], load_from=load_from,
+                                  load_t=load_t)  # fmt: skip
 
     def realised(self) -> dict[str, float]:
         """The probabilities the kernel actually uses."""
@@ -132,6 +165,7 @@ def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kerne
         periodic_y=geometry.periodic_y,
         periodic_x=geometry.periodic_x,
         landing=t["tland"] > 0,
+        load=bool(friction) and t["tmu"] > 0 and probs.load_ref > 0,
     )
 
 
@@ -326,7 +360,7 @@ def simulate(
         decisions = np.zeros((1, 1, 1, 1), dtype=np.uint64)
     rules = kernels.Rules(*(bool(x) for x in rules))
     static = static_arrays(geometry)
-    thr = probs.kernel_thresholds()
+    thr = probs.kernel_thresholds(H)
     nw = words_per_column(H)
     if progress is True:
         from .cli import ProgressBar

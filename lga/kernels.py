@@ -37,7 +37,7 @@ from numba import njit
 from numba.core.caching import FunctionCache
 from numba.core.registry import cpu_target
 
-from .bitops import ONES, U0, U1, dn, next_word, popcount, take, take6, tsc, up
+from .bitops import ONES, U0, U1, U64, dn, next_word, popcount, take, take6, tsc, up
 from .lattice import neighbour_offset
 
 # kinds of random decisions; in "given decisions" mode (tests) they are read from an array
@@ -46,13 +46,15 @@ K_CD, K_CT, K_CH, K_MU = 9, 10, 11, 12
 K_ROUGH = 13  # + (i - 1) for direction i
 K_LAND = 19  # + (i - 1): the particle in channel i wants to stop on a resting grain
 K_PICK = 25  # + (k - 2): the k-th wanting particle of a cell replaces the choice (k = 2..6)
-N_KINDS = 30
+K_LOAD = 30  # a compressed cell under load locks (given mode: the decision for loaded cells)
+N_KINDS = 31
 
 # Bernoulli-bit pools (one per probability), see bitops.take
 Q_G, Q_P, Q_THIRD, Q_HALF, Q_MU, Q_ROUGH = range(6)
 Q_LAND, Q_QUARTER, Q_FIFTH, Q_SIXTH = range(6, 10)
+Q_LOAD = 10  # uniform `bits`-bit integers for the load-dependent lock (not Bernoulli bits)
 #: per replica: the SplitMix64 state, then (bits, count) of each pool
-RNG_WORDS = 1 + 2 * 10
+RNG_WORDS = 1 + 2 * 11
 
 #: steps between two checks for a permanent jam
 JAM_CHECK_EVERY = 32
@@ -79,6 +81,7 @@ class Rules(NamedTuple):
     landing: bool = False  # rest-particle exclusion (gravity needs room; movers land)
     given: bool = False  # random decisions read from an array (tests only)
     recirculate: bool = False  # particles that leave re-enter at the inlet; clogs are broken
+    load: bool = False  # the lock probability of a compressed cell grows with the load above it
 
 
 class Thresholds(NamedTuple):
@@ -95,6 +98,11 @@ class Thresholds(NamedTuple):
     mu: int
     roughness: int
     landing: int
+    #: load-dependent lock (rules.load): a compressed cell with ``W >= load_from`` particles
+    #: above it in its column locks with probability ``load_t[min(W, len - 1)] / 2**bits``;
+    #: below ``load_from`` with ``mu`` (docs/model.md, friction)
+    load_from: int = 0
+    load_t: np.ndarray = np.zeros(1, dtype=np.int64)
 
 
 class Static(NamedTuple):
@@ -600,10 +608,14 @@ def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, c
     ``fr_k0 .. fr_k1 - 1`` are swept: the band of rows that holds the friction region and every
     chain that can reach it (a chain across W columns moves at most W / 2 rows), so the result
     is exact. ``lcol[c + 1]`` is set to the union of column c's locks (0 = no lock in the
-    column). Returns the new random state.
+    column). With ``rules.load`` the candidates with at least ``thr.load_from`` particles above
+    them in their column lock with their own probability (:func:`_load_locks`). Returns the
+    new random state.
     """
     PER_Y = rules.periodic_y
     GIVEN = rules.given
+    LOAD = rules.load
+    opn = geo.opn
     h = geo.h
     k0 = geo.fr_k0
     k1 = geo.fr_k1
@@ -613,6 +625,7 @@ def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, c
     tmu = thr.mu
     npad = nw + 2
     ms, ma = pool[2 * Q_MU], pool[2 * Q_MU + 1]
+    us, ua = pool[2 * Q_LOAD], pool[2 * Q_LOAD + 1]
     # L sweep, left to right: yl = wall, lock or compressed from the left
     for c in range(w):
         b = (c + 1) * npad + 1
@@ -635,6 +648,7 @@ def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, c
         if PER_Y and c < w - 1:
             _ghost_column(yr, b + npad, h, nw)
         even = (c & 1) == 0
+        above = np.int64(-1)  # load: particles in the column's words above word k (once needed)
         for k in range(k0, k1):
             x = b + k
             y = x + npad
@@ -647,10 +661,23 @@ def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, c
             yr[x] = wall[x] | old | rr
             cp = comp[x] & rr
             cand = cp & ~old & region[x]
+            heavy = U0
+            if LOAD and (cand != U0 or above >= 0):
+                if above < 0:
+                    above = np.int64(0)
+                    for j in range(k):
+                        above += _particles(S, b + j, opn[b + j])
+                here = _particles(S, x, opn[x])
+                if cand != U0 and above + here >= thr.load_from:
+                    loaded, heavy, rng, us, ua = _load_locks(
+                        GIVEN, dec, step, c, k, S, x, opn[x], cand, above, thr, rng, us, ua
+                    )
+                    cand &= ~loaded
+                above += here
             new, rng, ms, ma = decide(
                 GIVEN, dec, step, np.int64(K_MU), c, k, cand, rng, ms, ma, tmu, bits
             )
-            L[x] = (old & cp) | new
+            L[x] = (old & cp) | new | heavy
         col = U0
         for k in range(nw):
             col |= L[b + k]
@@ -659,7 +686,63 @@ def friction(rules, thr, geo, S, L, lcol, rng, pool, dec, step, w, nw, yl, yr, c
         lcol[0] = lcol[w]
         lcol[w + 1] = lcol[1]
     pool[2 * Q_MU], pool[2 * Q_MU + 1] = ms, ma
+    pool[2 * Q_LOAD], pool[2 * Q_LOAD + 1] = us, ua
     return rng
+
+
+@kernel(inline="always", _nrt=False)
+def _particles(S, x, m):
+    """Particles in the cells ``m`` of word ``x`` of the state ``S`` (all seven channels)."""
+    return (
+        popcount(S[0, x] & m)
+        + popcount(S[1, x] & m)
+        + popcount(S[2, x] & m)
+        + popcount(S[3, x] & m)
+        + popcount(S[4, x] & m)
+        + popcount(S[5, x] & m)
+        + popcount(S[6, x] & m)
+    )
+
+
+@kernel(_nrt=False)
+def _load_locks(given, dec, step, c, k, S, x, m, cand, above, thr, rng, us, ua):
+    """The load-dependent lock in word ``x`` (column ``c``, word ``k``).
+
+    The load of a candidate cell is ``W = above`` (particles in the column's words above this
+    one) plus the particles of the rows above it in this word (``m``: the word's fluid cells).
+    Candidates with ``W >= thr.load_from`` are *loaded*; each locks with probability
+    ``thr.load_t[W] / 2**bits``, decided by a ``bits``-bit uniform integer (the low bits of
+    the pool word ``us``, which has ``ua`` unused bits; refilled from the stream), cells in
+    increasing row order; in the tests' given mode the lock is ``dec[step, K_LOAD, c, k]``.
+    Returns (loaded cells, locked cells, rng, us, ua).
+    """
+    bits = np.uint64(thr.bits)
+    umask = (U1 << bits) - U1
+    lt = thr.load_t
+    top = lt.shape[0] - 1
+    loaded = U0
+    locks = U0
+    rest = cand
+    while rest != U0:
+        low = rest & (U0 - rest)
+        rest ^= low
+        wl = above + _particles(S, x, m & (low - U1))
+        if wl < thr.load_from:
+            continue
+        loaded |= low
+        if given:
+            continue
+        if ua < bits:
+            us, rng = next_word(rng)
+            ua = U64
+        u = us & umask
+        us >>= bits  # bits <= 32
+        ua -= bits
+        if np.int64(u) < lt[min(wl, top)]:
+            locks |= low
+    if given:
+        locks = dec[step, K_LOAD, c, k] & loaded
+    return loaded, locks, rng, us, ua
 
 
 @kernel(_nrt=False)

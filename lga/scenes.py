@@ -22,6 +22,12 @@ from .engine import Geometry
 #: docs/validation.md (upward pipe waves with the jam curve kept in its bounds)
 LANDING = 0.3
 
+#: friction of the jam scene: the load-dependent lock (docs/model.md, friction under load),
+#: chosen by the calibration in docs/validation.md ("Friction under load")
+MU_JAM = 0.0175
+LOAD_REF_JAM = 80.0
+LOAD_EXPONENT_JAM = 3.0
+
 
 class ParameterError(ValueError):
     """A scene parameter or run option has a bad name or value."""
@@ -85,7 +91,8 @@ class Param:
         return v
 
 
-def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False, landing=0.0) -> list[Param]:
+def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False, landing=0.0,
+            load_ref=0.0, load_exponent=3.0) -> list[Param]:  # fmt: skip
     return [
         Param("H", int, H, 3, 100_000, help="grid rows (walls included)"),
         Param("W", int, W, 3, 100_000, help="grid columns (walls included)"),
@@ -100,6 +107,14 @@ def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False, landing=
                    "(false = mu 0, mu then ignored)"),
         Param("landing", float, landing, 0, 1,
               help="rest-particle exclusion: probability that a mover stops on a resting grain"),
+        Param("load_ref", float, load_ref, 0, 100_000,
+              help="friction under load: W0, the load (particles above a cell in its column) "
+                   "above which the lock probability grows as mu * (W / W0)^a; 0 = off"),
+        Param("load_exponent", float, load_exponent, 0, 20,
+              help="friction under load: the exponent a"),
+        Param("load_saturation", float, 0.0, 0, 1e9,
+              help="friction under load: Janssen saturation W_sat of the load "
+                   "(W_sat * (1 - exp(-W / W_sat))); 0 = none"),
     ]  # fmt: skip
 
 
@@ -274,7 +289,19 @@ SCENES: dict[str, Scene] = {
         "jam",
         "narrow-outlet hopper with friction (jamming transition; Figs. 12-13)",
         tuple(
-            _common(0.2, 0.1, 200, 20, 0.3, mu=0.02, roughness=0.5, friction=True, landing=LANDING)
+            _common(
+                0.2,
+                0.1,
+                200,
+                20,
+                0.3,
+                mu=MU_JAM,
+                roughness=0.5,
+                friction=True,
+                landing=LANDING,
+                load_ref=LOAD_REF_JAM,
+                load_exponent=LOAD_EXPONENT_JAM,
+            )
         )
         + tuple(_funnel(6, 4, 1))
         + (

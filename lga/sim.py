@@ -72,7 +72,15 @@ def params_json(params: dict) -> str:
 
 #: parameters added after the first release, with the value that means "as before": left out
 #: of the seed key at that value, so that runs of the earlier model keep their streams bit for bit
-_ADDED_LATER = {"landing": 0.0, "fill_mode": "random", "recirculate": False, "clog_steps": 200}
+_ADDED_LATER = {
+    "landing": 0.0,
+    "fill_mode": "random",
+    "recirculate": False,
+    "clog_steps": 200,
+    "load_ref": 0.0,
+    "load_exponent": 3.0,
+    "load_saturation": 0.0,
+}
 
 
 def seed_sequence(master_seed: int, scene: str, params: dict, replicate: int):
@@ -364,7 +372,8 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         place = settled_cells if params.get("fill_mode") == "settled" else initial_cells
         cells.append(place(geometry, params["density"], np.random.default_rng(placement_seed)))
     probs = Probabilities(params["g"], params["p"], params["mu"], params["wall_roughness"],
-                          options.precision_bits, params["landing"])  # fmt: skip
+                          options.precision_bits, params["landing"], params["load_ref"],
+                          params["load_exponent"], params["load_saturation"])  # fmt: skip
     out = simulate(
         geometry,
         np.stack(cells),

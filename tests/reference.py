@@ -12,7 +12,7 @@ import numpy as np
 
 from lga import kernels as K
 from lga.engine import Geometry
-from lga.lattice import MOVING, neighbour, opposite, rotate
+from lga.lattice import MOVING, PARTICLES, neighbour, opposite, rotate
 
 # ----------------------------------------------------------------------------- tables
 
@@ -80,6 +80,7 @@ for _i in MOVING:
     KINDS[f"land{_i}"] = K.K_LAND + _i - 1
 for _k in range(2, 7):
     KINDS[f"pick{_k}"] = K.K_PICK + _k - 2
+KINDS["load"] = K.K_LOAD
 
 
 def decisions_from_rng(rng: np.random.Generator, shape, g, p, mu, roughness, landing=0.0) -> dict:
@@ -91,6 +92,7 @@ def decisions_from_rng(rng: np.random.Generator, shape, g, p, mu, roughness, lan
         prob[f"land{i}"] = landing
     for k in range(2, 7):
         prob[f"pick{k}"] = 1 / k
+    prob["load"] = 0.5  # the given decisions of loaded cells (their threshold is tested apart)
     return {k: rng.random(shape) < v for k, v in prob.items()}
 
 
@@ -142,14 +144,19 @@ def step(
     gravity: bool = True,
     friction: bool = True,
     landing: bool = False,
+    load_from: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """One step: gravity, collisions, friction, (landing), streaming.
 
     Returns (cells, locked, outflow). With ``landing`` a rest particle turns down only into a
     cell below that holds no rest particle and is not locked, and :func:`land` runs before
-    streaming.
+    streaming. With ``load_from`` (the load-dependent lock) a candidate cell with at least
+    that many particles above it in its column at the start of the step locks when
+    ``dec["load"]``, the others when ``dec["mu"]``.
     """
     nr, nc = maps
+    per_cell = PARTICLES[cells & 0x7F].astype(np.int64)
+    load = np.cumsum(per_cell, axis=0) - per_cell  # particles above each cell in its column
     H, W = geometry.shape
     solid = geometry.solid
     s = cells & 0x7F
@@ -213,7 +220,10 @@ def step(
             return chain
 
         comp = sweep(range(W), (5, 6)) & sweep(range(W - 1, -1, -1), (2, 3))
-        newly = comp & ~locked & geometry.friction_region & dec["mu"]
+        lock = dec["mu"]
+        if load_from is not None:
+            lock = np.where(load >= load_from, dec["load"], dec["mu"])
+        newly = comp & ~locked & geometry.friction_region & lock
         locked = (locked & comp) | newly
         mob = ~locked
 
@@ -253,12 +263,14 @@ def step(
     return cells, locked, outflow
 
 
-def run(cells, geometry, decisions_per_step, gravity=True, friction=True, landing=False):
+def run(cells, geometry, decisions_per_step, gravity=True, friction=True, landing=False,
+        load_from=None):  # fmt: skip
     """Apply :func:`step` for each decisions dict; returns final cells, locked, total outflow."""
     maps = neighbour_maps(geometry)
     locked = np.zeros(geometry.shape, dtype=bool)
     total = 0
     for dec in decisions_per_step:
-        cells, locked, out = step(cells, locked, geometry, dec, maps, gravity, friction, landing)
+        cells, locked, out = step(cells, locked, geometry, dec, maps, gravity, friction, landing,
+                                  load_from)  # fmt: skip
         total += out
     return cells, locked, total

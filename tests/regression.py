@@ -20,19 +20,24 @@ from lga.sim import RunOptions, run_scene
 FIXTURE = Path(__file__).parent / "fixtures" / "regression.npz"
 
 CASES = {
-    # the model without rest-particle exclusion (landing = 0): unchanged since it was stored
-    "jam": ("jam", {"H": 60, "density": 0.3, "landing": 0.0}, 400),
+    # the model without rest-particle exclusion (landing = 0) and without the load-dependent
+    # lock (load_ref = 0, mu = 0.02 as then): unchanged since it was stored
+    "jam": ("jam", {"H": 60, "density": 0.3, "landing": 0.0, "mu": 0.02, "load_ref": 0.0}, 400),
     "hopper": ("hopper", {"H": 60, "W": 20, "outlet_width": 4, "landing": 0.0}, 300),
     "pipe": ("pipe", {"H": 64, "landing": 0.0}, 300),
     "box": ("box", {"H": 30, "W": 30, "fill_h": 10, "fill_w": 10}, 300),
-    # the default model (landing on), and a settled fill
-    "jam_landing": ("jam", {"H": 60, "density": 0.3}, 400),
+    # landing on (the default), without the load (the model of the second round), and a
+    # settled fill
+    "jam_landing": ("jam", {"H": 60, "density": 0.3, "mu": 0.02, "load_ref": 0.0}, 400),
     "hopper_settled": (
         "hopper",
         {"H": 60, "W": 20, "outlet_width": 4, "fill_mode": "settled"},
         300,
     ),
     "pipe_landing": ("pipe", {"H": 64}, 300),
+    # the default jam model: friction under load (a full-height container, so the load exceeds
+    # load_ref)
+    "jam_load": ("jam", {"density": 0.6}, 400),
 }
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from lga import cli, io
+from lga import cli, io, scenes
 from lga.scenes import SCENES, ParameterError, build, initial_cells, narrow_rows, resolve
 
 
@@ -316,7 +316,8 @@ def test_run_writes_tables_that_round_trip_with_metadata(tmp_path):
     assert all(str(t) == "int64" for t in trace.schema.types)
     meta = io.read_meta(out)
     assert meta["scene"] == "jam" and meta["seeds"] == [0, 1, 2] and meta["steps"] == 300
-    assert meta["params"]["density"] == 0.2 and meta["params"]["mu"] == 0.02
+    assert meta["params"]["density"] == 0.2 and meta["params"]["mu"] == scenes.MU_JAM
+    assert meta["params"]["load_ref"] == scenes.LOAD_REF_JAM
     assert meta["version"] and meta["precision_bits"] == 16
     df = trace.to_pandas()
     s = pq.read_table(summ).to_pandas()
@@ -369,5 +370,5 @@ def test_scenes_listing_and_module_entry_point():
                        text=True, check=True)  # fmt: skip
     info = json.loads(r.stdout)
     assert set(info) == set(SCENES)
-    assert info["jam"]["params"]["mu"]["default"] == 0.02
+    assert info["jam"]["params"]["mu"]["default"] == scenes.MU_JAM
     assert info["jam"]["params"]["g"]["allowed"] == "float in [0, 1]"

@@ -9,6 +9,7 @@ import pytest
 from scipy import stats
 
 from lga import rules
+from lga.paper import fig13_shape
 from lga.sim import RunOptions, run_scene
 from lga.stats import critical_density, peak_flow_density, point_stats
 
@@ -158,10 +159,7 @@ def test_pipe_waves_travel_upward_coherently_and_merge():
     assert change.mean() < -3 * change.std(ddof=1) / np.sqrt(len(change))
 
 
-def test_jam_calibration_meets_the_paper():
-    """Fig. 13 at paper scale (30 runs x 5000 steps), on the calibration grid: the peak-flow
-    density and the fitted rho_c lie in [0.15, 0.25], the rho_c 95 % CI is no wider than 0.05,
-    and the jam probability rises with density (Spearman rank correlation > 0.9)."""
+def _jam_summary(seeds):
     import pandas as pd
 
     grid = np.round(np.r_[np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01),
@@ -171,27 +169,46 @@ def test_jam_calibration_meets_the_paper():
         res = run_scene(
             "jam",
             {"density": float(rho)},
-            RunOptions(steps=5000, seeds=list(range(30)), record_every=0, threads=2),
+            RunOptions(steps=5000, seeds=list(seeds), record_every=0, threads=2),
         )
         s = res.summary()
         frames.append(pd.DataFrame({"density": rho, "seed": s["seed"], "flow_rate": s["flow_rate"],
                                     "jammed": s["jammed"]}))  # fmt: skip
-    summary = pd.concat(frames, ignore_index=True)
-    crit = critical_density(summary, n_resamples=1000, seed=0)
-    peak = peak_flow_density(summary, n_resamples=1000, seed=0)
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_jam_calibration_meets_the_paper():
+    """Fig. 13 at paper scale (30 runs x 5000 steps) on the calibration grid, at the defaults
+    (friction under load, docs/validation.md): rho_c in [0.20, 0.26] with its 95 % CI at most
+    0.02 wide, the peak-flow density in [0.16, 0.25], jam probability <= 0.1 at rho <= 0.1 and
+    >= 0.9 at rho >= 0.35, rising with density (Spearman > 0.9).
+
+    The shape against the paper's curve (RMSE of the peak-normalised flow <= 0.08, flow at
+    rho 0.9-1.0 <= 0.05 of the peak) is checked on 120 runs per density: a 30-run curve's RMSE
+    scatters by 0.025 (standard deviation over disjoint seed sets, docs/validation.md) and is
+    biased upward by that noise, so 30 runs cannot tell 0.07 from 0.10; at 120 runs the
+    scatter is about 0.012."""
+    summary = _jam_summary(range(120))
+    paper = summary[summary.seed < 30]
+    crit = critical_density(paper, n_resamples=1000, seed=0)
+    peak = peak_flow_density(paper, n_resamples=1000, seed=0)
+    mean = summary.groupby("density")["flow_rate"].mean()
+    shape = fig13_shape(mean.index, mean.to_numpy())
     print(
         f"\nrho_c {crit['rho_c']:.4f} [{crit['low']:.4f}, {crit['high']:.4f}] w={crit['width']:.4f}"
         f"; peak {peak['rho_peak']:.3f} [{peak['low']:.3f}, {peak['high']:.3f}] flow "
-        f"{peak['flow_peak']:.4f}"
+        f"{peak['flow_peak']:.4f}; 120 runs: RMSE {shape['rmse']:.3f} tail {shape['tail']:.3f}"
     )
     assert crit["status"] == "ok"
-    assert 0.15 <= crit["rho_c"] <= 0.25
-    assert crit["high"] - crit["low"] <= 0.05
-    assert 0.15 <= peak["rho_peak"] <= 0.25
-    pts = point_stats(summary)
+    assert 0.20 <= crit["rho_c"] <= 0.26
+    assert crit["high"] - crit["low"] <= 0.02
+    assert 0.16 <= peak["rho_peak"] <= 0.25
+    pts = point_stats(paper)
     assert stats.spearmanr(pts["density"], pts["jam_prob"]).statistic > 0.9
-    assert pts.loc[pts.density <= 0.1, "jam_prob"].max() < 0.1
-    assert pts.loc[pts.density >= 0.3, "jam_prob"].min() > 0.9
+    assert pts.loc[pts.density <= 0.1, "jam_prob"].max() <= 0.1
+    assert pts.loc[pts.density >= 0.35, "jam_prob"].min() >= 0.9
+    assert shape["rmse"] <= 0.08
+    assert shape["tail"] <= 0.05
 
 
 def test_realised_rule_rates_at_scene_scale():
