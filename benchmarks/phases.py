@@ -3,7 +3,8 @@
     python benchmarks/phases.py [--out results/benchmarks] [--trials 7]
 
 Runs the jam scene (all rules; flowing at rho = 0.2 and with the outlet closed at rho = 0.3, each
-with landing off and on; and the closed jam with collisions and streaming only, the floor of a
+with landing off and on; the friction under load against the plain lock at landing 0.3, flowing
+and closed at rho = 0.3 and 0.6; and the closed jam with collisions and streaming only, the floor of a
 step on that grid) through the kernel itself: ``lga.kernels.run`` given a ``ticks`` array
 makes :func:`lga.kernels.step` read the CPU's time-stamp counter around each phase, so the phases
 timed are the ones a run executes (one replica at a time, same arguments). Reports the best of
@@ -52,12 +53,18 @@ def timed_run(geo, cells, probs, friction, steps, ticks):
     return n
 
 
-def measure(name, density, close, steps, trials, landing, rules_off=False):
+def measure(name, density, close, steps, trials, landing, rules_off=False, load=False):
     """One case; ``rules_off``: g = p = mu = roughness = 0 and no friction on the same grid and
-    state, i.e. collisions and streaming only, the floor of a step on this grid."""
+    state, i.e. collisions and streaming only, the floor of a step on this grid. ``load``: the
+    load-dependent lock at the scene's defaults (else ``load_ref = 0``, the plain lock, at the
+    same mu)."""
     off = {"g": 0.0, "p": 0.0, "mu": 0.0, "wall_roughness": 0.0} if rules_off else {}
     prm, geo, cells = setup("jam", {"density": density, **off}, 8, close)
-    probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16, landing)
+    extra = {}
+    if load:
+        extra = {k: prm[k] for k in ("load_ref", "load_exponent", "load_saturation")}
+    probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16, landing,
+                          **extra)  # fmt: skip
     friction = prm["friction"] and not rules_off
     hz = nominal_hz()
     best = None
@@ -87,6 +94,13 @@ def main(argv=None) -> int:
                             args.trials, landing))  # fmt: skip
         rows.append(measure("jam 200x20, all rules, closed" + tag, 0.3, True, 3000, args.trials,
                             landing))  # fmt: skip
+    for density, close, steps in ((0.2, False, 5000), (0.3, True, 3000), (0.6, True, 3000)):
+        where = "closed" if close else "rho=0.2"
+        for load in (False, True):
+            tag = f", {where}" + (f", rho={density:g}" if close else "") + ", landing=0.3, "
+            tag += "load (defaults)" if load else "no load (load_ref=0)"
+            rows.append(measure("jam 200x20, all rules" + tag, density, close, steps,
+                                args.trials, 0.3, load=load))  # fmt: skip
     rows.append(measure("jam 200x20, closed, collisions and streaming only (floor)", 0.3, True,
                         3000, args.trials, 0.0, rules_off=True))  # fmt: skip
     result = {"machine": machine(), "cases": rows, "seconds": time.perf_counter() - t0}

@@ -1,6 +1,7 @@
 """Fig. 13: flow rate and jam probability vs density, with the fitted critical density.
 
-Left axis: mean flow rate per density with its confidence interval. Right axis: fraction of
+Left axis: mean flow rate per density with its confidence interval, and the paper's curve (read
+off its Fig. 13, scaled to our peak) with the RMSE of the two normalised curves. Right axis: fraction of
 jammed runs with its interval, the fitted logistic P(jam | rho), and rho_c with its interval.
 One panel per combination of the sweep's other axes.
 """
@@ -11,6 +12,7 @@ import pandas as pd
 import plotting
 
 from lga.io import SWEEP_KEY, read_meta
+from lga.paper import FIG13_FLOW, fig13_shape
 
 FLOW, JAM = "C0", "C3"
 
@@ -51,6 +53,20 @@ def draw(ax, stats, crit, confidence):
                 f"[{crit['rho_peak_low']:.3f}, {crit['rho_peak_high']:.3f}]"
             ),
         )
+    shape = fig13_shape(stats["density"], stats["flow_mean"])
+    ref = np.array(sorted(FIG13_FLOW))
+    ax.plot(
+        ref,
+        [FIG13_FLOW[x] * shape["peak"] for x in ref],
+        color="0.5",
+        marker="x",
+        linestyle=":",
+        linewidth=1,
+        label=(
+            f"paper, read off, scaled to our peak (RMSE {shape['rmse']:.3f}, "
+            f"tail {shape['tail']:.3f} of the peak)"
+        ),
+    )
     ax.set_xlabel(r"density $\rho$")
     ax.set_ylabel("flow rate (particles per step)", color=FLOW)
     ax.set_xlim(0, 1.02)
