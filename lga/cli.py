@@ -21,7 +21,10 @@ DEFAULT_SNAPSHOT_EVERY = 100
 RUN_OUTPUTS = ("out", "summary", "snapshots", "entropy", "spacetime", "avalanches")
 #: at most this many replicates in one `lga run`
 MAX_SEEDS = 1_000_000
-FPS_RANGE = "(0, 100]"
+#: a GIF stores each frame's duration as a 16-bit count of 1/100 s (1 to 65,535 of them): up to
+#: 100 frames a second, and down to 100/65,535 = 0.0015; the lower bound is 0.002 (500 s a frame)
+FPS_LOW, FPS_HIGH = 0.002, 100.0
+FPS_RANGE = "[0.002, 100]"
 SCALE_RANGE = "[1, 16]"
 
 
@@ -57,30 +60,33 @@ class ProgressBar:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """``0-29``, ``0,3,7`` or combinations like ``0-4,10`` -> list of ints."""
-    seeds: list[int] = []
+    """``0-29``, ``0,3,7`` or combinations like ``0-4,10`` -> list of ints.
+
+    At most :data:`MAX_SEEDS` replicates in all (counted over every part before any range is
+    listed), each an int in [0, 2**63 - 1] (seeds are int64 in the tables).
+    """
+    from .sim import INT64_MAX
+
+    parts: list[tuple[int, int]] = []
     try:
         for part in text.split(","):
             part = part.strip()
-            if "-" in part:
-                a, b = part.split("-", 1)
-                lo, hi = int(a), int(b)
-                if hi < lo:
-                    raise ValueError
-                if len(seeds) + hi - lo + 1 > MAX_SEEDS:
-                    raise ParameterError(
-                        f"seeds={text!r}: must name at most {MAX_SEEDS} replicates"
-                    )
-                seeds.extend(range(lo, hi + 1))
-            else:
-                seeds.append(int(part))
-    except ParameterError:
-        raise
+            a, dash, b = part.partition("-")
+            lo = int(a)
+            hi = int(b) if dash else lo
+            if hi < lo:
+                raise ValueError
+            parts.append((lo, hi))
     except ValueError:
         raise ParameterError(
             f"seeds={text!r}: must be ints >= 0 as a list or ranges, e.g. 0-29 or 0,3,7"
         ) from None
-    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+    if sum(hi - lo + 1 for lo, hi in parts) > MAX_SEEDS:
+        raise ParameterError(f"seeds={text!r}: must name at most {MAX_SEEDS} replicates")
+    if min(lo for lo, _ in parts) < 0 or max(hi for _, hi in parts) > INT64_MAX:
+        raise ParameterError(f"seeds={text!r}: must be distinct ints in [0, 2**63 - 1]")
+    seeds = [seed for lo, hi in parts for seed in range(lo, hi + 1)]
+    if len(set(seeds)) != len(seeds):
         raise ParameterError(f"seeds={text!r}: must be distinct ints >= 0, e.g. 0-29 or 0,3,7")
     return seeds
 
@@ -271,7 +277,7 @@ def _number(name: str, text: str, kind: type, low: float, high: float, allowed: 
 def cmd_animate(args) -> int:
     from .io import check_output_path, read_snapshots
 
-    fps = _number("fps", args.fps, float, 0, 100, FPS_RANGE, open_low=True)
+    fps = _number("fps", args.fps, float, FPS_LOW, FPS_HIGH, FPS_RANGE)
     scale = _number("scale", args.scale, int, 1, 16, SCALE_RANGE)
     check_output_path(args.out, "out")
     if os.path.realpath(args.out) == os.path.realpath(args.snapshots):
@@ -309,6 +315,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # a file that went away or could not be written after the checks
         print(f"lga: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C (SIGINT): no output file was renamed into place
+        print("lga: interrupted", file=sys.stderr)
+        return 130
     return 1
 
 

@@ -26,17 +26,21 @@ from .scenes import ParameterError, get_scene, initial_cells, resolve_point, set
 
 DEFAULT_BITS = 16
 
-#: run options: (lowest, highest) allowed value, None = unbounded; the command line and
-#: :meth:`RunOptions.check` use the same table. ``record_every`` and ``snapshot_every`` may
-#: also be 0 (off) in :class:`RunOptions`; the command line always asks for an interval.
-OPTION_RANGES: dict[str, tuple[int, int | None]] = {
-    "steps": (1, None),
-    "master_seed": (0, None),
+#: the largest int64: step counts, intervals and seeds are int64 in the kernels and tables
+INT64_MAX = 2**63 - 1
+
+#: run options: (lowest, highest) allowed value; the command line, :meth:`RunOptions.check`
+#: and the sweep schema (lga.sweep.option_maxima) use the same table. ``record_every`` and
+#: ``snapshot_every`` may also be 0 (off) in :class:`RunOptions`; the command line always asks
+#: for an interval.
+OPTION_RANGES: dict[str, tuple[int, int]] = {
+    "steps": (1, INT64_MAX),
+    "master_seed": (0, INT64_MAX),
     "precision_bits": (1, 32),
-    "record_every": (1, None),
-    "snapshot_every": (1, None),
-    "quiet_steps": (0, None),
-    "threads": (1, None),
+    "record_every": (1, INT64_MAX),
+    "snapshot_every": (1, INT64_MAX),
+    "quiet_steps": (0, INT64_MAX),
+    "threads": (1, INT64_MAX),
 }
 
 #: fraction of the available memory a run may plan to use (see :func:`check_memory`)
@@ -46,7 +50,7 @@ MEMORY_FRACTION = 0.8
 def allowed(name: str) -> str:
     """The allowed range of run option ``name`` as messages spell it: ``int in [1, 32]``."""
     low, high = OPTION_RANGES[name]
-    return f"int in [{low}, {'inf' if high is None else high}]"
+    return f"int in [{low}, {'2**63 - 1' if high == INT64_MAX else high}]"
 
 
 def check_option(name: str, value) -> int:
@@ -60,7 +64,7 @@ def check_option(name: str, value) -> int:
             raise ValueError
     except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"{name}={value!r}: must be {allowed(name)}") from None
-    if number < low or (high is not None and number > high):
+    if number < low or number > high:
         raise ParameterError(f"{name}={value!r}: must be {allowed(name)}")
     return number
 
@@ -122,8 +126,9 @@ class RunOptions:
         check_option("steps", self.steps)
         if not self.seeds:
             raise ParameterError("seeds: must name at least one replicate")
-        if any(s < 0 for s in self.seeds) or len(set(self.seeds)) != len(self.seeds):
-            raise ParameterError(f"seeds={self.seeds!r}: must be distinct ints >= 0")
+        if (any(s < 0 or s > INT64_MAX for s in self.seeds)
+                or len(set(self.seeds)) != len(self.seeds)):  # fmt: skip
+            raise ParameterError(f"seeds={self.seeds!r}: must be distinct ints in [0, 2**63 - 1]")
         for name in ("master_seed", "precision_bits", "quiet_steps", "threads"):
             check_option(name, getattr(self, name))
         for name in ("record_every", "snapshot_every"):

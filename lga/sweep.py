@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import math
 import re
 import sys
 from collections.abc import Mapping, Sequence
@@ -70,6 +71,20 @@ JOB_SECONDS = 10.0
 SITE_RATE = 1.0e9
 POINT_SECONDS = 0.02
 MIN_JOBS = 4
+
+
+# Limits of a sweep file, checked before anything is expanded (docs/reliability.md). A YAML
+# file can name a value once and use it many times (anchors and aliases): MAX_YAML_VALUES
+# counts every use, so a few hundred bytes cannot stand for billions of values. MAX_POINTS:
+# the workflow's dry run costs about 1 ms and 10 kB per point (FACTS: a 100,000-point sweep
+# takes 92 s and 1 GB); 200,000 points is about 2 GB and 3-4 minutes before the first job.
+MAX_FILE_BYTES = 16 * 2**20
+MAX_YAML_VALUES = 1_000_000
+MAX_POINTS = 200_000
+# A sweep or point name is a folder name and, with ".log", a log's file name.
+NAME_MAX = 255 - len(".log")
+# Characters of a value quoted in a message.
+QUOTE_MAX = 200
 
 
 class SweepError(ValueError):
@@ -158,7 +173,9 @@ def sweep_schema(base: Mapping[str, Any]) -> dict[str, Any]:
             "type": "object",
             "propertyNames": names,
             "properties": {
-                key: {"type": "array", "minItems": 1, "uniqueItems": True, "items": fragment}
+                # distinct values: checked by lga.sweep.check_axes once the types are known
+                # (jsonschema's uniqueItems compares every pair when it cannot sort them)
+                key: {"type": "array", "minItems": 1, "items": fragment}
                 for key, fragment in params.items()
             },
         }
@@ -174,19 +191,115 @@ def sweep_schema(base: Mapping[str, Any]) -> dict[str, Any]:
             }
         )
     schema["allOf"] = [*schema.get("allOf", []), *branches]
+    for key, high in option_maxima().items():
+        props[key] = {**props[key], "maximum": high}
     return schema
 
 
-def read_yaml(path: str | Path) -> Any:
+def option_maxima() -> dict[str, int]:
+    """Largest value of each integer run option of a sweep file, as ``lga run`` allows it."""
+    from .cli import MAX_SEEDS
+    from .sim import OPTION_RANGES
+
+    keys = ("steps", "record_every", "snapshot_every", "quiet_steps", "precision_bits")
+    return {"seeds": MAX_SEEDS, **{key: OPTION_RANGES[key][1] for key in keys}}
+
+
+def _one_line(text: str, limit: int = QUOTE_MAX) -> str:
+    """``text`` on one line, cut to about ``limit`` characters."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 5] + " ..."
+
+
+def _children(node) -> list:
+    """The nodes directly inside a composed YAML node (keys and values of a mapping)."""
+    value = node.value
+    if isinstance(value, list):
+        return [part for item in value for part in (item if isinstance(item, tuple) else (item,))]
+    return []
+
+
+def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
+    """Number of values (YAML nodes) of a composed document with every alias expanded where it
+    is used, as the loaded data would hold them; counted on the node graph, so it costs one
+    visit per distinct node whatever the aliases multiply to.
+
+    Raises :class:`SweepError` when the count exceeds ``limit`` or an alias refers to a value
+    that contains it (a recursive value).
+    """
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+    stack = [(root, False)]
+    while stack:
+        node, closing = stack.pop()
+        key = id(node)
+        if closing:
+            open_nodes.discard(key)
+            sizes[key] = 1 + sum(sizes[id(child)] for child in _children(node))
+            if sizes[key] > limit:
+                raise SweepError(
+                    f"holds more than {limit:,} values once its aliases (*name) are expanded"
+                )
+            continue
+        if key in sizes:
+            continue
+        if key in open_nodes:
+            raise SweepError("an alias (*name) refers to a value that contains it")
+        open_nodes.add(key)
+        stack.append((node, True))
+        stack.extend((child, False) for child in _children(node) if id(child) not in sizes)
+    return sizes[id(root)]
+
+
+def read_yaml(path: str | Path, what: str = "YAML file") -> Any:
+    """The data of the YAML file ``path`` (``yaml.safe_load``), or :class:`SweepError`: one
+    line starting with ``what`` and the path, for a file that cannot be read, is not UTF-8,
+    is not valid YAML (tags such as ``!!python/...`` included), is larger than
+    :data:`MAX_FILE_BYTES` or holds more than :data:`MAX_YAML_VALUES` values with its aliases
+    expanded. The checks come before the data is built, so memory stays bounded.
+    """
     import yaml
 
-    with open(path) as handle:
-        return yaml.safe_load(handle)
+    where = f"{what} {path}"
+    path = Path(path)
+    try:
+        if path.is_dir():
+            raise SweepError(f"{where}: is a folder, not a file")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise SweepError(f"{where}: {size:,} bytes, more than {MAX_FILE_BYTES:,} bytes")
+        data = path.read_bytes()
+    except OSError as err:
+        raise SweepError(f"{where}: cannot be read ({err.strerror or err})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SweepError(
+            f"{where}: not UTF-8 text (byte {err.start} is 0x{data[err.start]:02x})"
+        ) from None
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        yaml_values(node)
+        return loader.construct_document(node)
+    except SweepError as err:
+        raise SweepError(f"{where}: {err}") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        place = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        problem = getattr(err, "problem", None) or err
+        raise SweepError(f"{where}: not valid YAML{place}: {_one_line(problem)}") from None
+    except RecursionError:
+        raise SweepError(f"{where}: values nested too deeply") from None
+    finally:
+        loader.dispose()
 
 
 def read_schema(path: str | Path) -> dict[str, Any]:
     """:func:`sweep_schema` of the non-scene part in the YAML file ``path``."""
-    return sweep_schema(read_yaml(path))
+    return sweep_schema(read_yaml(path, "schema file"))
 
 
 def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
@@ -210,7 +323,17 @@ def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
     error = next(iter(filling(schema).iter_errors(sweep)), None)
     if error is not None:
         where = "/".join(str(part) for part in error.absolute_path)
-        raise SweepError(f"key '{where}': {error.message}" if where else error.message)
+        message = _one_line(error.message)
+        if error.validator == "type" and isinstance(error.instance, str):
+            try:
+                float(error.instance)
+                message += (
+                    " (YAML reads a number such as 1e-05, without a decimal point, as text;"
+                    " write 1.0e-05)"
+                )
+            except ValueError:
+                pass
+        raise SweepError(f"key '{where}': {message}" if where else message)
 
 
 # ---------------------------------------------------------------------------- sweeps
@@ -240,6 +363,75 @@ class Sweep:
     def params(self, point: str) -> dict[str, str]:
         """Every parameter the sweep gives at ``point`` (fixed first, then the axes), as text."""
         return {**self.fixed, **self.points[point]}
+
+
+def check_axes(axes: Mapping[str, Sequence[Any]]) -> None:
+    """Refuse an axis that lists a value twice (as canonical text: 0.1 and 0.10 are one value),
+    in one pass over the values; :class:`SweepError` names the axis and both positions."""
+    for key, values in axes.items():
+        seen: dict[str, int] = {}
+        for index, value in enumerate(values):
+            text = format_value(value)
+            if text in seen:
+                raise SweepError(
+                    f"key 'axes/{key}': items {seen[text]} and {index} are the same value "
+                    f"{_one_line(text)}; list each value once"
+                )
+            seen[text] = index
+
+
+def check_size(axes: Mapping[str, Sequence[Any]]) -> int:
+    """The number of points of ``axes`` (the product of their lengths), computed without
+    expanding them; :class:`SweepError` when it exceeds :data:`MAX_POINTS`."""
+    n = math.prod(len(values) for values in axes.values())
+    if n > MAX_POINTS:
+        sizes = " x ".join(f"{key} {len(values)}" for key, values in axes.items())
+        raise SweepError(
+            f"key 'axes': {n:,} points ({sizes}), more than the {MAX_POINTS:,} a sweep may "
+            "have; split it into several sweeps or use fewer values"
+        )
+    return n
+
+
+def check_name(kind: str, name: str) -> None:
+    """A sweep or point name must fit in a file name (:data:`NAME_MAX` characters)."""
+    size = len(name.encode())
+    if size > NAME_MAX:
+        raise SweepError(
+            f"{kind} name {_one_line(name, 60)} has {size} characters, more than the "
+            f"{NAME_MAX} a folder name may have here; use fewer or shorter values"
+        )
+
+
+def check_run(sweep: Mapping[str, Any], shapes: set[tuple[int, int]], recirculates: bool) -> None:
+    """What ``lga run`` checks of a point besides its parameters: avalanche output needs
+    ``recirculate``, and the memory of a run (:func:`lga.sim.check_memory` on the largest
+    grids, against this machine's available memory or the sweep's ``resources: mem_mb``,
+    whichever is larger)."""
+    from .sim import RunOptions, available_memory, check_memory
+
+    outputs = sweep["outputs"]
+    if "avalanches" in outputs and not recirculates:
+        raise SweepError(
+            "key 'outputs': avalanches needs 'set/recirculate: true' at every point "
+            "(a parameter of the hopper and jam scenes)"
+        )
+    options = RunOptions(
+        steps=int(sweep["steps"]),
+        seeds=list(range(int(sweep["seeds"]))),
+        record_every=int(sweep["record_every"]) if "trace" in outputs else 0,
+        snapshot_every=int(sweep["snapshot_every"]) if "snapshots" in outputs else 0,
+        entropy="entropy" in outputs,
+        spacetime="spacetime" in outputs,
+    )
+    available = available_memory()
+    if "mem_mb" in sweep["resources"] and available is not None:
+        available = max(available, int(sweep["resources"]["mem_mb"]) * 2**20)
+    for H, W in shapes:
+        try:
+            check_memory(options, H, W, available)
+        except ParameterError as err:
+            raise SweepError(f"H={H}, W={W}: {err}") from None
 
 
 def expand(
@@ -275,17 +467,32 @@ def expand(
     if both:
         raise SweepError(f"{where}: key 'axes/{both[0]}' is also in 'set'; keep one")
     try:
+        check_name("sweep", sweep_name)
+        check_axes(sweep["axes"])
+        check_size(sweep["axes"])
         points = expand_points(sweep["axes"])
     except SweepError as err:
         raise SweepError(f"{where}: {err}") from None
     fixed = {key: format_value(value) for key, value in sweep["set"].items()}
     cells = 0
+    shapes: set[tuple[int, int]] = set()
+    recirculates = True
     for point, values in points.items():
+        try:
+            check_name("point", point)
+        except SweepError as err:
+            raise SweepError(f"{where}: {err}") from None
         try:
             params = resolve(sweep["scene"], {**fixed, **values})
         except ParameterError as err:
             raise SweepError(f"{where}: point {point}: {err}") from None
         cells = max(cells, int(params["H"]) * int(params["W"]))
+        shapes.add((int(params["H"]), int(params["W"])))
+        recirculates = recirculates and bool(params.get("recirculate", False))
+    try:
+        check_run(sweep, shapes, recirculates)
+    except SweepError as err:
+        raise SweepError(f"{where}: {err}") from None
     return Sweep(
         name=sweep_name,
         scene=sweep["scene"],
@@ -341,6 +548,30 @@ def chunks(sweep: Sweep) -> list[list[str]]:
     return [names[a:b] for a, b in chunk_slices(len(names), points_per_job(sweep))]
 
 
+def rule_names(sweep: Sweep) -> list[str]:
+    """Names of the simulation rules of ``sweep`` in workflow/rules/simulate.smk: one rule
+    ``simulate_NAME`` for one point per job, else ``simulate_NAME_chunkI`` per chunk."""
+    if points_per_job(sweep) == 1:
+        return [f"simulate_{sweep.name}"]
+    return [f"simulate_{sweep.name}_chunk{i}" for i in range(len(chunks(sweep)))]
+
+
+def check_rule_names(sweeps: Mapping[str, Sweep]) -> None:
+    """Refuse two sweeps whose simulation rules would share a name (a sweep ``x`` in chunks has
+    ``simulate_x_chunk0``, as has a sweep ``x_chunk0`` with one point per job)."""
+    owner: dict[str, Sweep] = {}
+    for sweep in sweeps.values():
+        for rule in rule_names(sweep):
+            if rule in owner:
+                other = owner[rule]
+                raise SweepError(
+                    f"sweep file {sweep.file or sweep.name}: sweep '{sweep.name}' and sweep "
+                    f"'{other.name}' ({other.file or 'no file'}) would both make the rule "
+                    f"'{rule}'; rename one (key 'name')"
+                )
+            owner[rule] = sweep
+
+
 def load_sweeps(
     folder: str | Path,
     schema: Mapping[str, Any],
@@ -357,7 +588,7 @@ def load_sweeps(
     pending = dict(overrides or {})
     sweeps: dict[str, Sweep] = {}
     for path in sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]):
-        raw = read_yaml(path)
+        raw = read_yaml(path, "sweep file")
         where = f"sweep file {path}"
         if isinstance(raw, dict):
             key = raw.get("name", path.stem)
@@ -377,6 +608,7 @@ def load_sweeps(
                 f"also used by {sweeps[sweep.name].file}"
             )
         sweeps[sweep.name] = sweep
+    check_rule_names(sweeps)
     for key in pending:
         known = ", ".join(sweeps) or "none"
         raise SweepError(

@@ -107,31 +107,31 @@ def test_bad_input_exits_2_naming_the_key(argv, key, capsys, tmp_path):
 HUGE = ["--seeds", "0-999", "--steps", "100000000"]
 BAD_RUNS = {
     # every option has a range, whether or not the output that uses it is asked for
-    "steps-zero": (["--steps", "0"], "steps", "int in [1, inf]"),
-    "steps-negative": (["--steps", "-5"], "steps", "int in [1, inf]"),
-    "steps-not-int": (["--steps", "1.5"], "steps", "int in [1, inf]"),
-    "steps-word": (["--steps", "many"], "steps", "int in [1, inf]"),
-    "master-seed": (["--master-seed", "-1"], "master_seed", "int in [0, inf]"),
+    "steps-zero": (["--steps", "0"], "steps", "int in [1, 2**63 - 1]"),
+    "steps-negative": (["--steps", "-5"], "steps", "int in [1, 2**63 - 1]"),
+    "steps-not-int": (["--steps", "1.5"], "steps", "int in [1, 2**63 - 1]"),
+    "steps-word": (["--steps", "many"], "steps", "int in [1, 2**63 - 1]"),
+    "master-seed": (["--master-seed", "-1"], "master_seed", "int in [0, 2**63 - 1]"),
     "precision-bits-low": (["--precision-bits", "0"], "precision_bits", "int in [1, 32]"),
     "precision-bits-high": (["--precision-bits", "33"], "precision_bits", "int in [1, 32]"),
-    "record-every-without-out": (["--record-every", "0"], "record_every", "int in [1, inf]"),
+    "record-every-without-out": (["--record-every", "0"], "record_every", "int in [1, 2**63 - 1]"),
     "record-every-with-out": (
         ["--record-every", "-1", "--out", "{tmp}/t.parquet"],
         "record_every",
-        "int in [1, inf]",
+        "int in [1, 2**63 - 1]",
     ),  # fmt: skip
     "snapshot-every-without-snapshots": (
         ["--snapshot-every", "0"],
         "snapshot_every",
-        "int in [1, inf]",
+        "int in [1, 2**63 - 1]",
     ),  # fmt: skip
     "every-alias": (
         ["--every", "0", "--snapshots", "{tmp}/s.npz"],
         "snapshot_every",
-        "int in [1, inf]",
+        "int in [1, 2**63 - 1]",
     ),  # fmt: skip
-    "quiet-steps": (["--quiet-steps", "-1"], "quiet_steps", "int in [0, inf]"),
-    "threads": (["--threads", "0"], "threads", "int in [1, inf]"),
+    "quiet-steps": (["--quiet-steps", "-1"], "quiet_steps", "int in [0, 2**63 - 1]"),
+    "threads": (["--threads", "0"], "threads", "int in [1, 2**63 - 1]"),
     "too-many-seeds": (["--seeds", "0-99999999999"], "seeds", "at most 1000000"),
     # output paths, checked before anything runs
     "out-is-a-folder": (["--out", "{tmp}"], "out", "must be a file path, not a folder"),
@@ -243,9 +243,9 @@ def fake_snapshots(path, seeds=(3, 4)):
 
 
 BAD_ANIMATIONS = {
-    "fps-zero": (["--fps", "0"], "fps", "float in (0, 100]"),
-    "fps-high": (["--fps", "1000"], "fps", "float in (0, 100]"),
-    "fps-word": (["--fps", "fast"], "fps", "float in (0, 100]"),
+    "fps-zero": (["--fps", "0"], "fps", "float in [0.002, 100]"),
+    "fps-high": (["--fps", "1000"], "fps", "float in [0.002, 100]"),
+    "fps-word": (["--fps", "fast"], "fps", "float in [0.002, 100]"),
     "scale-zero": (["--scale", "0"], "scale", "int in [1, 16]"),
     "scale-high": (["--scale", "17"], "scale", "int in [1, 16]"),
     "seed-absent": (["--seed", "7"], "seed", "must be one of [3, 4]"),

@@ -152,7 +152,7 @@ def test_schema_equals_parameter_table(scene):
         assert fragment.get("enum", []) == list(param.choices)
         assert "default" not in fragment  # defaults are the scene's, filled in by resolve
         axis = defs[f"{scene}_axes"]["properties"][param.name]
-        assert axis == {"type": "array", "minItems": 1, "uniqueItems": True, "items": fragment}
+        assert axis == {"type": "array", "minItems": 1, "items": fragment}
     assert SCHEMA["properties"]["scene"]["enum"] == list(SCENES)
     assert SCHEMA["properties"]["outputs"]["items"]["enum"] == list(OUTPUT_FILES)
 
@@ -210,7 +210,7 @@ def test_expand_run_options_are_ints():
         ({"set": {**TINY_JAM["set"], "g": 1.2}}, ["set/g", "1.2"]),
         ({"set": {**TINY_JAM["set"], "H": 100_001}}, ["set/H", "100001", "maximum"]),
         ({"axes": {"density": []}}, ["axes/density"]),
-        ({"axes": {"density": [0.1, 0.10]}}, ["axes/density", "non-unique"]),
+        ({"axes": {"density": [0.1, 0.10]}}, ["axes/density", "same value"]),
         ({"scene": "silo"}, ["scene", "silo"]),
         ({"set": {**TINY_JAM["set"], "fill_h": 5}}, ["set", "fill_h"]),
         ({"set": {**TINY_JAM["set"], "density": 0.2}}, ["axes/density", "set"]),

@@ -1,0 +1,377 @@
+"""Hostile and damaged input: sweep files, command-line options, result files and caches.
+
+Each case is refused before any work with one line naming the file or the key and what is
+allowed, or is recovered from (docs/reliability.md lists them). Sweep files are checked by
+lga.sweep (the workflow's parse step calls load_sweeps), `lga run` by lga.cli.
+"""
+
+from pathlib import Path
+
+import pytest
+
+import lga.sim
+import lga.sweep
+from lga import cli
+from lga.sweep import SweepError, expand, load_sweeps, read_schema, read_yaml
+
+from .helpers import TINY_JAM
+from .test_sweep import SCHEMA, cli_door, workflow_door
+
+pytest.importorskip("jsonschema")
+pytest.importorskip("yaml")
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def one_line(message):
+    text = str(message)
+    assert "\n" not in text.strip() and "Traceback" not in text, text
+    return text
+
+
+def sweep_folder(tmp_path, files):
+    """A sweeps folder holding ``files`` (name -> text)."""
+    folder = tmp_path / "sweeps"
+    folder.mkdir()
+    for name, text in files.items():
+        if isinstance(text, bytes):
+            (folder / name).write_bytes(text)
+        else:
+            (folder / name).write_text(text)
+    return folder
+
+
+def refused(folder):
+    """The one-line SweepError of loading ``folder``'s sweeps."""
+    with pytest.raises(SweepError) as err:
+        load_sweeps(folder, SCHEMA)
+    return one_line(err.value)
+
+
+# ---------------------------------------------------------------- 1. YAML aliases (a bomb)
+def alias_bomb(levels, opening="[", closing="]", item=lambda i: f"*l{i}"):
+    """The issue's file: each level lists the previous one ten times, by alias."""
+    e = "&l0 [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]"
+    for i in range(1, levels):
+        e = f"&l{i} {opening}{e}, " + ", ".join([item(i - 1)] * 9) + closing
+    return "scene: jam\naxes:\n  density: " + e + "\n"
+
+
+def mapping_bomb(levels):
+    """Aliases of mappings: level i holds ten keys, each the mapping of level i - 1."""
+    e = "&m0 {a: 0.1, b: 0.2}"
+    for i in range(1, levels):
+        keys = ", ".join(f"k{j}: *m{i - 1}" for j in range(9))
+        e = f"&m{i} {{k: {e}, {keys}}}"
+    return f"scene: jam\nset: {e}\n"
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        alias_bomb(9),  # the issue's 537-byte file (10^9 values)
+        alias_bomb(8),  # its shorter variant (10^8 values, a 52 MB message before)
+        alias_bomb(7).replace("scene: jam\naxes:\n  density:", "scene: jam\ndescription:"),
+        mapping_bomb(8),
+    ],
+    ids=["issue-bomb", "shorter", "in-description", "mappings"],
+)
+def test_alias_bomb_is_refused_before_it_is_built(tmp_path, monkeypatch, text):
+    def never(*args, **kwargs):
+        raise AssertionError("the schema was checked: the file's data was built")
+
+    monkeypatch.setattr(lga.sweep, "validate", never)
+    folder = sweep_folder(tmp_path, {"bomb.yaml": text})
+    message = refused(folder)
+    assert str(folder / "bomb.yaml") in message
+    assert "more than 1,000,000 values" in message and "aliases" in message
+    assert len(message) < 300
+
+
+def test_recursive_alias_is_refused(tmp_path):
+    folder = sweep_folder(tmp_path, {"loop.yaml": "scene: jam\naxes: &a {density: [*a]}\n"})
+    message = refused(folder)
+    assert "loop.yaml" in message and "refers to a value that contains it" in message
+
+
+def test_deep_nesting_is_refused(tmp_path):
+    folder = sweep_folder(tmp_path, {"deep.yaml": "scene: jam\nset: " + "[" * 5000 + "]" * 5000})
+    assert "deep.yaml" in refused(folder)
+
+
+def test_a_few_aliases_are_still_read(tmp_path):
+    text = "scene: jam\nsteps: &n 10\nseeds: *n\nset: {H: 60, W: 20}\naxes: {density: [0.1]}\n"
+    sweeps = load_sweeps(sweep_folder(tmp_path, {"ok.yaml": text}), SCHEMA)
+    assert (sweeps["ok"].steps, sweeps["ok"].seeds) == (10, 10)
+
+
+def test_yaml_values_count_aliases_where_they_are_used(tmp_path):
+    path = tmp_path / "a.yaml"
+    path.write_text("a: &x [1, 2, 3]\nb: [*x, *x]\n")
+    data = read_yaml(path)
+    assert data == {"a": [1, 2, 3], "b": [[1, 2, 3], [1, 2, 3]]}
+    # 1 mapping, 2 keys, a: 1 list + 3, b: 1 list + 2 x 4 = 16 values
+    import yaml
+
+    assert lga.sweep.yaml_values(yaml.compose(path.read_text())) == 16
+    with pytest.raises(SweepError, match="more than 15 values"):
+        lga.sweep.yaml_values(yaml.compose(path.read_text()), limit=15)
+
+
+def test_a_long_value_is_quoted_short(tmp_path):
+    """A schema error about a large value quotes only its start."""
+    values = ", ".join(["0.5"] * 50_000)
+    folder = sweep_folder(tmp_path, {"long.yaml": f"scene: jam\nset: {{g: [{values}]}}\n"})
+    message = refused(folder)
+    assert "set/g" in message and len(message) < 400
+
+
+# ---------------------------------------------------------------- 2. distinct axis values
+def count_pair_comparisons(monkeypatch):
+    import jsonschema._utils
+
+    calls = []
+    equal = jsonschema._utils.equal
+
+    def counting(one, two):
+        calls.append(1)
+        return equal(one, two)
+
+    monkeypatch.setattr(jsonschema._utils, "equal", counting)
+    return calls
+
+
+@pytest.mark.parametrize("n", [2_000, 8_000])
+def test_one_text_value_among_numbers_is_refused_by_type_not_by_pairs(monkeypatch, n):
+    calls = count_pair_comparisons(monkeypatch)
+    values = [0.05 + 0.9 * i / n for i in range(n - 1)] + ["1e-05"]
+    with pytest.raises(SweepError) as err:
+        expand({"scene": "jam", "axes": {"density": values}}, SCHEMA, name="q", where="sweep q")
+    message = one_line(err.value)
+    assert f"axes/density/{n - 1}" in message and "1.0e-05" in message
+    assert len(calls) <= 10  # the pairwise check compared ~n^2/2 pairs (2,000 values: 2 M)
+
+
+def test_distinct_values_are_checked_in_one_pass(monkeypatch):
+    n = 100_000
+    texts = []
+    original = lga.sweep.format_value
+
+    def counting(value):
+        texts.append(value)
+        return original(value)
+
+    monkeypatch.setattr(lga.sweep, "format_value", counting)
+    lga.sweep.check_axes({"density": [i / n for i in range(n)]})
+    assert len(texts) == n
+    with pytest.raises(SweepError, match="items 3 and 99999 are the same value 3e-05"):
+        lga.sweep.check_axes({"density": [i / n for i in range(n - 1)] + [3 / n]})
+
+
+@pytest.mark.parametrize(
+    ("key", "axis"),
+    [
+        ("density", [0.1, 0.2, 0.10]),
+        ("density", [1e-7, 1.0000000000001e-07]),
+        ("recirculate", [True, False, True]),
+        ("outlet_width", [4, 4.0]),
+    ],
+    ids=["0.1-and-0.10", "same-12-digits", "flags", "int-and-float"],
+)
+def test_values_that_print_the_same_are_refused(key, axis):
+    with pytest.raises(SweepError) as err:
+        expand({**TINY_JAM, "axes": {key: axis}}, SCHEMA, name="d", where="sweep file d.yaml")
+    message = one_line(err.value)
+    assert f"key 'axes/{key}'" in message and "same value" in message
+
+
+# ---------------------------------------------------------------- too many points
+def test_a_product_too_large_is_refused_before_it_is_expanded(tmp_path, monkeypatch):
+    def never(*args, **kwargs):
+        raise AssertionError("the points were expanded")
+
+    monkeypatch.setattr(lga.sweep, "expand_points", never)
+    monkeypatch.setattr(lga.sweep, "resolve", never)
+    axes = {
+        "density": [round(0.1 + 0.01 * i, 2) for i in range(10)],
+        "g": [round(0.1 + 0.01 * i, 2) for i in range(10)],
+        "p": [round(0.01 * i, 2) for i in range(10)],
+        "mu": [round(0.01 * i, 2) for i in range(10)],
+        "wall_roughness": [round(0.1 * i, 1) for i in range(10)],
+        "landing": [round(0.1 * i, 1) for i in range(10)],
+        "outlet_width": list(range(3, 13)),
+    }
+    import yaml
+
+    folder = sweep_folder(tmp_path, {"huge.yaml": yaml.safe_dump({"scene": "jam", "axes": axes})})
+    message = refused(folder)
+    assert str(folder / "huge.yaml") in message and "10,000,000 points" in message
+    assert f"{lga.sweep.MAX_POINTS:,}" in message and "density 10 x" in message
+
+
+def test_the_point_limit():
+    assert lga.sweep.check_size({"density": list(range(100)), "g": list(range(1000))}) == 100_000
+    assert (
+        lga.sweep.check_size({"density": list(range(lga.sweep.MAX_POINTS))}) == lga.sweep.MAX_POINTS
+    )
+    with pytest.raises(SweepError, match="key 'axes'"):
+        lga.sweep.check_size({"density": list(range(lga.sweep.MAX_POINTS + 1))})
+    # 22 axes of 10 values: counted, never listed
+    with pytest.raises(SweepError, match="10,000,000,000,000,000,000"):
+        lga.sweep.check_size({f"a{i}": [0] * 10 for i in range(22)})
+
+
+# ---------------------------------------------------------------- 8. what only the job checked
+def test_too_many_seeds_is_refused_by_both_doors(monkeypatch, capsys, tmp_path):
+    sweep = {**TINY_JAM, "outputs": ["summary"], "seeds": 1_000_001}
+    workflow_ok, workflow_message = workflow_door(sweep)
+    cli_ok, cli_message = cli_door(monkeypatch, capsys, tmp_path, sweep)
+    assert not workflow_ok and not cli_ok
+    assert "key 'seeds'" in workflow_message and "1000000" in workflow_message
+    assert "seeds" in cli_message
+
+
+@pytest.mark.parametrize(
+    ("recirculate", "ok"),
+    [({}, False), ({"recirculate": False}, False), ({"recirculate": True}, True)],
+)
+def test_avalanche_output_needs_recirculation(recirculate, ok):
+    sweep = {**TINY_JAM, "set": {**TINY_JAM["set"], **recirculate}, "outputs": ["avalanches"]}
+    accepted, message = workflow_door(sweep)
+    assert accepted == ok, message
+    if not ok:
+        assert "key 'outputs'" in message and "recirculate" in message
+
+
+def test_avalanche_output_needs_recirculation_at_every_point():
+    sweep = {**TINY_JAM, "axes": {"recirculate": [True, False]}, "outputs": ["avalanches"]}
+    accepted, message = workflow_door(sweep)
+    assert not accepted and "recirculate" in message
+
+
+def test_memory_is_checked_by_the_dry_run(monkeypatch):
+    monkeypatch.setattr(lga.sim, "available_memory", lambda: 200 * 2**20)
+    sweep = {**TINY_JAM, "set": {**TINY_JAM["set"], "H": 2000, "W": 2000}, "seeds": 50}
+    accepted, message = workflow_door(sweep)
+    assert not accepted and "memory" in message and "H=2000, W=2000" in message
+    # a cluster job with more memory than this machine
+    accepted, message = workflow_door({**sweep, "resources": {"mem_mb": 400_000}})
+    assert accepted, message
+
+
+def test_names_that_do_not_fit_a_file_name(monkeypatch):
+    accepted, message = workflow_door({**TINY_JAM, "name": "s" * 251})
+    assert accepted, message
+    accepted, message = workflow_door({**TINY_JAM, "name": "s" * 252})
+    assert not accepted and "sweep name" in message and "252 characters" in message
+    monkeypatch.setattr(lga.sweep, "NAME_MAX", len("density=0.1"))
+    assert workflow_door(TINY_JAM)[0]
+    accepted, message = workflow_door({**TINY_JAM, "axes": {"density": [0.1, 0.25]}})
+    assert not accepted and "point name density=0.25" in message
+
+
+# ---------------------------------------------------------------- 9. integers >= 2**63
+BIG = str(2**63)
+
+
+@pytest.mark.parametrize(
+    ("args", "key"),
+    [
+        (["--steps", BIG], "steps"),
+        (["--seeds", BIG], "seeds"),
+        (["--seeds", f"{2**63 - 2}-{BIG}"], "seeds"),
+        (["--record-every", BIG, "--out", "{tmp}/t.parquet"], "record_every"),
+        (["--snapshot-every", BIG, "--snapshots", "{tmp}/s.npz"], "snapshot_every"),
+        (["--quiet-steps", BIG], "quiet_steps"),
+        (["--master-seed", BIG], "master_seed"),
+        (["--threads", BIG], "threads"),
+    ],
+)
+def test_integers_beyond_int64_exit_2_before_any_work(tmp_path, monkeypatch, capsys, args, key):
+    def never(*a, **k):
+        raise AssertionError("simulated")
+
+    monkeypatch.setattr(lga.sim, "simulate", never)
+    args = [a.format(tmp=tmp_path) for a in args]
+    status = cli.main(["run", "jam", "--set", "H=60", "--set", "W=20", *args, "--no-progress"])
+    err = capsys.readouterr().err
+    assert status == 2, err
+    line = one_line(err)
+    assert line.startswith(f"lga: error: {key}=") and "2**63 - 1" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_largest_int64_is_accepted():
+    assert lga.sim.check_option("steps", str(2**63 - 1)) == 2**63 - 1
+    assert cli.parse_seeds(f"{2**63 - 1}") == [2**63 - 1]
+
+
+@pytest.mark.parametrize("key", ["steps", "record_every", "snapshot_every", "quiet_steps"])
+def test_sweep_integers_beyond_int64_are_refused(key):
+    sweep = {**TINY_JAM, "outputs": ["summary"]}
+    accepted, message = workflow_door({**sweep, key: 2**63})
+    assert not accepted and f"key '{key}'" in message
+    accepted, message = workflow_door({**sweep, key: 2**63 - 1})
+    assert accepted, message
+
+
+# ---------------------------------------------------------------- 11. the seed cap
+@pytest.mark.parametrize(
+    "seeds",
+    ["0-999999,1000000", "1000000,0-999999", "0-499999,500000-1000000", "0-999999,1000000-1000001"],
+)
+def test_seed_cap_counts_every_part(tmp_path, monkeypatch, capsys, seeds):
+    monkeypatch.setattr(lga.sim, "simulate", lambda *a, **k: pytest.fail("simulated"))
+    status = cli.main(["run", "jam", "--seeds", seeds, "--no-progress"])
+    line = one_line(capsys.readouterr().err)
+    assert status == 2 and "seeds=" in line and "at most 1000000" in line
+
+
+def test_seed_lists_within_the_cap():
+    assert cli.parse_seeds("0-9,10") == list(range(11))
+    assert len(cli.parse_seeds("0-999998,1000000")) == 1_000_000
+
+
+# ---------------------------------------------------------------- 13. unreadable files
+@pytest.mark.parametrize(
+    ("content", "says"),
+    [
+        ("scene: jam\naxes: {density: [0.1, 0.2}\n", "not valid YAML (line 2, column"),
+        (b"scene: jam\ndescription: caf\xe9\n", "not UTF-8 text (byte 27 is 0xe9)"),
+        ("scene: !!python/object/apply:os.system ['echo hi']\n", "not valid YAML"),
+        ("scene: jam\n\tsteps: 3\n", "not valid YAML"),
+        (None, "is a folder, not a file"),
+    ],
+    ids=["syntax", "latin-1", "python-tag", "tab", "folder"],
+)
+def test_unreadable_sweep_files_name_the_file(tmp_path, content, says):
+    folder = sweep_folder(tmp_path, {} if content is None else {"d.yaml": content})
+    if content is None:
+        (folder / "d.yaml").mkdir()
+    message = refused(folder)
+    assert message.startswith(f"sweep file {folder / 'd.yaml'}: ") and says in message
+
+
+# ---------------------------------------------------------------- 14. rule names
+def test_sweeps_whose_rules_would_collide(tmp_path):
+    import yaml
+
+    chunked = {**TINY_JAM, "axes": {"density": [0.1, 0.2, 0.3, 0.4]}, "points_per_job": 2}
+    single = {**TINY_JAM, "points_per_job": 1}
+    folder = sweep_folder(
+        tmp_path, {"x.yaml": yaml.safe_dump(chunked), "x_chunk1.yaml": yaml.safe_dump(single)}
+    )
+    message = refused(folder)
+    assert "'simulate_x_chunk1'" in message
+    assert str(folder / "x.yaml") in message and str(folder / "x_chunk1.yaml") in message
+    # no collision: x has chunks 0 and 1 only; x_chunk1 in chunks makes simulate_x_chunk1_chunk0
+    (folder / "x_chunk1.yaml").write_text(yaml.safe_dump({**single, "points_per_job": 2}))
+    (folder / "x_chunk2.yaml").write_text(yaml.safe_dump(single))
+    assert set(load_sweeps(folder, SCHEMA)) == {"x", "x_chunk1", "x_chunk2"}
+
+
+def test_schema_file_errors_name_the_file(tmp_path):
+    path = tmp_path / "schema.yaml"
+    path.write_text("type: [object\n")
+    with pytest.raises(SweepError, match=f"schema file {path}: not valid YAML"):
+        read_schema(path)
