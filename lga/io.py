@@ -5,8 +5,10 @@
   written under a temporary name in the target folder and renamed when complete
   (:func:`atomic_path`), so a half-written file never appears at the final path.
 * :func:`read_meta` reads the JSON metadata of a Parquet file (key ``lga``, or the workflow's
-  ``lga_sweep``); :func:`read_npz` the arrays of an ``.npz``, :func:`read_snapshots` a snapshot
-  file with its parsed metadata.
+  ``lga_sweep``); :func:`read_frame` (:func:`read_arrow`, :func:`read_many`) its rows;
+  :func:`read_npz` the arrays of an ``.npz``, :func:`read_snapshots` a snapshot file with its
+  parsed metadata. Parquet files are written with page checksums and read with them verified:
+  a truncated or damaged file raises :class:`CorruptFileError` naming it.
 * :func:`check_output_path` checks, before any work, that a file can be written at a path.
 
 The workflow scripts use these too (``workflow/scripts``).
@@ -17,7 +19,7 @@ from __future__ import annotations
 import glob
 import json
 import os
-import tempfile
+import secrets
 import zipfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -45,24 +47,48 @@ def _key(key: bytes | str) -> bytes:
     return key.encode() if isinstance(key, str) else key
 
 
+#: longest file name (bytes) of the file systems the package writes to (Linux, macOS)
+NAME_MAX = 255
+#: a temporary name is ``.`` + a prefix of the final name + ``.`` + 8 random characters +
+#: ``.part``; the prefix is cut so that the temporary name is never longer than the final one
+#: may be (:data:`NAME_MAX`)
+_TMP_EXTRA = len("..") + 8 + len(".part")
+
+
+def _tmp_prefix(name: str) -> str:
+    """``.`` + the start of ``name`` that leaves room for the rest of a temporary name."""
+    room = NAME_MAX - _TMP_EXTRA
+    cut = name.encode()[:room].decode(errors="ignore")
+    return f".{cut}."
+
+
 @contextmanager
 def atomic_path(path: str | os.PathLike):
     """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
 
-    The folder is created if missing. On any exception (or interrupt) the temporary file is
-    removed and ``path`` is left as it was: absent, or the previous complete file. A process
-    killed outright (no clean-up) leaves its hidden ``.NAME.XXXX.part``; the next successful
-    write of ``path`` removes such leftovers (one writer per path, as in the workflow).
+    The folder is created if missing. The temporary file is created with the mode a plain
+    ``open(path, "w")`` would give (0666 less the umask, so group members can read results on
+    a shared file system), and its name fits wherever ``path``'s does. On any exception (or
+    interrupt) the temporary file is removed and ``path`` is left as it was: absent, or the
+    previous complete file. A process killed outright (no clean-up) leaves its hidden
+    ``.NAME.XXXXXXXX.part``; the next successful write of ``path`` removes such leftovers (one
+    writer per path, as in the workflow).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
+    prefix = _tmp_prefix(path.name)
+    while True:
+        tmp = path.parent / f"{prefix}{secrets.token_hex(4)}.part"
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            break
+        except FileExistsError:
+            continue
     try:
-        yield Path(tmp)
+        yield tmp
         os.replace(tmp, path)
-        # mkstemp's names: the prefix, 8 random characters, the suffix
-        for stale in path.parent.glob(f".{glob.escape(path.name)}.{'?' * 8}.part"):
+        # the leftovers: the prefix, 8 random characters, the suffix
+        for stale in path.parent.glob(f"{glob.escape(prefix)}{'?' * 8}.part"):
             stale.unlink(missing_ok=True)
     except BaseException:
         if os.path.exists(tmp):
@@ -80,6 +106,12 @@ def check_output_path(path: str | os.PathLike, option: str) -> Path:
     if not text or text.endswith(("/", os.sep)):
         raise _bad(f"{option}={text!r}: must be a file path, not a folder")
     path = Path(text)
+    for part in path.parts:
+        if len(os.fsencode(part)) > NAME_MAX:
+            raise _bad(
+                f"{option}={text[:40]!r}...: each file or folder name must have at most "
+                f"{NAME_MAX} bytes ({len(os.fsencode(part))} given)"
+            )
     if path.is_dir():
         raise _bad(f"{option}={text!r}: must be a file path, not a folder")
     parent = path.parent
@@ -113,7 +145,8 @@ def write_parquet(data, path, meta: dict, key: bytes | str = META_KEY) -> None:
     """Write ``data`` (see :func:`table`) as one Parquet file, atomically, with ``meta``."""
     tab = table(data, meta, key)
     with atomic_path(path) as tmp:
-        pq.write_table(tab, tmp, compression="zstd")
+        # page checksums (CRC-32 of every page), verified by the readers below
+        pq.write_table(tab, tmp, compression="zstd", write_page_checksum=True)
 
 
 def write_table(frame, path, meta: dict, key: bytes | str = SWEEP_KEY) -> None:
@@ -126,9 +159,50 @@ def _meta_of(schema: pa.Schema, key: bytes | str) -> dict:
     return json.loads(raw) if raw else {}
 
 
+class CorruptFileError(ValueError):
+    """A result file exists but cannot be read back as written (truncated, damaged, or a
+    page whose checksum does not match); the message names the file and how to recover."""
+
+    def __init__(self, path, reason):
+        reason = " ".join(str(reason).split())
+        super().__init__(
+            f"{os.fspath(path)}: damaged Parquet file ({reason}); delete it and run the "
+            "workflow again (the job that wrote it reruns), or rerun the lga command that "
+            "wrote it"
+        )
+
+
+@contextmanager
+def _reading(path):
+    """Turn a Parquet reader's error about ``path``'s content into :class:`CorruptFileError`
+    (a missing file stays a FileNotFoundError)."""
+    try:
+        yield
+    except FileNotFoundError:
+        raise
+    except (pa.ArrowException, OSError) as err:
+        raise CorruptFileError(path, err) from None
+
+
 def read_meta(path, key: bytes | str = META_KEY) -> dict:
     """The JSON metadata stored under ``key`` in a Parquet file's schema ({} if absent)."""
-    return _meta_of(pq.read_schema(path), key)
+    with _reading(path):
+        return _meta_of(pq.read_schema(path), key)
+
+
+def read_arrow(path, columns=None, filters=None) -> pa.Table:
+    """A Parquet file as a pyarrow table, every page checksum verified; raises
+    :class:`CorruptFileError` naming the file if it is truncated or damaged."""
+    with _reading(path):
+        return pq.read_table(
+            path, columns=columns, filters=filters, page_checksum_verification=True
+        )
+
+
+def read_frame(path, columns=None, filters=None):
+    """A Parquet file as a pandas data frame (as ``pandas.read_parquet`` gives it), every page
+    checksum verified (:func:`read_arrow`)."""
+    return read_arrow(path, columns=columns, filters=filters).to_pandas()
 
 
 def read_many(paths, key: bytes | str = META_KEY):
@@ -145,7 +219,8 @@ def read_many(paths, key: bytes | str = META_KEY):
     tables = []
     metas = []
     for path in paths:
-        tab = pq.ParquetFile(path).read()
+        with _reading(path):
+            tab = pq.ParquetFile(path, page_checksum_verification=True).read()
         metas.append(_meta_of(tab.schema, key))
         tables.append(tab.replace_schema_metadata(None))
     if not tables:

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import __version__
 from .engine import Output, Probabilities, simulate
+from .lattice import PARTICLES
 from .observables import (
     ensemble_entropy,
     equilibrium_occupancy,
@@ -271,7 +272,9 @@ class Result:
         """One row per seed: counts, flow rate, jammed, last exit, stop step."""
         o = self.output
         steps = self.options.steps
-        final = o.initial - o.exits
+        # counted in the final state: with recirculation every exit re-enters, so the
+        # container keeps its particles (initial - exits holds only without it)
+        final = PARTICLES[o.final].sum(axis=(1, 2), dtype=np.int64)
         quiet = self.options.quiet_steps
         jammed = (final > 0) & (steps - o.last_exit >= quiet)
         return {

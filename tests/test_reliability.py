@@ -5,13 +5,17 @@ allowed, or is recovered from (docs/reliability.md lists them). Sweep files are 
 lga.sweep (the workflow's parse step calls load_sweeps), `lga run` by lga.cli.
 """
 
+import os
+import stat
 from pathlib import Path
 
+import numpy as np
+import pyarrow.parquet as pq
 import pytest
 
 import lga.sim
 import lga.sweep
-from lga import cli
+from lga import cli, io
 from lga.sweep import SweepError, expand, load_sweeps, read_schema, read_yaml
 
 from .helpers import TINY_JAM
@@ -375,3 +379,142 @@ def test_schema_file_errors_name_the_file(tmp_path):
     path.write_text("type: [object\n")
     with pytest.raises(SweepError, match=f"schema file {path}: not valid YAML"):
         read_schema(path)
+
+
+# ---------------------------------------------------------------- 3. damaged result files
+def summary_like(path, seed=0):
+    rng = np.random.default_rng(seed)
+    columns = {
+        "scene": np.array(["jam"] * 30, dtype=object),
+        "seed": np.arange(30),
+        "density": np.full(30, 0.2),
+        "flow_rate": rng.random(30),
+        "exits": rng.integers(0, 10_000, 30),
+        "jammed": rng.random(30) < 0.5,
+    }
+    io.write_parquet(columns, path, {"scene": "jam", "seed": seed})
+    return path
+
+
+def test_a_truncated_file_is_named_with_the_way_out(tmp_path):
+    good = summary_like(tmp_path / "a" / "summary.parquet")
+    bad = summary_like(tmp_path / "b" / "summary.parquet", seed=1)
+    bad.write_bytes(bad.read_bytes()[: bad.stat().st_size // 2])
+    for read in (lambda: io.read_many([good, bad]), lambda: io.read_frame(bad),
+                 lambda: io.read_meta(bad)):  # fmt: skip
+        with pytest.raises(io.CorruptFileError) as err:
+            read()
+        message = one_line(err.value)
+        assert message.startswith(f"{bad}: damaged Parquet file") and "delete it" in message
+    with pytest.raises(FileNotFoundError):  # a missing file is not called damaged
+        io.read_frame(tmp_path / "none.parquet")
+
+
+def test_the_aggregate_job_names_the_damaged_point(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(ROOT / "workflow" / "scripts"))
+    from aggregate import aggregate
+
+    paths = [summary_like(tmp_path / f"p{i}" / "summary.parquet", seed=i) for i in range(3)]
+    paths[1].write_bytes(paths[1].read_bytes()[:100])
+    with pytest.raises(io.CorruptFileError, match=f"^{paths[1]}: damaged"):
+        aggregate(paths, ["p0", "p1", "p2"], "s", ["density"], 0.95, 50, 0,
+                  tmp_path / "summary.parquet", tmp_path / "stats.parquet")  # fmt: skip
+    assert not (tmp_path / "summary.parquet").exists()
+
+
+def column_chunk_ends(path):
+    """Offset of the last byte of every column chunk (inside its last page's data)."""
+    meta = pq.ParquetFile(path).metadata
+    ends = {}
+    for i in range(meta.num_columns):
+        chunk = meta.row_group(0).column(i)
+        start = chunk.dictionary_page_offset or chunk.data_page_offset
+        ends[chunk.path_in_schema] = start + chunk.total_compressed_size - 1
+    return ends
+
+
+def test_every_page_has_a_checksum(tmp_path):
+    """One bit flipped in any column's data is found (it changed a flow rate in the 11th digit
+    unseen before)."""
+    path = summary_like(tmp_path / "summary.parquet")
+    clean = path.read_bytes()
+    ends = column_chunk_ends(path)
+    assert set(ends) == {"scene", "seed", "density", "flow_rate", "exits", "jammed"}
+    for offset in ends.values():
+        damaged = bytearray(clean)
+        damaged[offset] ^= 0x01
+        path.write_bytes(bytes(damaged))
+        with pytest.raises(io.CorruptFileError, match="checksum|CRC|crc|corrupt|Couldn't"):
+            io.read_frame(path)
+        with pytest.raises(io.CorruptFileError):
+            io.read_many([path])
+    path.write_bytes(clean)
+    assert io.read_frame(path)["seed"].tolist() == list(range(30))
+
+
+# ---------------------------------------------------------------- 4. final_particles
+SMALL_LOOP = {"H": 60, "W": 16, "outlet_width": 3, "density": 0.3, "recirculate": True,
+              "clog_steps": 50}  # fmt: skip
+
+
+@pytest.mark.parametrize("recirculate", [True, False])
+def test_final_particles_is_what_the_container_holds(recirculate):
+    from lga.lattice import occupancy
+
+    params = {**SMALL_LOOP, "recirculate": recirculate}
+    steps = 2000
+    opts = lga.sim.RunOptions(steps=steps, seeds=[0, 1], record_every=1, snapshot_every=steps)
+    res = lga.sim.run_scene("jam", params, opts)
+    summary, trace = res.summary(), res.trace()
+    o = res.output
+    assert (summary["exits"] > 0).all()  # particles left: the two formulas differ
+    for j, seed in enumerate(res.seeds):
+        counted = int(occupancy(o.snaps[j, -1]).sum())  # the last snapshot: the final state
+        last = trace["particles"][trace["seed"] == seed][-1]
+        assert summary["final_particles"][j] == counted == last
+    if recirculate:  # every exit re-entered
+        assert (summary["final_particles"] == summary["initial_particles"]).all()
+    else:
+        assert (summary["final_particles"] == summary["initial_particles"] - summary["exits"]).all()
+    assert (summary["final_particles"] >= 0).all()
+
+
+# ---------------------------------------------------------------- 5. file modes
+@pytest.mark.parametrize("umask", [0o022, 0o002, 0o077, 0o027])
+def test_files_get_the_mode_a_plain_open_gives(tmp_path, umask):
+    old = os.umask(umask)
+    try:
+        io.write_parquet({"a": np.arange(3)}, tmp_path / "t.parquet", {})
+        io.write_npz(tmp_path / "s.npz", a=np.arange(3))
+        with io.atomic_path(tmp_path / "x.txt") as tmp:
+            tmp.write_text("x")
+        with open(tmp_path / "plain", "w"):
+            pass
+    finally:
+        os.umask(old)
+    want = stat.S_IMODE((tmp_path / "plain").stat().st_mode)
+    assert want == 0o666 & ~umask
+    for name in ("t.parquet", "s.npz", "x.txt"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == want, name
+
+
+# ---------------------------------------------------------------- 10. long output names
+@pytest.mark.parametrize("length", [248, 251, 255])
+def test_the_longest_file_names_are_written(tmp_path, length):
+    name = "s" * (length - len(".parquet")) + ".parquet"
+    path = tmp_path / name
+    stale = tmp_path / f"{io._tmp_prefix(name)}abcd1234.part"  # left by a killed write
+    stale.write_bytes(b"PAR1")
+    io.write_parquet({"a": np.arange(3)}, path, {"n": length})
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+    assert io.read_meta(path) == {"n": length}
+
+
+def test_a_name_too_long_exits_2_before_any_work(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(lga.sim, "simulate", lambda *a, **k: pytest.fail("simulated"))
+    long = tmp_path / ("t" * 248 + ".parquet")  # 256 bytes
+    status = cli.main(["run", "jam", "--summary", str(tmp_path / "s.parquet"), "--out", str(long),
+                       "--no-progress"])  # fmt: skip
+    line = one_line(capsys.readouterr().err)
+    assert status == 2 and line.startswith("lga: error: out=") and "at most 255 bytes" in line
+    assert list(tmp_path.iterdir()) == []

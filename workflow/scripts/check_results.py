@@ -14,9 +14,7 @@ import numbers
 import sys
 from pathlib import Path
 
-import pandas as pd
-
-from lga.io import SWEEP_KEY, read_meta
+from lga.io import SWEEP_KEY, read_frame, read_meta
 
 SUMMARY_COLUMNS = ["sweep", "point", "scene", "seed", "steps", "exits", "flow_rate", "jammed"]
 STATS_INTERVALS = [("flow_low", "flow_mean", "flow_high"), ("jam_low", "jam_prob", "jam_high")]
@@ -54,7 +52,7 @@ def check_columns(table, columns, where):
 
 
 def check_summary(path):
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     problems = check_columns(table, SUMMARY_COLUMNS, path)
     if problems:
         return problems
@@ -70,7 +68,7 @@ def check_summary(path):
 
 
 def check_stats(path):
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     intervals = [column for triple in STATS_INTERVALS for column in triple]
     problems = check_columns(table, intervals + STATS_COLUMNS, path)
     if problems:
@@ -87,7 +85,7 @@ def check_fitted(path, triples, columns, need_rows=True):
     """A table of fits: its interval and other columns present, at least a row (if asked),
     every estimate inside its interval. Returns (table, problems); the table is None when
     columns are missing."""
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     problems = check_columns(table, [c for triple in triples for c in triple] + columns, path)
     if problems:
         return None, problems
@@ -102,14 +100,14 @@ def check_critical(path):
 
 def check_discharge(path):
     """Discharge rates (Fig. 16): finite Q inside its interval, a plateau found."""
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     problems = check_columns(table, ["Q", "Q_low", "Q_high", "plateau_status"], path)
     return problems or check_intervals(table, [("Q_low", "Q", "Q_high")], path)
 
 
 def check_kinematic(path):
     """Pipe flux and waves per point (Figs. 17-18): finite estimates inside their intervals."""
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     triples = [(f"{m}_low", m, f"{m}_high") for m in ("q", "velocity", "coherence", "alpha")]
     problems = check_columns(table, [c for t in triples for c in t] + ["pattern"], path)
     return problems or check_intervals(table, triples, path)

@@ -12,12 +12,13 @@ import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
 from lga.clogging import compare_size_laws, fit_avalanche_tail, mean_size, scaled_size_histograms
+from lga.io import read_frame
 
 
 def load(paths, points):
     frames = []
     for path, point in zip(paths, points, strict=True):
-        frame = pd.read_parquet(path)
+        frame = read_frame(path)
         frame["outlet_width"] = int(read_meta(path)["params"]["outlet_width"])
         frame["point"] = point
         frames.append(frame)

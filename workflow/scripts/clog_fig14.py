@@ -8,9 +8,10 @@ each density) and rho_c(D) (fit along density at each width) with their interval
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
 import seaborn as sns
+
+from lga.io import read_frame
 
 
 def label(value, bracket, status):
@@ -119,9 +120,9 @@ def draw_map(fig, ax, stats, widths, critical):
 
 
 def plot(stats_path, critical_path, width_path, confidence, png, pdf):
-    stats = pd.read_parquet(stats_path)
-    critical = pd.read_parquet(critical_path)
-    widths = pd.read_parquet(width_path)
+    stats = read_frame(stats_path)
+    critical = read_frame(critical_path)
+    widths = read_frame(width_path)
     level = f"{100 * confidence:g} %"
     colours = sns.color_palette("viridis", stats["density"].nunique())
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5), layout="constrained")

@@ -12,12 +12,13 @@ import math
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
 import seaborn as sns
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from workflow_io import read_meta
+
+from lga.io import read_frame
 
 
 def groups(table, by):
@@ -42,8 +43,8 @@ def draw_survival(ax, curves, fits, norm, cmap):
 
 
 def plot(fits_path, survival_path, confidence, png, pdf):
-    fits = pd.read_parquet(fits_path)
-    curves = pd.read_parquet(survival_path)
+    fits = read_frame(fits_path)
+    curves = read_frame(survival_path)
     by = [c for c in read_meta(fits_path, b"lga_sweep")["by"] if c != "outlet_width"]
     keys = [key for key, _ in groups(fits, by)]
     n_panels = len(keys) + 2

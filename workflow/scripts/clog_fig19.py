@@ -7,8 +7,9 @@ tail; (b) the collapse of P(s / <s>) with exp(-x) for reference; (c) <s> against
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
+
+from lga.io import read_frame
 
 
 def law_curve(laws, name, d):
@@ -20,10 +21,10 @@ def law_curve(laws, name, d):
 
 
 def plot(runs, stats, collapse, laws, png, pdf):
-    av = pd.read_parquet(runs)
-    st = pd.read_parquet(stats).sort_values("outlet_width")
-    col = pd.read_parquet(collapse)
-    lw = pd.read_parquet(laws)
+    av = read_frame(runs)
+    st = read_frame(stats).sort_values("outlet_width")
+    col = read_frame(collapse)
+    lw = read_frame(laws)
     widths = st["outlet_width"].to_numpy()
     cmap = plt.get_cmap("viridis")
     colour = {w: cmap(i / max(len(widths) - 1, 1)) for i, w in enumerate(widths)}

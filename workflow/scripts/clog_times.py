@@ -25,6 +25,7 @@ import pandas as pd
 from workflow_io import log_to, write_table
 
 from lga.clogging import clog_time, exponential_gof, first_clog, kaplan_meier
+from lga.io import read_frame
 
 
 def as_number(text):
@@ -33,7 +34,7 @@ def as_number(text):
 
 
 def point_runs(trace_path, point, values, steps, quiet_steps, summary):
-    runs = first_clog(pd.read_parquet(trace_path), steps, quiet_steps)
+    runs = first_clog(read_frame(trace_path), steps, quiet_steps)
     own = summary[summary["point"] == point][["seed", "jammed", "last_exit_step"]]
     runs = runs.merge(own, on="seed", how="left", validate="one_to_one")
     for i, (axis, text) in enumerate(values.items()):
@@ -99,7 +100,7 @@ def point_fit(runs, axes, confidence):
 
 
 def main(traces, summary_path, sweep, points, steps, quiet_steps, confidence, out):
-    summary = pd.read_parquet(summary_path)
+    summary = read_frame(summary_path)
     axes = list(next(iter(points.values())))
     runs = pd.concat(
         [

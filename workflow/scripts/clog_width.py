@@ -14,6 +14,7 @@ import pandas as pd
 from workflow_io import fit_job, log_to, write_table
 
 from lga.clogging import critical_width
+from lga.io import read_frame
 
 
 def width_table(summary, by, confidence, n_resamples, seed):
@@ -39,7 +40,7 @@ def width_table(summary, by, confidence, n_resamples, seed):
 
 
 def main(path, sweep, by, confidence, n_resamples, seed, out):
-    summary = pd.read_parquet(path)
+    summary = read_frame(path)
     table = width_table(summary, by, confidence, n_resamples, seed)
     table.insert(0, "sweep", sweep)
     meta = {"sweep": sweep, "by": by, "confidence": confidence, "n_resamples": n_resamples}

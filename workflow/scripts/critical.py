@@ -11,7 +11,7 @@ import logging
 import pandas as pd
 from workflow_io import fit_job, log_to
 
-from lga.io import write_table
+from lga.io import read_frame, write_table
 from lga.stats import critical_density, peak_flow_density
 
 CRITICAL_NAMES = {"rho_c": "rho_c"}
@@ -29,7 +29,7 @@ def renamed(result, prefix, names):
 
 
 def critical(path, sweep, by, confidence, n_resamples, seed, out):
-    summary = pd.read_parquet(path)
+    summary = read_frame(path)
     groups = summary.groupby(by, sort=True) if by else [((), summary)]
     rows = []
     for key, group in groups:

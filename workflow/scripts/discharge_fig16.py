@@ -3,8 +3,9 @@ the wall check, and the rate against fill height."""
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 from plotting import save, setup
+
+from lga.io import read_frame
 
 
 def beverloo(D, row):
@@ -18,10 +19,10 @@ def errorbars(ax, x, t, **kw):
 
 def main(snakemake):
     setup(snakemake)
-    width = pd.read_parquet(snakemake.input.width).sort_values("outlet_width")
-    fit = pd.read_parquet(snakemake.input.fit).set_index("fit")
-    walls = pd.read_parquet(snakemake.input.walls)
-    height = pd.read_parquet(snakemake.input.height).sort_values("fill_height")
+    width = read_frame(snakemake.input.width).sort_values("outlet_width")
+    fit = read_frame(snakemake.input.fit).set_index("fit")
+    walls = read_frame(snakemake.input.walls)
+    height = read_frame(snakemake.input.height).sort_values("fill_height")
     level = int(round(100 * snakemake.params.confidence))
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
 

@@ -14,6 +14,7 @@ import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
 from lga.discharge import discharge_rate, fit_beverloo
+from lga.io import read_frame
 
 
 def main(snakemake):
@@ -21,7 +22,7 @@ def main(snakemake):
     p = snakemake.params
     points, runs = [], []
     for path, point in zip(snakemake.input, p.points, strict=True):
-        trace = pd.read_parquet(path)
+        trace = read_frame(path)
         prm = read_meta(path)["params"]
         rate = discharge_rate(trace, confidence=p.confidence, n_resamples=p.n_resamples,
                               seed=p.seed)  # fmt: skip

@@ -1,12 +1,13 @@
 """Fig. 7: ensemble Shannon entropy of the box vs step, with its equilibrium expectation."""
 
 import matplotlib.pyplot as plt
-import pandas as pd
 import plotting
+
+from lga.io import read_frame
 
 
 def plot(path, png, pdf):
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     runs = int(table["runs"].iloc[0])
     fig, axes = plt.subplots(1, 2, figsize=(8, 3.2), sharex=True, layout="constrained")
     panels = [

@@ -7,10 +7,9 @@ One panel per combination of the sweep's other axes.
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
 
-from lga.io import SWEEP_KEY, read_meta
+from lga.io import SWEEP_KEY, read_frame, read_meta
 
 FLOW, JAM = "C0", "C3"
 
@@ -96,8 +95,8 @@ def draw(ax, stats, crit, confidence):
 
 
 def plot(stats_path, critical_path, confidence, png, pdf):
-    stats = pd.read_parquet(stats_path)
-    critical = pd.read_parquet(critical_path)
+    stats = read_frame(stats_path)
+    critical = read_frame(critical_path)
     by = read_meta(critical_path, SWEEP_KEY)["by"]
     fig, axes = plt.subplots(
         len(critical), 1, figsize=(7, 4 * len(critical)), squeeze=False, layout="constrained"

@@ -3,15 +3,16 @@ speed against the slope of the fit (kinematic-wave theory: c = dq/drho)."""
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 from plotting import save, setup
+
+from lga.io import read_frame
 
 
 def main(snakemake):
     setup(snakemake)
-    stats = pd.read_parquet(snakemake.input.stats).sort_values("density")
-    curve = pd.read_parquet(snakemake.input.fit)
-    comp = pd.read_parquet(snakemake.input.compare).sort_values("density")
+    stats = read_frame(snakemake.input.stats).sort_values("density")
+    curve = read_frame(snakemake.input.fit)
+    comp = read_frame(snakemake.input.compare).sort_values("density")
     level = int(round(100 * snakemake.params.confidence))
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
 

@@ -3,15 +3,16 @@ dissipation (p) and wall roughness."""
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 from matplotlib.colors import TwoSlopeNorm
 from plotting import save, setup
+
+from lga.io import read_frame
 
 
 def main(snakemake):
     setup(snakemake)
-    grid = pd.read_parquet(snakemake.input.grid)
-    checks = pd.read_parquet(snakemake.input.checks)
+    grid = read_frame(snakemake.input.grid)
+    checks = read_frame(snakemake.input.checks)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
 
     dens = np.sort(grid["density"].unique())

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, write_table
 
+from lga.io import read_frame
 from lga.waves import fit_flux, velocity_ci
 
 MEASURES = ["J", "q", "velocity", "coherence", "alpha", "shocks_early", "shocks_late",
@@ -26,7 +27,7 @@ def main(snakemake):
     log_to(snakemake)
     p = snakemake.params
     runs = pd.concat(
-        [pd.read_parquet(path).assign(point=point) for path, point in
+        [read_frame(path).assign(point=point) for path, point in
          zip(snakemake.input, p.points, strict=True)],
         ignore_index=True,
     )  # fmt: skip

@@ -5,14 +5,13 @@ there so far.
 """
 
 import matplotlib.pyplot as plt
-import pandas as pd
 import plotting
 
-from lga.io import read_meta
+from lga.io import read_frame, read_meta
 
 
 def plot(path, window, png, pdf):
-    trace = pd.read_parquet(path)
+    trace = read_frame(path)
     seed = int(trace["seed"].min())
     run = trace[trace["seed"] == seed].sort_values("step")
     interval = int(run["step"].diff().min()) if len(run) > 1 else 1

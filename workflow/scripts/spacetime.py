@@ -8,11 +8,10 @@ measured wave speed with its CI over the sweep's runs (the waves table).
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
 
 from lga import waves
-from lga.io import read_meta
+from lga.io import read_frame, read_meta
 
 
 def draw(ax, grid, low, high):
@@ -50,9 +49,9 @@ def spectrum(ax, grid):
 
 
 def plot(path, waves_path, zoom, png, pdf):
-    seeds = pd.read_parquet(path, columns=["seed"])["seed"].to_numpy()
+    seeds = read_frame(path, columns=["seed"])["seed"].to_numpy()
     seed = int(seeds.min())
-    table = pd.read_parquet(path, filters=[("seed", "==", seed)])
+    table = read_frame(path, filters=[("seed", "==", seed)])
     grid = table.pivot(index="row", columns="step", values="density").sort_index()
     low, high = np.nanpercentile(grid.to_numpy(), [1, 99])  # robust colour range
     fig, (top, bottom, spec) = plt.subplots(
@@ -66,7 +65,7 @@ def plot(path, waves_path, zoom, png, pdf):
     bottom.set_xlabel("step")
     fig.colorbar(image, ax=[top, bottom], label="row density (1st-99th percentile)", extend="both")
     spectrum(spec, grid)
-    table = pd.read_parquet(waves_path)
+    table = read_frame(waves_path)
     v = waves.velocity_ci(table["velocity"].to_numpy())
     a = waves.velocity_ci(table["alpha"].to_numpy())
     spec.set_title(

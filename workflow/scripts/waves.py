@@ -7,12 +7,13 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
+from lga.io import read_frame
 from lga.waves import pipe_wave_summary
 
 
 def spacetime_grids(path):
     """(seed, density array (T, H)) of every run of one space-time file."""
-    table = pd.read_parquet(path, columns=["seed", "step", "row", "density"])
+    table = read_frame(path, columns=["seed", "step", "row", "density"])
     for seed, group in table.groupby("seed", sort=True):
         grid = group.pivot(index="step", columns="row", values="density").sort_index()
         yield int(seed), grid.to_numpy(dtype=float)

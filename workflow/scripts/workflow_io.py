@@ -8,7 +8,7 @@ for scripts that import them from here.
 import logging
 import sys
 
-from lga.io import read_meta, write_table
+from lga.io import CorruptFileError, read_meta, write_table
 
 __all__ = ["fit_job", "log_to", "read_meta", "write_table"]
 
@@ -24,6 +24,10 @@ def log_to(snakemake):
     logging.captureWarnings(True)
 
     def log_exception(kind, value, tb):
+        if isinstance(value, CorruptFileError):  # one line: the file and the way out
+            logging.getLogger().error("%s", value)
+            print(f"error: {value}", file=sys.stderr)
+            return
         logging.getLogger().error("failed", exc_info=(kind, value, tb))
         sys.__excepthook__(kind, value, tb)
 
