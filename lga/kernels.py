@@ -203,7 +203,31 @@ class _SourceCache(FunctionCache):
         # 0.7 s. Refreshing the typing context first keeps the usual order (the same order a
         # function without a cache gets); when nothing is new the refresh costs nothing.
         cpu_target.typing_context.refresh()
-        return super().load_overload(sig, target_context)
+        try:
+            return super().load_overload(sig, target_context)
+        except Exception as err:  # an empty or damaged index or data file: compile again
+            self._drop(err)
+            return None
+
+    def save_overload(self, sig, data):
+        try:
+            super().save_overload(sig, data)
+        except Exception as err:  # the index was damaged after it was read: start it anew
+            self._drop(err)
+            super().save_overload(sig, data)
+
+    def _drop(self, err: Exception) -> None:
+        """Replace an unreadable cache index of this function by an empty one (Numba's own
+        flush), saying so: the kernel is compiled again and its new entry saved."""
+        import warnings
+
+        warnings.warn(
+            f"lga: unreadable kernel cache in {self.cache_path} ({type(err).__name__}: {err}); "
+            "compiling again",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        self.flush()
 
 
 def kernel(fn=None, *, entry=False, **options):

@@ -7,6 +7,8 @@ lga.sweep (the workflow's parse step calls load_sweeps), `lga run` by lga.cli.
 
 import os
 import stat
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -452,6 +454,26 @@ def test_every_page_has_a_checksum(tmp_path):
     assert io.read_frame(path)["seed"].tolist() == list(range(30))
 
 
+def test_no_flipped_bit_in_the_data_goes_unseen(tmp_path):
+    """Any one bit flipped anywhere in the column chunks (pages and their headers) is either
+    refused or changes nothing that is read."""
+    path = summary_like(tmp_path / "summary.parquet")
+    clean = path.read_bytes()
+    want = io.read_frame(path)
+    refused = 0
+    for offset in range(4, max(column_chunk_ends(path).values()) + 1):
+        damaged = bytearray(clean)
+        damaged[offset] ^= 1 << (offset % 8)
+        path.write_bytes(bytes(damaged))
+        try:
+            got = io.read_frame(path)
+        except io.CorruptFileError:
+            refused += 1
+            continue
+        assert got.equals(want), offset
+    assert refused > 0
+
+
 # ---------------------------------------------------------------- 4. final_particles
 SMALL_LOOP = {"H": 60, "W": 16, "outlet_width": 3, "density": 0.3, "recirculate": True,
               "clog_steps": 50}  # fmt: skip
@@ -518,3 +540,32 @@ def test_a_name_too_long_exits_2_before_any_work(tmp_path, monkeypatch, capsys):
     line = one_line(capsys.readouterr().err)
     assert status == 2 and line.startswith("lga: error: out=") and "at most 255 bytes" in line
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------- 15. the kernel cache
+def test_a_damaged_kernel_cache_index_is_rebuilt(tmp_path):
+    """An empty or truncated Numba index (lga/__pycache__/*.nbi) made every run die with a
+    pickle traceback; now the kernel compiles again and the index is rewritten."""
+    (tmp_path / "tiny.py").write_text(
+        "from lga.kernels import kernel\n\n\n"
+        "@kernel(entry=True)\n"
+        "def add(a, b):\n"
+        "    return a + b\n\n\n"
+        "print(add(1, 2))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def run():
+        done = subprocess.run([sys.executable, "tiny.py"], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=300)  # fmt: skip
+        assert done.returncode == 0 and done.stdout == "3\n", done.stderr
+        return done.stderr
+
+    assert "unreadable" not in run()
+    (index,) = (tmp_path / "cache").rglob("*.nbi")
+    whole = index.read_bytes()
+    for damaged in (b"", whole[: len(whole) // 2], whole[:-3], b"\x80\x04garbage"):
+        index.write_bytes(damaged)
+        stderr = run()
+        assert "unreadable kernel cache" in stderr and "compiling again" in stderr
+        assert "unreadable" not in run()  # rewritten: the next process loads it
