@@ -18,6 +18,16 @@ from .bitops import threshold
 from .geometry import Geometry
 from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
 
+#: site updates per kernel call at most: Python acts on a signal (Ctrl-C) only between calls,
+#: so a long run is split into calls of about a second or less (0.1-0.3 s at 1-3 G updates/s)
+INTERRUPT_UPDATES = 2**28
+
+
+def interrupt_chunk(R: int, H: int, W: int) -> int:
+    """Steps per kernel call that keep a call within :data:`INTERRUPT_UPDATES` site updates."""
+    return max(1, INTERRUPT_UPDATES // max(R * H * W, 1))
+
+
 __all__ = ["Geometry", "Output", "Probabilities", "rules_for", "simulate"]
 
 
@@ -300,6 +310,8 @@ def simulate(
         ``None``: no progress.
     chunk : int, optional
         Steps per kernel call (progress granularity; the result does not depend on it).
+        Default: 1 % of the steps with a progress callback, else all of them; at most
+        :func:`interrupt_chunk` steps either way, so that Ctrl-C is acted on within a call.
     ticks : int64 array (len(kernels.PHASES),), optional
         Add the time-stamp-counter ticks spent in each phase of the step (benchmarks/phases.py).
     clog_steps : int
@@ -365,6 +377,7 @@ def simulate(
 
     if chunk is None:
         chunk = max(1, steps // 100) if progress else max(steps, 1)
+        chunk = min(chunk, interrupt_chunk(R, H, W))
     groups = np.array_split(np.arange(R), max(1, min(threads, R)))
     groups = [(int(g[0]), int(g[-1]) + 1) for g in groups if len(g)]
     if ticks is None:

@@ -6,9 +6,12 @@ lga.sweep (the workflow's parse step calls load_sweeps), `lga run` by lga.cli.
 """
 
 import os
+import signal
 import stat
 import subprocess
 import sys
+import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -569,3 +572,63 @@ def test_a_damaged_kernel_cache_index_is_rebuilt(tmp_path):
         stderr = run()
         assert "unreadable kernel cache" in stderr and "compiling again" in stderr
         assert "unreadable" not in run()  # rewritten: the next process loads it
+
+
+# ---------------------------------------------------------------- 7. Ctrl-C between chunks
+def test_long_runs_are_split_into_calls_with_the_same_result(monkeypatch):
+    import lga.engine
+
+    calls = []
+    real = lga.engine.kernels.run
+
+    def counting(*args):
+        calls.append(args[-3])  # steps of this call
+        return real(*args)
+
+    params = {"H": 64, "W": 16}  # the periodic pipe never stops early
+    opts = {"steps": 300, "seeds": [0, 1], "record_every": 1}
+    whole = lga.sim.run_scene("pipe", params, lga.sim.RunOptions(**opts))
+    monkeypatch.setattr(lga.engine.kernels, "run", counting)
+    monkeypatch.setattr(lga.engine, "INTERRUPT_UPDATES", 2 * 64 * 16 * 40)  # 40 steps a call
+    split = lga.sim.run_scene("pipe", params, lga.sim.RunOptions(**opts))
+    assert len(calls) == 8 and calls[:-1] == [40] * 7 and calls[-1] == 20
+    for name in ("final", "rec_part", "rec_mov", "stop_step"):
+        assert np.array_equal(getattr(whole.output, name), getattr(split.output, name)), name
+
+
+def test_ctrl_c_stops_a_run_without_a_progress_bar(tmp_path):
+    """`lga run pipe --steps 10**12` (it never stops early) exits 130 on SIGINT, writing nothing;
+    before, the one kernel call of all the steps had to return first."""
+    script = textwrap.dedent(
+        """
+        import pathlib, sys
+        from lga import cli, kernels
+        real = kernels.run
+        def run(*args):
+            pathlib.Path(sys.argv[1]).touch()  # the simulation has started
+            return real(*args)
+        kernels.run = run
+        sys.exit(cli.main(sys.argv[2:]))
+        """
+    )
+    started = tmp_path / "started"
+    out = tmp_path / "s.parquet"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    args = ["run", "pipe", "--set", "H=64", "--set", "W=16", "--steps", str(10**12),
+            "--summary", str(out), "--no-progress"]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-c", script, str(started), *args], env=env,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        for _ in range(600):
+            if started.exists() or proc.poll() is not None:
+                break
+            time.sleep(0.2)
+        assert started.exists(), proc.stderr.read() if proc.poll() is not None else "not started"
+        proc.send_signal(signal.SIGINT)
+        status = proc.wait(timeout=120)  # a liveness bound, not a speed check
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = proc.stderr.read()
+    assert status == 130 and err.strip() == "lga: interrupted", err
+    assert not out.exists() and list(tmp_path.iterdir()) == [started]
