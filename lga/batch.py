@@ -160,11 +160,20 @@ def run(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    mark = io.written()
     try:
-        return run(_parser().parse_args(argv))
+        return run(args)
     except (ParameterError, FileNotFoundError) as err:
         print(f"lga.batch: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Ctrl-C: the points written so far are removed (the workflow reruns the chunk whole),
+        # unless --skip-complete is to resume from them
+        if not args.skip_complete:
+            io.remove_written(mark)
+        print("lga.batch: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

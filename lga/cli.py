@@ -301,6 +301,8 @@ def cmd_animate(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    io = sys.modules.get("lga.io")
+    mark = io.written() if io is not None else 0  # files written before this command
     try:
         args = _parser().parse_args(argv)
         if args.command == "scenes":
@@ -315,7 +317,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # a file that went away or could not be written after the checks
         print(f"lga: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # Ctrl-C (SIGINT): no output file was renamed into place
+    except KeyboardInterrupt:  # Ctrl-C (SIGINT): outputs already written are removed
+        if "lga.io" in sys.modules:
+            sys.modules["lga.io"].remove_written(mark)
         print("lga: interrupted", file=sys.stderr)
         return 130
     return 1

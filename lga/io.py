@@ -62,6 +62,31 @@ def _tmp_prefix(name: str) -> str:
     return f".{cut}."
 
 
+#: final paths this process has written (through :func:`atomic_path`), for :func:`remove_written`
+_WRITTEN: list[Path] = []
+
+
+def written() -> int:
+    """How many files this process has written through :func:`atomic_path` so far."""
+    return len(_WRITTEN)
+
+
+def remove_written(since: int = 0) -> list[Path]:
+    """Delete the files this process has written through :func:`atomic_path` after the first
+    ``since`` of them (see :func:`written`), and return them.
+
+    Called when a job is interrupted (Ctrl-C): a job whose outputs are only partly there
+    would otherwise leave Snakemake an incomplete job to refuse on the next run.
+    """
+    removed = []
+    while len(_WRITTEN) > since:
+        path = _WRITTEN.pop()
+        if path.exists():
+            path.unlink()
+            removed.append(path)
+    return removed
+
+
 @contextmanager
 def atomic_path(path: str | os.PathLike):
     """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
@@ -87,6 +112,7 @@ def atomic_path(path: str | os.PathLike):
     try:
         yield tmp
         os.replace(tmp, path)
+        _WRITTEN.append(path)
         # the leftovers: the prefix, 8 random characters, the suffix
         for stale in path.parent.glob(f"{glob.escape(prefix)}{'?' * 8}.part"):
             stale.unlink(missing_ok=True)

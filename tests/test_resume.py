@@ -136,3 +136,28 @@ def test_killed_workflow_resumes_to_the_same_result(tmp_path, reference, per_job
     for rel in files(ref):
         if rel.parent.name != "":
             same_file(results(ref) / rel, points / rel)
+
+
+def test_ctrl_c_then_a_plain_rerun(tmp_path):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) while a chunk job has
+    written some of its points: the job removes them, so a plain rerun (no
+    --rerun-incomplete, no --unlock) resumes instead of stopping with IncompleteFilesException.
+    The periodic pipe never stops early, so each point takes a while."""
+    sweep = {"scene": "pipe", "steps": 200_000, "seeds": 2, "set": {"H": 64, "W": 16},
+             "axes": {"density": [0.1, 0.2, 0.3, 0.4]}, "points_per_job": 4,
+             "outputs": ["summary"]}  # fmt: skip
+    make_workflow(tmp_path, {"tiny": sweep})
+    proc = start(tmp_path, "-j1")
+    points = results(tmp_path)
+    deadline = time.time() + 300
+    while time.time() < deadline and not list(points.glob("density=*/summary.parquet")):
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    out = proc.communicate(timeout=300)[0].decode()
+    assert proc.returncode != 0 and not (points / "summary.parquet").exists(), out[-2000:]
+    assert list(points.glob("density=*/summary.parquet")) == [], "the job kept a partial chunk"
+    rerun = finish(start(tmp_path, "-j2"))
+    assert "IncompleteFilesException" not in rerun
+    assert "Nothing to be done" in finish(start(tmp_path, "-n", "--cores", "1"))
+    summary = pd.read_parquet(points / "summary.parquet")
+    assert sorted(summary["density"].unique()) == [0.1, 0.2, 0.3, 0.4] and len(summary) == 8

@@ -8,7 +8,7 @@ for scripts that import them from here.
 import logging
 import sys
 
-from lga.io import CorruptFileError, read_meta, write_table
+from lga.io import CorruptFileError, read_meta, remove_written, write_table
 
 __all__ = ["fit_job", "log_to", "read_meta", "write_table"]
 
@@ -24,6 +24,11 @@ def log_to(snakemake):
     logging.captureWarnings(True)
 
     def log_exception(kind, value, tb):
+        if isinstance(value, KeyboardInterrupt):  # Ctrl-C: no job output left half done
+            removed = remove_written()
+            logging.getLogger().error("interrupted; removed %s", [str(p) for p in removed])
+            print("interrupted", file=sys.stderr)
+            return
         if isinstance(value, CorruptFileError):  # one line: the file and the way out
             logging.getLogger().error("%s", value)
             print(f"error: {value}", file=sys.stderr)
