@@ -632,3 +632,27 @@ def test_ctrl_c_stops_a_run_without_a_progress_bar(tmp_path):
     err = proc.stderr.read()
     assert status == 130 and err.strip() == "lga: interrupted", err
     assert not out.exists() and list(tmp_path.iterdir()) == [started]
+
+
+# ---------------------------------------------------------------- the workflow's dry run
+@pytest.mark.parametrize(
+    ("name", "text", "says"),
+    [
+        ("bomb.yaml", alias_bomb(9), "more than 1,000,000 values"),
+        ("tag.yaml", "scene: !!python/object/apply:os.system ['echo hi']\n", "not valid YAML"),
+        ("x_chunk0.yaml", "scene: jam\npoints_per_job: 1\n", "'simulate_x_chunk0'"),
+    ],
+    ids=["alias-bomb", "python-tag", "rule-names"],
+)
+def test_the_dry_run_refuses_in_one_line(tmp_path, name, text, says):
+    from .test_workflow import dry_run_error, importable, make_workflow
+
+    if not importable("snakemake"):
+        pytest.skip("snakemake is not installed")
+    chunked = {**TINY_JAM, "axes": {"density": [0.1, 0.2, 0.3, 0.4]}, "points_per_job": 2}
+    make_workflow(tmp_path, {"x": chunked})
+    (tmp_path / "config" / "sweeps" / name).write_text(text)
+    out = dry_run_error(tmp_path)
+    assert "Traceback" not in out and says in out, out[-3000:]
+    (line,) = [line for line in out.splitlines() if says in line]
+    assert f"config/sweeps/{name}" in line and len(line) < 400
