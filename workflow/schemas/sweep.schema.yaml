@@ -40,7 +40,10 @@ properties:
     type: integer
     minimum: 1
     default: 1
-    description: Number of replicates per point; replicate numbers 0 .. seeds-1.
+    description: >
+      Number of replicates per point; replicate numbers 0 .. seeds-1. At most 1,000,000 (the
+      maximum of this and of the other integer run options is added from the package, as
+      `lga run` allows them: lga.sweep.option_maxima).
   set:
     type: object
     default: {}
@@ -52,8 +55,10 @@ properties:
     default: {}
     description: >
       Swept scene parameters (parameter -> non-empty list of distinct values). The sweep points
-      are the cartesian product of all lists. A parameter may not be both in `set` and in
-      `axes`. Parameters, types and ranges as for `set`.
+      are the cartesian product of all lists, at most 200,000 points (lga.sweep.MAX_POINTS).
+      A parameter may not be both in `set` and in `axes`. Parameters, types and ranges as for
+      `set`; values are distinct as canonical text (0.1 and 0.10 are one value), checked by
+      lga.sweep after the types.
   outputs:
     type: array
     minItems: 1
