@@ -63,26 +63,61 @@ def machine() -> dict:
 BASELINE = "d4ee60e"  # the last commit with one compiled kernel per rule set
 
 CASES = {
-    # name: (scene, overrides, steps, replicas, close the outlet)
+    # name: (scene, overrides, steps, replicas, close the outlet); the jam cases at the plain
+    # lock with mu 0.02 (friction under load is benchmarks/phases.py's), so every revision since
+    # the shared kernel runs the same rules
     "box 100x100 (g=p=0)": ("box", {}, 500, 8, False),
     "hopper 200x50": ("hopper", {"landing": 0.0}, 2000, 8, False),
     "pipe 200x10": ("pipe", {"landing": 0.0}, 5000, 8, False),
-    "jam 200x20, all rules, rho=0.2": ("jam", {"density": 0.2, "landing": 0.0}, 5000, 8, False),
-    "jam 200x20, all rules, closed": ("jam", {"density": 0.3, "landing": 0.0}, 3000, 8, True),
+    "jam 200x20, all rules, rho=0.2": (
+        "jam",
+        {"density": 0.2, "landing": 0.0, "mu": 0.02},
+        5000,
+        8,
+        False,
+    ),
+    "jam 200x20, all rules, closed": (
+        "jam",
+        {"density": 0.3, "landing": 0.0, "mu": 0.02},
+        3000,
+        8,
+        True,
+    ),
     "jam 200x20, all rules + landing, rho=0.2": (
         "jam",
-        {"density": 0.2, "landing": 0.3},
+        {"density": 0.2, "landing": 0.3, "mu": 0.02},
         5000,
         8,
         False,
     ),
     "jam 200x20, all rules + landing, closed": (
         "jam",
-        {"density": 0.3, "landing": 0.3},
+        {"density": 0.3, "landing": 0.3, "mu": 0.02},
         3000,
         8,
         True,
     ),
+    # the discharge silo of Fig. 16 (docs/validation.md), a packing settled to 95 / 50 / 10 %:
+    # empty space above the packing and a packing at rest are quiet words (docs/performance.md)
+    **{
+        f"silo 800x400, settled {round(100 * fill)} %": (
+            "hopper",
+            {
+                "H": 800,
+                "W": 400,
+                "density": fill,
+                "fill_mode": "settled",
+                "funnel_slope": 0,
+                "neck_length": 1,
+                "outlet_width": 10,
+                "friction": False,
+            },
+            200,
+            2,
+            False,
+        )
+        for fill in (0.95, 0.5, 0.1)
+    },  # fmt: skip
     "box 2000x2000, g=0.2 p=0.1": (
         "box",
         {"H": 2000, "W": 2000, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 1998, "fill_w": 1998},
@@ -102,7 +137,8 @@ def setup(scene, over, replicas, close):
         geo = Geometry(solid=solid, fill=geo.fill & ~solid, friction_region=geo.friction_region
                        & ~solid)  # fmt: skip
     rng = np.random.default_rng(0)
-    cells = np.stack([scenes.initial_cells(geo, prm["density"], rng) for _ in range(replicas)])
+    place = scenes.settled_cells if prm.get("fill_mode") == "settled" else scenes.initial_cells
+    cells = np.stack([place(geo, prm["density"], rng) for _ in range(replicas)])
     return prm, geo, cells
 
 
@@ -280,7 +316,7 @@ def measure(quick: bool) -> dict:
               f"{row.get('sups_numpy_reference', float('nan')) / 1e6:.2f} M/s",
               flush=True)  # fmt: skip
     # random-bit precision on the jam scene (closed: every rule on all the time)
-    prm, geo, cells = setup("jam", {"density": 0.3, "landing": 0.0}, 8, True)
+    prm, geo, cells = setup("jam", {"density": 0.3, "landing": 0.0, "mu": 0.02}, 8, True)
     precision = []
     for bits in (4, 8, 12, 16, 24, 32):
         med, _ = sups(prm, geo, cells, 3000, 1, bits=bits, repeats=repeats)

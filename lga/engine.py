@@ -176,6 +176,7 @@ def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kerne
         periodic_x=geometry.periodic_x,
         landing=t["tland"] > 0,
         load=bool(friction) and t["tmu"] > 0 and probs.load_ref > 0,
+        quiet=not (geometry.periodic_y or geometry.periodic_x),
     )
 
 

@@ -82,6 +82,7 @@ class Rules(NamedTuple):
     given: bool = False  # random decisions read from an array (tests only)
     recirculate: bool = False  # particles that leave re-enter at the inlet; clogs are broken
     load: bool = False  # the lock probability of a compressed cell grows with the load above it
+    quiet: bool = False  # skip quiet words (no mover near, no grain that can fall): :func:`flags`
 
 
 class Thresholds(NamedTuple):
@@ -181,6 +182,8 @@ class Work(NamedTuple):
     seen: np.ndarray
     stack_r: np.ndarray  # int64 (H * W,)
     stack_c: np.ndarray
+    act: np.ndarray  # uint8 (2, size): word flags of the state in each half of buf (:func:`flags`)
+    qt: np.ndarray  # uint8 (size,): quiet words of the current step (:func:`local_rules`)
 
 
 def _source_hash() -> str:
@@ -391,8 +394,11 @@ def decide6(given, dec, step, kind, c, k, c1, c2, c3, c4, c5, c6, rng, src, avai
 
 
 @kernel(_nrt=False)
-def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
+def local_rules(rules, thr, S, L, F, Q, rng, pool, dec, step, h, w, nw):
     """Gravity then collisions, cell by cell (64 cells per word); skips empty words.
+
+    With ``rules.quiet`` (and no periodic wrap) it also marks the quiet words of the step in
+    ``Q`` from the flags ``F`` of ``S`` (:func:`_quiet`) and skips them; streaming copies them.
 
     With ``landing`` a rest particle turns down (0 -> 4) only if the cell below held no rest
     particle and is not locked before this step: the words of a column are done top to bottom,
@@ -406,6 +412,7 @@ def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
     LAND = rules.landing
     PER_Y = rules.periodic_y
     GIVEN = rules.given
+    QUIET = rules.quiet and not (PER_Y or rules.periodic_x)
     bits = thr.bits
     th = thr.half
     t3 = thr.third
@@ -428,6 +435,11 @@ def local_rules(rules, thr, S, L, rng, pool, dec, step, h, w, nw):
                 wrap0 |= L[b] & U1
         for k in range(nw):
             x = b + k
+            if QUIET:
+                q = _quiet(F, x, npad)
+                Q[x] = q
+                if q:
+                    continue
             n0 = S[0, x]
             n1 = S[1, x]
             n2 = S[2, x]
@@ -620,6 +632,65 @@ def set_ghosts(per_y, per_x, P, h, w, nw):
         for j in range(npad):
             P[j] = P[w * npad + j]
             P[(w + 1) * npad + j] = P[npad + j]
+
+
+#: word flags (Work.act): the word holds a moving particle / a resting grain gravity may turn down
+A_MOVE = 1
+A_FALL = 2
+
+
+@kernel(inline="always", _nrt=False)
+def _flag(grav, land, fric, mv, r0, r0b, lk, lkb):
+    """Flags of a word after a step: ``A_MOVE`` if its movers ``mv`` are not empty; ``A_FALL`` if
+    gravity may turn one of its resting grains down (``r0``: its rest plane, ``r0b``: the rest
+    plane of the word below, ``lk`` / ``lkb``: their locks). ``A_FALL`` is a superset: every
+    unlocked grain, or with landing those with no grain and no lock below."""
+    f = A_MOVE if mv != U0 else 0
+    if grav:
+        g = r0
+        if fric:
+            g &= ~lk
+        if land:
+            full = up(r0, r0b)
+            if fric:
+                full |= up(lk, lkb)
+            g &= ~full
+        if g != U0:
+            f |= A_FALL
+    return f
+
+
+@kernel(_nrt=False)
+def flags(rules, S, L, F, w, nw):
+    """The flags (:func:`_flag`) of every word of state ``S`` into ``F`` (guards stay 0).
+
+    A word is *quiet* in a step (:func:`_quiet`) when no word around it holds a mover and
+    neither it nor the word above holds a grain that can fall: then no rule changes it, no
+    particle arrives, and no rule draws a random bit for it (every decision has no
+    candidate), so skipping it gives the same run bit for bit. Not used with periodic wrap.
+    """
+    FRIC = rules.friction
+    npad = nw + 2
+    for c in range(w):
+        b = (c + 1) * npad + 1
+        for k in range(nw):
+            x = b + k
+            mv = S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
+            lk = L[x] if FRIC else U0
+            lkb = L[x + 1] if FRIC else U0
+            F[x] = _flag(rules.gravity, rules.landing, FRIC, mv, S[0, x], S[0, x + 1], lk, lkb)
+
+
+@kernel(inline="always", _nrt=False)
+def _quiet(F, x, npad):
+    """Word ``x`` is quiet in this step (see :func:`flags`): no mover in it or in the eight
+    words around it (rows reach one word up or down, in its column and the two next to it),
+    and no grain that can fall in it or in the word above (a falling grain moves straight
+    down)."""
+    xl = x - npad
+    xr = x + npad
+    m = F[x - 1] | F[x] | F[x + 1] | F[xl - 1] | F[xl] | F[xl + 1] | F[xr - 1] | F[xr] | F[xr + 1]
+    return (m & A_MOVE) == 0 and ((F[x] | F[x - 1]) & A_FALL) == 0
 
 
 @kernel(_nrt=False)
@@ -967,7 +1038,7 @@ def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
 
 
 @kernel(_nrt=False)
-def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0, lb1):
+def stream(rules, thr, geo, S, N, L, FN, Q, lcol, rng, pool, dec, step, w, nw, scr, lb0, lb1):
     """Move every free particle into ``N``; reflect those blocked by walls or locked cells.
 
     A particle in channel i arrives at cell x from x's neighbour in direction opp(i), unless that
@@ -975,7 +1046,9 @@ def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0
     where it is and reflected). ``geo.wp_start`` / ``geo.wp`` list, per word (``c * nw + k``), the mirror
     pairs (i, o, opposite of o, cells) present in it. Lock neighbours are computed only in words
     ``lb0 .. lb1 - 1`` (the rows locks can reach) of columns next to a column with a lock
-    (``lcol``, see :func:`friction`). Returns (particles that left, random state).
+    (``lcol``, see :func:`friction`). With ``rules.quiet`` the quiet words ``Q`` of the step are
+    copied, and the flags of the new state are written to ``FN`` (:func:`flags`). Returns
+    (particles that left, random state).
     """
     FRIC = rules.friction
     WRAND = rules.walls_random
@@ -983,6 +1056,9 @@ def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0
     PER_Y = rules.periodic_y
     PER_X = rules.periodic_x
     GIVEN = rules.given
+    QUIET = rules.quiet and not (PER_Y or PER_X)
+    GRAV = rules.gravity
+    LAND = rules.landing
     h = geo.h
     nbwall = geo.nbwall
     exitm = geo.exitm
@@ -1012,6 +1088,15 @@ def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0
             near = (lcol[c] | lcol[c + 1] | lcol[c + 2]) != U0
         for k in range(nw):
             x = b + k
+            if QUIET and Q[x] != 0:
+                # no particle moves in, out or within the word (its movers are all 0)
+                N[0, x] = S[0, x]
+                for ch in range(1, 7):
+                    N[ch, x] = U0
+                lk = L[x] if FRIC else U0
+                lkb = L[x + 1] if FRIC else U0
+                FN[x] = _flag(GRAV, LAND, FRIC, U0, S[0, x], S[0, x + 1], lk, lkb)
+                continue
             xl = x - npad
             xr = x + npad
             fz = U0
@@ -1178,6 +1263,11 @@ def stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, step, w, nw, scr, lb0
             N[4, x] = n4
             N[5, x] = n5
             N[6, x] = n6
+            if QUIET:
+                lk = L[x] if FRIC else U0
+                lkb = L[x + 1] if FRIC else U0
+                mv = n1 | n2 | n3 | n4 | n5 | n6
+                FN[x] = _flag(GRAV, LAND, FRIC, mv, S[0, x], S[0, x + 1], lk, lkb)
     pool[2 * Q_ROUGH], pool[2 * Q_ROUGH + 1] = rs, ra
     return out, rng
 
@@ -1235,12 +1325,15 @@ def new_work(h, w, nw, rules):
         np.zeros(jam, dtype=np.uint8),
         np.zeros(cells, dtype=np.int64),
         np.zeros(cells, dtype=np.int64),
+        np.zeros((2, size if rules.quiet else 1), dtype=np.uint8),
+        np.zeros(size if rules.quiet else 1, dtype=np.uint8),
     )
 
 
 @kernel(inline="always")
-def step(rules, thr, geo, S, N, work, rng, dec, t, lb0, lb1, ticks):
-    """One step of one replica, from ``S`` into ``N`` (the two halves of ``work.buf``).
+def step(rules, thr, geo, S, N, F, FN, work, rng, dec, t, lb0, lb1, ticks):
+    """One step of one replica, from ``S`` into ``N`` (the two halves of ``work.buf``); ``F``
+    and ``FN`` are their word flags (the two halves of ``work.act``, with ``rules.quiet``).
 
     The phases in order; a rule that is off is skipped. ``t`` is the number of the step
     (0-based, the row of given decisions). ``lb0 .. lb1 - 1``: the words whose lock
@@ -1257,7 +1350,7 @@ def step(rules, thr, geo, S, N, work, rng, dec, t, lb0, lb1, ticks):
     timed = ticks.shape[0] > 0
     c0 = tsc() if timed else 0
     if rules.gravity or rules.collisions:
-        rng = local_rules(rules, thr, S, L, rng, pool, dec, t, geo.h, w, nw)
+        rng = local_rules(rules, thr, S, L, F, work.qt, rng, pool, dec, t, geo.h, w, nw)
     c1 = tsc() if timed else 0
     if rules.friction:
         rng = friction(
@@ -1267,7 +1360,9 @@ def step(rules, thr, geo, S, N, work, rng, dec, t, lb0, lb1, ticks):
     if rules.landing:
         rng = land(rules, thr, geo, S, L, rng, pool, dec, t, w, nw, work.lr)
     c3 = tsc() if timed else 0
-    o, rng = stream(rules, thr, geo, S, N, L, lcol, rng, pool, dec, t, w, nw, work.scr, lb0, lb1)
+    o, rng = stream(
+        rules, thr, geo, S, N, L, FN, work.qt, lcol, rng, pool, dec, t, w, nw, work.scr, lb0, lb1
+    )
     if timed:
         ticks[0] += c1 - c0
         ticks[1] += c2 - c1
@@ -1342,6 +1437,8 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
         work.yr[:] = U0
         work.comp[:] = U0
         work.lr[:] = U0
+        work.act[:] = 0
+        work.qt[:] = 0
         L = work.L
         # rows whose lock neighbours can be non-empty: the friction band and any lock
         lb0 = geo.fr_k0
@@ -1367,6 +1464,9 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
             work.pool[j] = state.rngs[rep, 1 + j]
         cur = np.int64(0)  # the half of work.buf the next step starts from
         S = work.buf[0]
+        QUIET = rules.quiet and not (rules.periodic_y or rules.periodic_x)
+        if QUIET:
+            flags(rules, S, L, work.act[0], w, nw)
         particles = count(S, np.int64(0), np.int64(7), w, nw)
         acc_out = cnt.acc[rep]
         total_out = cnt.exits[rep]
@@ -1381,7 +1481,8 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
         done = step0 + nsteps
         for t in range(step0 + 1, step0 + nsteps + 1):
             S = work.buf[1 - cur]  # a view: no reference counting in run
-            o, rng = step(rules, thr, geo, work.buf[cur], S, work, rng, dec, t - 1, lb0, lb1, ticks)
+            o, rng = step(rules, thr, geo, work.buf[cur], S, work.act[cur], work.act[1 - cur],
+                          work, rng, dec, t - 1, lb0, lb1, ticks)  # fmt: skip
             c4 = tsc() if timed else 0
             cur = 1 - cur
             if OUT and o > 0:
@@ -1402,6 +1503,10 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
                     placed, rng = inject(S, L, geo, pending, rng, w, nw)
                     pending -= placed
                     particles += placed
+                    if QUIET and placed > 0:  # the inlet's words hold new particles
+                        for j in range(geo.inlet_r.shape[0]):
+                            x = (geo.inlet_c[j] + 1) * npad + (geo.inlet_r[j] >> 6) + 1
+                            work.act[cur, x] = A_MOVE | A_FALL
                 if t - quiet_from >= rec.clog_steps:
                     # a clog: record the avalanche before it, then break it (the air pulse:
                     # every lock released)
@@ -1415,6 +1520,8 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
                     quiet_from = t
                     L[:] = U0
                     work.lcol[:] = U0
+                    if QUIET:  # grains of released cells may fall
+                        flags(rules, S, L, work.act[cur], w, nw)
             elif OUT:
                 if particles == 0:
                     stop = True

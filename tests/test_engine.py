@@ -20,7 +20,9 @@ from lga.sim import RunOptions, run_scene
 
 from . import helpers, reference
 
-RULES_ALL = dict(gravity=True, collisions=True, dissipation=True, walls_random=True)
+#: every rule on, and quiet words skipped (the kernel ignores it with periodic wrap), as the
+#: engine's rule sets have it
+RULES_ALL = dict(gravity=True, collisions=True, dissipation=True, walls_random=True, quiet=True)
 
 
 def test_pack_unpack_roundtrip():

@@ -1,0 +1,114 @@
+"""Quiet words: a word with no mover in or around it and no grain that can fall into or within
+it is copied instead of stepped (docs/performance.md). That must give the same run bit for bit,
+and the same random streams, in every scene: empty space, settled packings, jams, recirculation
+with clog breaks (which release locks and so wake grains), landing on and off.
+"""
+
+import numba
+import numpy as np
+import pytest
+
+from lga import engine, kernels
+from lga.sim import RunOptions, run_scene
+
+CASES = {
+    "jam, random fill": ("jam", {"H": 120, "density": 0.3}, 600),
+    "jam, dense, stops when jammed": ("jam", {"H": 120, "density": 0.8}, 600),
+    "jam, landing off": ("jam", {"H": 120, "density": 0.4, "landing": 0.0}, 400),
+    "jam, recirculating, clogs broken": (
+        "jam",
+        {
+            "H": 100,
+            "W": 14,
+            "outlet_width": 2,
+            "density": 0.4,
+            "recirculate": True,
+            "clog_steps": 20,
+        },
+        1500,
+    ),  # fmt: skip
+    "silo, settled packing": (
+        "hopper",
+        {
+            "H": 150,
+            "W": 70,
+            "density": 0.6,
+            "fill_mode": "settled",
+            "funnel_slope": 0,
+            "neck_length": 1,
+            "outlet_width": 5,
+        },
+        500,
+    ),  # fmt: skip
+    "hopper, settled, friction everywhere": (
+        "hopper",
+        {
+            "H": 100,
+            "W": 30,
+            "density": 0.5,
+            "fill_mode": "settled",
+            "friction": True,
+            "mu": 0.05,
+            "load_ref": 10.0,
+        },
+        300,
+    ),  # fmt: skip
+    "box, corner fill, no gravity": ("box", {"H": 70, "W": 70, "fill_h": 10, "fill_w": 10}, 300),
+}
+
+
+def _run(scene, over, steps, quiet, monkeypatch):
+    plain = engine.rules_for
+
+    def rules_for(geometry, probs, friction):
+        return plain(geometry, probs, friction)._replace(quiet=quiet)
+
+    monkeypatch.setattr(engine, "rules_for", rules_for)
+    opts = RunOptions(steps=steps, seeds=[0, 1], record_every=1, snapshot_every=100)
+    return run_scene(scene, over, opts)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_skipping_quiet_words_changes_nothing(name, monkeypatch):
+    scene, over, steps = CASES[name]
+    a = _run(scene, over, steps, False, monkeypatch)
+    b = _run(scene, over, steps, True, monkeypatch)
+    assert np.array_equal(a.output.final, b.output.final)
+    assert np.array_equal(a.output.locked, b.output.locked)
+    assert np.array_equal(a.output.snaps, b.output.snaps)
+    for key, col in a.trace().items():
+        assert np.array_equal(col, b.trace()[key]), key
+    if over.get("recirculate"):
+        assert a.output.n_aval.min() > 1  # clogs were broken (the lock release path ran)
+        assert np.array_equal(a.output.avalanches, b.output.avalanches)
+
+
+def _call_flags(rules, S, L, F, w, nw):
+    kernels.flags(rules, S, L, F, w, nw)
+
+
+def test_quiet_words_exist_where_expected():
+    """The flags mark a settled packing's inside and the empty space above it as quiet, and
+    the floor row (grains with a wall below may fall) and the movers as not quiet."""
+    from lga.engine import static_arrays
+    from lga.scenes import build, resolve, settled_cells
+
+    prm = resolve("hopper", {"H": 300, "W": 20, "density": 0.5, "fill_mode": "settled",
+                             "funnel_slope": 0, "neck_length": 1, "outlet_width": 4})  # fmt: skip
+    geo = build("hopper", prm)
+    cells = settled_cells(geo, prm["density"], np.random.default_rng(0))
+    planes = engine.pack_cells(cells[None])[0]
+    nw = planes.shape[-1]
+    S = np.stack([engine.pad_planes(planes[ch]) for ch in range(7)])
+    L = np.zeros(S.shape[1], np.uint64)
+    F = np.zeros(S.shape[1], np.uint8)
+    rules = engine.rules_for(geo, engine.Probabilities(0.2, 0.1, 0.0, 0.5, landing=0.3), False)
+    assert rules.quiet
+    numba.njit(_call_flags)(rules, S, L, F, geo.shape[1], nw)  # compiled code only
+    grid = F.reshape(geo.shape[1] + 2, nw + 2)[1:-1, 1:-1]  # (W, NW)
+    assert not (grid & kernels.A_MOVE).any()  # a settled packing holds no mover
+    fall = (grid & kernels.A_FALL) != 0
+    assert nw == 5 and fall[1:-1, 4].all()  # rows 256-299: the floor grains (a wall below)
+    assert not fall[:, [0, 1]].any()  # rows 0-127: empty
+    assert not fall[:, 3].any()  # rows 192-255: inside the packing, every grain on a grain
+    assert static_arrays(geo).h == 300
