@@ -161,6 +161,13 @@ class Probabilities:
         }
 
 
+#: skip quiet words (kernels.flags) on grids of at least this many words per plane: on smaller
+#: grids, which stay in the cache, checking the flags costs more than the skipped words
+#: (benchmarks/speed.py: 0.90-0.98x on the 200 x 20-50 and 100 x 100 scenes, 1.4-2.0x on the
+#: 800 x 400 silo; docs/performance.md). The results are the same either way.
+QUIET_MIN_WORDS = 1024
+
+
 def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kernels.Rules:
     """The specialised rule set: parts whose probability is realised as 0 are left out."""
     t = probs.thresholds()
@@ -176,7 +183,8 @@ def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kerne
         periodic_x=geometry.periodic_x,
         landing=t["tland"] > 0,
         load=bool(friction) and t["tmu"] > 0 and probs.load_ref > 0,
-        quiet=not (geometry.periodic_y or geometry.periodic_x),
+        quiet=not (geometry.periodic_y or geometry.periodic_x)
+        and geometry.shape[1] * words_per_column(geometry.shape[0]) >= QUIET_MIN_WORDS,
     )
 
 

@@ -637,6 +637,7 @@ def set_ghosts(per_y, per_x, P, h, w, nw):
 #: word flags (Work.act): the word holds a moving particle / a resting grain gravity may turn down
 A_MOVE = 1
 A_FALL = 2
+A_KEPT = 4  # the word was quiet in the step that made this state (it equals the state before)
 
 
 @kernel(inline="always", _nrt=False)
@@ -913,7 +914,7 @@ def _pick(given, thr, a, b0, b1, b2, rng, pool, dec, step, c, k):
 
 
 @kernel(_nrt=False)
-def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
+def land(rules, thr, geo, S, L, Q, rng, pool, dec, step, w, nw, lr):
     """Landing (rest-particle exclusion), between friction and streaming.
 
     In an unlocked fluid cell with an empty rest channel, each moving particle whose neighbour
@@ -927,6 +928,7 @@ def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
     PER_Y = rules.periodic_y
     PER_X = rules.periodic_x
     GIVEN = rules.given
+    QUIET = rules.quiet and not (PER_Y or PER_X)
     h = geo.h
     opn = geo.opn
     npad = nw + 2
@@ -940,6 +942,8 @@ def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
         even = (c & 1) == 0
         for k in range(nw):
             x = b + k
+            if QUIET and Q[x] != 0:  # no mover
+                continue
             m1 = S[1, x]
             m2 = S[2, x]
             m3 = S[3, x]
@@ -1032,13 +1036,17 @@ def land(rules, thr, geo, S, L, rng, pool, dec, step, w, nw, lr):
         b = (c + 1) * npad + 1
         for k in range(nw):
             x = b + k
-            S[0, x] = (S[0, x] | lr[x]) & opn[x]
-            lr[x] = U0
+            if PER_Y or PER_X:
+                S[0, x] = (S[0, x] | lr[x]) & opn[x]
+                lr[x] = U0
+            elif lr[x] != U0:  # else S[0, x] is unchanged (no grain lies outside the fluid)
+                S[0, x] |= lr[x]
+                lr[x] = U0
     return rng
 
 
 @kernel(_nrt=False)
-def stream(rules, thr, geo, S, N, L, FN, Q, lcol, rng, pool, dec, step, w, nw, scr, lb0, lb1):
+def stream(rules, thr, geo, S, N, L, F, FN, Q, lcol, rng, pool, dec, step, w, nw, scr, lb0, lb1):
     """Move every free particle into ``N``; reflect those blocked by walls or locked cells.
 
     A particle in channel i arrives at cell x from x's neighbour in direction opp(i), unless that
@@ -1047,7 +1055,8 @@ def stream(rules, thr, geo, S, N, L, FN, Q, lcol, rng, pool, dec, step, w, nw, s
     pairs (i, o, opposite of o, cells) present in it. Lock neighbours are computed only in words
     ``lb0 .. lb1 - 1`` (the rows locks can reach) of columns next to a column with a lock
     (``lcol``, see :func:`friction`). With ``rules.quiet`` the quiet words ``Q`` of the step are
-    copied, and the flags of the new state are written to ``FN`` (:func:`flags`). Returns
+    copied (or left, when ``F`` says they were quiet in the step before, so ``N`` holds them),
+    and the flags of the new state are written to ``FN`` (:func:`flags`). Returns
     (particles that left, random state).
     """
     FRIC = rules.friction
@@ -1089,13 +1098,16 @@ def stream(rules, thr, geo, S, N, L, FN, Q, lcol, rng, pool, dec, step, w, nw, s
         for k in range(nw):
             x = b + k
             if QUIET and Q[x] != 0:
-                # no particle moves in, out or within the word (its movers are all 0)
-                N[0, x] = S[0, x]
-                for ch in range(1, 7):
-                    N[ch, x] = U0
+                # no particle moves in, out or within the word (its movers are all 0). If it
+                # was quiet in the step before too, N (the state before S) holds it already:
+                # nothing changed it since (quiet words are not touched in place)
+                if (F[x] & A_KEPT) == 0:
+                    N[0, x] = S[0, x]
+                    for ch in range(1, 7):
+                        N[ch, x] = U0
                 lk = L[x] if FRIC else U0
                 lkb = L[x + 1] if FRIC else U0
-                FN[x] = _flag(GRAV, LAND, FRIC, U0, S[0, x], S[0, x + 1], lk, lkb)
+                FN[x] = _flag(GRAV, LAND, FRIC, U0, S[0, x], S[0, x + 1], lk, lkb) | A_KEPT
                 continue
             xl = x - npad
             xr = x + npad
@@ -1358,10 +1370,10 @@ def step(rules, thr, geo, S, N, F, FN, work, rng, dec, t, lb0, lb1, ticks):
         )
     c2 = tsc() if timed else 0
     if rules.landing:
-        rng = land(rules, thr, geo, S, L, rng, pool, dec, t, w, nw, work.lr)
+        rng = land(rules, thr, geo, S, L, work.qt, rng, pool, dec, t, w, nw, work.lr)
     c3 = tsc() if timed else 0
     o, rng = stream(
-        rules, thr, geo, S, N, L, FN, work.qt, lcol, rng, pool, dec, t, w, nw, work.scr, lb0, lb1
+        rules, thr, geo, S, N, L, F, FN, work.qt, lcol, rng, pool, dec, t, w, nw, work.scr, lb0, lb1
     )
     if timed:
         ticks[0] += c1 - c0

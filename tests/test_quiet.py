@@ -102,8 +102,8 @@ def test_quiet_words_exist_where_expected():
     S = np.stack([engine.pad_planes(planes[ch]) for ch in range(7)])
     L = np.zeros(S.shape[1], np.uint64)
     F = np.zeros(S.shape[1], np.uint8)
-    rules = engine.rules_for(geo, engine.Probabilities(0.2, 0.1, 0.0, 0.5, landing=0.3), False)
-    assert rules.quiet
+    probs = engine.Probabilities(0.2, 0.1, 0.0, 0.5, landing=0.3)
+    rules = engine.rules_for(geo, probs, False)._replace(quiet=True)
     numba.njit(_call_flags)(rules, S, L, F, geo.shape[1], nw)  # compiled code only
     grid = F.reshape(geo.shape[1] + 2, nw + 2)[1:-1, 1:-1]  # (W, NW)
     assert not (grid & kernels.A_MOVE).any()  # a settled packing holds no mover
@@ -112,3 +112,15 @@ def test_quiet_words_exist_where_expected():
     assert not fall[:, [0, 1]].any()  # rows 0-127: empty
     assert not fall[:, 3].any()  # rows 192-255: inside the packing, every grain on a grain
     assert static_arrays(geo).h == 300
+
+
+def test_quiet_words_are_skipped_on_large_grids_without_wrap():
+    from lga.scenes import build, resolve
+
+    probs = engine.Probabilities(0.2, 0.1, 0.0, 0.5, landing=0.3)
+    silo = build("hopper", resolve("hopper", {"H": 800, "W": 400, "funnel_slope": 0}))
+    assert silo.shape[1] * engine.words_per_column(800) >= engine.QUIET_MIN_WORDS
+    assert engine.rules_for(silo, probs, False).quiet
+    assert not engine.rules_for(build("jam", resolve("jam", {})), probs, True).quiet  # 80 words
+    pipe = build("pipe", resolve("pipe", {"H": 4000, "W": 400, "density": 0.1}))
+    assert not engine.rules_for(pipe, probs, False).quiet  # periodic
