@@ -349,7 +349,7 @@ def simulate(
         Cells locked at the start (to continue a run from its final state).
     progress : callable ``(steps done, replicas stopped) -> None``, optional
         Called after every chunk of steps (the command line draws its bar with it). ``True``
-        draws :class:`lga.cli.ProgressBar` on stderr (kept for older callers); ``False`` or
+        draws :class:`lga.progress.ProgressBar` on stderr; ``False`` or
         ``None``: no progress.
     chunk : int, optional
         Steps per kernel call (progress granularity; the result does not depend on it).
@@ -384,7 +384,7 @@ def simulate(
     thr = probs.kernel_thresholds(H)
     nw = words_per_column(H)
     if progress is True:
-        from .cli import ProgressBar
+        from .progress import ProgressBar
 
         progress = ProgressBar(steps, R)
     elif progress is False:

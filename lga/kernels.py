@@ -29,13 +29,19 @@ bounds checks; guards read as empty, or hold the wrapped rows and columns of a p
 from __future__ import annotations
 
 import hashlib
+import inspect
+import warnings
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-from numba.core.caching import FunctionCache
 from numba.core.registry import cpu_target
+
+try:  # Numba internals: checked by cache_hooks_missing, with a fallback to the plain cache
+    from numba.core.caching import FunctionCache
+except ImportError:  # pragma: no cover - a Numba release that moved it
+    FunctionCache = object
 
 from .bitops import ONES, U0, U1, U64, dn, next_word, popcount, take, take6, tsc, up
 from .lattice import neighbour_offset
@@ -196,6 +202,37 @@ def _source_hash() -> str:
 _SOURCE_HASH = _source_hash()
 
 
+#: the parts of Numba's cache that :class:`_SourceCache` overrides or calls, with the
+#: parameters it relies on (Numba 0.60-0.68; tests/test_engine.py fails naming a change)
+CACHE_HOOKS = {
+    "_index_key": ("self", "sig", "codegen"),
+    "load_overload": ("self", "sig", "target_context"),
+    "save_overload": ("self", "sig", "data"),
+    "flush": ("self",),
+}
+
+
+def cache_hooks_missing() -> str | None:
+    """What of Numba's internals :class:`_SourceCache` relies on is missing or changed (None:
+    everything is as expected). When something is, the kernels fall back to Numba's plain
+    cache (:func:`kernel`)."""
+    if FunctionCache is object:
+        return "numba.core.caching.FunctionCache cannot be imported"
+    for name, params in CACHE_HOOKS.items():
+        fn = getattr(FunctionCache, name, None)
+        if fn is None:
+            return f"numba.core.caching.FunctionCache.{name} is gone"
+        got = tuple(inspect.signature(fn).parameters)
+        if got != params:
+            return f"FunctionCache.{name} takes {got}, expected {params}"
+    if not callable(getattr(cpu_target.typing_context, "refresh", None)):
+        return "numba.core.registry.cpu_target.typing_context.refresh is gone"
+    return None
+
+
+_CACHE_HOOKS_MISSING = cache_hooks_missing()
+
+
 class _SourceCache(FunctionCache):
     """Numba's on-disk cache with the hash of kernels.py and bitops.py in the key.
 
@@ -245,9 +282,11 @@ def kernel(fn=None, *, entry=False, **options):
     """``njit(**options)`` for the kernels' functions.
 
     Only an entry point (``entry=True``: :func:`run`) is called from Python: it has a CPython
-    wrapper (no C one) and is cached on disk with :class:`_SourceCache`. The other functions are
-    called from compiled code only: no wrappers (their unboxing of every field of the
-    NamedTuple arguments is a large part of a cold compile) and no cache entry of their own
+    wrapper (no C one) and is cached on disk with :class:`_SourceCache` (or Numba's plain
+    cache, with a warning, when :func:`cache_hooks_missing` finds its internals changed). The
+    other functions are called from compiled code only: no wrappers (their unboxing of every
+    field of the NamedTuple arguments is a large part of a cold compile) and no cache entry of
+    their own
     (an entry point's cached machine code holds its callees, so theirs would never be read;
     writing them took about 0.6 s of a cold compile).
     """
@@ -258,7 +297,16 @@ def kernel(fn=None, *, entry=False, **options):
     def wrap(f):
         d = njit(cache=entry, **options)(f)
         if entry:
-            d._cache = _SourceCache(f)
+            if _CACHE_HOOKS_MISSING is None and hasattr(d, "_cache"):
+                d._cache = _SourceCache(f)
+            else:
+                warnings.warn(
+                    f"lga: Numba's cache internals changed ({_CACHE_HOOKS_MISSING or '_cache'}); "
+                    "using Numba's plain cache, which does not see edits of lga/bitops.py: "
+                    "delete lga/__pycache__ after changing it",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
         return d
 
     return wrap(fn) if fn is not None else wrap

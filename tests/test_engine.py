@@ -248,13 +248,20 @@ def test_early_stop_when_empty_and_when_permanently_jammed():
 
 def test_simulation_code_does_not_import_pandas_pyarrow_or_matplotlib():
     """Importing the engine, the kernels and the simulation driver stays light (a fresh
-    interpreter, so modules loaded by other tests do not count)."""
+    interpreter, so modules loaded by other tests do not count), and the engine does not know
+    the command line (no import of lga.cli, even to draw a progress bar)."""
     import subprocess
     import sys
 
     code = (
-        "import sys; import lga.engine, lga.kernels, lga.sim; "
-        "print(','.join(m for m in ('pandas', 'pyarrow', 'matplotlib') if m in sys.modules))"
+        "import sys; import numpy as np; import lga.engine, lga.kernels, lga.sim; "
+        "from lga.engine import Geometry, Probabilities, simulate; "
+        "s = np.ones((10, 6), bool); s[1:-1, 1:-1] = False; "
+        "geo = Geometry(solid=s, fill=~s, friction_region=np.zeros_like(s)); "
+        "simulate(geo, np.zeros((1, 10, 6), np.uint8), np.ones(1, np.uint64), 3, "
+        "Probabilities(0.1, 0.1, 0, 0.5), progress=True); "
+        "print(','.join(m for m in ('pandas', 'pyarrow', 'matplotlib', 'lga.cli') "
+        "if m in sys.modules))"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stdout.strip() == ""
@@ -279,6 +286,31 @@ def test_geometry_moved_but_importable_from_the_engine():
     assert engine.Geometry is geometry.Geometry
     geo = helpers.walled_geometry(10, 6, outlet=(2,))
     assert geo.exit_directions() is geo.exit_directions()  # computed once
+
+
+def test_numba_cache_internals_are_the_ones_the_kernel_cache_relies_on():
+    """lga.kernels._SourceCache overrides and calls private parts of Numba's cache; a Numba
+    release that changes them makes the kernels fall back to the plain cache (with a warning).
+    This test names the change, so that the fallback is never silent in CI."""
+    import numba
+
+    missing = kernels.cache_hooks_missing()
+    assert missing is None, (
+        f"Numba {numba.__version__}: {missing}; lga.kernels falls back to Numba's plain cache. "
+        "Adapt _SourceCache (and CACHE_HOOKS) or pin numba below this release in pyproject.toml"
+    )
+
+
+def test_kernel_cache_falls_back_to_numbas_own_when_its_internals_change(monkeypatch):
+    monkeypatch.setattr(kernels, "_CACHE_HOOKS_MISSING", "FunctionCache._index_key is gone")
+
+    def twice(x):
+        return 2 * x
+
+    with pytest.warns(RuntimeWarning, match="plain cache"):
+        fn = kernels.kernel(twice, entry=True)
+    assert not isinstance(fn._cache, kernels._SourceCache)
+    assert fn(21) == 42
 
 
 def test_kernel_cache_key_includes_the_kernel_sources():
