@@ -6,8 +6,9 @@ The engine never imports pandas, pyarrow or matplotlib; it takes and returns Num
 
 from __future__ import annotations
 
+import threading
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -421,27 +422,43 @@ def simulate(
     if chunk is None:
         chunk = max(1, steps // 100) if progress else max(steps, 1)
         chunk = min(chunk, interrupt_chunk(R, H, W))
-    groups = np.array_split(np.arange(R), max(1, min(threads, R)))
-    groups = [(int(g[0]), int(g[-1]) + 1) for g in groups if len(g)]
+    # Replicas are dealt to the worker threads in small blocks from a shared counter, so a
+    # thread whose replicas stop early (emptied, jammed) takes more: a fixed split left one core
+    # idle for the tail of a batch. A replica's result does not depend on who runs it.
+    n_workers = max(1, min(int(threads), R))
+    block = max(1, R // (8 * n_workers)) if n_workers > 1 else R
+    blocks = [(a, min(a + block, R)) for a in range(0, R, block)]
     if ticks is None:
         ticks = np.zeros(0, dtype=np.int64)
 
-    # scratch of each group of replicas (one thread each), reused for every replica and call
-    work = {a: kernels.new_work(H, W, nw, rules) for a, _ in groups}
+    # scratch of each worker thread, reused for every replica and call
+    work = [kernels.new_work(H, W, nw, rules) for _ in range(n_workers)]
 
-    def advance(a: int, b: int, done: int, n: int) -> None:
+    def advance(a: int, b: int, done: int, n: int, i: int) -> None:
         kernels.run(rules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
-                    work[a], decisions, done, n, steps, ticks)  # fmt: skip
+                    work[i], decisions, done, n, steps, ticks)  # fmt: skip
 
-    pool = ThreadPoolExecutor(len(groups)) if len(groups) > 1 else None
+    def worker(i: int, todo: Iterator[tuple[int, int]], lock: threading.Lock, done: int,
+               n: int) -> None:  # fmt: skip
+        while True:
+            with lock:
+                a, b = next(todo, (R, R))
+            if a >= R:
+                return
+            if not cnt.stopped[a:b].all():
+                advance(a, b, done, n, i)
+
+    pool = ThreadPoolExecutor(n_workers) if n_workers > 1 else None
     done = 0
     try:
         while done < steps and not cnt.stopped.all():
             n = min(chunk, steps - done)
             if pool is None:
-                advance(0, R, done, n)
+                advance(0, R, done, n, 0)
             else:
-                for f in [pool.submit(advance, a, b, done, n) for a, b in groups]:
+                todo, lock = iter(blocks), threading.Lock()
+                futures = [pool.submit(worker, i, todo, lock, done, n) for i in range(n_workers)]
+                for f in futures:
                     f.result()
             done += n
             if progress is not None:
