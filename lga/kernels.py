@@ -460,7 +460,7 @@ def local_rules(rules, thr, S, L, F, Q, rng, pool, dec, step, h, w, nw):
     LAND = rules.landing
     PER_Y = rules.periodic_y
     GIVEN = rules.given
-    QUIET = rules.quiet and not (PER_Y or rules.periodic_x)
+    QUIET = _skips_quiet(rules)
     bits = thr.bits
     th = thr.half
     t3 = thr.third
@@ -731,6 +731,17 @@ def flags(rules, S, L, F, w, nw):
 
 
 @kernel(inline="always", _nrt=False)
+def _skips_quiet(rules):
+    """Quiet words are skipped: asked for, no periodic wrap (the ghosts would need flags of
+    their own), and local rules run (they mark the quiet words of the step)."""
+    return (
+        rules.quiet
+        and not (rules.periodic_y or rules.periodic_x)
+        and (rules.gravity or rules.collisions)
+    )
+
+
+@kernel(inline="always", _nrt=False)
 def _quiet(F, x, npad):
     """Word ``x`` is quiet in this step (see :func:`flags`): no mover in it or in the eight
     words around it (rows reach one word up or down, in its column and the two next to it),
@@ -976,7 +987,7 @@ def land(rules, thr, geo, S, L, Q, rng, pool, dec, step, w, nw, lr):
     PER_Y = rules.periodic_y
     PER_X = rules.periodic_x
     GIVEN = rules.given
-    QUIET = rules.quiet and not (PER_Y or PER_X)
+    QUIET = _skips_quiet(rules)
     h = geo.h
     opn = geo.opn
     npad = nw + 2
@@ -1113,7 +1124,7 @@ def stream(rules, thr, geo, S, N, L, F, FN, Q, lcol, rng, pool, dec, step, w, nw
     PER_Y = rules.periodic_y
     PER_X = rules.periodic_x
     GIVEN = rules.given
-    QUIET = rules.quiet and not (PER_Y or PER_X)
+    QUIET = _skips_quiet(rules)
     GRAV = rules.gravity
     LAND = rules.landing
     h = geo.h
@@ -1524,7 +1535,7 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
             work.pool[j] = state.rngs[rep, 1 + j]
         cur = np.int64(0)  # the half of work.buf the next step starts from
         S = work.buf[0]
-        QUIET = rules.quiet and not (rules.periodic_y or rules.periodic_x)
+        QUIET = _skips_quiet(rules)
         if QUIET:
             flags(rules, S, L, work.act[0], w, nw)
         particles = count(S, np.int64(0), np.int64(7), w, nw)
