@@ -46,3 +46,5 @@ sweep_overrides:
   kinematic_density: {seeds: 2, steps: 2000, axes: {density: [0.2, 0.5, 0.7, 0.85, 1.0]}}
   kinematic_map: {seeds: 2, steps: 2000, axes: {density: [0.5, 0.85], landing: [0.1, 0.3]}}
   kinematic_checks: {seeds: 2, steps: 2000, axes: {density: [0.85]}}
+  # Fig. 20: c against g at one p, 2 runs x 2000 steps (the plug analysis needs >= 900)
+  kinematic_gp: {seeds: 2, steps: 2000, axes: {g: [0.1, 0.4], p: [0.1]}}

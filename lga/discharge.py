@@ -330,6 +330,11 @@ class BeverlooFit(NamedTuple):
     beta_fixed : bool
     n_failed : int
         Bootstrap replicates whose fit did not converge (left out of the intervals).
+    pvalue : float
+        Goodness of fit: ``P(chi2_dof >= chi2)`` (``scipy.stats.chi2.sf``); NaN at ``dof = 0``.
+    rejected : bool
+        ``pvalue < 1 - confidence``: the data reject the model, so the intervals of its
+        parameters are not confidence intervals of anything (report the rejection instead).
     """
 
     C: Param
@@ -341,6 +346,8 @@ class BeverlooFit(NamedTuple):
     aic: float
     beta_fixed: bool
     n_failed: int
+    pvalue: float = math.nan
+    rejected: bool = False
 
 
 class BeverlooResult(NamedTuple):
@@ -359,6 +366,7 @@ class BeverlooResult(NamedTuple):
         (chi2_free / (n - 3))`` on ``(1, n - 3)`` degrees of freedom; ``None`` with 3 widths
         (no residual degree of freedom).
     n_widths : int
+        Widths fitted (those ``<= max_width``).
     weighting : str
         ``"se"`` (weights ``1 / se^2`` of the per-width means), ``"se-floored"`` (some width
         had ``se = 0``, replaced by the smallest positive ``se``) or ``"unweighted"`` (every
@@ -373,6 +381,7 @@ class BeverlooResult(NamedTuple):
     f_pvalue: float | None
     n_widths: int
     weighting: str
+    n_excluded: int = 0
 
 
 def _beverloo(D, C, k, beta):
@@ -473,6 +482,7 @@ def fit_beverloo(
     n_resamples=500,
     confidence=0.95,
     seed=0,
+    max_width=None,
 ) -> BeverlooResult:
     """Fit the Beverloo law ``Q = C (D - k)^beta`` to discharge rates against outlet width.
 
@@ -491,7 +501,11 @@ def fit_beverloo(
 
     Comparison: ``AIC = chi2 + 2 p`` on the weighted residuals (``p`` = 3 free, 2 fixed; with
     known ``sigma`` the Gaussian ``-2 ln L`` is ``chi2`` plus a constant shared by the two
-    fits); also the nested F-test of ``beta = beta_fixed``.
+    fits); also the nested F-test of ``beta = beta_fixed``. Goodness of fit of each model:
+    the chi-square test of its ``chi2`` on ``dof`` degrees of freedom (valid because the
+    weights are the standard errors of the means); a model with ``p < 1 - confidence`` is
+    flagged ``rejected``, and then its bootstrap intervals say how the best (wrong) curve moves
+    with the seeds, not where a true parameter lies.
 
     Parameters
     ----------
@@ -510,6 +524,9 @@ def fit_beverloo(
         Level of the intervals.
     seed : int, numpy.random.Generator or numpy.random.SeedSequence, optional
         Seed of the bootstrap.
+    max_width : float, optional
+        Fit only the widths ``D <= max_width`` (e.g. those the container's walls do not limit);
+        the others are counted in ``n_excluded``. Default: every width.
 
     Returns
     -------
@@ -538,6 +555,17 @@ def fit_beverloo(
         per_width = [np.asarray(v, dtype=float).ravel() for v in Q_per_seed]
     if len(per_width) != D.size:
         raise ValueError(f"Q_per_seed has {len(per_width)} widths, width has {D.size}")
+    n_excluded = 0
+    if max_width is not None:
+        keep = D <= float(max_width)
+        n_excluded = int((~keep).sum())
+        D = D[keep]
+        per_width = [v for v, k in zip(per_width, keep, strict=True) if k]
+        if D.size < 3:
+            raise ValueError(
+                f"fit_beverloo needs at least 3 distinct outlet widths <= max_width = "
+                f"{max_width} (got {D.size})"
+            )
     for d, v in zip(D, per_width, strict=True):
         if v.size < 2:
             raise ValueError(
@@ -611,6 +639,8 @@ def fit_beverloo(
     for name, k_par in (("free", 3), ("fixed", 2)):
         C, k, beta = params(name)
         chi2 = fits[name][1]
+        dof = n - k_par
+        pval = float(stats.chi2.sf(chi2, dof)) if dof > 0 else math.nan
         results[name] = BeverlooFit(
             C,
             k,
@@ -621,6 +651,8 @@ def fit_beverloo(
             float(chi2 + 2 * k_par),
             name == "fixed",
             failed[name],
+            pval,
+            bool(dof > 0 and pval < alpha),
         )
     free, fixed = results["free"], results["fixed"]
     delta = fixed.aic - free.aic
@@ -642,4 +674,5 @@ def fit_beverloo(
         f_p,
         n,
         weighting,
+        n_excluded,
     )

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from lga.discharge import (
     BeverlooFit,
@@ -220,3 +221,36 @@ def test_fit_beverloo_errors_and_reproducibility():
     # identical seeds at one width: its s.e. is 0 and is floored, and said so
     rates[2] = np.full(5, rates[2].mean())
     assert fit_beverloo(WIDTHS[:5], rates, n_resamples=30).weighting == "se-floored"
+
+
+def test_fit_beverloo_goodness_of_fit_and_wall_free_range():
+    # Q = 0.5 (D - 1.2) up to D = 8, then the walls cap it (slope 0.1 beyond): the fit over
+    # all widths is rejected by its chi-square test, the fit of D <= 8 is not and recovers the
+    # truth. Under the true model the p-value is uniform, so a fixed seed passes at the 5 %
+    # level with probability 0.95 (this one does); the capped points miss the line by
+    # 0.4 (D - 8) per width against s.e. ~0.01 Q: chi2 in the thousands.
+    rates = beverloo_rates(0.5, 1.2, 1.0, seed=5)
+    for i, d in enumerate(WIDTHS):
+        if d > 8:
+            rates[i] = rates[i] * (0.5 * 6.8 + 0.1 * (d - 8)) / (0.5 * (d - 1.2))
+    every = fit_beverloo(WIDTHS, rates, n_resamples=100, seed=1)
+    assert every.free.rejected and every.free.pvalue < 1e-6
+    assert every.free.pvalue == pytest.approx(stats.chi2.sf(every.free.chi2, every.free.dof))
+    assert every.n_excluded == 0 and every.n_widths == 10
+    wall_free = fit_beverloo(WIDTHS, rates, n_resamples=200, seed=1, max_width=8)
+    assert wall_free.n_widths == 6 and wall_free.n_excluded == 4
+    assert wall_free.free.dof == 3 and wall_free.fixed.dof == 4
+    assert not wall_free.free.rejected and wall_free.free.pvalue > 0.05
+    check_param(wall_free.free.beta, 1.0)
+    check_param(wall_free.free.k, 1.2)
+    # beta = 3/2 on linear data: rejected
+    assert wall_free.fixed.rejected and wall_free.fixed.pvalue < 1e-6
+    with pytest.raises(ValueError, match="max_width"):
+        fit_beverloo(WIDTHS, rates, max_width=4.5)
+
+
+def test_fit_beverloo_no_test_without_residual_freedom():
+    q = 2.0 * (np.array([4.0, 6.0, 9.0]) - 1.5) ** 1.5
+    r = fit_beverloo([4.0, 6.0, 9.0], np.column_stack([q * 0.99, q * 1.01]), n_resamples=20)
+    assert np.isnan(r.free.pvalue) and not r.free.rejected
+    assert np.isfinite(r.fixed.pvalue)

@@ -335,12 +335,17 @@ KINEMATIC_SWEEPS = {
     "density": "kinematic_density",
     "map": "kinematic_map",
     "checks": "kinematic_checks",
+    "gp": "kinematic_gp",
 }
 BEYOND_FIGURES = {
     "fig16": [DISCHARGE_SWEEPS[key] for key in ("width", "walls", "height")],
     "fig17": [KINEMATIC_SWEEPS["density"]],
     "fig18": [KINEMATIC_SWEEPS[key] for key in ("map", "checks")],
+    "fig20": [KINEMATIC_SWEEPS[key] for key in ("density", "gp")],
 }
+# Largest outlet width the walls of the discharge_width silo do not limit (the wall check,
+# docs/validation.md): the Beverloo fit of record uses D <= this.
+BEVERLOO_MAX_WIDTH = 10
 # Steps between the byte grids the flux is measured on (lga.waves.vertical_flux).
 FLUX_EVERY = 10
 # Ridge coherence at and above which (with a speed CI excluding 0) waves count as present.

@@ -28,6 +28,7 @@ for role, sweep_name in DISCHARGE_SWEEPS.items():
             confidence=config["confidence"],
             n_resamples=config["bootstrap_resamples"],
             seed=config["master_seed"],
+            max_width=BEVERLOO_MAX_WIDTH,
         script:
             "../scripts/discharge_stats.py"
 
@@ -153,3 +154,26 @@ rule fig18:
         coherence_min=COHERENCE_MIN,
     script:
         "../scripts/kinematic_fig18.py"
+
+
+# Fig. 20 (issue 24, part 3.1): plugs and gaps of the pipe's waves, and c against g and p.
+rule fig20:
+    input:
+        stats=f"results/sweeps/{KINEMATIC_SWEEPS['density']}/kinematic.parquet",
+        fit=f"results/sweeps/{KINEMATIC_SWEEPS['density']}/flux_fit.parquet",
+        gp=f"results/sweeps/{KINEMATIC_SWEEPS['gp']}/kinematic.parquet",
+    output:
+        png=report(
+            "results/figures/fig20.png",
+            caption="../report/fig20.rst",
+            category="Beyond the paper",
+        ),
+        pdf="results/figures/fig20.pdf",
+    log:
+        "results/logs/figures/fig20.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        confidence=config["confidence"],
+    script:
+        "../scripts/kinematic_fig20.py"

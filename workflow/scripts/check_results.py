@@ -115,6 +115,29 @@ def check_kinematic(path):
     return problems or check_intervals(table, triples, path)
 
 
+def check_beverloo(path):
+    """Beverloo fits (Fig. 16): every fit carries its goodness of fit (p in [0, 1], or NaN
+    without residual degrees of freedom) and whether it is rejected."""
+    table = pd.read_parquet(path)
+    problems = check_columns(table, ["range", "fit", "chi2", "dof", "pvalue", "rejected"], path)
+    if problems:
+        return problems
+    for i, row in table.iterrows():
+        p = row["pvalue"]
+        if row["dof"] > 0 and not 0 <= p <= 1:
+            problems.append(f"{path} row {i}: pvalue {p} outside [0, 1]")
+    return problems
+
+
+def check_plugs(path):
+    """Plug and gap numbers (Fig. 20), where present: each estimate inside its interval."""
+    table = pd.read_parquet(path)
+    names = [m for m in ("rho_plug", "rho_gap", "c_upper", "c_lower") if m in table]
+    triples = [(f"{m}_low", m, f"{m}_high") for m in names]
+    rows = table.dropna(subset=names) if names else table.iloc[:0]
+    return check_intervals(rows, triples, path)
+
+
 def check_width(path):
     return check_fitted(path, WIDTH_INTERVALS, WIDTH_COLUMNS)[1]
 
@@ -164,6 +187,8 @@ def check(results, figures, animations, report):
         (check_clog_time, "clog_time"),
         (check_discharge, "discharge"),
         (check_kinematic, "kinematic"),
+        (check_plugs, "kinematic"),
+        (check_beverloo, "beverloo"),
     ):
         for path in sorted((results / "sweeps").glob(f"*/{name}.parquet")):
             problems += check_table(path)

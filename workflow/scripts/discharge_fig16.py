@@ -1,5 +1,6 @@
-"""Fig. 16: discharge rate against outlet width with the Beverloo fits (beta free and 3/2),
-the wall check, and the rate against fill height."""
+"""Fig. 16: discharge rate against outlet width with the Beverloo fits (beta free and 3/2) on
+the wall-free widths, each with its goodness of fit (a rejected fit shows no interval), the fit
+over all widths for comparison, the wall check, and the rate against fill height."""
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -9,6 +10,19 @@ from plotting import save, setup
 
 def beverloo(D, row):
     return row["C"] * np.maximum(D - row["k"], 1e-12) ** row["beta"]
+
+
+def fit_label(row, name):
+    """Legend text of one fit: its goodness of fit, and its interval only if not rejected."""
+    gof = f"chi2/dof = {row['chi2']:.1f}/{int(row['dof'])}"
+    if np.isfinite(row["pvalue"]):
+        gof += f", p = {row['pvalue']:.2g}"
+    if row["rejected"]:
+        return f"{name}: rejected ({gof})"
+    if row["fit"] == "free":
+        return (f"{name}: beta = {row['beta']:.3f} [{row['beta_low']:.3f}, "
+                f"{row['beta_high']:.3f}], k = {row['k']:.2f}; {gof}")  # fmt: skip
+    return f"{name}: k = {row['k']:.2f}; {gof}"
 
 
 def errorbars(ax, x, t, **kw):
@@ -33,12 +47,21 @@ def main(snakemake):
         errorbars(ax, grp["outlet_width"] + 0.25, grp, marker=marker, mfc="none", color="0.4",
                   label=f"W = {W} (wall check)")  # fmt: skip
     D = np.linspace(width["outlet_width"].min() * 0.9, width["outlet_width"].max() * 1.03, 200)
-    free, fixed = fit.loc["free"], fit.loc["fixed"]
-    ax.plot(D, beverloo(D, free), color="C0",
-            label=(f"beta free: {free['beta']:.2f} [{free['beta_low']:.2f}, "
-                   f"{free['beta_high']:.2f}], k = {free['k']:.1f}"))  # fmt: skip
-    ax.plot(D, beverloo(D, fixed), color="C3", ls="--",
-            label=f"beta = 3/2, k = {fixed['k']:.1f}; dAIC = {free['delta_aic']:.1f}")  # fmt: skip
+    wall_free = fit[fit["range"] == "wall-free"].set_index("fit")
+    every = fit[fit["range"] == "all"].set_index("fit")
+    shown = wall_free if len(wall_free) else every
+    D_max = shown["max_width"].iloc[0] if len(wall_free) else width["outlet_width"].max()
+    Dfit = D[D <= D_max]
+    free, fixed = shown.loc["free"], shown.loc["fixed"]
+    where = f"D <= {D_max:g}" if len(wall_free) else "all D"
+    ax.plot(Dfit, beverloo(Dfit, free), color="C0", label=fit_label(free, f"beta free, {where}"))
+    ax.plot(Dfit, beverloo(Dfit, fixed), color="C3", ls="--",
+            label=fit_label(fixed, f"beta = 3/2, {where}"))  # fmt: skip
+    if len(wall_free) and every["n_widths"].iloc[0] > free["n_widths"]:
+        ax.plot(D, beverloo(D, every.loc["free"]), color="C0", ls=":", lw=1,
+                label=fit_label(every.loc["free"], "beta free, all D (walls included)"))  # fmt: skip
+    if len(wall_free):
+        ax.axvspan(D_max + 0.5, D.max(), color="0.92", zorder=0)
     ax.set_xlabel("outlet width D (cells)")
     ax.set_ylabel("discharge rate Q (particles / step)")
     ax.set_title("Q = C (D - k)^beta")

@@ -1,5 +1,6 @@
 """Steady discharge rate of every point of a hopper sweep (lga.discharge), and for the outlet
-width sweep the Beverloo fits Q = C (D - k)^beta, beta free and beta = 3/2.
+width sweep the Beverloo fits Q = C (D - k)^beta, beta free and beta = 3/2, on the wall-free
+widths (``params.max_width``) and on all widths, each with its chi-square goodness of fit.
 
 Per point: the plateau window found from the data (``lga.discharge.plateau_window`` on the
 mean outflow of the point's runs), each run's mean outflow on it, and the mean over runs with
@@ -51,21 +52,29 @@ def main(snakemake):
         runs = pd.DataFrame(runs)
         widths = np.sort(runs["outlet_width"].unique())
         per = [runs.loc[runs["outlet_width"] == d, "Q"].to_numpy() for d in widths]
-        res = fit_beverloo(widths, per, n_resamples=p.n_resamples, confidence=p.confidence,
-                           seed=p.seed)  # fmt: skip
         rows = []
-        for name, f in (("free", res.free), ("fixed", res.fixed)):
-            row = {"fit": name}
-            for par in ("C", "k", "beta"):
-                v = getattr(f, par)
-                row.update({par: v.estimate, f"{par}_low": v.low, f"{par}_high": v.high,
-                            f"{par}_se": v.se})  # fmt: skip
-            row.update({"chi2": f.chi2, "dof": f.dof, "aic": f.aic, "n_failed": f.n_failed,
-                        "delta_aic": res.delta_aic, "preferred": res.preferred,
-                        "f_stat": np.nan if res.f_stat is None else res.f_stat,
-                        "f_pvalue": np.nan if res.f_pvalue is None else res.f_pvalue,
-                        "n_widths": res.n_widths, "weighting": res.weighting})  # fmt: skip
-            rows.append(row)
+        # the wall-free widths (the wall check: D <= max_width) and, for comparison, all widths
+        for fit_range, max_width in (("wall-free", p.max_width), ("all", None)):
+            if max_width is not None and (widths <= max_width).sum() < 3:
+                logging.warning("fewer than 3 widths <= %s: no wall-free fit", max_width)
+                continue
+            res = fit_beverloo(widths, per, n_resamples=p.n_resamples, confidence=p.confidence,
+                               seed=p.seed, max_width=max_width)  # fmt: skip
+            for name, f in (("free", res.free), ("fixed", res.fixed)):
+                row = {"range": fit_range, "fit": name,
+                       "max_width": np.nan if max_width is None else float(max_width)}  # fmt: skip
+                for par in ("C", "k", "beta"):
+                    v = getattr(f, par)
+                    row.update({par: v.estimate, f"{par}_low": v.low, f"{par}_high": v.high,
+                                f"{par}_se": v.se})  # fmt: skip
+                row.update({"chi2": f.chi2, "dof": f.dof, "pvalue": f.pvalue,
+                            "rejected": f.rejected, "aic": f.aic, "n_failed": f.n_failed,
+                            "delta_aic": res.delta_aic, "preferred": res.preferred,
+                            "f_stat": np.nan if res.f_stat is None else res.f_stat,
+                            "f_pvalue": np.nan if res.f_pvalue is None else res.f_pvalue,
+                            "n_widths": res.n_widths, "n_excluded": res.n_excluded,
+                            "weighting": res.weighting})  # fmt: skip
+                rows.append(row)
         fit = pd.DataFrame(rows)
         write_table(fit, snakemake.output.fit, meta)
         logging.info("Beverloo fits:\n%s", fit.to_string())

@@ -4,7 +4,9 @@ The space-time diagram of a 10-seed x 10,000-step point is about 20 million rows
 written: each run's row densities go straight into ``lga.waves.pipe_wave_summary`` (the pipe
 protocol of docs/validation.md), and the flux is measured from byte grids taken every
 ``params.flux_every`` steps (``lga.waves.vertical_flux``: the exact row-boundary crossings of
-the step ending at each grid). One row per run is written.
+the step ending at each grid); the plugs and gaps (``lga.plugs.plug_gap_summary``: their
+densities, the flux on each branch, the speeds of the upper and lower plug fronts) from the
+same data. One row per run is written.
 """
 
 import dataclasses
@@ -15,6 +17,7 @@ import numpy as np
 from workflow_io import log_to
 
 from lga import io
+from lga.plugs import plug_gap_summary
 from lga.sim import RunOptions, run_scene
 from lga.waves import PIPE_SKIP, pipe_wave_summary, vertical_flux
 
@@ -51,6 +54,7 @@ def main(snakemake):
     for j, seed in enumerate(res.seeds):
         flux = vertical_flux(out.snaps[j, steady])
         waves = pipe_wave_summary(dens[j, 1:])  # record 0 is the initial state
+        plugs = plug_gap_summary(dens[j, 1:], out.snaps[j], out.snap_steps, fluid_row)
         rows.append(
             {
                 "seed": int(seed),
@@ -60,6 +64,7 @@ def main(snakemake):
                 "flux_samples": int(flux.size),
                 "moving_fraction": float(out.rec_mov[j, out.n_rec[j] - 1] / out.initial[j]),
                 **waves,
+                **plugs._asdict(),
             }
         )
     cols = {k: np.array([r[k] for r in rows]) for k in rows[0]}

@@ -18,6 +18,9 @@ from lga.waves import fit_flux, velocity_ci
 
 MEASURES = ["J", "q", "velocity", "coherence", "alpha", "shocks_early", "shocks_late",
             "moving_fraction"]  # fmt: skip
+#: plug and gap numbers (lga.plugs.plug_gap_summary), NaN in a run without plugs (left out)
+PLUG_MEASURES = ["rho_plug", "rho_gap", "plug_fraction", "bimodality", "q_plug", "q_gap",
+                 "c_rh", "c_upper", "c_lower", "plugs"]  # fmt: skip
 #: lower CI bound of the speed above which a pattern counts as free fall (rows per step)
 FREE_FALL = 0.9
 
@@ -36,6 +39,12 @@ def main(snakemake):
         for m in MEASURES:
             ci = velocity_ci(grp[m], confidence=p.confidence, n_resamples=p.n_resamples,
                              seed=p.seed)  # fmt: skip
+            row.update({m: ci.estimate, f"{m}_low": ci.low, f"{m}_high": ci.high})
+        for m in PLUG_MEASURES:
+            if m not in grp:  # tables made before the plug analysis
+                continue
+            ci = velocity_ci(grp[m], confidence=p.confidence, n_resamples=p.n_resamples,
+                             seed=p.seed, nan_policy="omit")  # fmt: skip
             row.update({m: ci.estimate, f"{m}_low": ci.low, f"{m}_high": ci.high})
         row["alpha_fit_se"] = float(np.sqrt((grp["alpha_se"] ** 2).mean() / len(grp)))
         row["speed_ok_runs"] = int((grp["status"] == "ok").sum())
