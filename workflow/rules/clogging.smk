@@ -152,3 +152,55 @@ rule fig19:
         "../envs/lga.yaml"
     script:
         "../scripts/clog_fig19.py"
+
+
+# Avalanches and clog times with the protocol's additions removed (issue 24, repairs 3-4):
+# any sweep with `avalanches` output (the funnel of fig19, the flat silo AVALANCHE_FLAT).
+rule clog_steady:
+    input:
+        avalanches=lambda wildcards: sweep_files(wildcards.sweep, "avalanches"),
+        summary="results/sweeps/{sweep}/summary.parquet",
+    output:
+        records="results/sweeps/{sweep}/avalanche_records.parquet",
+        sizes="results/sweeps/{sweep}/avalanche_sizes.parquet",
+        laws="results/sweeps/{sweep}/avalanche_size_laws.parquet",
+    log:
+        "results/logs/clog_steady/{sweep}.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        sweep="{sweep}",
+        points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
+        steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
+        confidence=config["confidence"],
+        n_resamples=config["bootstrap_resamples"],
+        seed=config["master_seed"],
+    script:
+        "../scripts/clog_steady.py"
+
+
+rule fig21:
+    input:
+        funnel=lambda wildcards: figure_table("fig19", "avalanche_sizes"),
+        funnel_laws=lambda wildcards: figure_table("fig19", "avalanche_size_laws"),
+        flat=f"results/sweeps/{AVALANCHE_FLAT}/avalanche_sizes.parquet",
+        flat_laws=f"results/sweeps/{AVALANCHE_FLAT}/avalanche_size_laws.parquet",
+        fresh=lambda wildcards: figure_table("fig15", "clog_time"),
+    output:
+        png=report(
+            "results/figures/fig21.png",
+            caption="../report/fig21.rst",
+            category="Clogging",
+        ),
+        pdf="results/figures/fig21.pdf",
+    log:
+        "results/logs/figures/fig21.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        confidence=config["confidence"],
+        density=lambda wildcards: SWEEPS[FIGURES["fig19"][0]].params(
+            next(iter(SWEEPS[FIGURES["fig19"][0]].points))
+        )["density"],
+    script:
+        "../scripts/clog_fig21.py"

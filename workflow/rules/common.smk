@@ -402,3 +402,25 @@ def sweep_axes(wildcards):
 
 def sweep_points(wildcards):
     return list(SWEEPS[wildcards.sweep].points)
+
+
+# ---- avalanches and clog times in the recirculating steady state (issue 24) ---------------
+
+# The flat-bottomed silo's avalanche sweep, beside the funnel's (config `figures/fig19`).
+AVALANCHE_FLAT = "clog_avalanches_flat"
+
+
+def steady_tables(sweep):
+    return [
+        f"results/sweeps/{sweep}/{name}.parquet"
+        for name in ("avalanche_records", "avalanche_sizes", "avalanche_size_laws")
+    ]
+
+
+def steady_targets():
+    """Fig. 21 and its tables, when the funnel (fig19), the flat silo and the fresh-fill
+    clog times (fig15) are all there."""
+    if not {"fig19", "fig15"} <= set(FIGURES) or AVALANCHE_FLAT not in SWEEPS:
+        return []
+    tables = steady_tables(FIGURES["fig19"][0]) + steady_tables(AVALANCHE_FLAT)
+    return tables + ["results/figures/fig21.png", "results/figures/fig21.pdf"]

@@ -175,5 +175,8 @@ rule fig20:
         "../envs/lga.yaml"
     params:
         confidence=config["confidence"],
+        gp_density=lambda wildcards: SWEEPS[KINEMATIC_SWEEPS["gp"]].params(
+            next(iter(SWEEPS[KINEMATIC_SWEEPS["gp"]].points))
+        )["density"],
     script:
         "../scripts/kinematic_fig20.py"

@@ -65,7 +65,7 @@ def main(snakemake):
         band(d, grp["g"], grp, "velocity", marker=marker, label=f"c, p = {p:g}")
     d.set_xlabel("gravity g")
     d.set_ylabel("wave speed c (rows / step)")
-    rho0 = float(gp["density"].iloc[0])
+    rho0 = float(snakemake.params.gp_density)
     d.set_title(f"(d) c against g and p (density {rho0:g})")
     d.legend(fontsize=8)
     fig.suptitle("Pipe waves: the two-state (triangular) reading")
