@@ -21,6 +21,8 @@ sweep_overrides:
   # 1000 steps (every run clogs or empties within about 500 steps).
   # avalanches: 3 widths, 1 run x 20,000 steps (tens of avalanches each)
   clog_avalanches: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
+  # Fig. 21: the flat-bottomed silo's twin of clog_avalanches, same downsampling
+  clog_avalanches_flat: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
   clog_width:
     seeds: 8
     steps: 1000
