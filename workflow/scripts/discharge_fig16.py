@@ -19,7 +19,7 @@ def fit_label(row, name):
         gof += f", p = {row['pvalue']:.2g}"
     if row["rejected"]:
         return f"{name}: rejected ({gof})"
-    if row["fit"] == "free":
+    if row.name == "free":  # the row of a table indexed by fit
         return (f"{name}: beta = {row['beta']:.3f} [{row['beta_low']:.3f}, "
                 f"{row['beta_high']:.3f}], k = {row['k']:.2f}; {gof}")  # fmt: skip
     return f"{name}: k = {row['k']:.2f}; {gof}"
@@ -33,7 +33,7 @@ def errorbars(ax, x, t, **kw):
 def main(snakemake):
     setup(snakemake)
     width = pd.read_parquet(snakemake.input.width).sort_values("outlet_width")
-    fit = pd.read_parquet(snakemake.input.fit).set_index("fit")
+    fit = pd.read_parquet(snakemake.input.fit)
     walls = pd.read_parquet(snakemake.input.walls)
     height = pd.read_parquet(snakemake.input.height).sort_values("fill_height")
     level = int(round(100 * snakemake.params.confidence))
@@ -65,7 +65,7 @@ def main(snakemake):
     ax.set_xlabel("outlet width D (cells)")
     ax.set_ylabel("discharge rate Q (particles / step)")
     ax.set_title("Q = C (D - k)^beta")
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=6, loc="lower right")
 
     D5 = int(height["outlet_width"].iloc[0])
     Wh = int(height["W"].iloc[0])
