@@ -21,6 +21,8 @@ sweep_overrides:
   # 1000 steps (every run clogs or empties within about 500 steps).
   # avalanches: 3 widths, 1 run x 20,000 steps (tens of avalanches each)
   clog_avalanches: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
+  # Fig. 21: the flat-bottomed silo's twin of clog_avalanches, same downsampling
+  clog_avalanches_flat: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
   clog_width:
     seeds: 8
     steps: 1000
@@ -46,3 +48,5 @@ sweep_overrides:
   kinematic_density: {seeds: 2, steps: 2000, axes: {density: [0.2, 0.5, 0.7, 0.85, 1.0]}}
   kinematic_map: {seeds: 2, steps: 2000, axes: {density: [0.5, 0.85], landing: [0.1, 0.3]}}
   kinematic_checks: {seeds: 2, steps: 2000, axes: {density: [0.85]}}
+  # Fig. 20: c against g at one p, 2 runs x 2000 steps (the plug analysis needs >= 900)
+  kinematic_gp: {seeds: 2, steps: 2000, axes: {g: [0.1, 0.4], p: [0.1]}}
