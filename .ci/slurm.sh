@@ -42,7 +42,8 @@
 #                                      results/benchmarks/ is never compared
 #   SLURM_CI_REFERENCE=DIR             skip the local run and compare with DIR/results, the
 #                                      outputs of a finished local run with the same CONFIGFILE
-#                                      and targets (saves one workflow run in CI)
+#                                      (saves one workflow run in CI); with TARGETs, of at least
+#                                      those targets: every SLURM output must equal its copy there
 #   SLURM_CI_WORK=<mktemp -d>          where the two copies go; SLURM_CI_KEEP=1 keeps them
 #                                      (they are always kept when the check fails)
 #   SLURM_CI_KEEP_CLUSTER=1            `check`/`run` leave the cluster up after a success
@@ -427,8 +428,8 @@ run_slurm() {
 }
 
 compare_results() {
-    local a=$1 b=$2
-    "$PYTHON" "$HELPERS/compare_results.py" "$a/results" "$b/results" "$COMPARE"
+    local a=$1 b=$2 subset=${3:-}
+    "$PYTHON" "$HELPERS/compare_results.py" "$a/results" "$b/results" "$COMPARE" ${subset:+subset}
 }
 
 cmd_check() {
@@ -454,7 +455,10 @@ cmd_check() {
         phase local-run run_local "$work/local" "$@"
     fi
     phase slurm-run run_slurm "$work/slurm" "$@"
-    phase compare compare_results "$ref" "$work/slurm"
+    # a reference run of every target may hold more than the SLURM run of some targets
+    local subset=
+    if [ -n "${SLURM_CI_REFERENCE:-}" ] && [ $# -gt 0 ]; then subset=1; fi
+    phase compare compare_results "$ref" "$work/slurm" "$subset"
     log "OK: the SLURM run's results equal the local run's"
     if [ "${SLURM_CI_KEEP:-0}" != 1 ] && [ -z "${SLURM_CI_WORK:-}" ]; then rm -rf "$work"; CHECK_WORK=; fi
 }

@@ -1,9 +1,10 @@
 """Compare two results/ trees: the local run's (reference) and the SLURM run's.
 
-    python .ci/slurm/compare_results.py REF/results NEW/results "*.parquet [GLOB...]"
+    python .ci/slurm/compare_results.py REF/results NEW/results "*.parquet [GLOB...]" [subset]
 
 The files whose name matches one of the blank-separated globs, anywhere under each tree except
-`benchmarks/`, must be the same set. A `.parquet` file is compared as a pandas table (the same
+`benchmarks/`, must be the same set; with `subset` (the SLURM run made some targets of a full
+local run) every file of the SLURM run must be in the reference, not the other way round. A `.parquet` file is compared as a pandas table (the same
 columns in the same order, the same dtypes, exactly the same values and index) and by its schema
 metadata other than the `pandas` key (e.g. `lga`); any other file byte for byte. Prints every
 difference to stderr and exits 1 if there is one, or if no file matched at all.
@@ -57,13 +58,15 @@ def compare_parquet(x: Path, y: Path, name: str) -> list[str]:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 3:
-        print("usage: compare_results.py REF_RESULTS NEW_RESULTS GLOBS", file=sys.stderr)
+    if len(argv) not in (3, 4) or (len(argv) == 4 and argv[3] != "subset"):
+        print("usage: compare_results.py REF_RESULTS NEW_RESULTS GLOBS [subset]", file=sys.stderr)
         return 2
     ref, new, globs = Path(argv[0]), Path(argv[1]), argv[2].split()
+    subset = len(argv) == 4
     fa, fb = wanted(ref, globs), wanted(new, globs)
     # one entry per difference: its lines (a headline, then any explanation)
-    bad = [[f"missing in the SLURM run: results/{rel}"] for rel in sorted(fa - fb)]
+    missing = [] if subset else sorted(fa - fb)
+    bad = [[f"missing in the SLURM run: results/{rel}"] for rel in missing]
     bad += [[f"only in the SLURM run: results/{rel}"] for rel in sorted(fb - fa)]
     common = sorted(fa & fb)
     for rel in common:
