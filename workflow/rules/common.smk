@@ -424,3 +424,56 @@ def steady_targets():
         return []
     tables = steady_tables(FIGURES["fig19"][0]) + steady_tables(AVALANCHE_FLAT)
     return tables + ["results/figures/fig21.png", "results/figures/fig21.pdf"]
+
+
+# ---- jamming and density waves in one container (issue 24, parts 1-2) ---------------------
+
+# the fill-density scan and the scan of landing and g at one fill
+INTERPLAY_SWEEPS = {"density": "interplay", "params": "interplay_params"}
+# How each run of the interplay sweep is measured (workflow/scripts/interplay_point.py):
+# the outlet region is the `outlet_rows` full-width rows above the neck; the clog and control
+# windows are the `before` steps ending `gap` steps before the last exit (the arch forming
+# in the last few steps is left out); `controls` random flowing times per run; a dense
+# outlet is a trailing mean over `state_window` steps above the run's `shock_quantile` of its
+# flowing steps; the compaction front is the packing above `front_threshold` particles per
+# cell; wave bands are rows at these distances from the outlet; `settle` steps after each
+# restart are left out of the late (spontaneous) clog measurements.
+INTERPLAY_MEASURE = {
+    "outlet_rows": 16,
+    "before": 100,
+    "gap": 10,
+    "controls": 400,
+    "rng_seed": 0,
+    "state_window": 20,
+    "shock_quantile": 0.75,
+    "settle": 600,
+    "front_threshold": 2.0,
+    "bands": [[0, 40], [40, 100], [100, 200], [200, 320]],
+}
+
+
+def interplay_tables(sweep):
+    return {
+        "runs": f"results/sweeps/{sweep}/interplay_runs.parquet",
+        "stats": f"results/sweeps/{sweep}/interplay.parquet",
+        "profiles": f"results/sweeps/{sweep}/interplay_profiles.parquet",
+    }
+
+
+def interplay_inputs(sweep, name):
+    return [f"results/sweeps/{sweep}/{point}/{name}.parquet" for point in SWEEPS[sweep].points]
+
+
+def interplay_targets():
+    """Fig. 22 and its tables, when both interplay sweeps are there."""
+    if not set(INTERPLAY_SWEEPS.values()) <= set(SWEEPS):
+        return []
+    targets = []
+    for sweep in INTERPLAY_SWEEPS.values():
+        targets += list(interplay_tables(sweep).values())
+    return targets + ["results/figures/fig22.png", "results/figures/fig22.pdf"]
+
+
+# The free pipe's wave speed at g 0.2, landing 0.3 (docs/validation.md, Fig. 20), the
+# reference of the compaction front.
+PIPE_WAVE_SPEED = -0.133

@@ -1,0 +1,120 @@
+"""Jamming and density waves in one container (lga.interplay), on synthetic data with known
+answers."""
+
+import numpy as np
+import pytest
+
+from lga import interplay as ip
+
+
+def test_flowing_intervals_from_clog_records():
+    # clogs whose last exits are 99 and 499, restarts at 320 and 700, run of 1000 steps
+    iv = ip.flowing_intervals([99, 499], [320, 700], 1000)
+    assert iv == [(0, 100, True), (320, 500, True), (700, 1000, False)]
+    # a clog that never restarts ends the run's flow
+    assert ip.flowing_intervals([99], [-1], 1000) == [(0, 100, True)]
+    assert ip.flowing_intervals([], [], 50) == [(0, 50, False)]
+    with pytest.raises(ValueError):
+        ip.flowing_intervals([1, 2], [3], 10)
+
+
+def test_trailing_mean_and_event_windows():
+    x = np.arange(10.0)
+    m = ip.trailing_mean(x, 3)
+    assert np.all(np.isnan(m[:2]))
+    assert np.allclose(m[2:], np.convolve(x, np.ones(3) / 3, mode="valid"))
+    w = ip.event_windows(x, [5, 1, 9], 3)  # the event at 1 has too little history
+    assert w.tolist() == [[2, 3, 4], [6, 7, 8]]
+    assert ip.event_windows(x, [1], 3).shape == (0, 3)
+
+
+def test_random_flowing_times_respect_history():
+    rng = np.random.default_rng(0)
+    iv = [(0, 100, True), (300, 320, True), (500, 1000, False)]
+    t = ip.random_flowing_times(iv, 50, 20_000, rng)
+    inside = ((t >= 50) & (t < 100)) | ((t >= 550) & (t < 1000))
+    assert inside.all()  # the 20-step stretch is too short for a 50-step history
+    # uniform over the 50 + 450 allowed steps: 10 % in the first stretch; the binomial s.d. of
+    # the fraction is 0.0021 for 20,000 draws, so 0.1 +- 0.01 is about 5 s.d.
+    assert np.mean(t < 100) == pytest.approx(0.1, abs=0.01)
+
+
+def test_triggered_test_detects_a_shift_and_not_its_absence():
+    rng = np.random.default_rng(1)
+    a = rng.normal(1.0, 1.0, 200)
+    b = rng.normal(0.0, 1.0, 400)
+    res = ip.triggered_test(a, b, n_resamples=1999, seed=0)
+    # a 1 s.d. shift with 200 and 400 values is z ~ 11: no permutation reaches it, so the
+    # two-sided p-value is its floor, 2 / (resamples + 1)
+    assert res.pvalue == pytest.approx(2 / 2000)
+    assert res.difference == pytest.approx(a.mean() - b.mean())
+    same = ip.triggered_test(rng.normal(size=200), rng.normal(size=400), n_resamples=1999)
+    assert same.pvalue > 0.05  # one fixed draw of equal distributions (seeded)
+    assert np.isnan(ip.triggered_test([1.0], b).pvalue)
+
+
+def test_state_hazard_counts_exposure_and_clog_state():
+    state = np.zeros(100, dtype=bool)
+    state[40:60] = True
+    iv = [(0, 50, True), (55, 80, True), (90, 100, False)]
+    k_on, t_on, k_off, t_off = ip.state_hazard(state, iv)
+    assert (t_on, t_off) == (10 + 5, 40 + 20 + 10)
+    assert (k_on, k_off) == (1, 1)  # the first clog at step 49 (on), the second at 79 (off)
+
+
+def test_hazard_ratio_recovers_a_known_ratio():
+    # 30 runs, rates 0.01 (dense) and 0.002 (calm): true ratio 5
+    rng = np.random.default_rng(2)
+    t_on = rng.integers(2000, 4000, 30)
+    t_off = rng.integers(8000, 12000, 30)
+    k_on = rng.poisson(0.01 * t_on)
+    k_off = rng.poisson(0.002 * t_off)
+    hr = ip.hazard_ratio(k_on, t_on, k_off, t_off, n_resamples=999, seed=0)
+    assert hr.exact_low < 5 < hr.exact_high
+    assert hr.low < 5 < hr.high
+    # ~900 and ~600 clogs: the ratio's relative s.e. is about sqrt(1/900 + 1/600) = 5 %
+    assert hr.ratio == pytest.approx(5, rel=0.15)
+    assert hr.exact_high / hr.exact_low < 1.5
+    none = ip.hazard_ratio([0, 0, 0], [10, 10, 10], [0, 0, 0], [10, 10, 10])
+    assert np.isnan(none.ratio) and np.isnan(none.exact_low)
+
+
+def test_poisson_rate_ci_known_values():
+    # Garwood: k = 0 gives [0, 3.689 / T]; k = 10 gives [4.795, 18.39] / T
+    r, lo, hi = ip.poisson_rate_ci(0, 100)
+    assert r == 0 and lo == 0 and hi == pytest.approx(0.03689, rel=1e-3)
+    r, lo, hi = ip.poisson_rate_ci(10, 100)
+    assert (lo, hi) == pytest.approx((0.04795, 0.1839), rel=1e-3)
+
+
+def test_compaction_front_speed_of_a_growing_packing():
+    # a packing (density 4) grows up from row 199 at 0.05 rows per step over a column at 1
+    T, H = 200, 200
+    rho = np.ones((T, H))
+    for t in range(T):
+        h = 5 + int(0.05 * t)
+        rho[t, H - h :] = 4.0
+    f = ip.compaction_front(rho, 0, T, H - 1, threshold=2.0, smooth=1)
+    assert f.status == "ok"
+    assert f.speed == pytest.approx(-0.05, abs=0.002)  # the staircase of int() costs < 1 row
+    assert f.height[0] == 5 and f.height.max() == 14
+    flat = ip.compaction_front(np.ones((50, 20)), 0, 50, 19, threshold=2.0)
+    assert flat.status == "too-few"
+
+
+def test_band_waves_measure_an_upward_wave_on_flowing_stretches():
+    # crests 40 rows apart moving up at 0.1 rows per step, plus noise, in a column of 300 rows
+    rng = np.random.default_rng(3)
+    T, H = 6000, 300
+    t = np.arange(T)[:, None]
+    y = np.arange(H)[None, :]
+    rho = 1.0 + 0.2 * np.sin(2 * np.pi * (y + 0.1 * t) / 40) + 0.05 * rng.normal(size=(T, H))
+    iv = [(0, 2500, True), (2600, 2700, True), (3000, 6000, False)]  # the short one is skipped
+    (w,) = ip.band_waves(rho, [(100, 200)], iv)
+    assert w["steps"] == 2500 + 3000
+    assert w["velocity"] == pytest.approx(-0.1, abs=0.005)
+    # block means over 20 steps (2 rows of travel) keep sinc(0.05) of the amplitude 0.2 / sqrt 2
+    assert w["amplitude"] == pytest.approx(0.2 / np.sqrt(2) * np.sinc(0.05), rel=0.05)
+    assert w["coherence"] > 0.9
+    (none,) = ip.band_waves(rho, [(100, 200)], [(0, 100, True)])
+    assert none["steps"] == 0 and np.isnan(none["velocity"])

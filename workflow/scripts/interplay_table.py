@@ -1,0 +1,92 @@
+"""The interplay sweep's table: per fill density, the clog rate, the event-triggered outlet
+density against random flowing times (permutation test), the clog hazard with and without a
+dense outlet, the compaction front and the waves in bands of rows; every number with its
+interval over runs (docs/outputs.md)."""
+
+import logging
+
+import numpy as np
+import pandas as pd
+from workflow_io import log_to
+
+from lga import interplay as ip
+from lga import io
+from lga.waves import velocity_ci
+
+#: resamples of the permutation test (its smallest p-value is 1 / (PERMUTATIONS + 1))
+PERMUTATIONS = 9999
+
+
+def main(snakemake):
+    log_to(snakemake)
+    p = snakemake.params
+    m = p.measure
+    conf = float(p.confidence)
+    nres = int(p.n_resamples)
+    seed = int(p.seed)
+    per_point = []
+    for fr, fe, fp in zip(snakemake.input.runs, snakemake.input.events, snakemake.input.profiles,
+                          strict=True):  # fmt: skip
+        g, ev, pr = io.read_frame(fr), io.read_frame(fe), io.read_frame(fp)
+        pr = pr.rename(columns={"density": "outlet_density"})
+        for axis in p.axes:
+            pr[axis] = float(g[axis].iloc[0])
+        per_point.append((g, ev, pr))
+    runs = pd.concat([g for g, _, _ in per_point], ignore_index=True)
+    profiles = [pr for _, _, pr in per_point]
+    rows = []
+
+    def add(point, quantity, band, est, low, high, n, pvalue=np.nan):
+        rows.append({**point, "quantity": quantity, "band": band,
+                     "estimate": float(est), "low": float(low), "high": float(high),
+                     "n": int(n), "pvalue": float(pvalue)})  # fmt: skip
+
+    for g, ev, _ in per_point:
+        d = {axis: float(g[axis].iloc[0]) for axis in p.axes}
+        k, t = int(g.clogs.sum()), int(g.flowing_steps.sum())
+        rate, lo, hi = ip.poisson_rate_ci(k, t, conf)
+        add(d, "clog_rate", "", rate, lo, hi, k)
+        add(d, "time_to_clog", "", 1 / rate if rate else np.inf, 1 / hi, 1 / lo if lo else np.inf, k)
+        add(d, "flowing_fraction", "", *_ci(g.flowing_steps / float(p.steps), conf, seed, nres))
+        add(d, "flowing_density", "", *_ci(g.flowing_density, conf, seed, nres))
+        for prefix in ("", "late_"):
+            ev_c, ev_r = ev.value[ev.kind == f"{prefix}clog"], ev.value[ev.kind == f"{prefix}random"]
+            add(d, f"{prefix}event_density", "", *_ci(g[f"{prefix}event_density"], conf, seed, nres))
+            add(d, f"{prefix}control_density", "",
+                *_ci(g[f"{prefix}control_density"], conf, seed, nres))  # fmt: skip
+            diff = velocity_ci(g[f"{prefix}event_density"] - g[f"{prefix}control_density"], conf,
+                               seed, nres, "omit")  # fmt: skip
+            perm = ip.triggered_test(ev_c, ev_r, n_resamples=PERMUTATIONS, seed=seed)
+            add(d, f"{prefix}triggered_difference", "", diff.estimate, diff.low, diff.high,
+                perm.n_events, perm.pvalue)  # fmt: skip
+            cols = [g[f"{prefix}{c}"] for c in ("clogs_on", "steps_on", "clogs_off", "steps_off")]
+            hr = ip.hazard_ratio(*cols, conf, nres, seed)
+            add(d, f"{prefix}hazard_ratio", "", hr.ratio, hr.low, hr.high,
+                hr.clogs_on + hr.clogs_off)  # fmt: skip
+            add(d, f"{prefix}hazard_ratio_exact", "", hr.ratio, hr.exact_low, hr.exact_high,
+                hr.clogs_on + hr.clogs_off)  # fmt: skip
+            for name, kk, tt in (("hazard_dense", hr.clogs_on, cols[1].sum()),
+                                 ("hazard_calm", hr.clogs_off, cols[3].sum())):  # fmt: skip
+                r, lo, hi = ip.poisson_rate_ci(kk, tt, conf)
+                add(d, f"{prefix}{name}", "", r, lo, hi, kk)
+        add(d, "front_predicted", "", *_ci(g.front_predicted, conf, seed, nres))
+        add(d, "flux", "", *_ci(g.flux, conf, seed, nres))
+        add(d, "front_speed", "", *_ci(g.front_speed, conf, seed, nres))
+        for lo_, hi_ in m["bands"]:
+            band = f"{lo_}-{hi_}"
+            for q in ("velocity", "amplitude", "coherence", "alpha"):
+                add(d, q, band, *_ci(g[f"{q}_{lo_}_{hi_}"], conf, seed, nres))
+    stats_frame = pd.DataFrame(rows)
+    meta = {"points": list(p.points), "axes": list(p.axes), "measure": dict(m), "confidence": conf}
+    io.write_table(runs, snakemake.output.runs, meta)
+    io.write_table(stats_frame, snakemake.output.stats, meta)
+    io.write_table(pd.concat(profiles, ignore_index=True), snakemake.output.profiles, meta)
+    logging.info("%d runs, %d rows", len(runs), len(stats_frame))
+
+
+def _ci(values, conf, seed, nres):
+    r = velocity_ci(np.asarray(values, dtype=float), conf, seed, nres, "omit")
+    return r.estimate, r.low, r.high, r.n
+
+
+main(snakemake)  # noqa: F821
