@@ -461,7 +461,10 @@ def interplay_tables(sweep):
 
 
 def interplay_inputs(sweep, name):
-    return [f"results/sweeps/{sweep}/{point}/{name}.parquet" for point in SWEEPS[sweep].points]
+    return [
+        f"results/sweeps/{sweep}/{point}/{name}.parquet"
+        for point in SWEEPS[sweep].points
+    ]
 
 
 def interplay_targets():

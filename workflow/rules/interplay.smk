@@ -36,7 +36,9 @@ rule interplay_table:
     input:
         runs=lambda wildcards: interplay_inputs(wildcards.sweep, "interplay_runs"),
         events=lambda wildcards: interplay_inputs(wildcards.sweep, "interplay_events"),
-        profiles=lambda wildcards: interplay_inputs(wildcards.sweep, "interplay_profiles"),
+        profiles=lambda wildcards: interplay_inputs(
+            wildcards.sweep, "interplay_profiles"
+        ),
     output:
         runs="results/sweeps/{sweep}/interplay_runs.parquet",
         stats="results/sweeps/{sweep}/interplay.parquet",
@@ -77,5 +79,6 @@ rule fig22:
     params:
         measure=INTERPLAY_MEASURE,
         wave_speed=PIPE_WAVE_SPEED,
+        confidence=config["confidence"],
     script:
         "../scripts/interplay_fig22.py"

@@ -136,6 +136,26 @@ def check_plugs(path):
     return check_intervals(rows, triples, path)
 
 
+def check_interplay(path):
+    """Jamming and waves in one container (Fig. 22): every finite estimate inside its finite
+    interval (unbounded sides are where no clog or no calm clog was seen), p-values in [0, 1]."""
+    table = read_frame(path)
+    problems = check_columns(table, ["quantity", "band", "estimate", "low", "high", "n",
+                                     "pvalue"], path)  # fmt: skip
+    if problems:
+        return problems
+    for i, row in table.iterrows():
+        est, lo, hi = row["estimate"], row["low"], row["high"]
+        if math.isfinite(est) and math.isfinite(lo) and not lo - TOLERANCE <= est:
+            problems.append(f"{path} row {i} ({row['quantity']}): low {lo} > estimate {est}")
+        if math.isfinite(est) and math.isfinite(hi) and not est <= hi + TOLERANCE:
+            problems.append(f"{path} row {i} ({row['quantity']}): high {hi} < estimate {est}")
+        p = row["pvalue"]
+        if math.isfinite(p) and not 0 <= p <= 1:
+            problems.append(f"{path} row {i}: pvalue {p} outside [0, 1]")
+    return problems
+
+
 def check_width(path):
     return check_fitted(path, WIDTH_INTERVALS, WIDTH_COLUMNS)[1]
 
@@ -187,6 +207,7 @@ def check(results, figures, animations, report):
         (check_kinematic, "kinematic"),
         (check_plugs, "kinematic"),
         (check_beverloo, "beverloo"),
+        (check_interplay, "interplay"),
     ):
         for path in sorted((results / "sweeps").glob(f"*/{name}.parquet")):
             problems += check_table(path)

@@ -28,7 +28,9 @@ def triggered(xo, iv, before, m, rng):
     # clogs after at least `before + gap` steps of flow: the window sees flow only
     events = np.array([b - 1 for a, b, c in iv if c and b - a >= before + m.gap], dtype=np.int64)
     controls = ip.random_flowing_times(iv, before + m.gap, int(m.controls), rng)
-    return ip.event_windows(xo, events - m.gap, before), ip.event_windows(xo, controls - m.gap, before)
+    return ip.event_windows(xo, events - m.gap, before), ip.event_windows(
+        xo, controls - m.gap, before
+    )
 
 
 def measure_run(rho, av, steps, yb, exits, m):

@@ -46,12 +46,19 @@ def main(snakemake):
         k, t = int(g.clogs.sum()), int(g.flowing_steps.sum())
         rate, lo, hi = ip.poisson_rate_ci(k, t, conf)
         add(d, "clog_rate", "", rate, lo, hi, k)
-        add(d, "time_to_clog", "", 1 / rate if rate else np.inf, 1 / hi, 1 / lo if lo else np.inf, k)
+        add(
+            d, "time_to_clog", "", 1 / rate if rate else np.inf, 1 / hi, 1 / lo if lo else np.inf, k
+        )
         add(d, "flowing_fraction", "", *_ci(g.flowing_steps / float(p.steps), conf, seed, nres))
         add(d, "flowing_density", "", *_ci(g.flowing_density, conf, seed, nres))
         for prefix in ("", "late_"):
-            ev_c, ev_r = ev.value[ev.kind == f"{prefix}clog"], ev.value[ev.kind == f"{prefix}random"]
-            add(d, f"{prefix}event_density", "", *_ci(g[f"{prefix}event_density"], conf, seed, nres))
+            ev_c, ev_r = (
+                ev.value[ev.kind == f"{prefix}clog"],
+                ev.value[ev.kind == f"{prefix}random"],
+            )
+            add(
+                d, f"{prefix}event_density", "", *_ci(g[f"{prefix}event_density"], conf, seed, nres)
+            )
             add(d, f"{prefix}control_density", "",
                 *_ci(g[f"{prefix}control_density"], conf, seed, nres))  # fmt: skip
             diff = velocity_ci(g[f"{prefix}event_density"] - g[f"{prefix}control_density"], conf,
