@@ -430,6 +430,8 @@ def steady_targets():
 
 # the fill-density scan and the scan of landing and g at one fill
 INTERPLAY_SWEEPS = {"density": "interplay", "params": "interplay_params"}
+# the onset of clogging against landing and g (a fill scan at each point)
+INTERPLAY_RHOC = "interplay_rhoc"
 # How each run of the interplay sweep is measured (workflow/scripts/interplay_point.py):
 # the outlet region is the `outlet_rows` full-width rows above the neck; the clog and control
 # windows are the `before` steps ending `gap` steps before the last exit (the arch forming
@@ -474,6 +476,8 @@ def interplay_targets():
     targets = []
     for sweep in INTERPLAY_SWEEPS.values():
         targets += list(interplay_tables(sweep).values())
+    if INTERPLAY_RHOC in SWEEPS:
+        targets.append(f"results/sweeps/{INTERPLAY_RHOC}/interplay_rhoc.parquet")
     return targets + ["results/figures/fig22.png", "results/figures/fig22.pdf"]
 
 

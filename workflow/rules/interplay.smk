@@ -82,3 +82,23 @@ rule fig22:
         confidence=config["confidence"],
     script:
         "../scripts/interplay_fig22.py"
+
+
+# rho_c of the interplay silo against landing and g: a run is jammed if it clogs at least once.
+rule interplay_rhoc:
+    input:
+        avalanches=lambda wildcards: sweep_files(INTERPLAY_RHOC, "avalanches"),
+    output:
+        f"results/sweeps/{INTERPLAY_RHOC}/interplay_rhoc.parquet",
+    log:
+        f"results/logs/interplay/{INTERPLAY_RHOC}_rhoc.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        points=lambda wildcards: SWEEPS[INTERPLAY_RHOC].points,
+        seeds=lambda wildcards: SWEEPS[INTERPLAY_RHOC].seeds,
+        confidence=config["confidence"],
+        n_resamples=config["bootstrap_resamples"],
+        seed=config["master_seed"],
+    script:
+        "../scripts/interplay_rhoc.py"
