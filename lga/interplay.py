@@ -66,22 +66,20 @@ def flowing_intervals(last_exit, restart, steps: int) -> list[tuple[int, int, bo
     list of (start, end, clogged)
         Half-open step ranges ``[start, end)`` in which particles leave: from step 0 (or the
         previous clog's restart) to the clog's last exit (``clogged=True``), and the last one
-        from the final restart to the end of the run (``clogged=False``: censored). A clog
-        without a restart ends the list.
+        from the final restart to the end of the run (``clogged=False``: censored). After a
+        clog without a restart (a failed pulse) nothing flows until the next restart.
     """
     le = np.asarray(last_exit, dtype=np.int64)
     rs = np.asarray(restart, dtype=np.int64)
     if le.shape != rs.shape:
         raise ValueError("last_exit and restart must have the same length")
     out = []
-    start = 0
+    start = 0  # None while clogged: a pulse that restarted nothing leaves the clog in place
     for a, b in zip(le, rs, strict=True):
-        if a > start:
+        if start is not None and a > start:
             out.append((int(start), int(a) + 1, True))
-        if b < 0:
-            return out
-        start = int(b)
-    if steps > start:
+        start = int(b) if b >= 0 else None
+    if start is not None and steps > start:
         out.append((int(start), int(steps), False))
     return out
 

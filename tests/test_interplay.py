@@ -13,6 +13,9 @@ def test_flowing_intervals_from_clog_records():
     assert iv == [(0, 100, True), (320, 500, True), (700, 1000, False)]
     # a clog that never restarts ends the run's flow
     assert ip.flowing_intervals([99], [-1], 1000) == [(0, 100, True)]
+    # a failed pulse: the second record has the same last exit and no flow; flow resumes at 900
+    assert ip.flowing_intervals([99, 99, 950], [-1, 900, 980], 1000) == [
+        (0, 100, True), (900, 951, True), (980, 1000, False)]  # fmt: skip
     assert ip.flowing_intervals([], [], 50) == [(0, 50, False)]
     with pytest.raises(ValueError):
         ip.flowing_intervals([1, 2], [3], 10)
