@@ -23,7 +23,7 @@ sweep_overrides:
   clog_avalanches: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
   # Fig. 21: the flat-bottomed silo's twin of clog_avalanches, same downsampling
   clog_avalanches_flat: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
-  # Fig. 22: the interplay silo at 1 fill and 1 landing, 2 runs x 5000 steps (tens of clogs
+  # Fig. 24: the interplay silo at 1 fill and 1 landing, 2 runs x 5000 steps (tens of clogs
   # at fill 0.8 and at landing 0.1; the flowing stretches are long enough for the wave bands)
   interplay: {seeds: 2, steps: 5000, axes: {density: [0.8]}}
   interplay_params: {seeds: 2, steps: 5000, axes: {landing: [0.1], g: [0.2]}}

@@ -470,7 +470,7 @@ def interplay_inputs(sweep, name):
 
 
 def interplay_targets():
-    """Fig. 22 and its tables, when both interplay sweeps are there."""
+    """Fig. 24 and its tables, when both interplay sweeps are there."""
     if not set(INTERPLAY_SWEEPS.values()) <= set(SWEEPS):
         return []
     targets = []
@@ -478,7 +478,7 @@ def interplay_targets():
         targets += list(interplay_tables(sweep).values())
     if INTERPLAY_RHOC in SWEEPS:
         targets.append(f"results/sweeps/{INTERPLAY_RHOC}/interplay_rhoc.parquet")
-    return targets + ["results/figures/fig22.png", "results/figures/fig22.pdf"]
+    return targets + ["results/figures/fig24.png", "results/figures/fig24.pdf"]
 
 
 # The free pipe's wave speed at g 0.2, landing 0.3 (docs/validation.md, Fig. 20), the

@@ -61,19 +61,19 @@ rule interplay_table:
         "../scripts/interplay_table.py"
 
 
-rule fig22:
+rule fig24:
     input:
         **interplay_tables(INTERPLAY_SWEEPS["density"]),
         params=interplay_tables(INTERPLAY_SWEEPS["params"])["stats"],
     output:
         png=report(
-            "results/figures/fig22.png",
-            caption="../report/fig22.rst",
+            "results/figures/fig24.png",
+            caption="../report/fig24.rst",
             category="Beyond the paper",
         ),
-        pdf="results/figures/fig22.pdf",
+        pdf="results/figures/fig24.pdf",
     log:
-        "results/logs/figures/fig22.log",
+        "results/logs/figures/fig24.log",
     conda:
         "../envs/lga.yaml"
     params:
@@ -81,7 +81,7 @@ rule fig22:
         wave_speed=PIPE_WAVE_SPEED,
         confidence=config["confidence"],
     script:
-        "../scripts/interplay_fig22.py"
+        "../scripts/interplay_fig24.py"
 
 
 # rho_c of the interplay silo against landing and g: a run is jammed if it clogs at least once.

@@ -137,7 +137,7 @@ def check_plugs(path):
 
 
 def check_interplay(path):
-    """Jamming and waves in one container (Fig. 22): every finite estimate inside its finite
+    """Jamming and waves in one container (Fig. 24): every finite estimate inside its finite
     interval (unbounded sides are where no clog or no calm clog was seen), p-values in [0, 1]."""
     table = read_frame(path)
     problems = check_columns(table, ["quantity", "band", "estimate", "low", "high", "n",
