@@ -46,3 +46,8 @@ sweep_overrides:
   kinematic_density: {seeds: 2, steps: 2000, axes: {density: [0.2, 0.5, 0.7, 0.85, 1.0]}}
   kinematic_map: {seeds: 2, steps: 2000, axes: {density: [0.5, 0.85], landing: [0.1, 0.3]}}
   kinematic_checks: {seeds: 2, steps: 2000, axes: {density: [0.85]}}
+  # adaptive twin of Fig. 13, downsampled (docs/adaptive.md): 1500 steps as jam_density above,
+  # a 0.1-step backbone of 3 runs, rounds of 20 runs until rho_c is +-0.015
+  jam_adapt:
+    steps: 1500
+    adapt: {halfwidth: 0.015, backbone: {step: 0.1, seeds: 3}, batch: 20, max_runs: 400}

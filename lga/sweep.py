@@ -236,6 +236,7 @@ class Sweep:
     description: str = ""
     cells: int = 0  # cells (H x W) of the sweep's largest grid
     job_points: int | str = "auto"  # key `points_per_job`: a number or "auto"
+    adapt: Any = None  # key `adapt`: a lga.adapt.Design (points are then the slices)
 
     def params(self, point: str) -> dict[str, str]:
         """Every parameter the sweep gives at ``point`` (fixed first, then the axes), as text."""
@@ -261,6 +262,13 @@ def expand(
     if not isinstance(raw, dict):
         raise SweepError(f"{where}: expected a mapping of sweep keys")
     sweep = copy.deepcopy(raw)
+    if isinstance(sweep.get("adapt"), dict):
+        from .adapt import AdaptError, check_keys
+
+        try:
+            check_keys(sweep["adapt"], where)
+        except AdaptError as err:
+            raise SweepError(str(err)) from None
     try:
         validate(sweep, schema)
     except SweepError as err:
@@ -274,18 +282,23 @@ def expand(
     both = sorted(set(sweep["set"]) & set(sweep["axes"]))
     if both:
         raise SweepError(f"{where}: key 'axes/{both[0]}' is also in 'set'; keep one")
+    design = adapt_design(sweep, where) if "adapt" in sweep else None
     try:
         points = expand_points(sweep["axes"])
     except SweepError as err:
         raise SweepError(f"{where}: {err}") from None
     fixed = {key: format_value(value) for key, value in sweep["set"].items()}
+    # an adaptive sweep's points are its slices: each is checked at both ends of the range
+    ends = [{}] if design is None else [{design.axis: format_value(v)} for v in design.ends]
     cells = 0
     for point, values in points.items():
-        try:
-            params = resolve(sweep["scene"], {**fixed, **values})
-        except ParameterError as err:
-            raise SweepError(f"{where}: point {point}: {err}") from None
-        cells = max(cells, int(params["H"]) * int(params["W"]))
+        for end in ends:
+            try:
+                params = resolve(sweep["scene"], {**fixed, **values, **end})
+            except ParameterError as err:
+                at = f" (key 'adapt/range' at {design.axis}={end[design.axis]})" if end else ""
+                raise SweepError(f"{where}: point {point}{at}: {err}") from None
+            cells = max(cells, int(params["H"]) * int(params["W"]))
     return Sweep(
         name=sweep_name,
         scene=sweep["scene"],
@@ -305,7 +318,18 @@ def expand(
         description=sweep["description"],
         cells=cells,
         job_points=sweep["points_per_job"],
+        adapt=design,
     )
+
+
+def adapt_design(sweep: dict[str, Any], where: str):
+    """The :class:`lga.adapt.Design` of a schema-checked sweep with an ``adapt`` block."""
+    from .adapt import AdaptError, check_block
+
+    try:
+        return check_block(sweep, scene_schemas()[sweep["scene"]], where)
+    except AdaptError as err:
+        raise SweepError(str(err)) from None
 
 
 def point_seconds(sweep: Sweep) -> float:

@@ -315,6 +315,8 @@ except WorkflowError as err:
     raise WorkflowError(f"config: {schema_problem(err)}") from None
 
 SWEEPS = read_sweeps()
+# Adaptive sweeps (key `adapt`) run in rounds, by rules of their own (rules/adapt.smk).
+ADAPTIVE = {name: SWEEPS.pop(name) for name in [n for n in SWEEPS if SWEEPS[n].adapt]}
 FIGURES = resolve_figures()
 ANIMATIONS = {
     name: resolve_source(f"animations/{name}", value, "snapshots")

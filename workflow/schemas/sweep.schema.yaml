@@ -116,3 +116,59 @@ properties:
         type: integer
         minimum: 1
         description: Wall time per simulation job in minutes. Default from config.
+  adapt:
+    type: object
+    additionalProperties: false
+    required: [axis, range, halfwidth, backbone, batch, max_runs]
+    description: >
+      Error-targeted sweep (docs/adaptive.md): instead of a grid along `axis`, rounds of runs
+      placed where they shrink the 95 % CI of the critical value of P(jam) most, until its
+      half-width is at most `halfwidth` (in `confirm` successive rounds) or a slice has
+      `max_runs` runs. Every combination of `axes` is a slice, adapted on its own. `seeds` is
+      not used (the rounds choose the runs); outputs must include `summary`.
+    properties:
+      axis:
+        type: string
+        description: Real-valued scene parameter whose critical value is estimated (density).
+      range:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number}
+        description: "[low, high] of the axis: the backbone's span and where runs may go."
+      halfwidth:
+        type: number
+        exclusiveMinimum: 0
+        description: Target half-width of the 95 % CI of the critical value.
+      backbone:
+        type: object
+        additionalProperties: false
+        required: [step, seeds]
+        description: Coarse grid run first (round 0); it also gives the flow curve.
+        properties:
+          step: {type: number, exclusiveMinimum: 0, description: Spacing of the grid.}
+          seeds: {type: integer, minimum: 1, description: Runs per grid value.}
+      batch:
+        type: integer
+        minimum: 1
+        description: New runs per open slice and round.
+      max_runs:
+        type: integer
+        minimum: 1
+        description: Runs per slice at most (backbone included); then the slice stops.
+      resolution:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.001
+        description: Placed values are rounded to multiples of this (1, 2 or 5 x 10^k).
+      confirm:
+        type: integer
+        minimum: 1
+        default: 2
+        description: Successive rounds whose CI must meet the target before a slice stops.
+      compare:
+        type: string
+        default: ""
+        description: >
+          A fixed sweep of the same slice (name) whose critical density is drawn beside the
+          adaptive result in the sweep's figure (results/figures/adapt_NAME.png).

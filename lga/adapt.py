@@ -1,0 +1,604 @@
+"""Error-targeted sweeps: place runs where they shrink the CI of a critical value most.
+
+A sweep file with an ``adapt:`` block names a target instead of a grid along one axis (usually
+``density``): the half-width of the 95 % confidence interval of the critical value ``rho_c`` of
+``P(jam | x) = 1 / (1 + exp(-(x - rho_c) / w))``. Every combination of the sweep's other axes is
+a *slice*, adapted on its own:
+
+1. round 0 runs a coarse *backbone* (``backbone: {step, seeds}``) over ``range``;
+2. after each round the slice's runs are fitted (:func:`profile_ci`); a slice stops when its
+   interval's half-width is at most ``halfwidth`` in ``confirm`` successive rounds (default 2),
+   or when it has ``max_runs`` runs;
+3. an open slice gets ``batch`` new runs, placed by :func:`place`: draws of ``(rho_c, w)`` from
+   the posterior on a grid (flat in ``rho_c``, flat in ``log w``), each run at
+   ``rho_c + w * u`` with ``u`` uniform in [-1, 1], rounded to ``resolution``.
+
+The interval is the profile-likelihood interval of ``rho_c`` (the likelihood of a sequential
+design is that of a fixed design with the same runs, so it stays valid when the design depends
+on the data; a bootstrap within densities assumes the densities were fixed in advance). Every
+random choice comes from ``numpy.random.SeedSequence`` keyed by the master seed, the slice's
+parameters and the slice's round, and every new run gets the next replicate number of its slice,
+so the rounds are a pure function of the data and the master seed.
+
+The workflow (``workflow/rules/adapt.smk``) keeps one Snakemake checkpoint per round
+(:func:`make_plan` writes the round's plan) and runs each round in a few chunk jobs
+(``python -m lga.adapt run``). :func:`simulate_slice` runs the same placement and stopping
+logic against a synthetic logistic truth (coverage study, benchmark).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import optimize, special, stats
+
+#: keys of the ``adapt`` block (``workflow/schemas/sweep.schema.yaml`` has their types)
+ADAPT_KEYS = (
+    "axis",
+    "range",
+    "halfwidth",
+    "backbone",
+    "batch",
+    "max_runs",
+    "resolution",
+    "confirm",
+    "compare",
+)
+#: the summary column that is the outcome (True = jammed)
+OUTCOME = "jammed"
+#: the parameter a scene must have for a jam outcome to mean something: an outlet
+OUTLET_PARAM = "outlet_width"
+#: a round's simulation is split into jobs of about this many seconds (as lga.sweep does)
+JOB_SECONDS = 10.0
+#: a round estimated to take at least this long gets at least two jobs (two cores)
+SPLIT_SECONDS = 2.0
+
+
+class AdaptError(ValueError):
+    """An ``adapt`` block is invalid; the message names the key and what is allowed."""
+
+
+# ---------------------------------------------------------------------------- the block
+@dataclass(frozen=True)
+class Design:
+    """A checked ``adapt`` block (see the module docstring for the meaning of each field)."""
+
+    axis: str
+    low: float
+    high: float
+    halfwidth: float
+    step: float
+    seeds: int
+    batch: int
+    max_runs: int
+    resolution: float = 0.001
+    confirm: int = 2
+    compare: str = ""
+
+    @property
+    def backbone(self) -> list[str]:
+        """Canonical text of the backbone values: ``low``, ``low + step``, ... up to ``high``."""
+        n = int(math.floor((self.high - self.low) / self.step + 1e-9)) + 1
+        return unique_texts([self.low + i * self.step for i in range(n)], self.resolution)
+
+    @property
+    def ends(self) -> tuple[float, float]:
+        return (self.low, self.high)
+
+    @property
+    def backbone_runs(self) -> int:
+        return len(self.backbone) * self.seeds
+
+    def settings(self) -> dict[str, Any]:
+        """The stopping settings: a change of these continues from the rounds already run."""
+        return {"halfwidth": self.halfwidth, "max_runs": self.max_runs}
+
+    def placement(self) -> dict[str, Any]:
+        """Everything but the stopping settings: a change of these starts the rounds anew."""
+        out = asdict(self)
+        for key in ("halfwidth", "max_runs", "compare"):
+            out.pop(key)
+        return out
+
+
+def axis_text(value: float, resolution: float) -> str:
+    """``value`` rounded to a multiple of ``resolution`` as short canonical text (``0.237``)."""
+    from .sweep import format_value
+
+    decimals = max(0, -math.floor(math.log10(resolution) + 1e-9))
+    q = round(round(value / resolution) * resolution, decimals + 2)
+    return format_value(float(q))
+
+
+def unique_texts(values, resolution: float) -> list[str]:
+    texts = []
+    for value in values:
+        text = axis_text(value, resolution)
+        if text not in texts:
+            texts.append(text)
+    return texts
+
+
+def check_keys(block: Mapping[str, Any], where: str) -> None:
+    """Unknown keys of an ``adapt`` block (and of its ``backbone``), named with the allowed
+    ones; checked before the schema so that the message lists what is allowed."""
+    for key in block:
+        if key not in ADAPT_KEYS:
+            raise AdaptError(f"{where}: key 'adapt/{key}': unknown key "
+                             f"(allowed: {', '.join(ADAPT_KEYS)})")  # fmt: skip
+    backbone = block.get("backbone")
+    for key in backbone if isinstance(backbone, dict) else ():
+        if key not in ("step", "seeds"):
+            raise AdaptError(f"{where}: key 'adapt/backbone/{key}': unknown key "
+                             "(allowed: step, seeds)")  # fmt: skip
+
+
+def check_block(sweep: Mapping[str, Any], params: Mapping[str, dict], where: str) -> Design:
+    """Check the ``adapt`` block of a schema-checked sweep mapping; return its :class:`Design`.
+
+    ``params`` is the scene's ``{parameter: schema fragment}`` (:func:`lga.scenes.scene_schemas`).
+    Raises :class:`AdaptError` with one line ``WHERE: key 'adapt/KEY': ...`` naming the key and
+    what is allowed.
+    """
+    block = sweep["adapt"]
+
+    def fail(key, text):
+        raise AdaptError(f"{where}: key 'adapt/{key}': {text}")
+
+    check_keys(block, where)
+    outputs = sweep.get("outputs", ["summary"])
+    if "summary" not in outputs or not set(outputs) <= {"summary", "trace"}:
+        raise AdaptError(f"{where}: key 'outputs': {outputs} with 'adapt' must hold 'summary' "
+                         "and at most 'trace' besides")  # fmt: skip
+    axis = block["axis"]
+    fragment = params.get(axis)
+    if fragment is None or fragment.get("type") != "number":
+        floats = [name for name, frag in params.items() if frag.get("type") == "number"]
+        fail("axis", f"'{axis}' is not a real-valued parameter of scene "
+                     f"'{sweep['scene']}' (one of {', '.join(floats)})")  # fmt: skip
+    if OUTLET_PARAM not in params:
+        fail("axis", f"scene '{sweep['scene']}' has no outlet, so no jam outcome to fit "
+                     "(scenes with an outlet: hopper, jam)")  # fmt: skip
+    if axis in sweep.get("axes", {}):
+        fail("axis", f"'{axis}' is also in 'axes'; the adapted axis is chosen by the rounds")
+    if axis in sweep.get("set", {}):
+        fail("axis", f"'{axis}' is also in 'set'; the adapted axis is chosen by the rounds")
+    low, high = (float(v) for v in block["range"])
+    lo_ok, hi_ok = fragment.get("minimum", -math.inf), fragment.get("maximum", math.inf)
+    if not (lo_ok <= low < high <= hi_ok):
+        fail("range", f"[{low}, {high}] must be increasing and inside {axis}'s allowed "
+                      f"[{lo_ok}, {hi_ok}]")  # fmt: skip
+    halfwidth = float(block["halfwidth"])
+    if not 0 < halfwidth < (high - low) / 2:
+        fail("halfwidth", f"{halfwidth} must be in (0, {(high - low) / 2:g}) (half the range)")
+    resolution = float(block.get("resolution", 0.001))
+    if not 0 < resolution <= halfwidth:
+        fail("resolution", f"{resolution} must be in (0, halfwidth = {halfwidth}]")
+    if 10 ** round(math.log10(resolution)) != resolution and not _decimal_step(resolution):
+        fail("resolution", f"{resolution} must be a power of ten or 2 or 5 times one")
+    backbone = block["backbone"]
+    step = float(backbone["step"])
+    if not resolution <= step <= high - low:
+        fail("backbone/step", f"{step} must be in [resolution = {resolution}, {high - low:g}]")
+    design = Design(
+        axis=axis,
+        low=low,
+        high=high,
+        halfwidth=halfwidth,
+        step=step,
+        seeds=int(backbone["seeds"]),
+        batch=int(block["batch"]),
+        max_runs=int(block["max_runs"]),
+        resolution=resolution,
+        confirm=int(block.get("confirm", 2)),
+        compare=str(block.get("compare", "")),
+    )
+    if len(design.backbone) < 3:
+        fail("backbone/step", f"{step} gives {len(design.backbone)} values over the range; "
+                              "at least 3 are needed")  # fmt: skip
+    if design.max_runs < design.backbone_runs:
+        fail("max_runs", f"{design.max_runs} is below the backbone's "
+                         f"{len(design.backbone)} values x {design.seeds} seeds = "
+                         f"{design.backbone_runs} runs")  # fmt: skip
+    return design
+
+
+def _decimal_step(value: float) -> bool:
+    exponent = math.floor(math.log10(value) + 1e-9)
+    mantissa = value / 10**exponent
+    return any(abs(mantissa - m) < 1e-9 for m in (1, 2, 5))
+
+
+# ---------------------------------------------------------------------------- statistics
+def grouped(x, y):
+    """Distinct values of ``x`` with their run counts ``n`` and jam counts ``k``."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=bool)
+    xs, inv = np.unique(x, return_inverse=True)
+    n = np.bincount(inv, minlength=xs.size).astype(float)
+    k = np.bincount(inv, weights=y, minlength=xs.size)
+    return xs, n, k
+
+
+def loglik(c, s, x, n, k):
+    """Log-likelihood of ``(rho_c, 1/w) = (c, s)`` for grouped counts (broadcasts c, s)."""
+    t = np.asarray(s, dtype=float)[..., None] * (x - np.asarray(c, dtype=float)[..., None])
+    return np.sum(k * special.log_expit(t) + (n - k) * special.log_expit(-t), axis=-1)
+
+
+def _profile_s(c, x, n, k, s_max, iters=40):
+    """``max over 0 <= s <= s_max`` of :func:`loglik` for each ``c`` (an array).
+
+    The log-likelihood is concave in ``s``, so its score is decreasing: a safeguarded Newton
+    iteration (a bisection, in ``log s``, whenever the step leaves the bracket) finds the
+    maximiser. Returns (profile log-likelihood, maximising s), one of each per ``c``.
+    """
+    c = np.atleast_1d(np.asarray(c, dtype=float))
+    z = x[None, :] - c[:, None]
+
+    def derivatives(s):
+        p = special.expit(s[:, None] * z)
+        return np.sum(z * (k - n * p), axis=1), -np.sum(n * z * z * p * (1.0 - p), axis=1)
+
+    s_min = s_max * 1e-12
+    lo = np.full(c.size, s_min)
+    hi = np.full(c.size, float(s_max))
+    top = derivatives(hi)[0] >= 0
+    bottom = derivatives(lo)[0] <= 0
+    s = np.sqrt(lo * hi)
+    for _ in range(iters):
+        g, h = derivatives(s)
+        lo = np.where(g > 0, s, lo)
+        hi = np.where(g > 0, hi, s)
+        step = s - g / np.where(h < 0, h, -np.inf)
+        inside = (step > lo) & (step < hi)
+        new = np.where(inside, step, np.sqrt(lo * hi))
+        if np.all(np.abs(new - s) <= 1e-10 * s):
+            s = new
+            break
+        s = new
+    s = np.where(top, s_max, np.where(bottom, 0.0, s))
+    return loglik(c, s, x, n, k) if c.size else np.array([]), s
+
+
+def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001) -> dict:
+    """Maximum-likelihood ``rho_c`` of the logistic and its profile-likelihood interval.
+
+    ``x``: the runs' axis values, ``y``: jammed (bool); ``rho_c`` is searched in
+    ``[low, high]`` and the width ``w = 1/s`` in ``[w_min, inf)`` (``s`` in ``[0, 1/w_min]``:
+    separated data give a finite answer, the transition resolved to ``w_min``). The interval is
+    ``{c : 2 (max l - max_s l(c, s)) <= chi2_1(confidence)}`` searched outward from the
+    maximum; where it reaches an end of ``[low, high]`` that end is the bound (``status`` says
+    ``"range"``).
+
+    Returns a dict: ``rho_c``, ``low``, ``high``, ``halfwidth``, ``width`` (w at the maximum),
+    ``status`` (``"ok"``, ``"range"``: a bound at the end of the search range, or
+    ``"no-trend"``: the profile is flat), ``n_runs``, ``n_values``.
+    """
+    xs, n, k = grouped(x, y)
+    s_max = 1.0 / w_min
+    q = stats.chi2.ppf(confidence, 1)
+    grid = np.unique(np.concatenate([[low, high], xs, 0.5 * (xs[1:] + xs[:-1])]))
+    grid = grid[(grid >= low) & (grid <= high)]
+    prof, _ = _profile_s(grid, xs, n, k, s_max)
+    i = int(np.argmax(prof))
+
+    def neg(c):
+        return -_profile_s(np.array([c]), xs, n, k, s_max)[0][0]
+
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    best = optimize.minimize_scalar(neg, bounds=(a, b), method="bounded",
+                                    options={"xatol": 1e-7})  # fmt: skip
+    c_hat, l_max = (best.x, -best.fun) if -best.fun >= prof[i] else (grid[i], prof[i])
+    w_hat = _profile_s(np.array([c_hat]), xs, n, k, s_max)[1][0]
+
+    def excess(c):
+        return 2.0 * (l_max + neg(c)) - q
+
+    status = "ok"
+    ends = []
+    for side in (-1, 1):
+        order = np.arange(i - 1, -1, -1) if side < 0 else np.arange(i + 1, grid.size)
+        far = [j for j in order if 2.0 * (l_max - prof[j]) > q]
+        if not far:
+            ends.append(low if side < 0 else high)
+            status = "range"
+            continue
+        j = far[0]
+        a, b = sorted((c_hat, grid[j]))
+        ends.append(optimize.brentq(excess, a, b, xtol=1e-8))
+    if not np.any(2.0 * (l_max - prof) > q):
+        status = "no-trend"
+    lo_ci, hi_ci = min(ends[0], c_hat), max(ends[1], c_hat)
+    return {
+        "rho_c": float(c_hat),
+        "low": float(lo_ci),
+        "high": float(hi_ci),
+        "halfwidth": float(0.5 * (hi_ci - lo_ci)),
+        "width": float(1.0 / w_hat) if w_hat > 0 else math.inf,
+        "status": status,
+        "n_runs": int(n.sum()),
+        "n_values": int(xs.size),
+    }
+
+
+def posterior_draws(x, y, design: Design, rng, size: int, fit: dict | None = None):
+    """``size`` draws of ``(rho_c, w)`` from the grid posterior (flat in ``rho_c`` over the
+    range, flat in ``log w`` over [resolution, range / 2]); the ``rho_c`` grid spans the
+    95 % profile interval ``fit`` (computed if not given) and three times its length on either
+    side (about +-12 standard errors), outside of which the posterior mass is negligible."""
+    fit = fit or profile_ci(x, y, design.low, design.high, w_min=design.resolution)
+    margin = 3.0 * max(fit["high"] - fit["low"], 4 * design.resolution)
+    c_lo = max(design.low, fit["low"] - margin)
+    c_hi = min(design.high, fit["high"] + margin)
+    cs = np.linspace(c_lo, c_hi, 201)
+    ws = np.geomspace(design.resolution, (design.high - design.low) / 2, 48)
+    xs, n, k = grouped(x, y)
+    ll = loglik(cs[:, None], 1.0 / ws[None, :], xs, n, k)
+    p = np.exp(ll - ll.max()).ravel()
+    cell = rng.choice(p.size, size=size, p=p / p.sum())
+    ic, iw = np.unravel_index(cell, (cs.size, ws.size))
+    dc = (cs[1] - cs[0]) * (rng.random(size) - 0.5)
+    dlw = math.log(ws[1] / ws[0]) * (rng.random(size) - 0.5)
+    return cs[ic] + dc, ws[iw] * np.exp(dlw)
+
+
+def place(x, y, design: Design, rng, size: int, fit: dict | None = None) -> list[str]:
+    """Axis values (canonical text) of ``size`` new runs: ``rho_c + w * u``, ``(rho_c, w)``
+    from :func:`posterior_draws`, ``u`` uniform in [-1, 1], rounded to the resolution and
+    clipped to the range. Sorted (the order of the runs does not matter)."""
+    c, w = posterior_draws(x, y, design, rng, size, fit)
+    u = rng.uniform(-1.0, 1.0, size)
+    v = np.clip(c + w * u, design.low, design.high)
+    return sorted((axis_text(value, design.resolution) for value in v), key=float)
+
+
+def decide(history: list[dict], n_runs: int, design: Design) -> str:
+    """State of a slice after its fits ``history``: ``"met"`` (the target in the last
+    ``confirm`` fits), ``"max_runs"`` (out of runs), else ``"open"``."""
+    last = history[-design.confirm :]
+    if len(last) == design.confirm and all(h["halfwidth"] <= design.halfwidth for h in last):
+        return "met"
+    if n_runs >= design.max_runs:
+        return "max_runs"
+    return "open"
+
+
+def stream(master_seed: int, key: str, slice_round: int) -> np.random.Generator:
+    """The placement generator of one slice's round: from the master seed, a text key of the
+    slice (its parameters) and the round number, through ``SeedSequence``."""
+    digest = hashlib.sha256(f"adapt:{key}".encode()).digest()
+    words = [int.from_bytes(digest[i : i + 4], "little") for i in range(0, 16, 4)]
+    seq = np.random.SeedSequence(entropy=int(master_seed), spawn_key=(*words, slice_round))
+    return np.random.default_rng(seq)
+
+
+def next_values(x, y, history, design: Design, rng) -> list[str]:
+    """Axis values of a slice's next round: the backbone first, then :func:`place`."""
+    if not history:
+        return [v for v in design.backbone for _ in range(design.seeds)]
+    size = min(design.batch, design.max_runs - len(x))
+    return place(x, y, design, rng, size, history[-1])
+
+
+def fit_entry(x, y, design: Design, slice_round: int, confidence: float) -> dict:
+    fit = profile_ci(x, y, design.low, design.high, confidence=confidence,
+                     w_min=design.resolution)  # fmt: skip
+    return {"round": slice_round, "runs": int(len(x)), **fit,
+            "met": bool(fit["halfwidth"] <= design.halfwidth)}  # fmt: skip
+
+
+# ---------------------------------------------------------------------------- synthetic
+def simulate_slice(c_true, w_true, design: Design, seed: int, *, confidence=0.95):
+    """Run the adaptive design on a synthetic logistic truth (Bernoulli outcomes).
+
+    Same placement, fitting and stopping as the workflow; outcomes are drawn from
+    ``P(jam | x) = 1 / (1 + exp(-(x - c_true) / w_true))`` with a generator of ``seed``.
+    Returns ``(history, x, y)``: the fits after each round and all runs.
+    """
+    outcome_rng = np.random.default_rng([int(seed), 1])
+    x = np.empty(0)
+    y = np.empty(0, dtype=bool)
+    history: list[dict] = []
+    while True:
+        if history and decide(history, len(x), design) != "open":
+            return history, x, y
+        rng = stream(seed, "synthetic", len(history))
+        new = np.array([float(v) for v in next_values(x, y, history, design, rng)])
+        p = 1.0 / (1.0 + np.exp(-(new - c_true) / w_true))
+        x = np.concatenate([x, new])
+        y = np.concatenate([y, outcome_rng.random(new.size) < p])
+        history.append(fit_entry(x, y, design, len(history), confidence))
+
+
+# ---------------------------------------------------------------------------- rounds
+def slice_key(scene: str, fixed: Mapping[str, str], values: Mapping[str, str]) -> str:
+    """Text key of a slice: its scene and every parameter it fixes (placement seed key)."""
+    return json.dumps({"scene": scene, **fixed, **values}, sort_keys=True)
+
+
+def make_plan(
+    *,
+    sweep: str,
+    scene: str,
+    fixed: Mapping[str, str],
+    slices: Mapping[str, Mapping[str, str]],
+    design: Design,
+    master_seed: int,
+    round_index: int,
+    steps: int,
+    cells: int,
+    data,
+    previous: dict | None,
+    confidence: float = 0.95,
+) -> dict:
+    """The plan of round ``round_index``: every slice's fits so far, state and new runs.
+
+    ``data``: a data frame of every run so far (columns ``slice``, ``round``, the axis,
+    ``jammed``, ...) or None; ``previous``: the plan of the round before (None for round 0).
+    A slice's fit history grows only in the rounds it ran, so the runs of a slice depend only on
+    its own data: a tighter target reopens a slice exactly where a fresh run would be.
+    """
+    from .sweep import point_name
+
+    plan_slices = {}
+    order = []
+    for name, values in slices.items():
+        old = (previous or {}).get("slices", {}).get(name, {"history": []})
+        history = list(old["history"])
+        if data is not None and len(data):
+            part = data[data["slice"] == name]
+            x = part[design.axis].to_numpy(float)
+            y = part[OUTCOME].to_numpy(bool)
+        else:
+            x, y = np.empty(0), np.empty(0, dtype=bool)
+        if len(x) > (history[-1]["runs"] if history else 0):
+            history.append(fit_entry(x, y, design, len(history), confidence))
+        state = decide(history, len(x), design) if history else "open"
+        runs = []
+        if state == "open":
+            rng = stream(master_seed, slice_key(scene, fixed, values), len(history))
+            new = next_values(x, y, history, design, rng)
+            counts: dict[str, int] = {}
+            for v in new:
+                counts[v] = counts.get(v, 0) + 1
+            replicate = len(x)
+            for v in sorted(counts, key=float):
+                seeds = list(range(replicate, replicate + counts[v]))
+                replicate += counts[v]
+                point = point_name({**values, design.axis: v})
+                runs.append({"point": point, "value": v, "seeds": seeds})
+        last = history[-1] if history else None
+        distance = last["halfwidth"] / design.halfwidth if last else math.inf
+        order.append((-distance, name))
+        plan_slices[name] = {"values": dict(values), "history": history, "state": state,
+                             "round": len(history), "runs": runs}  # fmt: skip
+    # open slices furthest from their target first: their points come first in the jobs
+    ordered = [name for _, name in sorted(order)]
+    points = [(name, run) for name in ordered for run in plan_slices[name]["runs"]]
+    n_runs = sum(len(run["seeds"]) for _, run in points)
+    seconds = n_runs * steps * cells / 1.0e9 + 0.02 * len(points)
+    n_jobs = max(1, math.ceil(seconds / JOB_SECONDS), 2 if seconds >= SPLIT_SECONDS else 1)
+    n_jobs = min(n_jobs, len(points)) if points else 0
+    jobs: list[list[dict]] = [[] for _ in range(n_jobs)]
+    load = [0] * n_jobs
+    for name, run in points:  # greedy: each point to the job with the fewest runs so far
+        j = int(np.argmin(load))
+        jobs[j].append({"slice": name, **run})
+        load[j] += len(run["seeds"])
+    return {
+        "sweep": sweep,
+        "round": round_index,
+        "axis": design.axis,
+        "settings": design.settings(),
+        "placement": design.placement(),
+        "order": ordered,
+        "slices": plan_slices,
+        "runs": n_runs,
+        "jobs": jobs,
+    }
+
+
+def finished(plan: Mapping[str, Any], design: Design) -> bool:
+    """Whether ``plan`` ends the rounds under ``design``'s current stopping settings: it has no
+    runs and was made with those settings (a changed target or max_runs asks for a round more,
+    which continues from the rounds already run)."""
+    return plan["runs"] == 0 and plan["settings"] == design.settings()
+
+
+def critical_rows(plan: Mapping[str, Any], design: Design, confidence: float) -> list[dict]:
+    """One row per slice of the final plan: the last fit, the target and whether it was met."""
+    rows = []
+    for name, sl in plan["slices"].items():
+        last = sl["history"][-1]
+        met = decide(sl["history"], last["runs"], design) == "met"
+        rows.append({
+            "slice": name, **sl["values"],
+            "rho_c": last["rho_c"], "rho_c_low": last["low"], "rho_c_high": last["high"],
+            "rho_c_halfwidth": last["halfwidth"], "rho_c_width": last["width"],
+            "rho_c_status": last["status"], "rho_c_method": "profile-likelihood",
+            "rho_c_n_runs": last["runs"], "rho_c_n_densities": last["n_values"],
+            "target_halfwidth": design.halfwidth, "target_met": met,
+            "max_runs": design.max_runs, "rounds": len(sl["history"]),
+            "confidence": confidence,
+        })  # fmt: skip
+    return rows
+
+
+def round_rows(plan: Mapping[str, Any], design: Design) -> list[dict]:
+    """One row per slice and round: runs so far, estimate and interval after the round."""
+    rows = []
+    for name, sl in plan["slices"].items():
+        for h in sl["history"]:
+            rows.append({
+                "slice": name, **sl["values"], "round": h["round"], "runs": h["runs"],
+                "rho_c": h["rho_c"], "rho_c_low": h["low"], "rho_c_high": h["high"],
+                "rho_c_halfwidth": h["halfwidth"], "met": h["met"],
+                "target_halfwidth": design.halfwidth,
+            })  # fmt: skip
+    return rows
+
+
+# ---------------------------------------------------------------------------- chunk runner
+def run_job(plan_path: str, job: int, root: str, *, outputs: list[str], options: dict) -> int:
+    """Run the points of job ``job`` of a plan; each point's files go to ``ROOT/POINT/`` as
+    ``python -m lga.batch`` writes them (plus a ``slice`` and ``round`` in ``runs.json``)."""
+    from .batch import report_lines, write_outputs
+    from .sim import RunOptions, run_scene
+    from .sweep import OUTPUT_FILES
+
+    plan = json.loads(Path(plan_path).read_text())
+    fixed = options["fixed"]
+    out = Path(root)
+    out.mkdir(parents=True, exist_ok=True)
+    t_all = time.perf_counter()
+    for run in plan["jobs"][job]:
+        values = {**plan["slices"][run["slice"]]["values"], plan["axis"]: run["value"]}
+        paths = {kind: out / run["point"] / OUTPUT_FILES[kind] for kind in outputs}
+        opts = RunOptions(
+            options["steps"],
+            list(run["seeds"]),
+            options["master_seed"],
+            options["precision_bits"],
+            options["record_every"] if "trace" in outputs else 0,
+            0,
+            quiet_steps=options["quiet_steps"],
+            threads=1,
+        )
+        t0 = time.perf_counter()
+        res = run_scene(options["scene"], {**fixed, **values}, opts)
+        write_outputs(res, paths)
+        text = "\n".join(report_lines(res, time.perf_counter() - t0))
+        sys.stdout.write(f"{run['point']} (slice {run['slice']})\n{text}\n")
+    wall = time.perf_counter() - t_all
+    print(f"{len(plan['jobs'][job])} points in {wall:.2f} s", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m lga.adapt", description="Run a round's job.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run the points of one job of a round's plan")
+    run.add_argument("--plan", required=True)
+    run.add_argument("--job", type=int, required=True)
+    run.add_argument("--root", required=True)
+    run.add_argument("--options", required=True, help="JSON: scene, fixed, steps, ...")
+    run.add_argument("--outputs", default="summary")
+    args = ap.parse_args(argv)
+    options = json.loads(args.options)
+    outputs = [kind for kind in args.outputs.split(",") if kind]
+    return run_job(args.plan, args.job, args.root, outputs=outputs, options=options)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
