@@ -55,17 +55,22 @@ rule adapt_simulate:
         " --options {params.options} --outputs {params.outputs} > {log} 2>&1"
 
 
+# The final tables are made under a folder named by the stopping settings (target, max_runs):
+# a changed target is a missing output, which makes Snakemake follow the plans again (a job whose
+# inputs wait on a checkpoint is not rerun for changed params alone: Snakemake 9 then reports
+# "Nothing to be done"); adapt_publish copies them to the sweep's folder.
 rule adapt_final:
     input:
         unpack(adapt_final_inputs),
     output:
-        summary="results/sweeps/{sweep}/summary.parquet",
-        critical="results/sweeps/{sweep}/critical.parquet",
-        rounds="results/sweeps/{sweep}/rounds.parquet",
+        summary="results/sweeps/{sweep}/rounds/final_{settings}/summary.parquet",
+        critical="results/sweeps/{sweep}/rounds/final_{settings}/critical.parquet",
+        rounds="results/sweeps/{sweep}/rounds/final_{settings}/rounds.parquet",
     log:
-        "results/logs/adapt/{sweep}/final.log",
+        "results/logs/adapt/{sweep}/final_{settings}.log",
     wildcard_constraints:
         sweep=adapt_choice(),
+        settings=r"[^/]+",
     conda:
         "../envs/lga.yaml"
     params:
@@ -81,8 +86,24 @@ rule adapt_final:
         "../scripts/adapt_final.py"
 
 
-ruleorder: adapt_final > aggregate
-ruleorder: adapt_final > critical
+rule adapt_publish:
+    input:
+        lambda wildcards: adapt_final_file(wildcards.sweep, wildcards.table),
+    output:
+        "results/sweeps/{sweep}/{table}.parquet",
+    log:
+        "results/logs/adapt/{sweep}/publish_{table}.log",
+    wildcard_constraints:
+        sweep=adapt_choice(),
+        table="summary|critical|rounds",
+    conda:
+        "../envs/lga.yaml"
+    shell:
+        "cp {input} {output} 2> {log}"
+
+
+ruleorder: adapt_publish > aggregate
+ruleorder: adapt_publish > critical
 
 
 rule adapt_figure:

@@ -8,6 +8,7 @@
 import json as _json
 
 from lga.adapt import finished as adapt_finished
+from lga.sweep import format_value
 
 # Science figures from adaptive sweeps (figure -> sweep); skipped when the sweep is missing.
 ADAPT_FIGURES = {"fig20": "jam_phase", "fig21": "jam_outlet_adapt"}
@@ -66,6 +67,16 @@ def adapt_final_inputs(wildcards):
         "plan": adapt_plan_file(wildcards.sweep, r),
         "data": f"{adapt_dir(wildcards.sweep)}/data{r}.parquet",
     }
+
+
+def adapt_settings_tag(sweep):
+    """Folder name of the final tables under the current target and max_runs."""
+    settings = ADAPTIVE[sweep].adapt.settings()
+    return f"halfwidth={format_value(settings['halfwidth'])}_max_runs={settings['max_runs']}"
+
+
+def adapt_final_file(sweep, table):
+    return f"{adapt_dir(sweep)}/final_{adapt_settings_tag(sweep)}/{table}.parquet"
 
 
 def adapt_placement(wildcards):

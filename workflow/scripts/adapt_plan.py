@@ -34,6 +34,8 @@ def round_runs(previous, dirs):
         for run in job:
             paths.append(Path(folder) / run["point"] / OUTPUT_FILES["summary"])
             tags.append((run["slice"], previous["slices"][run["slice"]]["round"], run["point"]))
+    if not paths:  # a round that ran nothing (the settings changed after the last round)
+        return pd.DataFrame()
     frame, _, rows = read_many(paths)
     for i, column in enumerate(("slice", "round", "point")):
         values = np.array([tag[i] for tag in tags], dtype=object)
