@@ -58,10 +58,11 @@ ADAPT_KEYS = (
 OUTCOME = "jammed"
 #: the parameter a scene must have for a jam outcome to mean something: an outlet
 OUTLET_PARAM = "outlet_width"
-#: a round's simulation is split into jobs of about this many seconds (as lga.sweep does)
-JOB_SECONDS = 10.0
-#: a round estimated to take at least this long gets at least two jobs (two cores)
-SPLIT_SECONDS = 2.0
+#: a round's simulation is split into tasks of about this many seconds for the worker
+#: processes of the sweep's job (estimated from runs x steps x cells, as lga.sweep does)
+TASK_SECONDS = 1.0
+#: a round estimated to take at least this long gets at least two tasks (two cores)
+SPLIT_SECONDS = 0.5
 
 
 class AdaptError(ValueError):
@@ -394,8 +395,7 @@ def next_values(x, y, history, design: Design, rng) -> list[str]:
 def fit_entry(x, y, design: Design, slice_round: int, confidence: float) -> dict:
     fit = profile_ci(x, y, design.low, design.high, confidence=confidence,
                      w_min=design.resolution)  # fmt: skip
-    return {"round": slice_round, "runs": int(len(x)), **fit,
-            "met": bool(fit["halfwidth"] <= design.halfwidth)}  # fmt: skip
+    return {"round": slice_round, "runs": int(len(x)), **fit}
 
 
 # ---------------------------------------------------------------------------- synthetic
@@ -488,7 +488,7 @@ def make_plan(
     points = [(name, run) for name in ordered for run in plan_slices[name]["runs"]]
     n_runs = sum(len(run["seeds"]) for _, run in points)
     seconds = n_runs * steps * cells / 1.0e9 + 0.02 * len(points)
-    n_jobs = max(1, math.ceil(seconds / JOB_SECONDS), 2 if seconds >= SPLIT_SECONDS else 1)
+    n_jobs = max(1, math.ceil(seconds / TASK_SECONDS), 2 if seconds >= SPLIT_SECONDS else 1)
     n_jobs = min(n_jobs, len(points)) if points else 0
     jobs: list[list[dict]] = [[] for _ in range(n_jobs)]
     load = [0] * n_jobs
@@ -543,61 +543,239 @@ def round_rows(plan: Mapping[str, Any], design: Design) -> list[dict]:
             rows.append({
                 "slice": name, **sl["values"], "round": h["round"], "runs": h["runs"],
                 "rho_c": h["rho_c"], "rho_c_low": h["low"], "rho_c_high": h["high"],
-                "rho_c_halfwidth": h["halfwidth"], "met": h["met"],
+                "rho_c_halfwidth": h["halfwidth"], "met": h["halfwidth"] <= design.halfwidth,
                 "target_halfwidth": design.halfwidth,
             })  # fmt: skip
     return rows
 
 
-# ---------------------------------------------------------------------------- chunk runner
-def run_job(plan_path: str, job: int, root: str, *, outputs: list[str], options: dict) -> int:
-    """Run the points of job ``job`` of a plan; each point's files go to ``ROOT/POINT/`` as
-    ``python -m lga.batch`` writes them (plus a ``slice`` and ``round`` in ``runs.json``)."""
+# ---------------------------------------------------------------------------- the driver
+def run_job(plan: dict, job: int, root: str, spec: dict) -> str:
+    """Run the points of task ``job`` of a round's plan; each point's files go to
+    ``ROOT/POINT/`` as ``python -m lga.batch`` writes them. A point whose files all exist is
+    skipped (files are renamed into place only when complete). Returns the log lines."""
     from .batch import report_lines, write_outputs
     from .sim import RunOptions, run_scene
     from .sweep import OUTPUT_FILES
 
-    plan = json.loads(Path(plan_path).read_text())
-    fixed = options["fixed"]
-    out = Path(root)
-    out.mkdir(parents=True, exist_ok=True)
-    t_all = time.perf_counter()
+    outputs = spec["outputs"]
+    lines = []
     for run in plan["jobs"][job]:
         values = {**plan["slices"][run["slice"]]["values"], plan["axis"]: run["value"]}
-        paths = {kind: out / run["point"] / OUTPUT_FILES[kind] for kind in outputs}
+        paths = {kind: Path(root) / run["point"] / OUTPUT_FILES[kind] for kind in outputs}
+        if all(path.exists() for path in paths.values()):
+            lines.append(f"{run['point']} (slice {run['slice']}): complete, skipped")
+            continue
         opts = RunOptions(
-            options["steps"],
+            spec["steps"],
             list(run["seeds"]),
-            options["master_seed"],
-            options["precision_bits"],
-            options["record_every"] if "trace" in outputs else 0,
+            spec["master_seed"],
+            spec["precision_bits"],
+            spec["record_every"] if "trace" in outputs else 0,
             0,
-            quiet_steps=options["quiet_steps"],
+            quiet_steps=spec["quiet_steps"],
             threads=1,
         )
         t0 = time.perf_counter()
-        res = run_scene(options["scene"], {**fixed, **values}, opts)
+        res = run_scene(spec["scene"], {**spec["fixed"], **values}, opts)
         write_outputs(res, paths)
-        text = "\n".join(report_lines(res, time.perf_counter() - t0))
-        sys.stdout.write(f"{run['point']} (slice {run['slice']})\n{text}\n")
-    wall = time.perf_counter() - t_all
-    print(f"{len(plan['jobs'][job])} points in {wall:.2f} s", file=sys.stderr)
-    return 0
+        lines.append(f"{run['point']} (slice {run['slice']})")
+        lines += report_lines(res, time.perf_counter() - t0)
+    return "\n".join(lines)
+
+
+def _run_task(args):
+    return run_job(*args)
+
+
+def journal_key(spec: Mapping[str, Any]) -> str:
+    """Digest of everything the rounds depend on besides the data and the stopping settings:
+    a journal made under another key is started anew."""
+    keep = {key: value for key, value in spec.items() if key not in ("settings", "name")}
+    text = json.dumps(keep, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _write_json(path: Path, value) -> None:
+    from .io import atomic_path
+
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(value, indent=1, sort_keys=True) + "\n")
+
+
+def round_runs(plan: Mapping[str, Any], journal: Path):
+    """Every run of one round (summary rows) with its slice, the slice's round and its point."""
+    import pandas as pd
+
+    from .io import read_many
+    from .sweep import OUTPUT_FILES
+
+    paths, tags = [], []
+    for j, job in enumerate(plan["jobs"]):
+        for run in job:
+            folder = journal / f"r{plan['round']}" / f"job{j}" / run["point"]
+            paths.append(folder / OUTPUT_FILES["summary"])
+            tags.append((run["slice"], plan["slices"][run["slice"]]["round"], run["point"]))
+    if not paths:
+        return pd.DataFrame()
+    frame, _, rows = read_many(paths)
+    for i, column in enumerate(("slice", "round", "point")):
+        values = np.array([tag[i] for tag in tags], dtype=object)
+        frame.insert(i, column, np.repeat(values, rows))
+    frame["round"] = frame["round"].astype(np.int64)
+    return frame
+
+
+def load_journal(journal: Path, key: str):
+    """The rounds already run: ``(plans, data)`` of the last complete round (a plan is written
+    after its data, so an existing plan marks a complete round), or ``([], None)``."""
+    import pandas as pd
+
+    plans = []
+    r = 0
+    while (journal / f"plan{r}.json").exists():
+        plan = json.loads((journal / f"plan{r}.json").read_text())
+        if plan.get("key") != key:
+            break
+        plans.append(plan)
+        r += 1
+    if not plans:
+        return [], None
+    data = pd.read_parquet(journal / f"data{len(plans) - 1}.parquet")
+    return plans, data
+
+
+def drive(spec: dict, journal: str, out: Mapping[str, str], *, threads: int = 1,
+          confidence: float = 0.95, n_resamples: int = 2000, seed: int = 0,
+          log=print) -> dict:  # fmt: skip
+    """Run an adaptive sweep's rounds until every slice has stopped; write its tables.
+
+    ``spec``: the sweep (keys ``name``, ``scene``, ``fixed``, ``slices``, ``design`` (a
+    :class:`Design` as a dict), ``steps``, ``cells``, ``master_seed``, ``precision_bits``,
+    ``record_every``, ``quiet_steps``, ``outputs``, ``axes``, ``settings``). ``journal``: the
+    folder of the rounds: ``plan{r}.json`` (fits, states and runs of round r),
+    ``data{r}.parquet`` (every run before round r) and ``r{r}/job{j}/POINT/`` (each run's files).
+    The rounds found there under the same key (:func:`journal_key`) are kept, so a run killed
+    at any moment continues where it stopped, with the same result, and a changed target or
+    max_runs continues from the rounds already run. ``out``: paths of the tables ``summary``,
+    ``critical``, ``rounds``. Returns the last plan.
+    """
+    import shutil
+
+    import pandas as pd
+
+    from .io import write_table
+
+    design = Design(**{**spec["design"], **spec["settings"]})
+    key = journal_key(spec)
+    folder = Path(journal)
+    plans, data = load_journal(folder, key)
+    if not plans and folder.exists():
+        shutil.rmtree(folder)  # rounds of another design, seed or model: start anew
+    common = dict(sweep=spec["name"], scene=spec["scene"], fixed=spec["fixed"],
+                  slices=spec["slices"], design=design, master_seed=spec["master_seed"],
+                  steps=spec["steps"], cells=spec["cells"], confidence=confidence)  # fmt: skip
+    if not plans:
+        plan = {**make_plan(**common, round_index=0, data=None, previous=None), "key": key}
+        data = pd.DataFrame({"slice": pd.Series([], dtype=object)})
+        write_table(data, folder / "data0.parquet", {"sweep": spec["name"], "round": 0})
+        _write_json(folder / "plan0.json", plan)
+        plans = [plan]
+    else:
+        log(f"resuming after round {len(plans) - 1} ({len(data)} runs)")
+    pool = None
+    try:
+        while not finished(plans[-1], design):
+            plan = plans[-1]
+            r = plan["round"]
+            t0 = time.perf_counter()
+            tasks = [(plan, j, str(folder / f"r{r}" / f"job{j}"), spec)
+                     for j in range(len(plan["jobs"]))]  # fmt: skip
+            if threads > 1 and len(tasks) > 1 and pool is None:
+                import multiprocessing
+
+                pool = multiprocessing.get_context("spawn").Pool(threads)
+            texts = pool.map(_run_task, tasks) if pool and len(tasks) > 1 else map(
+                _run_task, tasks)  # fmt: skip
+            for text in texts:
+                if text:
+                    log(text)
+            new = round_runs(plan, folder)
+            data = pd.concat([f for f in (data, new) if len(f)], ignore_index=True)
+            data = data.sort_values(["slice", "round", design.axis, "seed"], kind="stable")
+            data = data.reset_index(drop=True)
+            nxt = {**make_plan(**common, round_index=r + 1, data=data, previous=plan),
+                   "key": key}  # fmt: skip
+            write_table(data, folder / f"data{r + 1}.parquet",
+                        {"sweep": spec["name"], "round": r + 1})  # fmt: skip
+            _write_json(folder / f"plan{r + 1}.json", nxt)
+            plans.append(nxt)
+            states = {name: sl["state"] for name, sl in nxt["slices"].items()}
+            log(f"round {r}: {plan['runs']} runs in {time.perf_counter() - t0:.2f} s; "
+                f"next {nxt['runs']} runs; slices {states}")  # fmt: skip
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    write_tables(plans[-1], data, design, spec, out, confidence=confidence,
+                 n_resamples=n_resamples, seed=seed)  # fmt: skip
+    return plans[-1]
+
+
+PEAK_NAMES = {"rho_peak": "rho_peak", "flow_peak": "flow_peak", "flow_low": "flow_peak_low",
+              "flow_high": "flow_peak_high"}  # fmt: skip
+
+
+def write_tables(plan, data, design: Design, spec, out, *, confidence, n_resamples, seed):
+    """The sweep's tables: ``summary`` (every run, sorted by slice, the slice's round, value,
+    seed), ``critical`` (one row per slice, :func:`critical_rows` and the peak-flow density of
+    :func:`lga.stats.peak_flow_density`), ``rounds`` (one row per slice and round)."""
+    import pandas as pd
+
+    from .io import write_table
+    from .stats import peak_flow_density
+
+    name = spec["name"]
+    meta = {"sweep": name, "adapt": {**design.placement(), **design.settings()},
+            "axes": spec["axes"]}  # fmt: skip
+    summary = data.copy()
+    summary.insert(0, "sweep", name)
+    write_table(summary, out["summary"], meta)
+    crit = critical_rows(plan, design, confidence)
+    for row in crit:
+        runs = data[data["slice"] == row["slice"]].rename(columns={design.axis: "density"})
+        peak = peak_flow_density(runs, n_resamples=n_resamples, confidence=confidence,
+                                 seed=seed)  # fmt: skip
+        row.update({PEAK_NAMES.get(k, f"rho_peak_{k}"): v for k, v in peak.items()})
+    crit = pd.DataFrame(crit)
+    crit.insert(0, "sweep", name)
+    write_table(crit, out["critical"], meta)
+    rounds = pd.DataFrame(round_rows(plan, design))
+    rounds.insert(0, "sweep", name)
+    write_table(rounds, out["rounds"], meta)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m lga.adapt", description="Run a round's job.")
+    ap = argparse.ArgumentParser(prog="python -m lga.adapt", description="Adaptive sweeps.")
     sub = ap.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run the points of one job of a round's plan")
-    run.add_argument("--plan", required=True)
-    run.add_argument("--job", type=int, required=True)
-    run.add_argument("--root", required=True)
-    run.add_argument("--options", required=True, help="JSON: scene, fixed, steps, ...")
-    run.add_argument("--outputs", default="summary")
+    run = sub.add_parser("drive", help="run an adaptive sweep's rounds and write its tables")
+    run.add_argument("--spec", required=True, help="JSON of the sweep (see lga.adapt.drive)")
+    run.add_argument("--journal", required=True, help="folder of the rounds")
+    for table in ("summary", "critical", "rounds"):
+        run.add_argument(f"--{table}", required=True, help=f"path of the {table} table")
+    run.add_argument("--threads", type=int, default=1, help="worker processes")
+    run.add_argument("--confidence", type=float, default=0.95)
+    run.add_argument("--n-resamples", type=int, default=2000)
+    run.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
-    options = json.loads(args.options)
-    outputs = [kind for kind in args.outputs.split(",") if kind]
-    return run_job(args.plan, args.job, args.root, outputs=outputs, options=options)
+    t0 = time.perf_counter()
+    out = {"summary": args.summary, "critical": args.critical, "rounds": args.rounds}
+    plan = drive(json.loads(args.spec), args.journal, out, threads=args.threads,
+                 confidence=args.confidence, n_resamples=args.n_resamples, seed=args.seed,
+                 log=lambda text: print(text, flush=True))  # fmt: skip
+    states = {name: sl["state"] for name, sl in plan["slices"].items()}
+    print(f"{plan['round']} rounds in {time.perf_counter() - t0:.2f} s; slices {states}")
+    return 0
 
 
 if __name__ == "__main__":
