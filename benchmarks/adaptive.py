@@ -1,0 +1,254 @@
+"""Adaptive sweeps against fixed grids: coverage of the interval, runs and wall time to a target.
+
+    python benchmarks/adaptive.py coverage [--reps 1000] [--out results/benchmarks]
+    python benchmarks/adaptive.py efficiency [--targets 0.01 0.005 0.0025] [--out ...]
+
+``coverage``: the adaptive design (lga.adapt.simulate_slice: the workflow's placement, fit and
+stopping rule) against a synthetic logistic truth, rho_c = 0.24 and w = 0.017 (the jam scene's
+transition at paper scale), ``--reps`` repetitions per rule: the default rule (target met in two
+successive rounds), the naive one (stop at the first round that meets it) and the default at a
+looser target. Writes ``adapt_coverage.json`` and ``.md``: coverage with its Wilson interval,
+mean runs and the mean final half-width.
+
+``efficiency``: on the jam scene of Fig. 13 (config/sweeps/jam_density.yaml), for each target
+half-width of the 95 % CI of rho_c, the runs and the ``snakemake -j2`` wall time of
+
+* the adaptive twin (config/sweeps/jam_adapt.yaml with ``halfwidth`` set to the target),
+* the hand-refined grid of jam_density.yaml and a uniform 0.01 grid over 0.05-1.0, each with the
+  fewest seeds per density (in steps of 5) whose profile-likelihood interval (the same interval
+  as the adaptive one) meets the target. That number is found first by running seeds in blocks
+  of 5 in this process (an oracle that favours the grids: a real user does not know it), then
+  the grid is run through the workflow with that many seeds and timed.
+
+Each workflow run is in a fresh copy of the workflow (``results/`` is not touched), with the
+Numba cache shared and warm, and the config's ``bootstrap_resamples: 200``. Writes
+``adapt_efficiency.json`` and ``.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from lga.adapt import Design, profile_ci, simulate_slice  # noqa: E402
+from lga.stats import binomial_ci  # noqa: E402
+
+TRUTH = (0.24, 0.017)
+
+
+def machine() -> dict:
+    return {"machine": platform.platform(), "cpus": os.cpu_count(), "load": os.getloadavg(),
+            "python": platform.python_version()}  # fmt: skip
+
+
+# ---------------------------------------------------------------------------- coverage
+def coverage(reps: int, out: Path) -> dict:
+    rules = {
+        "default (+-0.005, met twice)": Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000),
+        "naive (+-0.005, met once)": Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000,
+                                            confirm=1),  # fmt: skip
+        "default (+-0.01, met twice)": Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 3000),
+    }
+    rows = []
+    for label, design in rules.items():
+        t0 = time.perf_counter()
+        hits, runs, half, below = [], [], [], []
+        for seed in range(reps):
+            history, x, _ = simulate_slice(*TRUTH, design, seed=10_000 + seed)
+            last = history[-1]
+            hits.append(last["low"] <= TRUTH[0] <= last["high"])
+            below.append(TRUTH[0] < last["low"])
+            runs.append(len(x))
+            half.append(last["halfwidth"])
+        ci = binomial_ci(int(np.sum(hits)), reps)
+        rows.append({"rule": label, "reps": reps, "coverage": float(np.mean(hits)),
+                     "coverage_low": ci.low, "coverage_high": ci.high,
+                     "truth_below_interval": float(np.mean(below)),
+                     "mean_runs": float(np.mean(runs)), "median_runs": float(np.median(runs)),
+                     "mean_halfwidth": float(np.mean(half)),
+                     "seconds": time.perf_counter() - t0})  # fmt: skip
+        print(rows[-1], flush=True)
+    result = {"truth": {"rho_c": TRUTH[0], "w": TRUTH[1]}, "rows": rows, **machine()}
+    (out / "adapt_coverage.json").write_text(json.dumps(result, indent=1))
+    lines = [
+        f"Coverage of the 95 % profile-likelihood interval, {reps} repetitions per rule, "
+        f"truth rho_c = {TRUTH[0]}, w = {TRUTH[1]}; backbone 0.05 x 5 runs, batches of 30.",
+        "",
+        "| rule | coverage [95 % CI] | truth below / above | mean runs | mean half-width |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        above = 1 - r["coverage"] - r["truth_below_interval"]
+        lines.append(
+            f"| {r['rule']} | {r['coverage']:.3f} [{r['coverage_low']:.3f}, "
+            f"{r['coverage_high']:.3f}] | {r['truth_below_interval']:.3f} / {above:.3f} | "
+            f"{r['mean_runs']:.0f} | {r['mean_halfwidth']:.4f} |"
+        )
+    (out / "adapt_coverage.md").write_text("\n".join(lines) + "\n")
+    return result
+
+
+# ---------------------------------------------------------------------------- efficiency
+def jam_sweep() -> dict:
+    return yaml.safe_load((ROOT / "config" / "sweeps" / "jam_density.yaml").read_text())
+
+
+def grids() -> dict[str, list[float]]:
+    hand = [float(v) for v in jam_sweep()["axes"]["density"]]
+    uniform = [round(0.05 + 0.01 * i, 2) for i in range(96)]
+    return {"hand-refined": hand, "uniform 0.01": uniform}
+
+
+def seeds_needed(values, targets, block=5, k_max=300):
+    """Fewest seeds per value (multiples of ``block``) whose profile interval meets each
+    target; runs are made here, in blocks, with two worker processes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    sweep = jam_sweep()
+    need: dict[float, int] = {}
+    xs, ys = [], []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(2) as pool:
+        for k in range(block, k_max + 1, block):
+            seeds = list(range(k - block, k))
+            jobs = [pool.submit(run_point, sweep, v, seeds) for v in values]
+            for v, job in zip(values, jobs, strict=True):
+                xs += [v] * block
+                ys += list(job.result())
+            fit = profile_ci(np.array(xs), np.array(ys), 0.05, 1.0, w_min=0.001)
+            print(f"  {k} seeds: {len(xs)} runs, half-width {fit['halfwidth']:.4f}", flush=True)
+            for t in targets:
+                if t not in need and fit["halfwidth"] <= t:
+                    need[t] = k
+            if len(need) == len(targets):
+                break
+    return need, time.perf_counter() - t0
+
+
+def run_point(sweep, density, seeds):
+    from lga.sim import RunOptions, run_scene
+
+    opts = RunOptions(sweep["steps"], seeds, 0, 16, 0, 0, quiet_steps=500, threads=1)
+    res = run_scene("jam", {**sweep["set"], "density": density}, opts)
+    return [bool(j) for j in res.summary()["jammed"]]
+
+
+def workflow_run(sweep_name: str, sweep: dict) -> tuple[float, dict]:
+    """``snakemake -j2`` of one sweep's critical table in a fresh copy of the workflow."""
+    with tempfile.TemporaryDirectory(prefix="lga-adapt-bench-") as tmp:
+        folder = Path(tmp)
+        shutil.copy(ROOT / "Snakefile", folder / "Snakefile")
+        shutil.copytree(ROOT / "workflow", folder / "workflow",
+                        ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+        (folder / "config" / "sweeps").mkdir(parents=True)
+        (folder / "config" / "sweeps" / f"{sweep_name}.yaml").write_text(yaml.safe_dump(sweep))
+        config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+        config.update(figures=dict.fromkeys(config["figures"]),
+                      animations=dict.fromkeys(config["animations"]),
+                      bootstrap_resamples=200)  # fmt: skip
+        (folder / "config" / "config.yaml").write_text(yaml.safe_dump(config))
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        target = f"results/sweeps/{sweep_name}/critical.parquet"
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "snakemake", target, "-j2", "--quiet"],
+                              cwd=folder, env=env, capture_output=True, text=True)  # fmt: skip
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            sys.stderr.write(proc.stdout[-3000:] + proc.stderr[-3000:])
+            raise SystemExit(f"snakemake failed for {sweep_name}")
+        import pandas as pd
+
+        crit = pd.read_parquet(folder / target).iloc[0].to_dict()
+        summary = pd.read_parquet(folder / f"results/sweeps/{sweep_name}/summary.parquet")
+        if "rho_c_halfwidth" not in crit:  # a fixed grid: its profile interval, as above
+            fit = profile_ci(summary["density"].to_numpy(), summary["jammed"].to_numpy(),
+                             0.05, 1.0, w_min=0.001)  # fmt: skip
+            crit.update(rho_c_halfwidth=fit["halfwidth"], profile_low=fit["low"],
+                        profile_high=fit["high"])  # fmt: skip
+        crit["runs"] = len(summary)
+        return wall, {k: (v.item() if hasattr(v, "item") else v) for k, v in crit.items()}
+
+
+def efficiency(targets: list[float], out: Path) -> dict:
+    rows = []
+    adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
+    adapt["adapt"].pop("compare", None)
+    for t in targets:
+        sweep = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": t, "max_runs": 6000}}
+        wall, crit = workflow_run("twin", sweep)
+        rows.append({"design": "adaptive", "target": t, "runs": crit["runs"], "wall": wall,
+                     "halfwidth": crit["rho_c_halfwidth"], "rho_c": crit["rho_c"],
+                     "rounds": crit["rounds"]})  # fmt: skip
+        print(rows[-1], flush=True)
+    for label, values in grids().items():
+        print(label, flush=True)
+        need, search = seeds_needed(values, targets)
+        for t in targets:
+            if t not in need:
+                rows.append({"design": label, "target": t, "runs": None, "wall": None})
+                continue
+            sweep = {**jam_sweep(), "seeds": need[t], "axes": {"density": values},
+                     "outputs": ["summary"]}  # fmt: skip
+            wall, crit = workflow_run("grid", sweep)
+            rows.append({"design": label, "target": t, "seeds": need[t], "runs": crit["runs"],
+                         "wall": wall, "halfwidth": crit["rho_c_halfwidth"],
+                         "rho_c": crit["rho_c"], "search_seconds": search})  # fmt: skip
+            print(rows[-1], flush=True)
+    result = {"rows": rows, **machine()}
+    (out / "adapt_efficiency.json").write_text(json.dumps(result, indent=1))
+    by = {(r["design"], r["target"]): r for r in rows}
+    lines = [
+        "Runs and `snakemake -j2` wall time to a 95 % CI of rho_c of +-target (jam scene of "
+        "Fig. 13, 5000 steps); grids with the fewest seeds per density (steps of 5) that reach "
+        "the target.",
+        "",
+        "| target | adaptive runs (s) | hand-refined runs (s) | uniform 0.01 runs (s) | "
+        "runs vs hand / uniform | time vs hand |",
+        "|---|---|---|---|---|---|",
+    ]
+    for t in targets:
+        a, h, u = (by.get((d, t), {}) for d in ("adaptive", "hand-refined", "uniform 0.01"))
+
+        def cell(r):
+            return f"{r['runs']} ({r['wall']:.1f})" if r.get("runs") else "not reached"
+
+        ratio = (f"{a['runs'] / h['runs']:.2f} / {a['runs'] / u['runs']:.2f}"
+                 if h.get("runs") and u.get("runs") else "")  # fmt: skip
+        time_ratio = f"{a['wall'] / h['wall']:.2f}" if h.get("wall") else ""
+        lines.append(f"| {t} | {cell(a)} | {cell(h)} | {cell(u)} | {ratio} | {time_ratio} |")
+    (out / "adapt_efficiency.md").write_text("\n".join(lines) + "\n")
+    return result
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=["coverage", "efficiency"])
+    ap.add_argument("--reps", type=int, default=1000)
+    ap.add_argument("--targets", type=float, nargs="+", default=[0.01, 0.005, 0.0025])
+    ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.what == "coverage":
+        coverage(args.reps, out)
+    else:
+        efficiency(args.targets, out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,243 @@
+"""Adaptive sweeps (lga.adapt): the checks of an `adapt` block, the profile-likelihood interval,
+the placement, the stopping rule, and the driver's rounds (deterministic, resumed after a kill,
+continued after a tighter target). The coverage study is the slow test at the end
+(docs/adaptive.md has its numbers)."""
+
+import copy
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from lga import adapt
+from lga.adapt import Design, decide, drive, profile_ci, simulate_slice
+from lga.stats import fit_logistic
+from lga.sweep import SweepError, expand, read_schema
+
+from .helpers import same_file
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = read_schema(ROOT / "workflow" / "schemas" / "sweep.schema.yaml")
+
+GOOD = {
+    "scene": "jam",
+    "steps": 300,
+    "set": {"g": 0.2, "p": 0.1, "mu": 0.02, "friction": True, "H": 60, "W": 20},
+    "adapt": {
+        "axis": "density",
+        "range": [0.05, 1.0],
+        "halfwidth": 0.05,
+        "backbone": {"step": 0.2, "seeds": 2},
+        "batch": 6,
+        "max_runs": 40,
+    },
+    "outputs": ["summary"],
+}
+
+
+def changed(path, value):
+    sweep = copy.deepcopy(GOOD)
+    *head, last = path
+    target = sweep
+    for key in head:
+        target = target[key]
+    if value is None:
+        target.pop(last)
+    else:
+        target[last] = value
+    return sweep
+
+
+def test_good_block():
+    sweep = expand(GOOD, SCHEMA, name="good")
+    assert sweep.adapt.axis == "density" and sweep.adapt.backbone_runs == 10
+    assert sweep.adapt.backbone == ["0.05", "0.25", "0.45", "0.65", "0.85"]
+    assert list(sweep.points) == ["base"]
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "names"),
+    [
+        (("adapt", "colour"), 1, ["adapt/colour", "allowed: axis, range"]),
+        (("adapt", "backbone", "width"), 1, ["adapt/backbone/width", "allowed: step, seeds"]),
+        (("adapt", "halfwidth"), 0, ["adapt/halfwidth"]),
+        (("adapt", "halfwidth"), -0.01, ["adapt/halfwidth"]),
+        (("adapt", "range"), [0.05, 1.2], ["adapt/range", "[0, 1]"]),
+        (("adapt", "range"), [0.5, 0.2], ["adapt/range", "increasing"]),
+        (("adapt", "max_runs"), 9, ["adapt/max_runs", "10 runs"]),
+        (("adapt", "axis"), "outlet_width", ["adapt/axis", "real-valued"]),
+        (("adapt", "batch"), None, ["adapt", "batch"]),
+        (("axes",), {"density": [0.1, 0.2]}, ["adapt/axis", "also in 'axes'"]),
+        (("outputs",), ["summary", "snapshots"], ["outputs", "trace"]),
+        (("scene",), "pipe", ["adapt/axis", "no outlet"]),
+    ],
+)
+def test_bad_block_one_line_naming_the_key(path, value, names):
+    sweep = changed(path, value)
+    if path == ("scene",):
+        sweep["set"] = {"g": 0.2}
+    with pytest.raises(SweepError) as err:
+        expand(sweep, SCHEMA, name="bad", where="sweep file bad.yaml")
+    message = str(err.value)
+    assert "\n" not in message and message.startswith("sweep file bad.yaml")
+    for name in names:
+        assert name in message, message
+
+
+def synthetic(c, w, values, reps, seed):
+    rng = np.random.default_rng(seed)
+    x = np.repeat(np.asarray(values, dtype=float), reps)
+    y = rng.random(x.size) < 1.0 / (1.0 + np.exp(-(x - c) / w))
+    return x, y
+
+
+def test_profile_interval_is_the_likelihood_ratio_set():
+    x, y = synthetic(0.3, 0.03, np.linspace(0.2, 0.4, 21), 20, seed=1)
+    fit = profile_ci(x, y, 0.0, 1.0, w_min=0.001)
+    ref = fit_logistic(x, y)
+    assert fit["status"] == "ok" and ref.status == "ok"
+    # the maximum is the logistic MLE of lga.stats (an independent Newton fit)
+    assert fit["rho_c"] == pytest.approx(ref.rho_c, abs=1e-5)
+    assert fit["width"] == pytest.approx(ref.width, rel=1e-3)
+    # at each end the profile deviance is the chi-square quantile
+    xs, n, k = adapt.grouped(x, y)
+    best = adapt._profile_s(np.array([fit["rho_c"]]), xs, n, k, 1000.0)[0][0]
+    for end in (fit["low"], fit["high"]):
+        prof = adapt._profile_s(np.array([end]), xs, n, k, 1000.0)[0][0]
+        assert 2 * (best - prof) == pytest.approx(stats.chi2.ppf(0.95, 1), abs=1e-4)
+    assert fit["low"] < 0.3 < fit["high"]
+
+
+def test_separated_and_flat_data_give_finite_intervals():
+    x = np.repeat([0.1, 0.2, 0.3, 0.4], 5)
+    sep = profile_ci(x, x > 0.25, 0.0, 1.0, w_min=0.001)
+    assert 0.2 <= sep["low"] <= sep["rho_c"] <= sep["high"] <= 0.3 + 0.05
+    assert np.isfinite([sep["low"], sep["high"]]).all()
+    flat = profile_ci(x, np.zeros(x.size, bool), 0.0, 1.0, w_min=0.001)
+    assert flat["status"] == "range" and np.isfinite([flat["low"], flat["high"]]).all()
+    assert flat["high"] == 1.0
+
+
+def test_stopping_rule_needs_the_target_twice():
+    d = Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 300)
+    hist = [{"halfwidth": h} for h in (0.05, 0.009)]
+    assert decide(hist, 130, d) == "open"
+    assert decide([*hist, {"halfwidth": 0.008}], 160, d) == "met"
+    assert decide([*hist, {"halfwidth": 0.02}], 160, d) == "open"
+    assert decide([*hist, {"halfwidth": 0.02}], 300, d) == "max_runs"
+
+
+def test_placement_is_deterministic_and_near_the_transition():
+    d = Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000)
+    x, y = synthetic(0.24, 0.017, d.backbone, 5, seed=3)
+    one = adapt.place(x, y, d, adapt.stream(0, "key", 1), 200)
+    two = adapt.place(x, y, d, adapt.stream(0, "key", 1), 200)
+    other = adapt.place(x, y, d, adapt.stream(0, "key", 2), 200)
+    assert one == two and one != other
+    v = np.array([float(t) for t in one])
+    assert all(t == adapt.axis_text(float(t), 0.001) for t in one)
+    # the backbone (0.05 steps, 5 runs each) brackets rho_c between 0.2 and 0.3 at worst
+    assert np.mean((v > 0.15) & (v < 0.35)) > 0.9
+
+
+def test_synthetic_design_reaches_its_target():
+    d = Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 3000)
+    history, x, y = simulate_slice(0.24, 0.017, d, seed=5)
+    assert decide(history, len(x), d) == "met"
+    assert history[-1]["halfwidth"] <= 0.01 and history[-2]["halfwidth"] <= 0.01
+    assert len(x) < 400  # a fixed 0.05 grid needs > 1000 runs for +-0.01 (docs/adaptive.md)
+    again = simulate_slice(0.24, 0.017, d, seed=5)
+    assert again[0] == history and np.array_equal(again[1], x)
+
+
+def tiny_spec(halfwidth, max_runs=40):
+    sweep = expand(changed(("adapt", "halfwidth"), halfwidth), SCHEMA, name="tiny")
+    design = sweep.adapt
+    return {
+        "name": "tiny",
+        "scene": sweep.scene,
+        "fixed": {key: value for key, value in sweep.fixed.items() if key != "g"},
+        "slices": {"g=0.2": {"g": "0.2"}, "g=0.3": {"g": "0.3"}},
+        "axes": ["g"],
+        "design": design.placement(),
+        "settings": {"halfwidth": halfwidth, "max_runs": max_runs},
+        "steps": sweep.steps,
+        "cells": sweep.cells,
+        "quiet_steps": 100,
+        "precision_bits": 16,
+        "record_every": 1,
+        "outputs": ["summary"],
+        "master_seed": 0,
+    }
+
+
+def run_tiny(folder, spec):
+    out = {t: str(folder / f"{t}.parquet") for t in ("summary", "critical", "rounds")}
+    plan = drive(spec, str(folder / "rounds"), out, n_resamples=20, log=lambda text: None)
+    return plan, out
+
+
+def test_driver_rounds_are_deterministic_resumable_and_continue(tmp_path):
+    loose, tight = tiny_spec(0.1), tiny_spec(0.03)
+    # fresh run at the tight target
+    fresh, out_fresh = run_tiny(tmp_path / "fresh", tight)
+    crit = pd.read_parquet(out_fresh["critical"])
+    assert list(crit["slice"]) == ["g=0.2", "g=0.3"]
+    assert set(crit.columns) >= {"rho_c", "rho_c_low", "rho_c_high", "rho_c_n_runs",
+                                 "target_halfwidth", "target_met", "rounds"}  # fmt: skip
+    summary = pd.read_parquet(out_fresh["summary"])
+    assert summary.groupby("slice").size().max() <= 40
+    # each slice's replicate numbers are distinct: every run has a fresh seed
+    assert not summary.duplicated(["slice", "density", "seed"]).any()
+    assert not summary.groupby("slice")["seed"].apply(lambda s: s.duplicated().any()).any()
+
+    # the loose target, then the tight one: continues and ends with the fresh run's tables
+    cont = tmp_path / "cont"
+    run_tiny(cont, loose)
+    n_loose = len(list((cont / "rounds").glob("plan*.json")))
+    _, out_cont = run_tiny(cont, tight)
+    assert len(list((cont / "rounds").glob("plan*.json"))) > n_loose
+    for table in out_fresh:
+        same_file(Path(out_fresh[table]), Path(out_cont[table]))
+
+    # a kill: the last two rounds' plans and some run files lost; a rerun ends the same
+    killed = tmp_path / "killed"
+    shutil.copytree(tmp_path / "fresh" / "rounds", killed / "rounds")
+    plans = sorted((killed / "rounds").glob("plan*.json"), key=lambda p: int(p.stem[4:]))
+    for path in plans[-2:]:
+        path.unlink()
+    runs = sorted((killed / "rounds").glob("r1/job*/*/summary.parquet"))
+    runs[0].unlink()
+    _, out_killed = run_tiny(killed, tight)
+    for table in out_fresh:
+        same_file(Path(out_fresh[table]), Path(out_killed[table]))
+
+    # another design (batch) starts anew instead of reading rounds it did not make
+    other = {**tight, "design": {**tight["design"], "batch": 4}}
+    plan, _ = run_tiny(killed, other)
+    first = json.loads((killed / "rounds" / "plan1.json").read_text())
+    assert all(len(run["seeds"]) >= 1 for job in first["jobs"] for run in job)
+    assert first["key"] == adapt.journal_key(other) != adapt.journal_key(tight)
+
+
+@pytest.mark.slow
+def test_coverage_of_the_adaptive_design():
+    """Coverage study: 1000 adaptive designs on a synthetic logistic truth.
+
+    The truth is the jam scene's transition at paper scale (rho_c = 0.24, w = 0.017); the
+    design is the twin of Fig. 13 (backbone 0.05 x 5, batches of 30, target +-0.005,
+    confirmed twice). The interval must cover rho_c in at least 93 % of the repetitions: with
+    1000 repetitions a true coverage of 0.95 gives 0.93 or less with probability
+    P(Binomial(1000, 0.95) <= 930) = 0.2 %, so the test fails only if the coverage is really
+    below nominal.
+    """
+    d = Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000)
+    hits = []
+    for seed in range(1000):
+        history, _, _ = simulate_slice(0.24, 0.017, d, seed=10_000 + seed)
+        hits.append(history[-1]["low"] <= 0.24 <= history[-1]["high"])
+    assert np.mean(hits) >= 0.93
