@@ -59,8 +59,9 @@ def machine() -> dict:
 def coverage(reps: int, out: Path) -> dict:
     rules = {
         "default (+-0.005, met twice)": Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000),
-        "naive (+-0.005, met once)": Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000,
-                                            confirm=1),  # fmt: skip
+        "naive (+-0.005, met once)": Design(
+            "density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000, confirm=1
+        ),  # fmt: skip
         "default (+-0.01, met twice)": Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 3000),
     }
     rows = []
