@@ -47,7 +47,11 @@ rule adapt_figure:
         summary="results/sweeps/{sweep}/summary.parquet",
         compare=lambda wildcards: adapt_compare(wildcards.sweep),
     output:
-        png="results/figures/adapt_{sweep}.png",
+        png=report(
+            "results/figures/adapt_{sweep}.png",
+            caption="../report/adapt.rst",
+            category="Adaptive sweeps",
+        ),
         pdf="results/figures/adapt_{sweep}.pdf",
     log:
         "results/logs/figures/adapt_{sweep}.log",
@@ -61,3 +65,40 @@ rule adapt_figure:
         compare=lambda wildcards: ADAPTIVE[wildcards.sweep].adapt.compare,
     script:
         "../scripts/adapt_figure.py"
+
+
+# Figs. 20-21 (science from adaptive sweeps, ADAPT_FIGURES): rho_c(g, p) and rho_c(D).
+rule fig20:
+    input:
+        critical=f"results/sweeps/{ADAPT_FIGURES['fig20']}/critical.parquet",
+    output:
+        png=report(
+            "results/figures/fig20.png",
+            caption="../report/fig20.rst",
+            category="Jamming",
+        ),
+        pdf="results/figures/fig20.pdf",
+    log:
+        "results/logs/figures/fig20.log",
+    conda:
+        "../envs/lga.yaml"
+    script:
+        "../scripts/adapt_fig20.py"
+
+
+rule fig21:
+    input:
+        critical=f"results/sweeps/{ADAPT_FIGURES['fig21']}/critical.parquet",
+    output:
+        png=report(
+            "results/figures/fig21.png",
+            caption="../report/fig21.rst",
+            category="Jamming",
+        ),
+        pdf="results/figures/fig21.pdf",
+    log:
+        "results/logs/figures/fig21.log",
+    conda:
+        "../envs/lga.yaml"
+    script:
+        "../scripts/adapt_fig21.py"

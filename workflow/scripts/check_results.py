@@ -33,6 +33,9 @@ WIDTH_COLUMNS = ["d_c_width", "d_c_status", "d_c_method", "d_c_n_runs"]
 CLOG_TIME_INTERVALS = [("rate_low", "rate", "rate_high")]
 CLOG_TIME_COLUMNS = ["n_runs", "n_clogs", "tau", "tau_low", "tau_high", "tau_status",
                      "gof_statistic", "gof_p_value", "weibull_shape", "gof_status"]  # fmt: skip
+ROUNDS_INTERVALS = [("rho_c_low", "rho_c", "rho_c_high")]
+ROUNDS_COLUMNS = ["slice", "round", "runs", "rho_c_halfwidth", "met", "target_halfwidth"]
+ADAPT_COLUMNS = ["target_halfwidth", "target_met", "rounds", "rho_c_n_runs"]
 TOLERANCE = 1e-9
 
 
@@ -137,6 +140,15 @@ def check_clog_time(path):
     return problems
 
 
+def check_rounds(path):
+    """An adaptive sweep (docs/adaptive.md): its rounds table, and the columns the adaptive
+    sweep adds to its critical table."""
+    _, problems = check_fitted(path, ROUNDS_INTERVALS, ROUNDS_COLUMNS)
+    critical = Path(path).with_name("critical.parquet")
+    problems += check_columns(pd.read_parquet(critical), ADAPT_COLUMNS, critical)
+    return problems
+
+
 def check_files(paths):
     return [f"{path}: missing or empty" for path in paths if not _nonempty(path)]
 
@@ -164,6 +176,7 @@ def check(results, figures, animations, report):
         (check_clog_time, "clog_time"),
         (check_discharge, "discharge"),
         (check_kinematic, "kinematic"),
+        (check_rounds, "rounds"),
     ):
         for path in sorted((results / "sweeps").glob(f"*/{name}.parquet")):
             problems += check_table(path)
