@@ -241,3 +241,23 @@ def test_coverage_of_the_adaptive_design():
         history, _, _ = simulate_slice(0.24, 0.017, d, seed=10_000 + seed)
         hits.append(history[-1]["low"] <= 0.24 <= history[-1]["high"])
     assert np.mean(hits) >= 0.93
+
+
+def test_workflow_refuses_a_bad_block_before_any_job(tmp_path):
+    from .test_workflow import dry_run_error, make_workflow
+
+    make_workflow(tmp_path, {"bad": changed(("adapt", "max_runs"), 5)})
+    message = dry_run_error(tmp_path)
+    assert "bad.yaml" in message and "adapt/max_runs" in message
+
+
+def test_workflow_runs_an_adaptive_sweep_and_reruns_nothing(tmp_path):
+    from .test_workflow import make_workflow, snakemake
+
+    make_workflow(tmp_path, {"tiny": changed(("adapt", "halfwidth"), 0.1)})
+    first = snakemake(tmp_path, "-j2", "results/sweeps/tiny/critical.parquet")
+    assert first.returncode == 0, first.stderr[-3000:]
+    crit = pd.read_parquet(tmp_path / "results/sweeps/tiny/critical.parquet")
+    assert crit["rho_c_low"].iloc[0] <= crit["rho_c"].iloc[0] <= crit["rho_c_high"].iloc[0]
+    again = snakemake(tmp_path, "-n", "--cores", "1", "results/sweeps/tiny/critical.parquet")
+    assert "Nothing to be done" in again.stdout + again.stderr

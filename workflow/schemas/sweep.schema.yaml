@@ -146,7 +146,7 @@ properties:
         required: [step, seeds]
         description: Coarse grid run first (round 0); it also gives the flow curve.
         properties:
-          step: {type: number, exclusiveMinimum: 0, description: Spacing of the grid.}
+          "step": {type: number, exclusiveMinimum: 0, description: Spacing of the grid.}
           seeds: {type: integer, minimum: 1, description: Runs per grid value.}
       batch:
         type: integer

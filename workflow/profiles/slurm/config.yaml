@@ -38,6 +38,10 @@ group-components:               # batch small jobs: N jobs of one group share on
                                 #   them runs a chunk of sweep points (sweep key
                                 #   `points_per_job`). Every SLURM job costs seconds of
                                 #   scheduling and start-up, so raise this for many short jobs
+                                # An adaptive sweep (sweep key `adapt`, group "adapt") is one
+                                #   job that runs all its rounds, each round's runs on the
+                                #   job's `threads` worker processes (raise them with
+                                #   --set-threads adapt_sweep=N): no SLURM job per round
 
 slurm-status-command: squeue    # poll job states with squeue, not sacct: works without an
                                 #   accounting database (slurmdbd). Needs MinJobAge >= 3 x the
