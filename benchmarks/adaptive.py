@@ -108,10 +108,12 @@ def jam_sweep() -> dict:
     return yaml.safe_load((ROOT / "config" / "sweeps" / "jam_density.yaml").read_text())
 
 
-def grids() -> dict[str, list[float]]:
+def grids() -> dict[str, tuple[list[float], int]]:
+    """The fixed grids and the most seeds per density tried for each (the uniform grid's
+    search stops at 60 seeds, 5760 runs, to keep the benchmark within minutes)."""
     hand = [float(v) for v in jam_sweep()["axes"]["density"]]
     uniform = [round(0.05 + 0.01 * i, 2) for i in range(96)]
-    return {"hand-refined": hand, "uniform 0.01": uniform}
+    return {"hand-refined": (hand, 200), "uniform 0.01": (uniform, 60)}
 
 
 def seeds_needed(values, targets, block=5, k_max=300):
@@ -195,12 +197,13 @@ def efficiency(targets: list[float], out: Path) -> dict:
                      "halfwidth": crit["rho_c_halfwidth"], "rho_c": crit["rho_c"],
                      "rounds": crit["rounds"]})  # fmt: skip
         print(rows[-1], flush=True)
-    for label, values in grids().items():
+    for label, (values, k_max) in grids().items():
         print(label, flush=True)
-        need, search = seeds_needed(values, targets)
+        need, search = seeds_needed(values, targets, k_max=k_max)
         for t in targets:
             if t not in need:
-                rows.append({"design": label, "target": t, "runs": None, "wall": None})
+                rows.append({"design": label, "target": t, "runs": None, "wall": None,
+                             "more_than_runs": k_max * len(values)})  # fmt: skip
                 continue
             sweep = {**jam_sweep(), "seeds": need[t], "axes": {"density": values},
                      "outputs": ["summary"]}  # fmt: skip
@@ -225,10 +228,14 @@ def efficiency(targets: list[float], out: Path) -> dict:
         a, h, u = (by.get((d, t), {}) for d in ("adaptive", "hand-refined", "uniform 0.01"))
 
         def cell(r):
-            return f"{r['runs']} ({r['wall']:.1f})" if r.get("runs") else "not reached"
+            if r.get("runs"):
+                return f"{r['runs']} ({r['wall']:.1f})"
+            return f"> {r['more_than_runs']} (not run)" if r.get("more_than_runs") else ""
 
-        ratio = (f"{a['runs'] / h['runs']:.2f} / {a['runs'] / u['runs']:.2f}"
-                 if h.get("runs") and u.get("runs") else "")  # fmt: skip
+        u_runs = u.get("runs") or u.get("more_than_runs")
+        bound = "" if u.get("runs") else "< "
+        ratio = (f"{a['runs'] / h['runs']:.2f} / {bound}{a['runs'] / u_runs:.2f}"
+                 if h.get("runs") and u_runs else "")  # fmt: skip
         time_ratio = f"{a['wall'] / h['wall']:.2f}" if h.get("wall") else ""
         lines.append(f"| {t} | {cell(a)} | {cell(h)} | {cell(u)} | {ratio} | {time_ratio} |")
     (out / "adapt_efficiency.md").write_text("\n".join(lines) + "\n")

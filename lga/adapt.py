@@ -237,7 +237,7 @@ def loglik(c, s, x, n, k):
     return np.sum(k * special.log_expit(t) + (n - k) * special.log_expit(-t), axis=-1)
 
 
-def _profile_s(c, x, n, k, s_max, iters=40):
+def _profile_s(c, x, n, k, s_max, iters=40, s0=None):
     """``max over 0 <= s <= s_max`` of :func:`loglik` for each ``c`` (an array).
 
     The log-likelihood is concave in ``s``, so its score is decreasing: a safeguarded Newton
@@ -256,7 +256,7 @@ def _profile_s(c, x, n, k, s_max, iters=40):
     hi = np.full(c.size, float(s_max))
     top = derivatives(hi)[0] >= 0
     bottom = derivatives(lo)[0] <= 0
-    s = np.sqrt(lo * hi)
+    s = np.sqrt(lo * hi) if s0 is None else np.clip(np.broadcast_to(s0, c.shape), s_min, s_max)
     for _ in range(iters):
         g, h = derivatives(s)
         lo = np.where(g > 0, s, lo)
@@ -291,15 +291,16 @@ def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001) -> dict:
     q = stats.chi2.ppf(confidence, 1)
     grid = np.unique(np.concatenate([[low, high], xs, 0.5 * (xs[1:] + xs[:-1])]))
     grid = grid[(grid >= low) & (grid <= high)]
-    prof, _ = _profile_s(grid, xs, n, k, s_max)
+    prof, s_grid = _profile_s(grid, xs, n, k, s_max)
     i = int(np.argmax(prof))
+    s_start = max(float(s_grid[i]), s_max * 1e-9)
 
     def neg(c):
-        return -_profile_s(np.array([c]), xs, n, k, s_max)[0][0]
+        return -_profile_s(np.array([c]), xs, n, k, s_max, s0=s_start)[0][0]
 
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
     best = optimize.minimize_scalar(neg, bounds=(a, b), method="bounded",
-                                    options={"xatol": 1e-7})  # fmt: skip
+                                    options={"xatol": 1e-6})  # fmt: skip
     c_hat, l_max = (best.x, -best.fun) if -best.fun >= prof[i] else (grid[i], prof[i])
     w_hat = _profile_s(np.array([c_hat]), xs, n, k, s_max)[1][0]
 
@@ -317,7 +318,7 @@ def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001) -> dict:
             continue
         j = far[0]
         a, b = sorted((c_hat, grid[j]))
-        ends.append(optimize.brentq(excess, a, b, xtol=1e-8))
+        ends.append(optimize.brentq(excess, a, b, xtol=1e-7))
     if not np.any(2.0 * (l_max - prof) > q):
         status = "no-trend"
     lo_ci, hi_ci = min(ends[0], c_hat), max(ends[1], c_hat)
@@ -747,12 +748,15 @@ def write_tables(plan, data, design: Design, spec, out, *, confidence, n_resampl
         peak = peak_flow_density(runs, n_resamples=n_resamples, confidence=confidence,
                                  seed=seed)  # fmt: skip
         row.update({PEAK_NAMES.get(k, f"rho_peak_{k}"): v for k, v in peak.items()})
+    # the slices' axis values with the types of the run table (the plans hold canonical text)
+    first = data.drop_duplicates("slice").set_index("slice")
     crit = pd.DataFrame(crit)
-    crit.insert(0, "sweep", name)
-    write_table(crit, out["critical"], meta)
     rounds = pd.DataFrame(round_rows(plan, design))
-    rounds.insert(0, "sweep", name)
-    write_table(rounds, out["rounds"], meta)
+    for table, key in ((crit, "critical"), (rounds, "rounds")):
+        for axis in spec["axes"]:
+            table[axis] = table["slice"].map(first[axis])
+        table.insert(0, "sweep", name)
+        write_table(table, out[key], meta)
 
 
 def main(argv: list[str] | None = None) -> int:
