@@ -56,38 +56,43 @@ def machine() -> dict:
 
 
 # ---------------------------------------------------------------------------- coverage
+def coverage_rule(label: str, design: Design, reps: int) -> dict:
+    t0 = time.perf_counter()
+    hits, runs, half, below = [], [], [], []
+    for seed in range(reps):
+        history, x, _ = simulate_slice(*TRUTH, design, seed=10_000 + seed)
+        last = history[-1]
+        hits.append(last["low"] <= TRUTH[0] <= last["high"])
+        below.append(TRUTH[0] < last["low"])
+        runs.append(len(x))
+        half.append(last["halfwidth"])
+    ci = binomial_ci(int(np.sum(hits)), reps)
+    row = {"rule": label, "reps": reps, "coverage": float(np.mean(hits)),
+           "coverage_low": ci.low, "coverage_high": ci.high,
+           "truth_below_interval": float(np.mean(below)),
+           "mean_runs": float(np.mean(runs)), "median_runs": float(np.median(runs)),
+           "mean_halfwidth": float(np.mean(half)), "seconds": time.perf_counter() - t0}  # fmt: skip
+    print(row, flush=True)
+    return row
+
+
 def coverage(reps: int, out: Path) -> dict:
     rules = {
-        "default (+-0.005, met twice)": Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000),
+        "default (+-0.005, met twice)": Design("density", 0.05, 1.0, 0.005, 0.05, 3, 30, 3000),
         "naive (+-0.005, met once)": Design(
-            "density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000, confirm=1
+            "density", 0.05, 1.0, 0.005, 0.05, 3, 30, 3000, confirm=1
         ),  # fmt: skip
-        "default (+-0.01, met twice)": Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 3000),
+        "default (+-0.01, met twice)": Design("density", 0.05, 1.0, 0.01, 0.05, 3, 30, 3000),
     }
-    rows = []
-    for label, design in rules.items():
-        t0 = time.perf_counter()
-        hits, runs, half, below = [], [], [], []
-        for seed in range(reps):
-            history, x, _ = simulate_slice(*TRUTH, design, seed=10_000 + seed)
-            last = history[-1]
-            hits.append(last["low"] <= TRUTH[0] <= last["high"])
-            below.append(TRUTH[0] < last["low"])
-            runs.append(len(x))
-            half.append(last["halfwidth"])
-        ci = binomial_ci(int(np.sum(hits)), reps)
-        rows.append({"rule": label, "reps": reps, "coverage": float(np.mean(hits)),
-                     "coverage_low": ci.low, "coverage_high": ci.high,
-                     "truth_below_interval": float(np.mean(below)),
-                     "mean_runs": float(np.mean(runs)), "median_runs": float(np.median(runs)),
-                     "mean_halfwidth": float(np.mean(half)),
-                     "seconds": time.perf_counter() - t0})  # fmt: skip
-        print(rows[-1], flush=True)
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2) as pool:
+        rows = list(pool.map(coverage_rule, rules, rules.values(), [reps] * len(rules)))
     result = {"truth": {"rho_c": TRUTH[0], "w": TRUTH[1]}, "rows": rows, **machine()}
     (out / "adapt_coverage.json").write_text(json.dumps(result, indent=1))
     lines = [
         f"Coverage of the 95 % profile-likelihood interval, {reps} repetitions per rule, "
-        f"truth rho_c = {TRUTH[0]}, w = {TRUTH[1]}; backbone 0.05 x 5 runs, batches of 30.",
+        f"truth rho_c = {TRUTH[0]}, w = {TRUTH[1]}; backbone 0.05 x 3 runs, batches of 30.",
         "",
         "| rule | coverage [95 % CI] | truth below / above | mean runs | mean half-width |",
         "|---|---|---|---|---|",
@@ -186,7 +191,9 @@ def workflow_run(sweep_name: str, sweep: dict) -> tuple[float, dict]:
         return wall, {k: (v.item() if hasattr(v, "item") else v) for k, v in crit.items()}
 
 
-def efficiency(targets: list[float], out: Path) -> dict:
+def efficiency(targets: list[float], out: Path, grids_from: str | None = None) -> dict:
+    """``grids_from``: a previous adapt_efficiency.json whose fixed-grid rows are kept (the
+    grids do not depend on the adaptive code); only the adaptive design is run again."""
     rows = []
     adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
     adapt["adapt"].pop("compare", None)
@@ -197,7 +204,10 @@ def efficiency(targets: list[float], out: Path) -> dict:
                      "halfwidth": crit["rho_c_halfwidth"], "rho_c": crit["rho_c"],
                      "rounds": crit["rounds"]})  # fmt: skip
         print(rows[-1], flush=True)
-    for label, (values, k_max) in grids().items():
+    if grids_from:
+        old = json.loads(Path(grids_from).read_text())
+        rows += [r for r in old["rows"] if r["design"] != "adaptive"]
+    for label, (values, k_max) in grids().items() if not grids_from else ():
         print(label, flush=True)
         need, search = seeds_needed(values, targets, k_max=k_max)
         for t in targets:
@@ -248,13 +258,14 @@ def main() -> int:
     ap.add_argument("--reps", type=int, default=1000)
     ap.add_argument("--targets", type=float, nargs="+", default=[0.01, 0.005, 0.0025])
     ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    ap.add_argument("--grids-from", help="keep the fixed-grid rows of this efficiency JSON")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "coverage":
         coverage(args.reps, out)
     else:
-        efficiency(args.targets, out)
+        efficiency(args.targets, out, args.grids_from)
     return 0
 
 

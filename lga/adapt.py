@@ -65,6 +65,22 @@ TASK_SECONDS = 1.0
 SPLIT_SECONDS = 0.5
 
 
+#: The interval of an adaptive design: the profile-likelihood set at the chi-square quantile of
+#: level 1 - (1 - confidence) * CALIBRATION (0.97 for 95 %). At the plain level the interval
+#: covers 92.2-92.5 % in the coverage study: placing runs at the running estimate makes the
+#: likelihood ratio of rho_c larger than its chi-square law in samples of a few hundred runs
+#: (the same interval covers 94-97 % on fixed grids and on a fixed design concentrated at the
+#: true rho_c). The calibrated level restores 95 % (docs/adaptive.md, "Coverage study").
+CALIBRATION = 0.6
+#: names the interval in the tables and in the workflow's job parameters
+INTERVAL = f"profile-likelihood, chi-square level 1 - (1 - confidence) x {CALIBRATION}"
+
+
+def interval_level(confidence: float) -> float:
+    """Chi-square level of the adaptive design's interval for a nominal ``confidence``."""
+    return 1.0 - (1.0 - confidence) * CALIBRATION
+
+
 class AdaptError(ValueError):
     """An ``adapt`` block is invalid; the message names the key and what is allowed."""
 
@@ -394,7 +410,8 @@ def next_values(x, y, history, design: Design, rng) -> list[str]:
 
 
 def fit_entry(x, y, design: Design, slice_round: int, confidence: float) -> dict:
-    fit = profile_ci(x, y, design.low, design.high, confidence=confidence,
+    """A slice's fit after a round: :func:`profile_ci` at :func:`interval_level`."""
+    fit = profile_ci(x, y, design.low, design.high, confidence=interval_level(confidence),
                      w_min=design.resolution)  # fmt: skip
     return {"round": slice_round, "runs": int(len(x)), **fit}
 
@@ -527,7 +544,7 @@ def critical_rows(plan: Mapping[str, Any], design: Design, confidence: float) ->
             "slice": name, **sl["values"],
             "rho_c": last["rho_c"], "rho_c_low": last["low"], "rho_c_high": last["high"],
             "rho_c_halfwidth": last["halfwidth"], "rho_c_width": last["width"],
-            "rho_c_status": last["status"], "rho_c_method": "profile-likelihood",
+            "rho_c_status": last["status"], "rho_c_method": INTERVAL,
             "rho_c_n_runs": last["runs"], "rho_c_n_densities": last["n_values"],
             "target_halfwidth": design.halfwidth, "target_met": met,
             "max_runs": design.max_runs, "rounds": len(sl["history"]),
@@ -593,6 +610,7 @@ def journal_key(spec: Mapping[str, Any]) -> str:
     """Digest of everything the rounds depend on besides the data and the stopping settings:
     a journal made under another key is started anew."""
     keep = {key: value for key, value in spec.items() if key not in ("settings", "name")}
+    keep["interval"] = INTERVAL
     text = json.dumps(keep, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -752,7 +770,10 @@ def write_tables(plan, data, design: Design, spec, out, *, confidence, n_resampl
     first = data.drop_duplicates("slice").set_index("slice")
     crit = pd.DataFrame(crit)
     rounds = pd.DataFrame(round_rows(plan, design))
+    order = {name: i for i, name in enumerate(spec["slices"])}  # the sweep's slice order
     for table, key in ((crit, "critical"), (rounds, "rounds")):
+        table = table.sort_values("slice", key=lambda col: col.map(order), kind="stable")
+        table = table.reset_index(drop=True)
         for axis in spec["axes"]:
             table[axis] = table["slice"].map(first[axis])
         table.insert(0, "sweep", name)

@@ -229,13 +229,13 @@ def test_coverage_of_the_adaptive_design():
     """Coverage study: 1000 adaptive designs on a synthetic logistic truth.
 
     The truth is the jam scene's transition at paper scale (rho_c = 0.24, w = 0.017); the
-    design is the twin of Fig. 13 (backbone 0.05 x 5, batches of 30, target +-0.005,
+    design is the twin of Fig. 13 (backbone 0.05 x 3, batches of 30, target +-0.005,
     confirmed twice). The interval must cover rho_c in at least 93 % of the repetitions: with
     1000 repetitions a true coverage of 0.95 gives 0.93 or less with probability
     P(Binomial(1000, 0.95) <= 930) = 0.2 %, so the test fails only if the coverage is really
     below nominal.
     """
-    d = Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000)
+    d = Design("density", 0.05, 1.0, 0.005, 0.05, 3, 30, 3000)
     hits = []
     for seed in range(1000):
         history, _, _ = simulate_slice(0.24, 0.017, d, seed=10_000 + seed)

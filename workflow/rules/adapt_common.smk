@@ -3,6 +3,8 @@
 
 import json as _json
 
+from lga.adapt import INTERVAL as ADAPT_INTERVAL
+
 # Science figures from adaptive sweeps (figure -> sweep); skipped when the sweep is missing.
 ADAPT_FIGURES = {"fig20": "jam_phase", "fig21": "jam_outlet_adapt"}
 
@@ -37,6 +39,7 @@ def adapt_spec(wildcards):
         "outputs": sw.outputs,
         "master_seed": config["master_seed"],
         "model": scene_model(sw.scene),
+        "interval": ADAPT_INTERVAL,
     }
     return shlex.quote(_json.dumps(spec, separators=(",", ":"), sort_keys=True))
 
