@@ -609,7 +609,8 @@ def _run_task(args):
 def journal_key(spec: Mapping[str, Any]) -> str:
     """Digest of everything the rounds depend on besides the data and the stopping settings:
     a journal made under another key is started anew."""
-    keep = {key: value for key, value in spec.items() if key not in ("settings", "name")}
+    skip = ("settings", "name", "slice_order")
+    keep = {key: value for key, value in spec.items() if key not in skip}
     keep["interval"] = INTERVAL
     text = json.dumps(keep, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -671,7 +672,8 @@ def drive(spec: dict, journal: str, out: Mapping[str, str], *, threads: int = 1,
 
     ``spec``: the sweep (keys ``name``, ``scene``, ``fixed``, ``slices``, ``design`` (a
     :class:`Design` as a dict), ``steps``, ``cells``, ``master_seed``, ``precision_bits``,
-    ``record_every``, ``quiet_steps``, ``outputs``, ``axes``, ``settings``). ``journal``: the
+    ``record_every``, ``quiet_steps``, ``outputs``, ``axes``, ``settings``, optionally
+    ``slice_order``: the order of the rows of the tables). ``journal``: the
     folder of the rounds: ``plan{r}.json`` (fits, states and runs of round r),
     ``data{r}.parquet`` (every run before round r) and ``r{r}/job{j}/POINT/`` (each run's files).
     The rounds found there under the same key (:func:`journal_key`) are kept, so a run killed
@@ -770,7 +772,8 @@ def write_tables(plan, data, design: Design, spec, out, *, confidence, n_resampl
     first = data.drop_duplicates("slice").set_index("slice")
     crit = pd.DataFrame(crit)
     rounds = pd.DataFrame(round_rows(plan, design))
-    order = {name: i for i, name in enumerate(spec["slices"])}  # the sweep's slice order
+    # the sweep's slice order (the product of its axes; a JSON spec may have sorted the keys)
+    order = {name: i for i, name in enumerate(spec.get("slice_order", spec["slices"]))}
     for table, key in ((crit, "critical"), (rounds, "rounds")):
         table = table.sort_values("slice", key=lambda col: col.map(order), kind="stable")
         table = table.reset_index(drop=True)

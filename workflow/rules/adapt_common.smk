@@ -28,6 +28,7 @@ def adapt_spec(wildcards):
         "scene": sw.scene,
         "fixed": sw.fixed,
         "slices": sw.points,
+        "slice_order": list(sw.points),
         "axes": list(sw.axes),
         "design": sw.adapt.placement(),
         "settings": sw.adapt.settings(),
