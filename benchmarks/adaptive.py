@@ -91,7 +91,8 @@ def coverage(reps: int, out: Path) -> dict:
     result = {"truth": {"rho_c": TRUTH[0], "w": TRUTH[1]}, "rows": rows, **machine()}
     (out / "adapt_coverage.json").write_text(json.dumps(result, indent=1))
     lines = [
-        f"Coverage of the 95 % profile-likelihood interval, {reps} repetitions per rule, "
+        f"Coverage of the calibrated 95 % profile-likelihood interval (lga.adapt.CALIBRATION), "
+        f"{reps} repetitions per rule, "
         f"truth rho_c = {TRUTH[0]}, w = {TRUTH[1]}; backbone 0.05 x 3 runs, batches of 30.",
         "",
         "| rule | coverage [95 % CI] | truth below / above | mean runs | mean half-width |",
