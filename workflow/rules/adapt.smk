@@ -36,10 +36,6 @@ rule adapt_sweep:
         " --n-resamples {params.n_resamples} --seed {params.seed} > {log} 2>&1"
 
 
-ruleorder: adapt_sweep > aggregate
-ruleorder: adapt_sweep > critical
-
-
 rule adapt_figure:
     input:
         critical="results/sweeps/{sweep}/critical.parquet",

@@ -9,6 +9,16 @@ from lga.adapt import INTERVAL as ADAPT_INTERVAL
 ADAPT_FIGURES = {"fig20": "jam_phase", "fig21": "jam_outlet_adapt"}
 
 
+def fixed_sweep_pattern():
+    """Names of the sweeps that are not adaptive (the global `sweep` wildcard): the fixed
+    sweeps' rules (aggregate, critical, ...) then never match an adaptive sweep's tables,
+    which rules/adapt.smk makes."""
+    if not ADAPTIVE:
+        return NAME_PATTERN
+    # not an adaptive name followed by anything but a name character ("/" in a path)
+    return f"(?!(?:{'|'.join(ADAPTIVE)})(?![A-Za-z0-9_])){NAME_PATTERN}"
+
+
 def adapt_choice():
     return "|".join(ADAPTIVE) or "no_adaptive_sweep"
 
