@@ -51,7 +51,7 @@ sweep_overrides:
   jam_adapt:
     steps: 1500
     adapt: {halfwidth: 0.015, backbone: {step: 0.1, seeds: 3}, batch: 20, max_runs: 400}
-  # Figs. 20-21 downsampled: 2 (g, p) slices and 2 outlet widths, to +-0.03
+  # Figs. 22-23 downsampled: 2 (g, p) slices and 2 outlet widths, to +-0.03
   jam_phase:
     steps: 1500
     axes: {g: [0.2, 0.3], p: [0.1]}

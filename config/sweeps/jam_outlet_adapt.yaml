@@ -1,5 +1,5 @@
 description: >
-  Fig. 21. Critical density against the outlet width D = 3-12 of the jam scene (g 0.2, p 0.1),
+  Fig. 23. Critical density against the outlet width D = 3-12 of the jam scene (g 0.2, p 0.1),
   each width adapted to a 95 % CI of rho_c of +-0.01 (docs/adaptive.md).
 scene: jam
 steps: 5000

@@ -1,5 +1,5 @@
 description: >
-  Fig. 20. Jamming phase diagram: the critical density rho_c of the jam scene on a 5 x 5 grid of
+  Fig. 22. Jamming phase diagram: the critical density rho_c of the jam scene on a 5 x 5 grid of
   gravity g and dissipation p, each slice adapted to a 95 % CI of +-0.01 (docs/adaptive.md).
 scene: jam
 steps: 5000

@@ -63,38 +63,38 @@ rule adapt_figure:
         "../scripts/adapt_figure.py"
 
 
-# Figs. 20-21 (science from adaptive sweeps, ADAPT_FIGURES): rho_c(g, p) and rho_c(D).
-rule fig20:
+# Figs. 22-23 (science from adaptive sweeps, ADAPT_FIGURES): rho_c(g, p) and rho_c(D).
+rule fig22:
     input:
-        critical=f"results/sweeps/{ADAPT_FIGURES['fig20']}/critical.parquet",
+        critical=f"results/sweeps/{ADAPT_FIGURES['fig22']}/critical.parquet",
     output:
         png=report(
-            "results/figures/fig20.png",
-            caption="../report/fig20.rst",
+            "results/figures/fig22.png",
+            caption="../report/fig22.rst",
             category="Jamming",
         ),
-        pdf="results/figures/fig20.pdf",
+        pdf="results/figures/fig22.pdf",
     log:
-        "results/logs/figures/fig20.log",
+        "results/logs/figures/fig22.log",
     conda:
         "../envs/lga.yaml"
     script:
-        "../scripts/adapt_fig20.py"
+        "../scripts/adapt_fig22.py"
 
 
-rule fig21:
+rule fig23:
     input:
-        critical=f"results/sweeps/{ADAPT_FIGURES['fig21']}/critical.parquet",
+        critical=f"results/sweeps/{ADAPT_FIGURES['fig23']}/critical.parquet",
     output:
         png=report(
-            "results/figures/fig21.png",
-            caption="../report/fig21.rst",
+            "results/figures/fig23.png",
+            caption="../report/fig23.rst",
             category="Jamming",
         ),
-        pdf="results/figures/fig21.pdf",
+        pdf="results/figures/fig23.pdf",
     log:
-        "results/logs/figures/fig21.log",
+        "results/logs/figures/fig23.log",
     conda:
         "../envs/lga.yaml"
     script:
-        "../scripts/adapt_fig21.py"
+        "../scripts/adapt_fig23.py"

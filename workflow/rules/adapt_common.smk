@@ -6,7 +6,7 @@ import json as _json
 from lga.adapt import INTERVAL as ADAPT_INTERVAL
 
 # Science figures from adaptive sweeps (figure -> sweep); skipped when the sweep is missing.
-ADAPT_FIGURES = {"fig20": "jam_phase", "fig21": "jam_outlet_adapt"}
+ADAPT_FIGURES = {"fig22": "jam_phase", "fig23": "jam_outlet_adapt"}
 
 
 def fixed_sweep_pattern():

@@ -1,4 +1,4 @@
-"""Fig. 21: the critical density against the outlet width, from the adaptive sweep
+"""Fig. 23: the critical density against the outlet width, from the adaptive sweep
 jam_outlet_adapt: rho_c(D) with its 95 % profile-likelihood interval (left) and the runs each
 width needed (right); a width that did not reach its target is drawn hollow."""
 

@@ -1,4 +1,4 @@
-"""Fig. 20: the jamming phase diagram rho_c(g, p) from the adaptive sweep jam_phase.
+"""Fig. 22: the jamming phase diagram rho_c(g, p) from the adaptive sweep jam_phase.
 
 Left: rho_c on the (g, p) grid (colour) with each slice's value and CI half-width; a slice that
 did not reach its target is marked with an asterisk. Right: rho_c against g, one line per p,
