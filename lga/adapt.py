@@ -649,7 +649,6 @@ def round_runs(plan: Mapping[str, Any], journal: Path):
 def load_journal(journal: Path, key: str):
     """The rounds already run: ``(plans, data)`` of the last complete round (a plan is written
     after its data, so an existing plan marks a complete round), or ``([], None)``."""
-    import pandas as pd
 
     plans = []
     r = 0
@@ -661,7 +660,9 @@ def load_journal(journal: Path, key: str):
         r += 1
     if not plans:
         return [], None
-    data = pd.read_parquet(journal / f"data{len(plans) - 1}.parquet")
+    from .io import read_frame
+
+    data = read_frame(journal / f"data{len(plans) - 1}.parquet")  # page checksums verified
     return plans, data
 
 

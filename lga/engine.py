@@ -6,8 +6,9 @@ The engine never imports pandas, pyarrow or matplotlib; it takes and returns Num
 
 from __future__ import annotations
 
+import threading
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -17,6 +18,16 @@ from . import kernels
 from .bitops import threshold
 from .geometry import Geometry
 from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
+
+#: site updates per kernel call at most: Python acts on a signal (Ctrl-C) only between calls,
+#: so a long run is split into calls of about a second or less (0.1-0.3 s at 1-3 G updates/s)
+INTERRUPT_UPDATES = 2**28
+
+
+def interrupt_chunk(R: int, H: int, W: int) -> int:
+    """Steps per kernel call that keep a call within :data:`INTERRUPT_UPDATES` site updates."""
+    return max(1, INTERRUPT_UPDATES // max(R * H * W, 1))
+
 
 __all__ = ["Geometry", "Output", "Probabilities", "rules_for", "simulate"]
 
@@ -151,6 +162,13 @@ class Probabilities:
         }
 
 
+#: skip quiet words (kernels.flags) on grids of at least this many words per plane: on smaller
+#: grids, which stay in the cache, checking the flags costs more than the skipped words
+#: (benchmarks/speed.py: 0.90-0.98x on the 200 x 20-50 and 100 x 100 scenes, 1.4-2.0x on the
+#: 800 x 400 silo; docs/performance.md). The results are the same either way.
+QUIET_MIN_WORDS = 1024
+
+
 def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kernels.Rules:
     """The specialised rule set: parts whose probability is realised as 0 are left out."""
     t = probs.thresholds()
@@ -166,6 +184,8 @@ def rules_for(geometry: Geometry, probs: Probabilities, friction: bool) -> kerne
         periodic_x=geometry.periodic_x,
         landing=t["tland"] > 0,
         load=bool(friction) and t["tmu"] > 0 and probs.load_ref > 0,
+        quiet=not (geometry.periodic_y or geometry.periodic_x)
+        and geometry.shape[1] * words_per_column(geometry.shape[0]) >= QUIET_MIN_WORDS,
     )
 
 
@@ -330,10 +350,12 @@ def simulate(
         Cells locked at the start (to continue a run from its final state).
     progress : callable ``(steps done, replicas stopped) -> None``, optional
         Called after every chunk of steps (the command line draws its bar with it). ``True``
-        draws :class:`lga.cli.ProgressBar` on stderr (kept for older callers); ``False`` or
+        draws :class:`lga.progress.ProgressBar` on stderr; ``False`` or
         ``None``: no progress.
     chunk : int, optional
         Steps per kernel call (progress granularity; the result does not depend on it).
+        Default: 1 % of the steps with a progress callback, else all of them; at most
+        :func:`interrupt_chunk` steps either way, so that Ctrl-C is acted on within a call.
     ticks : int64 array (len(kernels.PHASES),), optional
         Add the time-stamp-counter ticks spent in each phase of the step (benchmarks/phases.py).
     clog_steps : int
@@ -363,7 +385,7 @@ def simulate(
     thr = probs.kernel_thresholds(H)
     nw = words_per_column(H)
     if progress is True:
-        from .cli import ProgressBar
+        from .progress import ProgressBar
 
         progress = ProgressBar(steps, R)
     elif progress is False:
@@ -399,27 +421,44 @@ def simulate(
 
     if chunk is None:
         chunk = max(1, steps // 100) if progress else max(steps, 1)
-    groups = np.array_split(np.arange(R), max(1, min(threads, R)))
-    groups = [(int(g[0]), int(g[-1]) + 1) for g in groups if len(g)]
+        chunk = min(chunk, interrupt_chunk(R, H, W))
+    # Replicas are dealt to the worker threads in small blocks from a shared counter, so a
+    # thread whose replicas stop early (emptied, jammed) takes more: a fixed split left one core
+    # idle for the tail of a batch. A replica's result does not depend on who runs it.
+    n_workers = max(1, min(int(threads), R))
+    block = max(1, R // (8 * n_workers)) if n_workers > 1 else R
+    blocks = [(a, min(a + block, R)) for a in range(0, R, block)]
     if ticks is None:
         ticks = np.zeros(0, dtype=np.int64)
 
-    # scratch of each group of replicas (one thread each), reused for every replica and call
-    work = {a: kernels.new_work(H, W, nw, rules) for a, _ in groups}
+    # scratch of each worker thread, reused for every replica and call
+    work = [kernels.new_work(H, W, nw, rules) for _ in range(n_workers)]
 
-    def advance(a: int, b: int, done: int, n: int) -> None:
+    def advance(a: int, b: int, done: int, n: int, i: int) -> None:
         kernels.run(rules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
-                    work[a], decisions, done, n, steps, ticks)  # fmt: skip
+                    work[i], decisions, done, n, steps, ticks)  # fmt: skip
 
-    pool = ThreadPoolExecutor(len(groups)) if len(groups) > 1 else None
+    def worker(i: int, todo: Iterator[tuple[int, int]], lock: threading.Lock, done: int,
+               n: int) -> None:  # fmt: skip
+        while True:
+            with lock:
+                a, b = next(todo, (R, R))
+            if a >= R:
+                return
+            if not cnt.stopped[a:b].all():
+                advance(a, b, done, n, i)
+
+    pool = ThreadPoolExecutor(n_workers) if n_workers > 1 else None
     done = 0
     try:
         while done < steps and not cnt.stopped.all():
             n = min(chunk, steps - done)
             if pool is None:
-                advance(0, R, done, n)
+                advance(0, R, done, n, 0)
             else:
-                for f in [pool.submit(advance, a, b, done, n) for a, b in groups]:
+                todo, lock = iter(blocks), threading.Lock()
+                futures = [pool.submit(worker, i, todo, lock, done, n) for i in range(n_workers)]
+                for f in futures:
                     f.result()
             done += n
             if progress is not None:

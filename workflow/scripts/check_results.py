@@ -14,9 +14,7 @@ import numbers
 import sys
 from pathlib import Path
 
-import pandas as pd
-
-from lga.io import SWEEP_KEY, read_meta
+from lga.io import SWEEP_KEY, read_frame, read_meta
 
 SUMMARY_COLUMNS = ["sweep", "point", "scene", "seed", "steps", "exits", "flow_rate", "jammed"]
 STATS_INTERVALS = [("flow_low", "flow_mean", "flow_high"), ("jam_low", "jam_prob", "jam_high")]
@@ -57,7 +55,7 @@ def check_columns(table, columns, where):
 
 
 def check_summary(path):
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     problems = check_columns(table, SUMMARY_COLUMNS, path)
     if problems:
         return problems
@@ -73,7 +71,7 @@ def check_summary(path):
 
 
 def check_stats(path):
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     intervals = [column for triple in STATS_INTERVALS for column in triple]
     problems = check_columns(table, intervals + STATS_COLUMNS, path)
     if problems:
@@ -90,7 +88,7 @@ def check_fitted(path, triples, columns, need_rows=True):
     """A table of fits: its interval and other columns present, at least a row (if asked),
     every estimate inside its interval. Returns (table, problems); the table is None when
     columns are missing."""
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     problems = check_columns(table, [c for triple in triples for c in triple] + columns, path)
     if problems:
         return None, problems
@@ -105,17 +103,40 @@ def check_critical(path):
 
 def check_discharge(path):
     """Discharge rates (Fig. 16): finite Q inside its interval, a plateau found."""
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     problems = check_columns(table, ["Q", "Q_low", "Q_high", "plateau_status"], path)
     return problems or check_intervals(table, [("Q_low", "Q", "Q_high")], path)
 
 
 def check_kinematic(path):
     """Pipe flux and waves per point (Figs. 17-18): finite estimates inside their intervals."""
-    table = pd.read_parquet(path)
+    table = read_frame(path)
     triples = [(f"{m}_low", m, f"{m}_high") for m in ("q", "velocity", "coherence", "alpha")]
     problems = check_columns(table, [c for t in triples for c in t] + ["pattern"], path)
     return problems or check_intervals(table, triples, path)
+
+
+def check_beverloo(path):
+    """Beverloo fits (Fig. 16): every fit carries its goodness of fit (p in [0, 1], or NaN
+    without residual degrees of freedom) and whether it is rejected."""
+    table = read_frame(path)
+    problems = check_columns(table, ["range", "fit", "chi2", "dof", "pvalue", "rejected"], path)
+    if problems:
+        return problems
+    for i, row in table.iterrows():
+        p = row["pvalue"]
+        if row["dof"] > 0 and not 0 <= p <= 1:
+            problems.append(f"{path} row {i}: pvalue {p} outside [0, 1]")
+    return problems
+
+
+def check_plugs(path):
+    """Plug and gap numbers (Fig. 20), where present: each estimate inside its interval."""
+    table = read_frame(path)
+    names = [m for m in ("rho_plug", "rho_gap", "c_upper", "c_lower") if m in table]
+    triples = [(f"{m}_low", m, f"{m}_high") for m in names]
+    rows = table.dropna(subset=names) if names else table.iloc[:0]
+    return check_intervals(rows, triples, path)
 
 
 def check_width(path):
@@ -145,7 +166,7 @@ def check_rounds(path):
     sweep adds to its critical table."""
     _, problems = check_fitted(path, ROUNDS_INTERVALS, ROUNDS_COLUMNS)
     critical = Path(path).with_name("critical.parquet")
-    problems += check_columns(pd.read_parquet(critical), ADAPT_COLUMNS, critical)
+    problems += check_columns(read_frame(critical), ADAPT_COLUMNS, critical)
     return problems
 
 
@@ -176,6 +197,8 @@ def check(results, figures, animations, report):
         (check_clog_time, "clog_time"),
         (check_discharge, "discharge"),
         (check_kinematic, "kinematic"),
+        (check_plugs, "kinematic"),
+        (check_beverloo, "beverloo"),
         (check_rounds, "rounds"),
     ):
         for path in sorted((results / "sweeps").glob(f"*/{name}.parquet")):
