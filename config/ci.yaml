@@ -56,3 +56,17 @@ sweep_overrides:
   kinematic_checks: {seeds: 2, steps: 2000, axes: {density: [0.85]}}
   # Fig. 20: c against g at one p, 2 runs x 2000 steps (the plug analysis needs >= 900)
   kinematic_gp: {seeds: 2, steps: 2000, axes: {g: [0.1, 0.4], p: [0.1]}}
+  # adaptive twin of Fig. 13, downsampled (docs/adaptive.md): 1500 steps as jam_density above,
+  # a 0.1-step backbone of 3 runs, rounds of 20 runs until rho_c is +-0.015
+  jam_adapt:
+    steps: 1500
+    adapt: {halfwidth: 0.015, backbone: {step: 0.1, seeds: 3}, batch: 20, max_runs: 400}
+  # Figs. 22-23 downsampled: 2 (g, p) slices and 2 outlet widths, to +-0.03
+  jam_phase:
+    steps: 1500
+    axes: {g: [0.2, 0.3], p: [0.1]}
+    adapt: {halfwidth: 0.03, backbone: {step: 0.1, seeds: 2}, batch: 10, max_runs: 120}
+  jam_outlet_adapt:
+    steps: 1500
+    axes: {outlet_width: [4, 8]}
+    adapt: {halfwidth: 0.03, backbone: {step: 0.1, seeds: 2}, batch: 10, max_runs: 120}
