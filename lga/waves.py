@@ -1081,31 +1081,13 @@ def vertical_flux(cells, periodic: bool = True) -> np.ndarray:
         that step; the mean over grids sampled at steady state is an unbiased estimate of the
         mean flux.
     """
-    from .lattice import neighbour_offset, opposite
+    from .plugs import boundary_flux  # lga.plugs builds on this module
 
     x = np.asarray(cells)
     if x.dtype != np.uint8 or x.ndim < 2:
         raise ValueError(f"cells must be uint8 byte grids (..., H, W); got {x.dtype}, {x.shape}")
-    H, W = x.shape[-2:]
-    solid = (x >> 7) & 1
-    rows = np.arange(H)
-    total = np.zeros(x.shape[:-2], dtype=np.int64)
-    for c in range(W):
-        for d in range(1, 7):
-            dr, dc = neighbour_offset(opposite(d), c)
-            cs = c + dc
-            if not 0 <= cs < W:
-                continue  # source off the grid sideways: reflected
-            rs = rows + dr
-            if periodic:
-                rs = rs % H
-                ok = np.ones(H, dtype=bool)
-            else:
-                ok = (rs >= 0) & (rs < H)
-                rs = np.clip(rs, 0, H - 1)
-            moved = ((x[..., :, c] >> d) & 1) * (1 - solid[..., rs, cs]) * ok
-            total += -dr * moved.sum(axis=-1, dtype=np.int64)
-    return total / float(H if periodic else H - 1)
+    H = x.shape[-2]
+    return boundary_flux(x, periodic).sum(axis=-1) / float(H if periodic else H - 1)
 
 
 class FluxFit(NamedTuple):
