@@ -7,8 +7,9 @@ with its 95 % profile-likelihood interval.
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
+
+from lga.io import read_frame
 
 
 def draw(crit):
@@ -45,4 +46,4 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     plotting.setup(smk)
-    plotting.save(draw(pd.read_parquet(smk.input.critical)), smk.output.png, smk.output.pdf)
+    plotting.save(draw(read_frame(smk.input.critical)), smk.output.png, smk.output.pdf)

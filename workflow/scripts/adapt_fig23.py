@@ -4,8 +4,9 @@ width needed (right); a width that did not reach its target is drawn hollow."""
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
+
+from lga.io import read_frame
 
 
 def draw(crit):
@@ -36,4 +37,4 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     plotting.setup(smk)
-    plotting.save(draw(pd.read_parquet(smk.input.critical)), smk.output.png, smk.output.pdf)
+    plotting.save(draw(read_frame(smk.input.critical)), smk.output.png, smk.output.pdf)

@@ -8,8 +8,9 @@ named by key `adapt/compare` (if any) is drawn beside it at its runs and half-wi
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 import plotting
+
+from lga.io import read_frame
 
 
 def draw(crit, rounds, summary, axis, compare, sweep):
@@ -64,12 +65,12 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     plotting.setup(smk)
-    crit = pd.read_parquet(smk.input.critical)
-    compare = pd.read_parquet(smk.input.compare[0]) if smk.params.compare else None
+    crit = read_frame(smk.input.critical)
+    compare = read_frame(smk.input.compare[0]) if smk.params.compare else None
     fig = draw(
         crit,
-        pd.read_parquet(smk.input.rounds),
-        pd.read_parquet(smk.input.summary),
+        read_frame(smk.input.rounds),
+        read_frame(smk.input.summary),
         smk.params.axis,
         compare,
         smk.params.sweep,
