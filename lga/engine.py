@@ -97,16 +97,20 @@ class Probabilities:
     load_exponent: float = 3.0
     load_saturation: float = 0.0  # W_sat of the Janssen-saturated load; 0 = no saturation
 
-    def load_probability(self, load: np.ndarray) -> np.ndarray:
-        """Lock probability of a compressed cell with ``load`` particles above it in its column:
-        ``min(1, mu * max(1, (W' / W0)^a))`` with ``W' = load`` or, with a saturation
-        ``W_sat > 0``, ``W' = W_sat * (1 - exp(-load / W_sat))`` (Janssen); ``mu`` when off."""
+    def effective_load(self, load: np.ndarray) -> np.ndarray:
+        """``W'``: the load ``W`` itself, or with a saturation ``W_sat > 0`` the Janssen load
+        ``W_sat * (1 - exp(-W / W_sat))``."""
         w = np.asarray(load, dtype=np.float64)
-        if self.load_ref <= 0:
-            return np.full(w.shape, self.mu)
         if self.load_saturation > 0:
             w = self.load_saturation * -np.expm1(-w / self.load_saturation)
-        factor = np.maximum(1.0, (w / self.load_ref) ** self.load_exponent)
+        return w
+
+    def load_probability(self, load: np.ndarray) -> np.ndarray:
+        """Lock probability of a compressed cell with ``load`` particles above it in its column:
+        ``min(1, mu * max(1, (W' / W0)^a))`` (:meth:`effective_load`); ``mu`` when off."""
+        if self.load_ref <= 0:
+            return np.full(np.shape(load), self.mu)
+        factor = np.maximum(1.0, (self.effective_load(load) / self.load_ref) ** self.load_exponent)
         return np.minimum(1.0, self.mu * factor)
 
     def load_table(self, h: int) -> tuple[int, np.ndarray]:
@@ -118,10 +122,7 @@ class Probabilities:
             return len(loads), np.zeros(1, dtype=np.int64)
         table = np.array([threshold(float(q), self.bits) for q in self.load_probability(loads)],
                          dtype=np.int64)  # fmt: skip
-        w = loads.astype(np.float64)
-        if self.load_saturation > 0:
-            w = self.load_saturation * -np.expm1(-w / self.load_saturation)
-        over = np.nonzero(w > self.load_ref)[0] if self.load_ref > 0 else np.zeros(0, int)
+        over = np.nonzero(self.effective_load(loads) > self.load_ref)[0]
         return (int(over[0]) if over.size else len(loads)), table
 
     def thresholds(self) -> dict[str, int]:

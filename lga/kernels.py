@@ -267,8 +267,6 @@ class _SourceCache(FunctionCache):
     def _drop(self, err: Exception) -> None:
         """Replace an unreadable cache index of this function by an empty one (Numba's own
         flush), saying so: the kernel is compiled again and its new entry saved."""
-        import warnings
-
         warnings.warn(
             f"lga: unreadable kernel cache in {self.cache_path} ({type(err).__name__}: {err}); "
             "compiling again",
@@ -286,9 +284,8 @@ def kernel(fn=None, *, entry=False, **options):
     cache, with a warning, when :func:`cache_hooks_missing` finds its internals changed). The
     other functions are called from compiled code only: no wrappers (their unboxing of every
     field of the NamedTuple arguments is a large part of a cold compile) and no cache entry of
-    their own
-    (an entry point's cached machine code holds its callees, so theirs would never be read;
-    writing them took about 0.6 s of a cold compile).
+    their own (an entry point's cached machine code holds its callees, so theirs would never be
+    read; writing them took about 0.6 s of a cold compile).
     """
     options = {"no_cfunc_wrapper": True, **options}
     if not entry:
@@ -689,20 +686,20 @@ A_KEPT = 4  # the word was quiet in the step that made this state (it equals the
 
 
 @kernel(inline="always", _nrt=False)
-def _flag(grav, land, fric, mv, r0, r0b, lk, lkb):
-    """Flags of a word after a step: ``A_MOVE`` if its movers ``mv`` are not empty; ``A_FALL`` if
-    gravity may turn one of its resting grains down (``r0``: its rest plane, ``r0b``: the rest
-    plane of the word below, ``lk`` / ``lkb``: their locks). ``A_FALL`` is a superset: every
-    unlocked grain, or with landing those with no grain and no lock below."""
+def _flag(grav, land, fric, S, L, x, mv):
+    """Flags of word ``x`` of a state ``S`` after a step (locks ``L``): ``A_MOVE`` if its
+    movers ``mv`` are not empty; ``A_FALL`` if gravity may turn one of its resting grains down.
+    ``A_FALL`` is a superset: every unlocked grain, or with landing those with no grain and no
+    lock below (the word below is ``x + 1``; a guard word below the column reads empty)."""
     f = A_MOVE if mv != U0 else 0
     if grav:
-        g = r0
+        g = S[0, x]
         if fric:
-            g &= ~lk
+            g &= ~L[x]
         if land:
-            full = up(r0, r0b)
+            full = up(S[0, x], S[0, x + 1])
             if fric:
-                full |= up(lk, lkb)
+                full |= up(L[x], L[x + 1])
             g &= ~full
         if g != U0:
             f |= A_FALL
@@ -725,9 +722,7 @@ def flags(rules, S, L, F, w, nw):
         for k in range(nw):
             x = b + k
             mv = S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
-            lk = L[x] if FRIC else U0
-            lkb = L[x + 1] if FRIC else U0
-            F[x] = _flag(rules.gravity, rules.landing, FRIC, mv, S[0, x], S[0, x + 1], lk, lkb)
+            F[x] = _flag(rules.gravity, rules.landing, FRIC, S, L, x, mv)
 
 
 @kernel(inline="always", _nrt=False)
@@ -1164,9 +1159,7 @@ def stream(rules, thr, geo, S, N, L, F, FN, Q, lcol, rng, pool, dec, step, w, nw
                     N[0, x] = S[0, x]
                     for ch in range(1, 7):
                         N[ch, x] = U0
-                lk = L[x] if FRIC else U0
-                lkb = L[x + 1] if FRIC else U0
-                FN[x] = _flag(GRAV, LAND, FRIC, U0, S[0, x], S[0, x + 1], lk, lkb) | A_KEPT
+                FN[x] = _flag(GRAV, LAND, FRIC, S, L, x, U0) | A_KEPT
                 continue
             xl = x - npad
             xr = x + npad
@@ -1335,10 +1328,7 @@ def stream(rules, thr, geo, S, N, L, F, FN, Q, lcol, rng, pool, dec, step, w, nw
             N[5, x] = n5
             N[6, x] = n6
             if QUIET:
-                lk = L[x] if FRIC else U0
-                lkb = L[x + 1] if FRIC else U0
-                mv = n1 | n2 | n3 | n4 | n5 | n6
-                FN[x] = _flag(GRAV, LAND, FRIC, mv, S[0, x], S[0, x + 1], lk, lkb)
+                FN[x] = _flag(GRAV, LAND, FRIC, S, L, x, n1 | n2 | n3 | n4 | n5 | n6)
     pool[2 * Q_ROUGH], pool[2 * Q_ROUGH + 1] = rs, ra
     return out, rng
 
