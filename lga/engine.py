@@ -69,17 +69,28 @@ def pack_cells(cells: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(packed).view("<u8").astype(np.uint64)
 
 
+# _SPREAD[b]: the 8 bits of byte b spread to the low bits of 8 bytes (byte j holds bit j of b)
+_SPREAD = np.array(
+    [sum(((b >> j) & 1) << (8 * j) for j in range(8)) for b in range(256)], dtype="<u8"
+)
+
+
 def unpack_cells(planes: np.ndarray, H: int, solid: np.ndarray | None = None) -> np.ndarray:
     """Channel planes uint64 (..., 7, W, NW) -> byte grid uint8 (..., H, W).
 
     Bit 7 is set where ``solid`` is (walls, and locked cells if the caller includes them).
+    Each byte of a plane holds 8 cells of a column; one table look-up spreads them to 8 cell
+    bytes, and the seven channels are or-ed in place (3-4x faster than unpacking plane by plane,
+    which made the snapshots of a pipe point cost as much as its simulation).
     """
-    out = np.zeros(planes.shape[:-3] + (H, planes.shape[-2]), dtype=np.uint8)
-    for d in range(7):
-        out |= unpack_plane(planes[..., d, :, :], H).astype(np.uint8) << d
+    by = np.ascontiguousarray(planes, dtype="<u8").view(np.uint8)  # (..., 7, W, NW * 8)
+    acc = _SPREAD[by[..., 0, :, :]]
+    for d in range(1, 7):
+        acc |= _SPREAD[by[..., d, :, :]] << np.uint64(d)
+    out = np.swapaxes(acc.view(np.uint8)[..., :H], -1, -2)  # (..., H, W)
     if solid is not None:
-        out |= np.asarray(solid, dtype=np.uint8) << SOLID_BIT
-    return out
+        out = out | (np.asarray(solid, dtype=np.uint8) << SOLID_BIT)
+    return np.ascontiguousarray(out)
 
 
 # ----------------------------------------------------------------------------- running

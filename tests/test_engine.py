@@ -30,6 +30,11 @@ def test_pack_unpack_roundtrip():
     for H in (3, 64, 65, 130):
         cells = rng.integers(0, 128, size=(2, H, 6), dtype=np.uint8)
         assert np.array_equal(unpack_cells(pack_cells(cells), H), cells)
+        solid = rng.random((H, 6)) < 0.3  # bit 7, broadcast over the leading axis
+        want = cells | (solid.astype(np.uint8) << 7)
+        assert np.array_equal(unpack_cells(pack_cells(cells), H, solid=solid[None]), want)
+        planes = pack_cells(cells[:, :, ::-1])[:, :, ::-1]  # a strided view of the planes
+        assert np.array_equal(unpack_cells(planes, H), cells)
         mask = rng.random((H, 5)) < 0.5
         assert np.array_equal(unpack_plane(pack_plane(mask), H), mask)
 
