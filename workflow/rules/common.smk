@@ -16,6 +16,7 @@ from lga.sweep import (
     OUTPUT_FILES,
     OUTPUT_FLAGS,
     SweepError,
+    MIN_JOBS,
     chunk_slices,
     load_sweeps,
     points_per_job,
@@ -339,6 +340,16 @@ KINEMATIC_SWEEPS = {
     "checks": "kinematic_checks",
     "gp": "kinematic_gp",
 }
+# The pipe sweeps are simulated only by their in-memory jobs (rules/discharge.smk), which
+# write the points' run summaries too: simulate.smk has no jobs for them, so they can have no
+# output but `summary`.
+MEASURED_IN_MEMORY = set(KINEMATIC_SWEEPS.values())
+for _name in sorted(MEASURED_IN_MEMORY & set(SWEEPS)):
+    if set(SWEEPS[_name].outputs) - {"summary"}:
+        raise WorkflowError(
+            f"sweep file config/sweeps/{_name}.yaml: key 'outputs': "
+            f"{SWEEPS[_name].outputs}; a pipe sweep measured in memory writes only [summary]"
+        )
 BEYOND_FIGURES = {
     "fig16": [DISCHARGE_SWEEPS[key] for key in ("width", "walls", "height")],
     "fig17": [KINEMATIC_SWEEPS["density"]],
@@ -350,6 +361,11 @@ BEYOND_FIGURES = {
 BEVERLOO_MAX_WIDTH = 10
 # Steps between the byte grids the flux is measured on (lga.waves.vertical_flux).
 FLUX_EVERY = 10
+# A pipe run measured in memory costs about 25 us per step (simulation with row counts and
+# snapshots, flux, waves, plugs; 10 runs x 10,000 steps took 2.5 s, 2026-12-21), so a job of
+# KINEMATIC_JOB_SECONDS carries a few points and their process start-up is paid once.
+KINEMATIC_RUN_STEP_SECONDS = 2.5e-5
+KINEMATIC_JOB_SECONDS = 10.0
 # Ridge coherence at and above which (with a speed CI excluding 0) waves count as present.
 COHERENCE_MIN = 0.3
 
@@ -360,6 +376,31 @@ def present(names):
 
 def beyond_figures():
     return [fig for fig, names in BEYOND_FIGURES.items() if set(names) <= set(SWEEPS)]
+
+
+def kinematic_chunks(sweep):
+    """The points of each in-memory job of a pipe sweep (blocks in point order), at least
+    MIN_JOBS jobs when the sweep has that many points."""
+    sw = SWEEPS[sweep]
+    names = list(sw.points)
+    per_point = sw.seeds * sw.steps * KINEMATIC_RUN_STEP_SECONDS
+    size = max(1, int(KINEMATIC_JOB_SECONDS // per_point))
+    size = max(1, min(size, -(-len(names) // MIN_JOBS)))
+    return [names[a:b] for a, b in chunk_slices(len(names), size)]
+
+
+def kinematic_run(sweep):
+    """The run options of a pipe sweep's points (lga.kinematic.PointRun fields)."""
+    sw = SWEEPS[sweep]
+    return {
+        "steps": sw.steps,
+        "seeds": sw.seeds,
+        "master_seed": config["master_seed"],
+        "flux_every": FLUX_EVERY,
+        "record_every": sw.record_every,
+        "quiet_steps": sw.quiet_steps,
+        "precision_bits": sw.precision_bits,
+    }
 
 
 def kinematic_tables(sweep):

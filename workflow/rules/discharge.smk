@@ -1,8 +1,9 @@
 # Beyond the paper, part 2: discharge against outlet width and fill height (Fig. 16), the pipe's
 # flux-density relation and kinematic waves (Fig. 17), the spectrum exponent map and the
 # conditions for waves (Fig. 18). The hopper sweeps are simulated by simulate.smk (trace); the
-# pipe sweeps are simulated again here, one job per point, measuring flux and waves in memory
-# (workflow/scripts/kinematic_point.py), since their space-time diagrams are too large to keep.
+# pipe sweeps are simulated here only, a few points per job, measuring flux and waves in memory
+# (lga.kinematic, workflow/scripts/kinematic_point.py), since their space-time diagrams are too
+# large to keep; the same jobs write the points' run summaries (simulate.smk skips these sweeps).
 
 # Tables, sweeps and helpers of these rules: workflow/rules/common.smk (discharge section).
 
@@ -62,30 +63,41 @@ for role, sweep_name in KINEMATIC_SWEEPS.items():
             "../scripts/kinematic_table.py"
 
 
-rule kinematic_point:
-    output:
-        "results/sweeps/{sweep}/{point}/kinematic.parquet",
-    log:
-        "results/logs/kinematic/{sweep}/{point}.log",
-    wildcard_constraints:
-        sweep=sweep_choice(KINEMATIC_SWEEPS.values()),
-    conda:
-        "../envs/lga.yaml"
-    resources:
-        mem_mb=2000,
-        runtime=30,
-    params:
-        scene=lambda wildcards: SWEEPS[wildcards.sweep].scene,
-        model=lambda wildcards: scene_model(SWEEPS[wildcards.sweep].scene),
-        values=lambda wildcards: SWEEPS[wildcards.sweep].params(wildcards.point),
-        point_values=lambda wildcards: SWEEPS[wildcards.sweep].points[wildcards.point],
-        point="{point}",
-        steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
-        seeds=lambda wildcards: SWEEPS[wildcards.sweep].seeds,
-        master_seed=config["master_seed"],
-        flux_every=FLUX_EVERY,
-    script:
-        "../scripts/kinematic_point.py"
+for sweep_name in present(KINEMATIC_SWEEPS.values()):
+    for index, points in enumerate(kinematic_chunks(sweep_name)):
+
+        rule:
+            name:
+                f"measure_{sweep_name}_chunk{index}"
+            output:
+                kinematic=[
+                    f"results/sweeps/{sweep_name}/{point}/kinematic.parquet"
+                    for point in points
+                ],
+                summary=[
+                    f"results/sweeps/{sweep_name}/{point}/summary.parquet"
+                    for point in points
+                ],
+            log:
+                f"results/logs/kinematic/{sweep_name}/chunk{index}.log",
+            group:
+                "sims"
+            conda:
+                "../envs/lga.yaml"
+            resources:
+                mem_mb=2000,
+                runtime=30,
+            params:
+                scene=SWEEPS[sweep_name].scene,
+                model=scene_model(SWEEPS[sweep_name].scene),
+                points=points,
+                values={point: SWEEPS[sweep_name].params(point) for point in points},
+                point_values={
+                    point: SWEEPS[sweep_name].points[point] for point in points
+                },
+                run=kinematic_run(sweep_name),
+            script:
+                "../scripts/kinematic_point.py"
 
 
 rule fig16:

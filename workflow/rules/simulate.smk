@@ -5,11 +5,14 @@
 # gets one rule per chunk, its outputs the files of the chunk's points (an output list cannot
 # hold a wildcard that differs between its files). A killed chunk job reruns whole.
 # SWEEPS holds the expanded sweeps (lga.sweep.Sweep): points, canonical values, run options.
+# The pipe sweeps of MEASURED_IN_MEMORY have no jobs here (rules/discharge.smk runs them).
 # `model` (unused by the command) ties each job to the package's scene defaults, so that a
 # changed default (a parameter the sweep does not set) reruns the job.
 
 
 for sweep_name, sweep in SWEEPS.items():
+    if sweep_name in MEASURED_IN_MEMORY:
+        continue  # simulated (and summarised) by their in-memory jobs, rules/discharge.smk
     if points_per_job(sweep) == 1:
 
         rule:
