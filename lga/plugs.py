@@ -76,19 +76,28 @@ def boundary_flux(cells, periodic: bool = True) -> np.ndarray:
     if x.dtype != np.uint8 or x.ndim < 2:
         raise ValueError(f"cells must be uint8 byte grids (..., H, W); got {x.dtype}, {x.shape}")
     H, W = x.shape[-2:]
-    solid = (x >> 7) & 1
-    rows = np.arange(H)
+    fluid = 1 - (x >> 7)
     out = np.zeros(x.shape[:-1], dtype=np.int64)
-    for c in range(W):
-        for d in range(1, 7):
-            dr, dc = neighbour_offset(opposite(d), c)
-            cs = c + dc
-            if dr == 0 or not 0 <= cs < W:
+    # one pass per direction and column parity (the source offset is the same for all the
+    # columns of one parity), on every row and grid at once
+    for d in range(1, 7):
+        for parity in (0, 1):
+            dr, dc = neighbour_offset(opposite(d), parity)
+            cols = np.arange(parity, W, 2)
+            cols = cols[(cols + dc >= 0) & (cols + dc < W)]
+            if dr == 0 or cols.size == 0:
                 continue  # stays in its row index, or its source is off the grid (reflected)
-            rs = rows + dr
-            ok = np.ones(H, dtype=bool) if periodic else (rs >= 0) & (rs < H)
-            rs = rs % H
-            moved = ((x[..., :, c] >> d) & 1) * (1 - solid[..., rs, cs]) * ok
+            src = fluid[..., :, cols + dc]  # fluid at (r, source column)
+            if periodic:
+                src = np.roll(src, -dr, axis=-2)  # fluid at (r + dr, source column)
+            else:
+                shifted = np.zeros_like(src)  # a source above the top or below the bottom
+                if dr == -1:
+                    shifted[..., 1:, :] = src[..., :-1, :]
+                else:
+                    shifted[..., :-1, :] = src[..., 1:, :]
+                src = shifted
+            moved = (((x[..., :, cols] >> d) & 1) & src).sum(axis=-1, dtype=np.int64)
             if dr == -1:  # came from the row above: boundary r, downward
                 out += moved
             else:  # came from the row below: boundary r + 1, upward

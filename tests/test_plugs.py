@@ -26,6 +26,40 @@ def test_boundary_flux_sums_to_vertical_flux_on_random_grids():
     assert np.all(Fo[:, 0] == 0)  # nothing crosses the top edge of an open column
 
 
+def _crossings_one_by_one(grid, periodic):
+    """Boundary fluxes of one byte grid, particle by particle (the rule of boundary_flux)."""
+    from lga.lattice import neighbour_offset, opposite
+
+    H, W = grid.shape
+    F = np.zeros(H, dtype=np.int64)
+    for r in range(H):
+        for c in range(W):
+            for d in range(1, 7):
+                if not (grid[r, c] >> d) & 1:
+                    continue
+                dr, dc = neighbour_offset(opposite(d), c)
+                rs, cs = r + dr, c + dc
+                if dr == 0 or not 0 <= cs < W or (not periodic and not 0 <= rs < H):
+                    continue
+                if grid[rs % H, cs] >> 7:
+                    continue  # reflected: its source is solid
+                if dr == -1:
+                    F[r] += 1  # from the row above, down across boundary r
+                else:
+                    F[(r + 1) % H] -= 1  # from the row below, up across boundary r + 1
+    return F
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_boundary_flux_counts_every_particle_as_one_by_one(periodic):
+    rng = np.random.default_rng(5)
+    grids = rng.integers(0, 128, size=(4, 11, 7), dtype=np.uint8)
+    grids |= (rng.random(grids.shape) < 0.15).astype(np.uint8) << 7  # walls and locks
+    F = boundary_flux(grids, periodic=periodic)
+    want = np.stack([_crossings_one_by_one(g, periodic) for g in grids])
+    assert np.array_equal(F, want)
+
+
 def test_boundary_flux_single_particles():
     g = np.zeros((8, 4), dtype=np.uint8)
     g[3, 1] = 1 << 4  # moving down, came from row 2 of its column: boundary 3, +1
