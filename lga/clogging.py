@@ -103,6 +103,9 @@ class CriticalWidth(NamedTuple):
         Fraction of bootstrap replicates whose refit was not ``"ok"``.
     d_upper : float
         The physical upper limit of the width used to close open brackets.
+    gof_deviance, gof_p : float
+        Goodness of fit of the logistic in width (:func:`lga.stats.logistic_gof`): its deviance
+        and parametric-bootstrap p (NaN without a finite fit); a small p rejects the shape.
     """
 
     d_c: float
@@ -115,6 +118,8 @@ class CriticalWidth(NamedTuple):
     n_widths: int
     separated_fraction: float
     d_upper: float
+    gof_deviance: float = float("nan")
+    gof_p: float = float("nan")
 
 
 def _snap(v: float, anchors: np.ndarray, scale: float) -> float:
@@ -223,6 +228,8 @@ def critical_width(
         n_widths=int(res["n_densities"]),
         separated_fraction=float(res["separated_fraction"]),
         d_upper=float(d_up),
+        gof_deviance=float(res["gof_deviance"]),
+        gof_p=float(res["gof_p"]),
     )
 
 

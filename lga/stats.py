@@ -37,6 +37,7 @@ __all__ = [
     "binomial_ci",
     "critical_density",
     "fit_logistic",
+    "logistic_gof",
     "mean_ci",
     "peak_flow_density",
     "point_stats",
@@ -591,6 +592,62 @@ def _replicate_sets(dens: np.ndarray, nb: np.ndarray, kb: np.ndarray):
     return status, rho, low, high
 
 
+def _deviance(n, k, eta):
+    """Binomial deviance of counts ``k`` of ``n`` against logits ``eta`` (last axis)."""
+    n = np.asarray(n, dtype=float)
+    k = np.asarray(k, dtype=float)
+    # 2 sum [k log(k / (n P)) + (n - k) log((n - k) / (n (1 - P)))], with log P and log(1 - P)
+    # from the logit, so that P rounding to 0 or 1 far from rho_c gives no 0 * log 0
+    saturated = special.xlogy(k, k) + special.xlogy(n - k, n - k) - special.xlogy(n, n)
+    fitted = k * np.logaddexp(0.0, -eta) + (n - k) * np.logaddexp(0.0, eta)
+    return 2.0 * np.sum(saturated + fitted, axis=-1)
+
+
+def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> dict:
+    """Goodness of fit of the logistic jam curve: its deviance and a parametric-bootstrap p.
+
+    The deviance ``D`` of the fit on all runs is compared with its distribution under the
+    fitted logistic itself: ``n_resamples`` tables of the same densities and runs are drawn
+    from the fitted probabilities and refitted, and ``p = (1 + #{D* >= D}) / (1 + B)`` over the
+    ``B`` replicates whose refit is finite (separated replicates have no finite maximum and are
+    left out; their number is returned). A bootstrap, not the chi-square law with ``D - 2``
+    degrees of freedom, because with tens of runs per density and probabilities near 0 or 1
+    the chi-square approximation of the deviance does not hold. A small ``p`` (say < 0.05)
+    rejects the logistic shape; its ``rho_c`` interval then describes a model that does not
+    describe the data.
+
+    Returns
+    -------
+    dict
+        ``deviance``, ``df`` (distinct densities - 2), ``p`` (NaN when the fit on all runs is
+        not ``"ok"``), ``n_replicates`` (``B``).
+    """
+    d = _as_finite_1d(density, "density")
+    y = _as_bool_1d(jammed, "jammed")
+    dens, _, n, k = _group(d, y)
+    out = {"deviance": np.nan, "df": int(dens.size) - 2, "p": np.nan, "n_replicates": 0}
+    status, *_ = _classify(dens, n[None, :], k[None, :])
+    if status[0] != _OK:
+        return out
+    c, s = _standardise(dens)
+    z = (dens - c) / s
+    b0, b1, _ = _newton_batch(z, n[None, :], k[None, :])
+    eta = b0[0] + b1[0] * z
+    p_fit = special.expit(eta)
+    dev = float(_deviance(n, k, eta))
+    rng = np.random.default_rng(seed)
+    kb = rng.binomial(n, p_fit, size=(_check_resamples(n_resamples), dens.size))
+    nb = np.broadcast_to(n, kb.shape)
+    st, *_ = _classify(dens, nb, kb)
+    fit = np.flatnonzero(st == _OK)
+    if fit.size:
+        bb0, bb1, _ = _newton_batch(z, nb[fit], kb[fit])
+        devb = _deviance(nb[fit], kb[fit], bb0[:, None] + bb1[:, None] * z)
+        out["p"] = float((1 + np.count_nonzero(devb >= dev - 1e-9)) / (1 + fit.size))
+    out.update(deviance=dev, n_replicates=int(fit.size))
+    return out
+
+
 def _case_resample(inv: np.ndarray, y: np.ndarray, n_groups: int, n_resamples: int, rng):
     """Resample runs with replacement from all runs; grouped counts (B, D)."""
     n_runs = inv.size
@@ -637,6 +694,9 @@ def critical_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dict
         ``method``: how it was made (below). ``n_runs``, ``n_densities``.
         ``separated_fraction``: fraction of bootstrap replicates whose refit was not ``"ok"``
         (separated, quasi-separated, all/never jammed, single density or no trend).
+        ``gof_deviance``, ``gof_df``, ``gof_p``, ``gof_n_replicates``: the logistic's goodness of
+        fit (:func:`logistic_gof`, drawn from the same generator after the interval's
+        replicates, so the interval is as without it).
 
     Notes
     -----
@@ -699,6 +759,7 @@ def critical_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dict
         "n_runs": int(d.size),
         "n_densities": int(dens.size),
         "separated_fraction": float(np.mean(status_b != _OK)),
+        **{f"gof_{key}": value for key, value in logistic_gof(d, y, n_resamples, rng).items()},
     }
 
 

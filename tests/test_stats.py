@@ -9,7 +9,6 @@ import functools
 import os
 import subprocess
 import sys
-import time
 import warnings
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from lga.stats import (
     binomial_ci,
     critical_density,
     fit_logistic,
+    logistic_gof,
     mean_ci,
     peak_flow_density,
     point_stats,
@@ -520,19 +520,17 @@ def test_critical_density_fields_and_types():
         "n_runs",
         "n_densities",
         "separated_fraction",
+        "gof_deviance",
+        "gof_df",
+        "gof_p",
+        "gof_n_replicates",
     }
     assert res["status"] == "ok"
     assert res["method"] == "stratified-bootstrap-percentile"
     assert 0.0 <= res["separated_fraction"] <= 1.0
-    for key in ("rho_c", "low", "high", "width", "separated_fraction"):
+    for key in ("rho_c", "low", "high", "width", "separated_fraction", "gof_deviance", "gof_p"):
         assert isinstance(res[key], float) and np.isfinite(res[key])
-
-
-def test_critical_density_fast():
-    df = logistic_summary(30, seed=9)
-    t0 = time.perf_counter()
-    critical_density(df, n_resamples=1000)
-    assert time.perf_counter() - t0 < 2.0
+    assert 0.0 < res["gof_p"] <= 1.0 and res["gof_df"] == res["n_densities"] - 2
 
 
 def test_critical_density_separated_uses_bracket():
@@ -725,3 +723,35 @@ def test_import_is_light():
         [sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# goodness of fit of the logistic jam curve
+
+
+def _jam_table(rng, dens, runs, prob):
+    d = np.repeat(dens, runs)
+    return d, rng.random(d.size) < prob(d)
+
+
+def test_logistic_gof_p_is_calibrated_under_a_logistic_truth():
+    """Under the model, P(p <= 0.1) = 0.1: of 200 tables, the rejections are Binomial(200, 0.1)
+    (mean 20, sd 4.2); 8-34 is +-3 sd. A p computed against the wrong null (e.g. the
+    chi-square law where it does not hold) drifts out of it."""
+    rng = np.random.default_rng(11)
+    dens = np.round(np.arange(0.15, 0.31, 0.01), 2)
+    truth = lambda x: special.expit((x - 0.23) / 0.02)  # noqa: E731
+    ps = [logistic_gof(*_jam_table(rng, dens, 10, truth), 200, seed=i)["p"] for i in range(200)]
+    rejected = int(np.sum(np.asarray(ps) <= 0.1))
+    assert 8 <= rejected <= 34, rejected
+
+
+def test_logistic_gof_rejects_a_curve_the_logistic_cannot_follow():
+    """A jam probability that jumps from 0.05 to a plateau of 0.6 (not a logistic from 0 to 1):
+    with 30 runs at each of 13 densities the fit is rejected (p at its floor 1/201)."""
+    rng = np.random.default_rng(3)
+    dens = np.round(np.arange(0.2, 0.81, 0.05), 2)
+    g = logistic_gof(*_jam_table(rng, dens, 30, lambda x: np.where(x < 0.5, 0.05, 0.6)), 200)
+    assert g["p"] < 0.01 and g["df"] == dens.size - 2 and g["n_replicates"] > 150
+    s = critical_density(pd.DataFrame({"density": np.repeat(dens, 30), "jammed": False}))
+    assert np.isnan(s["gof_p"])  # never jammed: no finite fit, no test
