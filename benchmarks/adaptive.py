@@ -2,6 +2,7 @@
 
     python benchmarks/adaptive.py coverage [--reps 1000] [--out results/benchmarks]
     python benchmarks/adaptive.py efficiency [--targets 0.01 0.005 0.0025] [--out ...]
+    python benchmarks/adaptive.py pair --targets 0.005 --seeds 45 [--repeats 3]
 
 ``coverage``: the adaptive design (lga.adapt.simulate_slice: the workflow's placement, fit and
 stopping rule) against a synthetic logistic truth, rho_c = 0.24 and w = 0.017 (the jam scene's
@@ -47,7 +48,10 @@ sys.path.insert(0, str(ROOT))
 from lga.adapt import Design, profile_ci, simulate_slice  # noqa: E402
 from lga.stats import binomial_ci  # noqa: E402
 
-TRUTH = (0.24, 0.017)
+#: the twin's transition: the profile fit of 3200 runs (100 per density) on Fig. 13's grid
+TRUTH = (0.253, 0.025)
+#: the truth of the first coverage study (the jam scene before the issue-22 friction model)
+OLD_TRUTH = (0.24, 0.017)
 
 
 def machine() -> dict:
@@ -56,54 +60,75 @@ def machine() -> dict:
 
 
 # ---------------------------------------------------------------------------- coverage
-def coverage_rule(label: str, design: Design, reps: int) -> dict:
+def coverage_rule(label: str, design: Design, reps: int, truth=TRUTH) -> dict:
     t0 = time.perf_counter()
-    hits, runs, half, below = [], [], [], []
+    hits, runs, half, below, rounds = [], [], [], [], []
     for seed in range(reps):
-        history, x, _ = simulate_slice(*TRUTH, design, seed=10_000 + seed)
+        history, x, _ = simulate_slice(*truth, design, seed=10_000 + seed)
         last = history[-1]
-        hits.append(last["low"] <= TRUTH[0] <= last["high"])
-        below.append(TRUTH[0] < last["low"])
+        hits.append(last["low"] <= truth[0] <= last["high"])
+        below.append(truth[0] < last["low"])
         runs.append(len(x))
         half.append(last["halfwidth"])
+        rounds.append(len(history))
     ci = binomial_ci(int(np.sum(hits)), reps)
-    row = {"rule": label, "reps": reps, "coverage": float(np.mean(hits)),
-           "coverage_low": ci.low, "coverage_high": ci.high,
+    row = {"rule": label, "reps": reps, "rho_c": truth[0], "w": truth[1],
+           "coverage": float(np.mean(hits)), "coverage_low": ci.low, "coverage_high": ci.high,
            "truth_below_interval": float(np.mean(below)),
            "mean_runs": float(np.mean(runs)), "median_runs": float(np.median(runs)),
+           "p90_runs": float(np.percentile(runs, 90)), "mean_rounds": float(np.mean(rounds)),
            "mean_halfwidth": float(np.mean(half)), "seconds": time.perf_counter() - t0}  # fmt: skip
     print(row, flush=True)
     return row
 
 
-def coverage(reps: int, out: Path) -> dict:
-    rules = {
-        "default (+-0.005, met twice)": Design("density", 0.05, 1.0, 0.005, 0.05, 3, 30, 3000),
-        "naive (+-0.005, met once)": Design(
-            "density", 0.05, 1.0, 0.005, 0.05, 3, 30, 3000, confirm=1
-        ),  # fmt: skip
-        "default (+-0.01, met twice)": Design("density", 0.05, 1.0, 0.01, 0.05, 3, 30, 3000),
-    }
+def twin(halfwidth: float, **changes) -> Design:
+    """The design of config/sweeps/jam_adapt.yaml at ``halfwidth`` (``changes``: other fields)."""
+    fields = {"seeds": 1, "batch": 30, **changes}
+    return Design("density", 0.05, 1.0, halfwidth, 0.05, fields.pop("seeds"),
+                  fields.pop("batch"), 3000, **fields)  # fmt: skip
+
+
+#: rules of the coverage study: (label, design, truth, share of --reps)
+RULES = [
+    ("default (+-0.005, twin's truth)", twin(0.005), TRUTH, 1.0),
+    ("default (+-0.01, twin's truth)", twin(0.01), TRUTH, 1.0),
+    ("default (+-0.005, rho_c 0.24, w 0.017)", twin(0.005), OLD_TRUTH, 1.0),
+    ("met twice (+-0.005, twin's truth)", twin(0.005, confirm=2), TRUTH, 0.5),
+    (
+        "before: batches of 30, level 0.97, met twice, backbone x 3 (+-0.005, twin's truth)",
+        twin(0.005, seeds=3, growth=0.0, calibration=0.6, confirm=2),
+        TRUTH,
+        0.1,
+    ),
+]
+
+
+def coverage(reps: int, out: Path, only: list[int] | None = None) -> dict:
     from concurrent.futures import ProcessPoolExecutor
 
+    rules = [r for i, r in enumerate(RULES) if only is None or i in only]
     with ProcessPoolExecutor(2) as pool:
-        rows = list(pool.map(coverage_rule, rules, rules.values(), [reps] * len(rules)))
-    result = {"truth": {"rho_c": TRUTH[0], "w": TRUTH[1]}, "rows": rows, **machine()}
+        jobs = [pool.submit(coverage_rule, label, d, max(1, round(share * reps)), truth)
+                for label, d, truth, share in rules]  # fmt: skip
+        rows = [job.result() for job in jobs]
+    result = {"rows": rows, **machine()}
     (out / "adapt_coverage.json").write_text(json.dumps(result, indent=1))
     lines = [
-        f"Coverage of the calibrated 95 % profile-likelihood interval (lga.adapt.CALIBRATION), "
-        f"{reps} repetitions per rule, "
-        f"truth rho_c = {TRUTH[0]}, w = {TRUTH[1]}; backbone 0.05 x 3 runs, batches of 30.",
+        "Coverage of the 95 % profile-likelihood interval of the adaptive design "
+        "(lga.adapt.simulate_slice) against a synthetic logistic truth.",
         "",
-        "| rule | coverage [95 % CI] | truth below / above | mean runs | mean half-width |",
-        "|---|---|---|---|---|",
+        "| rule | truth (rho_c, w) | repetitions | coverage [95 % CI] | truth below / above "
+        "| mean runs (90th percentile) | mean rounds | mean half-width |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         above = 1 - r["coverage"] - r["truth_below_interval"]
         lines.append(
-            f"| {r['rule']} | {r['coverage']:.3f} [{r['coverage_low']:.3f}, "
-            f"{r['coverage_high']:.3f}] | {r['truth_below_interval']:.3f} / {above:.3f} | "
-            f"{r['mean_runs']:.0f} | {r['mean_halfwidth']:.4f} |"
+            f"| {r['rule']} | {r['rho_c']}, {r['w']} | {r['reps']} | {r['coverage']:.3f} "
+            f"[{r['coverage_low']:.3f}, {r['coverage_high']:.3f}] | "
+            f"{r['truth_below_interval']:.3f} / {above:.3f} | {r['mean_runs']:.0f} "
+            f"({r['p90_runs']:.0f}) | {r['mean_rounds']:.1f} | {r['mean_halfwidth']:.4f} |"
         )
     (out / "adapt_coverage.md").write_text("\n".join(lines) + "\n")
     return result
@@ -253,18 +278,49 @@ def efficiency(targets: list[float], out: Path, grids_from: str | None = None) -
     return result
 
 
+def pair(target: float, seeds: int, repeats: int, out: Path) -> dict:
+    """Wall time of the adaptive twin at ``target`` against the hand-refined grid with
+    ``seeds`` runs per density (the number the efficiency search found for that target), run
+    alternately ``repeats`` times each in this process: the ratio is measured under the same
+    load. Writes ``adapt_pair_TARGET.json``."""
+    adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
+    adapt["adapt"].pop("compare", None)
+    twin = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": target, "max_runs": 6000}}
+    hand = [float(v) for v in jam_sweep()["axes"]["density"]]
+    grid = {**jam_sweep(), "seeds": seeds, "axes": {"density": hand}, "outputs": ["summary"]}
+    rows = []
+    for i in range(repeats):
+        for label, name, sweep in (("adaptive", "twin", twin), ("hand-refined", "grid", grid)):
+            load = os.getloadavg()[0]
+            wall, crit = workflow_run(name, sweep)
+            rows.append({"design": label, "repeat": i, "wall": wall, "runs": crit["runs"],
+                         "halfwidth": crit["rho_c_halfwidth"], "load_before": load})  # fmt: skip
+            print(rows[-1], flush=True)
+    walls = {d: [r["wall"] for r in rows if r["design"] == d] for d in ("adaptive", "hand-refined")}
+    ratios = [a / h for a, h in zip(walls["adaptive"], walls["hand-refined"], strict=True)]
+    result = {"target": target, "seeds": seeds, "rows": rows, "ratios": ratios, **machine()}
+    (out / f"adapt_pair_{target}.json").write_text(json.dumps(result, indent=1))
+    print(f"adaptive / hand-refined wall time: {', '.join(f'{r:.2f}' for r in ratios)}")
+    return result
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["coverage", "efficiency"])
+    ap.add_argument("what", choices=["coverage", "efficiency", "pair"])
     ap.add_argument("--reps", type=int, default=1000)
     ap.add_argument("--targets", type=float, nargs="+", default=[0.01, 0.005, 0.0025])
     ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
     ap.add_argument("--grids-from", help="keep the fixed-grid rows of this efficiency JSON")
+    ap.add_argument("--rules", type=int, nargs="+", help="coverage: indices into RULES")
+    ap.add_argument("--seeds", type=int, default=45, help="pair: the hand grid's seeds")
+    ap.add_argument("--repeats", type=int, default=3, help="pair: runs of each design")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "coverage":
-        coverage(args.reps, out)
+        coverage(args.reps, out, args.rules)
+    elif args.what == "pair":
+        pair(args.targets[0], args.seeds, args.repeats, out)
     else:
         efficiency(args.targets, out, args.grids_from)
     return 0

@@ -7,11 +7,14 @@ a *slice*, adapted on its own:
 
 1. round 0 runs a coarse *backbone* (``backbone: {step, seeds}``) over ``range``;
 2. after each round the slice's runs are fitted (:func:`profile_ci`); a slice stops when its
-   interval's half-width is at most ``halfwidth`` in ``confirm`` successive rounds (default 2),
+   interval's half-width is at most ``halfwidth`` in ``confirm`` successive rounds (default 1),
    or when it has ``max_runs`` runs;
-3. an open slice gets ``batch`` new runs, placed by :func:`place`: draws of ``(rho_c, w)`` from
-   the posterior on a grid (flat in ``rho_c``, flat in ``log w``), each run at
-   ``rho_c + w * u`` with ``u`` uniform in [-1, 1], rounded to ``resolution``.
+3. an open slice gets new runs, placed by :func:`draws`: draws of ``(rho_c, w)`` from the
+   posterior on a grid (flat in ``rho_c``, flat in ``log w``), each run at ``rho_c + w * u``
+   with ``u`` uniform in [-1, 1], rounded to ``resolution``. Round 1 (the pilot) has ``batch``
+   runs; every later round has the runs the Fisher information predicts are needed to reach
+   the target (:func:`runs_to_target`; a fraction of them while the interval is still more
+   than twice the target, and at most as many again as the slice has), at least ``batch``.
 
 The interval is the profile-likelihood interval of ``rho_c`` (the likelihood of a sequential
 design is that of a fixed design with the same runs, so it stays valid when the design depends
@@ -20,10 +23,10 @@ random choice comes from ``numpy.random.SeedSequence`` keyed by the master seed,
 parameters and the slice's round, and every new run gets the next replicate number of its slice,
 so the rounds are a pure function of the data and the master seed.
 
-The workflow (``workflow/rules/adapt.smk``) keeps one Snakemake checkpoint per round
-(:func:`make_plan` writes the round's plan) and runs each round in a few chunk jobs
-(``python -m lga.adapt run``). :func:`simulate_slice` runs the same placement and stopping
-logic against a synthetic logistic truth (coverage study, benchmark).
+The workflow (``workflow/rules/adapt.smk``) runs a sweep's rounds in one job
+(``python -m lga.adapt drive``, :func:`drive`), with a journal of the rounds for recovery and
+continuation. :func:`simulate_slice` runs the same placement and stopping logic against a
+synthetic logistic truth (coverage study, benchmark).
 """
 
 from __future__ import annotations
@@ -61,24 +64,29 @@ OUTLET_PARAM = "outlet_width"
 #: a round's simulation is split into tasks of about this many seconds for the worker
 #: processes of the sweep's job (estimated from runs x steps x cells, as lga.sweep does)
 TASK_SECONDS = 1.0
+#: candidate runs drawn for a predicted round (it takes the first ones it needs)
+POOL = 3000
 #: a round estimated to take at least this long gets at least two tasks (two cores)
 SPLIT_SECONDS = 0.5
 
 
 #: The interval of an adaptive design: the profile-likelihood set at the chi-square quantile of
-#: level 1 - (1 - confidence) * CALIBRATION (0.97 for 95 %). At the plain level the interval
-#: covers 92.2-92.5 % in the coverage study: placing runs at the running estimate makes the
-#: likelihood ratio of rho_c larger than its chi-square law in samples of a few hundred runs
-#: (the same interval covers 94-97 % on fixed grids and on a fixed design concentrated at the
-#: true rho_c). The calibrated level restores 95 % (docs/adaptive.md, "Coverage study").
-CALIBRATION = 0.6
+#: level 1 - (1 - confidence) * CALIBRATION. With rounds of fixed batches (30 runs, 20-100
+#: rounds) the plain level (CALIBRATION 1) covered 92.2-92.5 % and 0.6 (level 0.97) was needed;
+#: with predicted rounds (4-7 rounds) the plain level covers 95 % (docs/adaptive.md, "Coverage
+#: study"), so it is the default again.
+CALIBRATION = 1.0
 #: names the interval in the tables and in the workflow's job parameters
-INTERVAL = f"profile-likelihood, chi-square level 1 - (1 - confidence) x {CALIBRATION}"
+INTERVAL = (
+    "profile-likelihood, chi-square level = confidence"
+    if CALIBRATION == 1.0
+    else f"profile-likelihood, chi-square level 1 - (1 - confidence) x {CALIBRATION}"
+)
 
 
-def interval_level(confidence: float) -> float:
+def interval_level(confidence: float, calibration: float = CALIBRATION) -> float:
     """Chi-square level of the adaptive design's interval for a nominal ``confidence``."""
-    return 1.0 - (1.0 - confidence) * CALIBRATION
+    return 1.0 - (1.0 - confidence) * calibration
 
 
 class AdaptError(ValueError):
@@ -99,8 +107,15 @@ class Design:
     batch: int
     max_runs: int
     resolution: float = 0.001
-    confirm: int = 2
+    confirm: int = 1
     compare: str = ""
+    #: u of a placed run rho_c + w u is uniform in [-spread, spread]
+    spread: float = 1.0
+    #: rounds after the pilot run the runs predicted to reach the target (at least ``batch``,
+    #: at most ``growth`` times the slice's runs so far); 0: every round has ``batch`` runs
+    growth: float = 1.0
+    #: the interval's chi-square level is 1 - (1 - confidence) * calibration
+    calibration: float = 1.0
 
     @property
     def backbone(self) -> list[str]:
@@ -217,7 +232,7 @@ def check_block(sweep: Mapping[str, Any], params: Mapping[str, dict], where: str
         batch=int(block["batch"]),
         max_runs=int(block["max_runs"]),
         resolution=resolution,
-        confirm=int(block.get("confirm", 2)),
+        confirm=int(block.get("confirm", 1)),
         compare=str(block.get("compare", "")),
     )
     if len(design.backbone) < 3:
@@ -371,14 +386,59 @@ def posterior_draws(x, y, design: Design, rng, size: int, fit: dict | None = Non
     return cs[ic] + dc, ws[iw] * np.exp(dlw)
 
 
-def place(x, y, design: Design, rng, size: int, fit: dict | None = None) -> list[str]:
-    """Axis values (canonical text) of ``size`` new runs: ``rho_c + w * u``, ``(rho_c, w)``
-    from :func:`posterior_draws`, ``u`` uniform in [-1, 1], rounded to the resolution and
-    clipped to the range. Sorted (the order of the runs does not matter)."""
+def draws(x, y, design: Design, rng, size: int, fit: dict | None = None) -> np.ndarray:
+    """``size`` new axis values in the order drawn: ``rho_c + w * u``, ``(rho_c, w)`` from
+    :func:`posterior_draws`, ``u`` uniform in [-spread, spread], rounded to the resolution and
+    clipped to the range."""
     c, w = posterior_draws(x, y, design, rng, size, fit)
-    u = rng.uniform(-1.0, 1.0, size)
+    u = rng.uniform(-design.spread, design.spread, size)
     v = np.clip(c + w * u, design.low, design.high)
+    return np.round(v / design.resolution) * design.resolution
+
+
+def place(x, y, design: Design, rng, size: int, fit: dict | None = None) -> list[str]:
+    """Axis values (canonical text) of ``size`` new runs (:func:`draws`), sorted (the order of
+    the runs does not matter)."""
+    v = draws(x, y, design, rng, size, fit)
     return sorted((axis_text(value, design.resolution) for value in v), key=float)
+
+
+def information(x, c: float, w: float) -> np.ndarray:
+    """Fisher information matrix of ``(rho_c, 1/w)`` of runs at ``x`` under the logistic
+    ``(c, w)``: the sum over runs of p (1 - p) [[s^2, -s z], [-s z, z^2]], s = 1/w, z = x - c."""
+    s = 1.0 / w
+    z = np.asarray(x, dtype=float) - c
+    p = special.expit(s * z)
+    q = p * (1.0 - p)
+    return np.array(
+        [[s * s * q.sum(), -s * (q * z).sum()], [-s * (q * z).sum(), (q * z * z).sum()]]
+    )
+
+
+def runs_to_target(x, new, fit: dict, halfwidth: float, level: float) -> int:
+    """Fewest of the candidate runs ``new`` (in order) that, added to the runs ``x``, bring the
+    half-width of rho_c to ``halfwidth``, predicted from the Fisher information on rho_c (w
+    profiled out, at the fit's (rho_c, w)): the half-width scales as information^(-1/2) from
+    the fit's own half-width. ``len(new)`` when even all of them do not."""
+    w = fit["width"]
+    if not (np.isfinite(w) and w > 0):
+        return len(new)
+    z = np.asarray(new, dtype=float) - fit["rho_c"]
+    s = 1.0 / w
+    p = special.expit(s * z)
+    q = p * (1.0 - p)
+    base = information(x, fit["rho_c"], w)
+    now = base[0, 0] - base[0, 1] ** 2 / base[1, 1] if base[1, 1] > 0 else base[0, 0]
+    if fit["halfwidth"] <= 2.0 * halfwidth:
+        need = now * (fit["halfwidth"] / halfwidth) ** 2
+    else:
+        need = stats.chi2.ppf(level, 1) / halfwidth**2
+    a = base[0, 0] + s * s * np.cumsum(q)
+    b = base[0, 1] - s * np.cumsum(q * z)
+    d = base[1, 1] + np.cumsum(q * z * z)
+    profiled = a - b * b / np.where(d > 0, d, np.inf)
+    reached = np.nonzero(profiled >= need)[0]
+    return int(reached[0]) + 1 if reached.size else len(new)
 
 
 def decide(history: list[dict], n_runs: int, design: Design) -> str:
@@ -401,17 +461,27 @@ def stream(master_seed: int, key: str, slice_round: int) -> np.random.Generator:
     return np.random.default_rng(seq)
 
 
-def next_values(x, y, history, design: Design, rng) -> list[str]:
-    """Axis values of a slice's next round: the backbone first, then :func:`place`."""
+def next_values(x, y, history, design: Design, rng, confidence: float = 0.95) -> list[str]:
+    """Axis values of a slice's next round: the backbone first, then the pilot (``batch``
+    runs), then rounds of the runs :func:`runs_to_target` predicts (at least ``batch``, at
+    most ``growth`` times the runs so far), all placed by :func:`draws`."""
     if not history:
         return [v for v in design.backbone for _ in range(design.seeds)]
-    size = min(design.batch, design.max_runs - len(x))
-    return place(x, y, design, rng, size, history[-1])
+    room = design.max_runs - len(x)
+    if not design.growth or len(history) < 2:  # the pilot round (or fixed batches)
+        return place(x, y, design, rng, min(design.batch, room), history[-1])
+    pool = draws(x, y, design, rng, min(room, POOL), history[-1])
+    level = interval_level(confidence, design.calibration)
+    need = runs_to_target(x, pool, history[-1], design.halfwidth, level)
+    size = min(need, max(design.batch, math.ceil(design.growth * len(x))))
+    size = min(room, max(design.batch, size))
+    return sorted((axis_text(v, design.resolution) for v in pool[:size]), key=float)
 
 
 def fit_entry(x, y, design: Design, slice_round: int, confidence: float) -> dict:
     """A slice's fit after a round: :func:`profile_ci` at :func:`interval_level`."""
-    fit = profile_ci(x, y, design.low, design.high, confidence=interval_level(confidence),
+    level = interval_level(confidence, design.calibration)
+    fit = profile_ci(x, y, design.low, design.high, confidence=level,
                      w_min=design.resolution)  # fmt: skip
     return {"round": slice_round, "runs": int(len(x)), **fit}
 
@@ -432,7 +502,8 @@ def simulate_slice(c_true, w_true, design: Design, seed: int, *, confidence=0.95
         if history and decide(history, len(x), design) != "open":
             return history, x, y
         rng = stream(seed, "synthetic", len(history))
-        new = np.array([float(v) for v in next_values(x, y, history, design, rng)])
+        new = next_values(x, y, history, design, rng, confidence)
+        new = np.array([float(v) for v in new])
         p = 1.0 / (1.0 + np.exp(-(new - c_true) / w_true))
         x = np.concatenate([x, new])
         y = np.concatenate([y, outcome_rng.random(new.size) < p])
@@ -486,7 +557,7 @@ def make_plan(
         runs = []
         if state == "open":
             rng = stream(master_seed, slice_key(scene, fixed, values), len(history))
-            new = next_values(x, y, history, design, rng)
+            new = next_values(x, y, history, design, rng, confidence)
             counts: dict[str, int] = {}
             for v in new:
                 counts[v] = counts.get(v, 0) + 1

@@ -123,12 +123,16 @@ def test_separated_and_flat_data_give_finite_intervals():
 
 
 def test_stopping_rule_needs_the_target_twice():
-    d = Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 300)
+    d = Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 300, confirm=2)
     hist = [{"halfwidth": h} for h in (0.05, 0.009)]
     assert decide(hist, 130, d) == "open"
     assert decide([*hist, {"halfwidth": 0.008}], 160, d) == "met"
     assert decide([*hist, {"halfwidth": 0.02}], 160, d) == "open"
     assert decide([*hist, {"halfwidth": 0.02}], 300, d) == "max_runs"
+    # the default (predicted rounds) stops at the first round that meets it
+    once = Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 300)
+    assert once.confirm == 1 and decide(hist, 130, once) == "met"
+    assert decide(hist[:1], 130, once) == "open"
 
 
 def test_placement_is_deterministic_and_near_the_transition():
@@ -144,12 +148,39 @@ def test_placement_is_deterministic_and_near_the_transition():
     assert np.mean((v > 0.15) & (v < 0.35)) > 0.9
 
 
+def test_predicted_round_size_is_the_fisher_information_count():
+    """runs_to_target against the information by hand: runs at rho_c +- w carry
+    p (1 - p) / w^2 each on rho_c (p = expit(1)), nothing on w is lost to rho_c (symmetric)."""
+    c, w, h = 0.25, 0.02, 0.005
+    q = stats.logistic.pdf(1.0)  # p (1 - p) at one width from rho_c
+    x = np.repeat([c - w, c + w], 50)
+    new = np.tile([c - w, c + w], 2000)
+    info_now = x.size * q / w**2
+    # far from the target: the Wald count z^2 / h^2 at the interval's level
+    far = {"rho_c": c, "width": w, "halfwidth": 4 * h}
+    need = stats.chi2.ppf(0.97, 1) / h**2
+    expected = int(np.ceil((need - info_now) / (q / w**2)))
+    assert adapt.runs_to_target(x, new, far, h, 0.97) in (expected, expected + 1)
+    # near it: the fit's own half-width scaled as information^(-1/2)
+    near = {"rho_c": c, "width": w, "halfwidth": 1.5 * h}
+    expected = int(np.ceil(info_now * (1.5**2 - 1) / (q / w**2)))
+    assert adapt.runs_to_target(x, new, near, h, 0.97) in (expected, expected + 1)
+    # runs far from rho_c carry almost nothing: the count grows accordingly
+    assert adapt.runs_to_target(x, new + 5 * w, near, h, 0.97) > 10 * expected
+    # already there, or an unknown width: no prediction below one run / all candidates
+    assert adapt.runs_to_target(x, new, {**near, "halfwidth": h}, h, 0.97) == 1
+    assert adapt.runs_to_target(x, new, {**near, "width": np.inf}, h, 0.97) == new.size
+
+
 def test_synthetic_design_reaches_its_target():
-    d = Design("density", 0.05, 1.0, 0.01, 0.05, 5, 30, 3000)
+    d = Design("density", 0.05, 1.0, 0.01, 0.05, 1, 30, 3000)
     history, x, y = simulate_slice(0.24, 0.017, d, seed=5)
     assert decide(history, len(x), d) == "met"
-    assert history[-1]["halfwidth"] <= 0.01 and history[-2]["halfwidth"] <= 0.01
+    assert history[-1]["halfwidth"] <= 0.01 < history[-2]["halfwidth"]
     assert len(x) < 400  # a fixed 0.05 grid needs > 1000 runs for +-0.01 (docs/adaptive.md)
+    # backbone, pilot, then rounds sized to the target: no more than doubling each time
+    sizes = np.diff([0] + [h["runs"] for h in history])
+    assert list(sizes[:2]) == [20, 30] and all(sizes[2:] <= np.cumsum(sizes)[1:-1])
     again = simulate_slice(0.24, 0.017, d, seed=5)
     assert again[0] == history and np.array_equal(again[1], x)
 
@@ -228,18 +259,19 @@ def test_driver_rounds_are_deterministic_resumable_and_continue(tmp_path):
 def test_coverage_of_the_adaptive_design():
     """Coverage study: 1000 adaptive designs on a synthetic logistic truth.
 
-    The truth is the jam scene's transition at paper scale (rho_c = 0.24, w = 0.017); the
-    design is the twin of Fig. 13 (backbone 0.05 x 3, batches of 30, target +-0.005,
-    confirmed twice). The interval must cover rho_c in at least 93 % of the repetitions: with
+    The truth is the twin's transition (rho_c = 0.253, w = 0.025: the fit of 3200 runs on
+    Fig. 13's grid, docs/adaptive.md); the design is the twin of Fig. 13 (backbone 0.05 x 1,
+    pilot of 30, predicted rounds, target +-0.005, met once, the plain 95 % profile
+    interval). The interval must cover rho_c in at least 93 % of the repetitions: with
     1000 repetitions a true coverage of 0.95 gives 0.93 or less with probability
     P(Binomial(1000, 0.95) <= 930) = 0.2 %, so the test fails only if the coverage is really
     below nominal.
     """
-    d = Design("density", 0.05, 1.0, 0.005, 0.05, 3, 30, 3000)
+    d = Design("density", 0.05, 1.0, 0.005, 0.05, 1, 30, 3000)
     hits = []
     for seed in range(1000):
-        history, _, _ = simulate_slice(0.24, 0.017, d, seed=10_000 + seed)
-        hits.append(history[-1]["low"] <= 0.24 <= history[-1]["high"])
+        history, _, _ = simulate_slice(0.253, 0.025, d, seed=10_000 + seed)
+        hits.append(history[-1]["low"] <= 0.253 <= history[-1]["high"])
     assert np.mean(hits) >= 0.93
 
 

@@ -21,7 +21,7 @@ adapt:
   axis: density
   range: [0.05, 1.0]
   halfwidth: 0.005
-  backbone: {step: 0.05, seeds: 3}
+  backbone: {step: 0.05, seeds: 1}
   batch: 30
   max_runs: 3000
   compare: jam_density

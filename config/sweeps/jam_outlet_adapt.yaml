@@ -22,7 +22,7 @@ adapt:
   axis: density
   range: [0.05, 1.0]
   halfwidth: 0.01
-  backbone: {step: 0.05, seeds: 3}
+  backbone: {step: 0.05, seeds: 1}
   batch: 20
   max_runs: 400
 outputs: [summary]

@@ -156,7 +156,7 @@ properties:
       batch:
         type: integer
         minimum: 1
-        description: New runs per open slice and round.
+        description: Runs of the pilot round (round 1), and the fewest of every later round.
       max_runs:
         type: integer
         minimum: 1
@@ -169,7 +169,7 @@ properties:
       confirm:
         type: integer
         minimum: 1
-        default: 2
+        default: 1
         description: Successive rounds whose CI must meet the target before a slice stops.
       compare:
         type: string
