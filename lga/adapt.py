@@ -536,7 +536,8 @@ def make_plan(
     ``data``: a data frame of every run so far (columns ``slice``, ``round``, the axis,
     ``jammed``, ...) or None; ``previous``: the plan of the round before (None for round 0).
     A slice's fit history grows only in the rounds it ran, so the runs of a slice depend only on
-    its own data: a tighter target reopens a slice exactly where a fresh run would be.
+    its own data and the stopping settings: a tighter target reopens a stopped slice after
+    the rounds it ran.
     """
     from .sweep import point_name
 

@@ -226,14 +226,21 @@ def test_driver_rounds_are_deterministic_resumable_and_continue(tmp_path):
     assert not summary.duplicated(["slice", "density", "seed"]).any()
     assert not summary.groupby("slice")["seed"].apply(lambda s: s.duplicated().any()).any()
 
-    # the loose target, then the tight one: continues and ends with the fresh run's tables
+    # the loose target, then the tight one: the loose rounds are kept byte for byte and more
+    # follow (a round's size depends on the target, so these are not the fresh run's rounds);
+    # continuing a copy of the loose journal gives the same tables again
     cont = tmp_path / "cont"
     run_tiny(cont, loose)
-    n_loose = len(list((cont / "rounds").glob("plan*.json")))
+    kept = {path.name: path.read_bytes() for path in (cont / "rounds").glob("plan*.json")}
+    shutil.copytree(cont / "rounds", tmp_path / "cont2" / "rounds")
     _, out_cont = run_tiny(cont, tight)
-    assert len(list((cont / "rounds").glob("plan*.json"))) > n_loose
-    for table in out_fresh:
-        same_file(Path(out_fresh[table]), Path(out_cont[table]))
+    assert len(list((cont / "rounds").glob("plan*.json"))) > len(kept)
+    assert all((cont / "rounds" / name).read_bytes() == text for name, text in kept.items())
+    crit = pd.read_parquet(out_cont["critical"])
+    assert ((crit["rho_c_halfwidth"] <= 0.03) == crit["target_met"]).all()
+    _, out_cont2 = run_tiny(tmp_path / "cont2", tight)
+    for table in out_cont:
+        same_file(Path(out_cont[table]), Path(out_cont2[table]))
 
     # a kill: the last two rounds' plans and some run files lost; a rerun ends the same
     killed = tmp_path / "killed"
