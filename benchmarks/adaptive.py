@@ -84,7 +84,7 @@ def coverage_rule(label: str, design: Design, reps: int, truth=TRUTH) -> dict:
 
 def twin(halfwidth: float, **changes) -> Design:
     """The design of config/sweeps/jam_adapt.yaml at ``halfwidth`` (``changes``: other fields)."""
-    fields = {"seeds": 1, "batch": 30, **changes}
+    fields = {"seeds": 1, "batch": 30, "resolution": 0.005, **changes}
     return Design("density", 0.05, 1.0, halfwidth, 0.05, fields.pop("seeds"),
                   fields.pop("batch"), 3000, **fields)  # fmt: skip
 
@@ -94,10 +94,10 @@ RULES = [
     ("default (+-0.005, twin's truth)", twin(0.005), TRUTH, 1.0),
     ("default (+-0.01, twin's truth)", twin(0.01), TRUTH, 1.0),
     ("default (+-0.005, rho_c 0.24, w 0.017)", twin(0.005), OLD_TRUTH, 1.0),
-    ("met twice (+-0.005, twin's truth)", twin(0.005, confirm=2), TRUTH, 0.5),
+    ("met twice (+-0.005, twin's truth)", twin(0.005, confirm=2), TRUTH, 0.3),
     (
         "before: batches of 30, level 0.97, met twice, backbone x 3 (+-0.005, twin's truth)",
-        twin(0.005, seeds=3, growth=0.0, calibration=0.6, confirm=2),
+        twin(0.005, seeds=3, growth=0.0, calibration=0.6, confirm=2, resolution=0.001),
         TRUTH,
         0.1,
     ),
@@ -224,7 +224,9 @@ def efficiency(targets: list[float], out: Path, grids_from: str | None = None) -
     adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
     adapt["adapt"].pop("compare", None)
     for t in targets:
-        sweep = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": t, "max_runs": 6000}}
+        res = min(float(adapt["adapt"].get("resolution", 0.001)), t)
+        sweep = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": t, "max_runs": 6000,
+                                    "resolution": res}}  # fmt: skip
         wall, crit = workflow_run("twin", sweep)
         rows.append({"design": "adaptive", "target": t, "runs": crit["runs"], "wall": wall,
                      "halfwidth": crit["rho_c_halfwidth"], "rho_c": crit["rho_c"],
@@ -285,7 +287,9 @@ def pair(target: float, seeds: int, repeats: int, out: Path) -> dict:
     load. Writes ``adapt_pair_TARGET.json``."""
     adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
     adapt["adapt"].pop("compare", None)
-    twin = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": target, "max_runs": 6000}}
+    res = min(float(adapt["adapt"].get("resolution", 0.001)), target)
+    twin = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": target, "max_runs": 6000,
+                               "resolution": res}}  # fmt: skip
     hand = [float(v) for v in jam_sweep()["axes"]["density"]]
     grid = {**jam_sweep(), "seeds": seeds, "axes": {"density": hand}, "outputs": ["summary"]}
     rows = []

@@ -23,6 +23,8 @@ adapt:
   halfwidth: 0.005
   backbone: {step: 0.05, seeds: 1}
   batch: 30
+  resolution: 0.005                 # w is 0.025 here: rounding to 0.005 costs nothing, and
+                                    # fewer distinct densities mean fewer points to start and write
   max_runs: 3000
   compare: jam_density
 outputs: [summary]
