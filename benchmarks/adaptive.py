@@ -93,11 +93,20 @@ def twin(halfwidth: float, **changes) -> Design:
 RULES = [
     ("default (+-0.005, twin's truth)", twin(0.005), TRUTH, 1.0),
     ("default (+-0.01, twin's truth)", twin(0.01), TRUTH, 1.0),
-    ("default (+-0.005, rho_c 0.24, w 0.017)", twin(0.005), OLD_TRUTH, 1.0),
-    ("met twice (+-0.005, twin's truth)", twin(0.005, confirm=2), TRUTH, 0.3),
+    ("plain interval, no small-sample factor (+-0.005)", twin(0.005, small_sample=0.0), TRUTH, 1.0),
+    ("plain interval, no small-sample factor (+-0.01)", twin(0.01, small_sample=0.0), TRUTH, 1.0),
+    ("default (+-0.005, rho_c 0.24, w 0.017)", twin(0.005), OLD_TRUTH, 0.5),
     (
         "before: batches of 30, level 0.97, met twice, backbone x 3 (+-0.005, twin's truth)",
-        twin(0.005, seeds=3, growth=0.0, calibration=0.6, confirm=2, resolution=0.001),
+        twin(
+            0.005,
+            seeds=3,
+            growth=0.0,
+            calibration=0.6,
+            confirm=2,
+            resolution=0.001,
+            small_sample=0.0,
+        ),
         TRUTH,
         0.1,
     ),
@@ -113,7 +122,8 @@ def coverage(reps: int, out: Path, only: list[int] | None = None) -> dict:
                 for label, d, truth, share in rules]  # fmt: skip
         rows = [job.result() for job in jobs]
     result = {"rows": rows, **machine()}
-    (out / "adapt_coverage.json").write_text(json.dumps(result, indent=1))
+    tag = "" if only is None else "_" + "_".join(map(str, only))
+    (out / f"adapt_coverage{tag}.json").write_text(json.dumps(result, indent=1))
     lines = [
         "Coverage of the 95 % profile-likelihood interval of the adaptive design "
         "(lga.adapt.simulate_slice) against a synthetic logistic truth.",
@@ -130,7 +140,7 @@ def coverage(reps: int, out: Path, only: list[int] | None = None) -> dict:
             f"{r['truth_below_interval']:.3f} / {above:.3f} | {r['mean_runs']:.0f} "
             f"({r['p90_runs']:.0f}) | {r['mean_rounds']:.1f} | {r['mean_halfwidth']:.4f} |"
         )
-    (out / "adapt_coverage.md").write_text("\n".join(lines) + "\n")
+    (out / f"adapt_coverage{tag}.md").write_text("\n".join(lines) + "\n")
     return result
 
 

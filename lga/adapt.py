@@ -70,17 +70,22 @@ POOL = 3000
 SPLIT_SECONDS = 0.5
 
 
-#: The interval of an adaptive design: the profile-likelihood set at the chi-square quantile of
-#: level 1 - (1 - confidence) * CALIBRATION. With rounds of fixed batches (30 runs, 20-100
-#: rounds) the plain level (CALIBRATION 1) covered 92.2-92.5 % and 0.6 (level 0.97) was needed;
-#: with predicted rounds (4-7 rounds) the plain level covers 95 % (docs/adaptive.md, "Coverage
-#: study"), so it is the default again.
+#: The interval of an adaptive design: the profile-likelihood set {c : 2 (l_max - l_c) <= q}
+#: with q = chi2_1(1 - (1 - confidence) * CALIBRATION) x (1 + SMALL_SAMPLE / runs). The
+#: likelihood-ratio statistic of rho_c is wider than its chi-square law in samples of a few
+#: hundred runs (the width w is learnt from the same runs, and the interval's length is
+#: proportional to its estimate); the excess shrinks as 1 / runs. SMALL_SAMPLE was measured
+#: in the coverage study (docs/adaptive.md): the plain interval covered 0.917 at +-0.01
+#: (170 runs) and 0.94 at +-0.005 (500 runs), both a statistic about 1 + 45 / runs times
+#: chi-square. (With fixed batches of 30 the level had to be raised to 0.97 instead.)
 CALIBRATION = 1.0
+SMALL_SAMPLE = 45.0
 #: names the interval in the tables and in the workflow's job parameters
 INTERVAL = (
-    "profile-likelihood, chi-square level = confidence"
+    f"profile-likelihood, chi-square level = confidence, x (1 + {SMALL_SAMPLE:g} / runs)"
     if CALIBRATION == 1.0
-    else f"profile-likelihood, chi-square level 1 - (1 - confidence) x {CALIBRATION}"
+    else f"profile-likelihood, chi-square level 1 - (1 - confidence) x {CALIBRATION}, "
+    f"x (1 + {SMALL_SAMPLE:g} / runs)"
 )
 
 
@@ -116,6 +121,8 @@ class Design:
     growth: float = 1.0
     #: the interval's chi-square level is 1 - (1 - confidence) * calibration
     calibration: float = 1.0
+    #: the interval's threshold is the chi-square quantile times 1 + small_sample / runs
+    small_sample: float = SMALL_SAMPLE
 
     @property
     def backbone(self) -> list[str]:
@@ -303,7 +310,7 @@ def _profile_s(c, x, n, k, s_max, iters=40, s0=None):
     return loglik(c, s, x, n, k) if c.size else np.array([]), s
 
 
-def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001) -> dict:
+def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001, scale=1.0) -> dict:
     """Maximum-likelihood ``rho_c`` of the logistic and its profile-likelihood interval.
 
     ``x``: the runs' axis values, ``y``: jammed (bool); ``rho_c`` is searched in
@@ -319,7 +326,7 @@ def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001) -> dict:
     """
     xs, n, k = grouped(x, y)
     s_max = 1.0 / w_min
-    q = stats.chi2.ppf(confidence, 1)
+    q = stats.chi2.ppf(confidence, 1) * scale
     grid = np.unique(np.concatenate([[low, high], xs, 0.5 * (xs[1:] + xs[:-1])]))
     grid = grid[(grid >= low) & (grid <= high)]
     prof, s_grid = _profile_s(grid, xs, n, k, s_max)
@@ -481,8 +488,9 @@ def next_values(x, y, history, design: Design, rng, confidence: float = 0.95) ->
 def fit_entry(x, y, design: Design, slice_round: int, confidence: float) -> dict:
     """A slice's fit after a round: :func:`profile_ci` at :func:`interval_level`."""
     level = interval_level(confidence, design.calibration)
+    scale = 1.0 + design.small_sample / max(len(x), 1)
     fit = profile_ci(x, y, design.low, design.high, confidence=level,
-                     w_min=design.resolution)  # fmt: skip
+                     w_min=design.resolution, scale=scale)  # fmt: skip
     return {"round": slice_round, "runs": int(len(x)), **fit}
 
 

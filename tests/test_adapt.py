@@ -268,8 +268,8 @@ def test_coverage_of_the_adaptive_design():
 
     The truth is the twin's transition (rho_c = 0.253, w = 0.025: the fit of 3200 runs on
     Fig. 13's grid, docs/adaptive.md); the design is the twin of Fig. 13 (backbone 0.05 x 1,
-    pilot of 30, predicted rounds, resolution 0.005, target +-0.005, met once, the plain 95 %
-    profile interval). The interval must cover rho_c in at least 93 % of the repetitions: with
+    pilot of 30, predicted rounds, resolution 0.005, target +-0.005, met once, the 95 %
+    profile interval with its small-sample factor). The interval must cover rho_c in at least 93 % of the repetitions: with
     1000 repetitions a true coverage of 0.95 gives 0.93 or less with probability
     P(Binomial(1000, 0.95) <= 930) = 0.2 %, so the test fails only if the coverage is really
     below nominal.
