@@ -4,12 +4,16 @@
     python benchmarks/adaptive.py efficiency [--targets 0.01 0.005 0.0025] [--out ...]
     python benchmarks/adaptive.py pair --targets 0.005 --seeds 45 [--repeats 3]
 
-``coverage``: the adaptive design (lga.adapt.simulate_slice: the workflow's placement, fit and
-stopping rule) against a synthetic logistic truth, rho_c = 0.24 and w = 0.017 (the jam scene's
-transition at paper scale), ``--reps`` repetitions per rule: the default rule (target met in two
-successive rounds), the naive one (stop at the first round that meets it) and the default at a
-looser target. Writes ``adapt_coverage.json`` and ``.md``: coverage with its Wilson interval,
-mean runs and the mean final half-width.
+``coverage``: the adaptive design (lga.adapt.simulate_slice: the workflow's placement, round
+sizing, fit and stopping rule) against a synthetic logistic truth at the twin's measured
+transition (rho_c = 0.253, w = 0.025), ``--reps`` repetitions for each rule of ``RULES`` (some
+rules take a share of them; ``--rules`` picks some by index): the default at +-0.005 and +-0.01,
+the same without the small-sample factor, the default at the first study's truth, and the
+first design (batches of 30). Writes ``adapt_coverage[_RULES].json`` and ``.md``: coverage with
+its Wilson interval, mean and 90th-percentile runs, rounds and the mean final half-width.
+
+``pair``: the wall time of the twin and of the hand-refined grid with ``--seeds`` seeds per
+density, alternately, ``--repeats`` times each (run it under the machine's benchmark lock).
 
 ``efficiency``: on the jam scene of Fig. 13 (config/sweeps/jam_density.yaml), for each target
 half-width of the 95 % CI of rho_c, the runs and the ``snakemake -j2`` wall time of
