@@ -21,8 +21,10 @@ adapt:
   axis: density
   range: [0.05, 1.0]
   halfwidth: 0.005
-  backbone: {step: 0.05, seeds: 3}
+  backbone: {step: 0.05, seeds: 1}
   batch: 30
+  resolution: 0.005                 # w is 0.025 here: rounding to 0.005 costs nothing, and
+                                    # fewer distinct densities mean fewer points to start and write
   max_runs: 3000
   compare: jam_density
 outputs: [summary]
