@@ -23,12 +23,20 @@ sweep_overrides:
   clog_avalanches: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
   # Fig. 21: the flat-bottomed silo's twin of clog_avalanches, same downsampling
   clog_avalanches_flat: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
-  # Fig. 24: the interplay silo at 1 fill and 1 landing, 2 runs x 5000 steps (tens of clogs
-  # at fill 0.8 and at landing 0.1; the flowing stretches are long enough for the wave bands)
+  # Fig. 24: the interplay silo at 1 fill, 1 landing and g, 1 p, 2 runs x 5000 steps each
+  # (tens of clogs at fill 0.8 and at landing 0.1; the flowing stretches are long enough for
+  # the wave bands)
   interplay: {seeds: 2, steps: 5000, axes: {density: [0.8]}}
   interplay_params: {seeds: 2, steps: 5000, axes: {landing: [0.1], g: [0.2]}}
-  # its rho_c scan at one landing and g, 2 fills either side of the onset, 2 runs x 2000 steps
-  interplay_rhoc: {seeds: 2, steps: 2000, axes: {landing: [0.1], g: [0.2], density: [0.3, 0.5]}}
+  interplay_p: {seeds: 2, steps: 5000, axes: {p: [0.05]}}
+  # its rho_c scans at one landing, g and p, 2 fills either side of the onset, 2 runs x 2000
+  # (one simulation job each)
+  interplay_rhoc:
+    seeds: 2
+    steps: 2000
+    points_per_job: 2
+    axes: {landing: [0.1], g: [0.2], density: [0.3, 0.5]}
+  interplay_rhoc_p: {seeds: 2, steps: 2000, points_per_job: 2, axes: {p: [0.05], density: [0.3, 0.7]}}
   clog_width:
     seeds: 8
     steps: 1000

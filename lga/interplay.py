@@ -16,7 +16,9 @@ clog records (:meth:`lga.sim.Result.avalanches`); nothing here needs the simulat
 * :func:`compaction_front`: the top of the dense packing that climbs from the arch of a clog,
   and its speed (``scipy.stats.linregress``);
 * :func:`band_waves`: wave speed, amplitude, coherence and spectrum exponent in bands of rows
-  at given distances from the outlet, on the flowing stretches of a run.
+  at given distances from the outlet, on the flowing stretches of a run;
+* :func:`logistic_gof`: goodness of fit of the logistic jam curve (:func:`lga.stats.fit_logistic`)
+  to per-run outcomes: deviance and Pearson chi-square, with a parametric-bootstrap p-value.
 """
 
 from __future__ import annotations
@@ -24,8 +26,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy import ndimage, stats
+from scipy import ndimage, special, stats
 
+from .stats import _OK, _classify, _newton_batch, _standardise, fit_logistic
 from .waves import (
     power_spectrum,
     ridge_coherence,
@@ -36,12 +39,14 @@ from .waves import (
 __all__ = [
     "Front",
     "HazardRatio",
+    "LogisticGoF",
     "TriggeredTest",
     "band_waves",
     "compaction_front",
     "event_windows",
     "flowing_intervals",
     "hazard_ratio",
+    "logistic_gof",
     "poisson_rate_ci",
     "random_flowing_times",
     "state_hazard",
@@ -341,3 +346,84 @@ def poisson_rate_ci(k, exposure, confidence=0.95) -> tuple[float, float, float]:
     lo = stats.chi2.ppf(a / 2, 2 * k) / 2 if k > 0 else 0.0
     hi = stats.chi2.ppf(1 - a / 2, 2 * k + 2) / 2
     return k / exposure, float(lo / exposure), float(hi / exposure)
+
+
+class LogisticGoF(NamedTuple):
+    """Goodness of fit of a logistic jam curve (:func:`logistic_gof`)."""
+
+    status: str  # "ok", or why there is no test: the fit's own status ("separated", ...)
+    deviance: float  # grouped deviance against the saturated model
+    pearson: float  # Pearson chi-square of the grouped counts
+    dof: int  # densities - 2
+    p_deviance_chi2: float  # chi-square(dof) tail of the deviance (asymptotic)
+    p_pearson_chi2: float  # chi-square(dof) tail of the Pearson statistic (asymptotic)
+    p_value: float  # parametric bootstrap of the deviance (the test to read)
+    n_resamples: int
+
+
+def _deviance(n, k, prob):
+    """Binomial deviance of counts ``k`` of ``n`` against probabilities ``prob`` (any shape)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = special.xlogy(k, k / (n * prob)) + special.xlogy(n - k, (n - k) / (n * (1 - prob)))
+    return 2 * np.nansum(a, axis=-1)
+
+
+def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
+    """Goodness of fit of ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` to per-run outcomes.
+
+    The curve is the maximum-likelihood fit of :func:`lga.stats.fit_logistic`. With ``n_i`` runs
+    and ``k_i`` jams at density ``rho_i`` and fitted probabilities ``P_i``, the grouped deviance
+    ``D = 2 sum [k ln(k / nP) + (n - k) ln((n - k) / n(1 - P))]`` and the Pearson statistic
+    ``X2 = sum (k - nP)^2 / (nP(1 - P))`` both have ``densities - 2`` degrees of freedom. Their
+    chi-square tails assume many runs per density and ``nP`` not small; with a few runs per
+    density and most densities far from ``rho_c`` that does not hold, so the p-value to read is
+    the parametric bootstrap's: ``n_resamples`` sets of counts drawn from Binomial(n_i, P_i),
+    each refitted, and the fraction whose deviance is at least the observed one (with the
+    usual +1 in numerator and denominator). A refit without a finite maximum (separated data)
+    fits its counts exactly and has deviance 0.
+
+    Parameters
+    ----------
+    density, jammed : array_like
+        Density and outcome of each run.
+    n_resamples : int, optional
+        Parametric-bootstrap replicates.
+    seed : int or numpy.random.Generator, optional
+        Seed of the replicates.
+
+    Returns
+    -------
+    LogisticGoF
+        ``status`` is ``"ok"`` when the fit on all runs is (else the fit's status, and NaN
+        statistics: a separated or degenerate fit reproduces the data exactly and tests
+        nothing), or ``"too-few-densities"`` with fewer than three densities.
+    """
+    d = np.asarray(density, dtype=float)
+    y = np.asarray(jammed, dtype=bool)
+    fit = fit_logistic(d, y)
+    dens, inv = np.unique(d, return_inverse=True)
+    n = np.bincount(inv).astype(float)
+    k = np.bincount(inv, weights=y).astype(float)
+    dof = dens.size - 2
+    nan = float("nan")
+    if fit.status != "ok" or dof < 1:
+        status = fit.status if fit.status != "ok" else "too-few-densities"
+        return LogisticGoF(status, nan, nan, max(dof, 0), nan, nan, nan, 0)
+    prob = special.expit((dens - fit.rho_c) / fit.width)
+    dev = float(_deviance(n, k, prob))
+    pearson = float(np.sum((k - n * prob) ** 2 / (n * prob * (1 - prob))))
+    rng = np.random.default_rng(seed)
+    kb = rng.binomial(n.astype(np.int64), prob, size=(int(n_resamples), dens.size))
+    nb = np.broadcast_to(n, kb.shape)
+    # refits with the package's logistic solver, all replicates at once (lga.stats)
+    status, *_ = _classify(dens, nb, kb)
+    fit_rows = np.flatnonzero(status == _OK)
+    dev_b = np.zeros(int(n_resamples))
+    if fit_rows.size:
+        c, sc = _standardise(dens)
+        b0, b1, _ = _newton_batch((dens - c) / sc, nb[fit_rows], kb[fit_rows])
+        pb = special.expit(b0[:, None] + b1[:, None] * (dens - c) / sc)
+        dev_b[fit_rows] = _deviance(n, kb[fit_rows], pb)
+    p_boot = float((np.sum(dev_b >= dev - 1e-9) + 1) / (n_resamples + 1))
+    return LogisticGoF("ok", dev, pearson, dof, float(stats.chi2.sf(dev, dof)),
+                       float(stats.chi2.sf(pearson, dof)), p_boot, int(n_resamples))  # fmt: skip

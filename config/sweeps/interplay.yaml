@@ -1,12 +1,11 @@
 description: >
-  Figs. 22-23 (issue 24, parts 1-2). Jamming and density waves in one container: a tall, narrow
+  Fig. 24 (issue 24, parts 1-2). Jamming and density waves in one container: a tall, narrow
   flat-bottomed silo, 400 x 16, outlet 8 through a floor 4 rows thick (the neck, where cells
   may lock), the plain lock of mu 0.008 (load_ref 0: under the load rule every cell of a
   400-row column locks at once), the recirculating inlet and clogs broken after 200 steps
   without an exit; fill densities across the transition from a flowing column to one that
-  clogs. Measured in workflow/rules/interplay.smk right after the simulation
-  (workflow/scripts/interplay_point.py); this file's own simulation jobs write only the run
-  summaries.
+  clogs. Simulated and measured only in workflow/rules/interplay.smk (one job per point,
+  workflow/scripts/interplay_point.py): the workflow's simulation rules skip this sweep.
 scene: jam
 steps: 30000
 seeds: 12
@@ -28,4 +27,3 @@ set:
   clog_steps: 200
 axes:
   density: [0.4, 0.5, 0.6, 0.7, 0.8]
-outputs: [summary]

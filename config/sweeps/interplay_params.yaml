@@ -1,8 +1,8 @@
 description: >
   Fig. 24 (issue 24, part 2d). The interplay silo (interplay.yaml) at a fill of 0.7 with the
   rates that make the waves varied: landing (the probability that a mover stops on a resting
-  grain) and g; time to clog, clog hazard and wave speed per point. Measured in
-  workflow/rules/interplay.smk; this file's own simulation jobs write only the run summaries.
+  grain) and g; time to clog, clog hazard and wave speed per point. Simulated and measured
+  only in workflow/rules/interplay.smk (interplay_point), like interplay.yaml.
 scene: jam
 steps: 30000
 seeds: 6
@@ -24,4 +24,3 @@ set:
 axes:
   landing: [0.1, 0.3, 0.5]
   g: [0.1, 0.2, 0.4]
-outputs: [summary]

@@ -430,10 +430,22 @@ def steady_targets():
 
 # ---- jamming and density waves in one container (issue 24, parts 1-2) ---------------------
 
-# the fill-density scan and the scan of landing and g at one fill
-INTERPLAY_SWEEPS = {"density": "interplay", "params": "interplay_params"}
-# the onset of clogging against landing and g (a fill scan at each point)
+# the fill-density scan, the scan of landing and g at one fill, the scan of p at one fill
+INTERPLAY_SWEEPS = {
+    "density": "interplay",
+    "params": "interplay_params",
+    "p": "interplay_p",
+}
+# The interplay sweeps are simulated and measured by interplay_point alone (rules/interplay.smk):
+# they are taken out of SWEEPS, as the adaptive sweeps are, so that simulate.smk and
+# all_targets() do not run every point a second time for a summary that nothing reads.
+INTERPLAY = {
+    name: SWEEPS.pop(name) for name in INTERPLAY_SWEEPS.values() if name in SWEEPS
+}
+# The onset of clogging: fill scans against landing and g, and against p (simulated by
+# simulate.smk for their clog records); their runs are pooled per (landing, g, p).
 INTERPLAY_RHOC = "interplay_rhoc"
+INTERPLAY_RHOC_SWEEPS = [INTERPLAY_RHOC, "interplay_rhoc_p"]
 # How each run of the interplay sweep is measured (workflow/scripts/interplay_point.py):
 # the outlet region is the `outlet_rows` full-width rows above the neck; the clog and control
 # windows are the `before` steps ending `gap` steps before the last exit (the arch forming
@@ -456,6 +468,19 @@ INTERPLAY_MEASURE = {
 }
 
 
+def interplay_present():
+    """The interplay sweeps that exist, in the order of INTERPLAY_SWEEPS."""
+    return [name for name in INTERPLAY_SWEEPS.values() if name in INTERPLAY]
+
+
+def interplay_rhoc_present():
+    return [name for name in INTERPLAY_RHOC_SWEEPS if name in SWEEPS]
+
+
+def interplay_choice():
+    return "|".join(interplay_present()) or "no_sweep"
+
+
 def interplay_tables(sweep):
     return {
         "runs": f"results/sweeps/{sweep}/interplay_runs.parquet",
@@ -464,23 +489,45 @@ def interplay_tables(sweep):
     }
 
 
-def interplay_inputs(sweep, name):
+def interplay_rhoc_table():
+    return f"results/sweeps/{INTERPLAY_RHOC}/interplay_rhoc.parquet"
+
+
+def interplay_point_files(name):
+    """One kind of point file (interplay_runs, _events, _profiles) of every interplay point,
+    sweep by sweep."""
     return [
         f"results/sweeps/{sweep}/{point}/{name}.parquet"
+        for sweep in interplay_present()
+        for point in INTERPLAY[sweep].points
+    ]
+
+
+def interplay_table_outputs():
+    """Every interplay table: the sweeps' (rule interplay_table) and rho_c (interplay_rhoc)."""
+    out = [path for s in interplay_present() for path in interplay_tables(s).values()]
+    if INTERPLAY_RHOC in SWEEPS:
+        out.append(interplay_rhoc_table())
+    return out
+
+
+def interplay_rhoc_runs():
+    """(sweep, point, all parameter values) of every point of the rho_c sweeps."""
+    return [
+        [sweep, point, SWEEPS[sweep].params(point)]
+        for sweep in interplay_rhoc_present()
         for point in SWEEPS[sweep].points
     ]
 
 
 def interplay_targets():
-    """Fig. 24 and its tables, when both interplay sweeps are there."""
-    if not set(INTERPLAY_SWEEPS.values()) <= set(SWEEPS):
+    """Fig. 24 and its tables, when the three interplay sweeps and the rho_c sweep are there."""
+    if set(INTERPLAY_SWEEPS.values()) - set(INTERPLAY) or INTERPLAY_RHOC not in SWEEPS:
         return []
-    targets = []
-    for sweep in INTERPLAY_SWEEPS.values():
-        targets += list(interplay_tables(sweep).values())
-    if INTERPLAY_RHOC in SWEEPS:
-        targets.append(f"results/sweeps/{INTERPLAY_RHOC}/interplay_rhoc.parquet")
-    return targets + ["results/figures/fig24.png", "results/figures/fig24.pdf"]
+    return interplay_table_outputs() + [
+        "results/figures/fig24.png",
+        "results/figures/fig24.pdf",
+    ]
 
 
 # The free pipe's wave speed at g 0.2, landing 0.3 (docs/validation.md, Fig. 20), the

@@ -1,8 +1,11 @@
-# Jamming and density waves in one container (issue 24, parts 1-2): the tall recirculating
-# silo of config/sweeps/interplay.yaml is simulated again here, one job per point, and each
-# run is measured in memory (its row densities at every step are too large to keep).
+# Jamming and density waves in one container (issue 24, parts 1-2). The tall recirculating
+# silo of the sweeps interplay, interplay_params and interplay_p is simulated here only, one
+# job per point, and each run is measured in memory (its row densities at every step are too
+# large to keep); these sweeps are not in SWEEPS, so simulate.smk does not run them. The rho_c
+# sweeps (interplay_rhoc, interplay_rhoc_p) are simulated by simulate.smk for their clog
+# records. The tables of the three sweeps are made by one job.
 
-# Tables, sweep name and measurement settings: workflow/rules/common.smk (interplay section).
+# Tables, sweep names and measurement settings: workflow/rules/common.smk (interplay section).
 
 
 rule interplay_point:
@@ -13,46 +16,51 @@ rule interplay_point:
     log:
         "results/logs/interplay/{sweep}/{point}.log",
     wildcard_constraints:
-        sweep=sweep_choice(INTERPLAY_SWEEPS.values()),
+        sweep=interplay_choice(),
     conda:
         "../envs/lga.yaml"
     resources:
         mem_mb=2000,
         runtime=30,
     params:
-        scene=lambda wildcards: SWEEPS[wildcards.sweep].scene,
-        values=lambda wildcards: SWEEPS[wildcards.sweep].params(wildcards.point),
-        point_values=lambda wildcards: SWEEPS[wildcards.sweep].points[wildcards.point],
+        scene=lambda wildcards: INTERPLAY[wildcards.sweep].scene,
+        values=lambda wildcards: INTERPLAY[wildcards.sweep].params(wildcards.point),
+        point_values=lambda wildcards: INTERPLAY[wildcards.sweep].points[
+            wildcards.point
+        ],
         point="{point}",
-        steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
-        seeds=lambda wildcards: SWEEPS[wildcards.sweep].seeds,
+        steps=lambda wildcards: INTERPLAY[wildcards.sweep].steps,
+        seeds=lambda wildcards: INTERPLAY[wildcards.sweep].seeds,
         master_seed=config["master_seed"],
+        model=lambda wildcards: scene_model(INTERPLAY[wildcards.sweep].scene),
         measure=INTERPLAY_MEASURE,
     script:
         "../scripts/interplay_point.py"
 
 
+# The tables of every interplay sweep in one job: per sweep its runs, statistics and
+# event-triggered profiles.
 rule interplay_table:
     input:
-        runs=lambda wildcards: interplay_inputs(wildcards.sweep, "interplay_runs"),
-        events=lambda wildcards: interplay_inputs(wildcards.sweep, "interplay_events"),
-        profiles=lambda wildcards: interplay_inputs(
-            wildcards.sweep, "interplay_profiles"
-        ),
+        runs=interplay_point_files("interplay_runs"),
+        events=interplay_point_files("interplay_events"),
+        profiles=interplay_point_files("interplay_profiles"),
     output:
-        runs="results/sweeps/{sweep}/interplay_runs.parquet",
-        stats="results/sweeps/{sweep}/interplay.parquet",
-        profiles="results/sweeps/{sweep}/interplay_profiles.parquet",
+        [path for s in interplay_present() for path in interplay_tables(s).values()],
     log:
-        "results/logs/interplay/{sweep}.log",
-    wildcard_constraints:
-        sweep=sweep_choice(INTERPLAY_SWEEPS.values()),
+        "results/logs/interplay/tables.log",
     conda:
         "../envs/lga.yaml"
     params:
-        points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
-        axes=lambda wildcards: list(SWEEPS[wildcards.sweep].axes),
-        steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
+        sweeps={
+            name: {
+                "points": list(INTERPLAY[name].points),
+                "axes": list(INTERPLAY[name].axes),
+                "steps": INTERPLAY[name].steps,
+                "tables": interplay_tables(name),
+            }
+            for name in interplay_present()
+        },
         measure=INTERPLAY_MEASURE,
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
@@ -61,10 +69,36 @@ rule interplay_table:
         "../scripts/interplay_table.py"
 
 
+# rho_c of the interplay silo against landing, g and p, from the clog records of the rho_c
+# sweeps pooled per (landing, g, p): a run is jammed if it clogs at least once.
+rule interplay_rhoc:
+    input:
+        avalanches=[
+            point_file(sweep, point, "avalanches")
+            for sweep, point, _ in interplay_rhoc_runs()
+        ],
+    output:
+        interplay_rhoc_table(),
+    log:
+        f"results/logs/interplay/{INTERPLAY_RHOC}_rhoc.log",
+    conda:
+        "../envs/lga.yaml"
+    params:
+        runs=interplay_rhoc_runs(),
+        seeds={name: SWEEPS[name].seeds for name in interplay_rhoc_present()},
+        confidence=config["confidence"],
+        n_resamples=config["bootstrap_resamples"],
+        seed=config["master_seed"],
+    script:
+        "../scripts/interplay_rhoc.py"
+
+
 rule fig24:
     input:
         **interplay_tables(INTERPLAY_SWEEPS["density"]),
         params=interplay_tables(INTERPLAY_SWEEPS["params"])["stats"],
+        p=interplay_tables(INTERPLAY_SWEEPS["p"])["stats"],
+        rhoc=interplay_rhoc_table(),
     output:
         png=report(
             "results/figures/fig24.png",
@@ -82,23 +116,3 @@ rule fig24:
         confidence=config["confidence"],
     script:
         "../scripts/interplay_fig24.py"
-
-
-# rho_c of the interplay silo against landing and g: a run is jammed if it clogs at least once.
-rule interplay_rhoc:
-    input:
-        avalanches=lambda wildcards: sweep_files(INTERPLAY_RHOC, "avalanches"),
-    output:
-        f"results/sweeps/{INTERPLAY_RHOC}/interplay_rhoc.parquet",
-    log:
-        f"results/logs/interplay/{INTERPLAY_RHOC}_rhoc.log",
-    conda:
-        "../envs/lga.yaml"
-    params:
-        points=lambda wildcards: SWEEPS[INTERPLAY_RHOC].points,
-        seeds=lambda wildcards: SWEEPS[INTERPLAY_RHOC].seeds,
-        confidence=config["confidence"],
-        n_resamples=config["bootstrap_resamples"],
-        seed=config["master_seed"],
-    script:
-        "../scripts/interplay_rhoc.py"

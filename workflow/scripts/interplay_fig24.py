@@ -2,7 +2,9 @@
 density before each clog against random flowing times (event-triggered average); (b) the clog
 rate with and without a dense outlet; (c) the wave speed in bands of rows against the distance
 from the outlet, with the compaction front and the free pipe's speed; (d) the wave amplitude
-and coherence against the fill density."""
+and coherence against the fill density; (e) the time to clog at fill 0.7 against landing and g,
+(f) the compaction front against the wave speed; (g) the time to clog and the wave speed against
+the dissipation p; (h) rho_c against landing, g and p."""
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -29,8 +31,8 @@ def main(snakemake):
     c = float(snakemake.params.wave_speed)
     dens = sorted(st.density.unique())
     colors = {d: plt.cm.viridis(i / max(len(dens) - 1, 1)) for i, d in enumerate(dens)}
-    fig, ax = plt.subplots(2, 3, figsize=(17, 9))
-    a, b, cc, dd, ee, ff = ax.ravel()
+    fig, ax = plt.subplots(2, 4, figsize=(22, 9))
+    a, b, cc, dd, ee, ff, gg, hh = ax.ravel()
     for d in dens:
         for kind, ls in (("clog", "-"), ("random", ":")):
             s = pr[(pr.density == d) & (pr.kind == kind)]
@@ -115,8 +117,45 @@ def main(snakemake):
     ff.set_ylabel("compaction front speed (rows/step)")
     ff.set_title("(f) compaction front against the waves (triangles: fill scan)")
     ff.legend(fontsize=7)
+    time_and_speed_against_p(gg, read_frame(snakemake.input.p))
+    rho_c_panel(hh, read_frame(snakemake.input.rhoc))
     fig.tight_layout()
     save(fig, snakemake.output.png, snakemake.output.pdf)
+
+
+def time_and_speed_against_p(ax, par):
+    """(g) Flowing steps per clog (exact interval) and the wave speed 100-200 rows up, vs p."""
+    t = par[par.quantity == "time_to_clog"].sort_values("p")
+    ok = finite(t)
+    ax.errorbar(ok.p, ok.estimate, yerr=err(ok), marker="o", capsize=3, color="C0",
+                label="flowing steps per clog")  # fmt: skip
+    lb = t[~np.isfinite(t.estimate)]
+    ax.scatter(lb.p, lb.low, marker="^", s=50, facecolors="none", edgecolors="C0")
+    ax.set_yscale("log")
+    ax.set_xlabel("dissipation p (fill 0.7, landing 0.3, g 0.2)")
+    ax.set_ylabel("flowing steps per clog (exact 95 % CI)", color="C0")
+    tw = ax.twinx()
+    v = finite(par[(par.quantity == "velocity") & (par.band == "100-200")].sort_values("p"))
+    tw.errorbar(v.p, v.estimate, yerr=err(v), marker="s", capsize=3, color="C3",
+                label="wave speed, rows 100-200")  # fmt: skip
+    tw.set_ylabel("wave speed 100-200 rows up (rows/step)", color="C3")
+    ax.set_title("(g) time to clog and wave speed against p")
+
+
+def rho_c_panel(ax, rc):
+    """(h) rho_c with its interval per (landing, g, p); open symbols: logistic rejected."""
+    labels, xs = [], []
+    for i, (_, r) in enumerate(rc.sort_values(["p", "g", "landing"]).iterrows()):
+        labels.append(f"l {r.landing:g}, g {r.g:g}, p {r.p:g}")
+        xs.append(i)
+        fitted = r.status == "ok"
+        face = "none" if bool(r.rejected) or not fitted else f"C{int(r.g * 10) % 10}"
+        ax.errorbar([i], [r.rho_c], yerr=[[r.rho_c - r.low], [r.high - r.rho_c]],
+                    marker="o" if fitted else "s", mfc=face, color=f"C{int(r.g * 10) % 10}",
+                    capsize=3)  # fmt: skip
+    ax.set_xticks(xs, labels, rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel("rho_c (95 % interval)")
+    ax.set_title("(h) onset of clogging (open: logistic rejected or not fitted)", fontsize=9)
 
 
 main(snakemake)  # noqa: F821

@@ -1,7 +1,10 @@
-"""rho_c of the interplay silo against landing and g (issue 24, part 2d): per run, whether it
-clogged at least once in its steps from the fresh fill and when it first did; per landing and g,
-the logistic critical density with its bootstrap interval (``lga.stats.critical_density``) and
-the median first-clog step at each fill."""
+"""rho_c of the interplay silo against landing, g and p (issue 24, part 2d): per run, whether it
+clogged at least once in its steps from the fresh fill and when it first did; the runs of the
+rho_c sweeps pooled per (landing, g, p); per group the logistic critical density with its
+bootstrap interval (``lga.stats.critical_density``), the fit's goodness of fit
+(``lga.interplay.logistic_gof``: deviance, Pearson chi-square, parametric-bootstrap p) and
+whether the logistic is rejected at the configured confidence, and the jam fraction and the
+median first-clog step at each fill."""
 
 import logging
 
@@ -10,32 +13,43 @@ import pandas as pd
 from workflow_io import log_to
 
 from lga import io
+from lga.interplay import logistic_gof
 from lga.stats import critical_density
+
+#: the parameters a group of runs shares (the fill density is the scan)
+GROUP = ["landing", "g", "p"]
 
 
 def main(snakemake):
     log_to(snakemake)
-    p = snakemake.params
+    prm = snakemake.params
     runs = []
-    for path, (_name, values) in zip(snakemake.input.avalanches, p.points.items(), strict=True):
+    for path, (sweep, _point, values) in zip(snakemake.input.avalanches, prm.runs, strict=True):
         av = io.read_frame(path)
-        for seed in range(int(p.seeds)):
+        keys = {k: float(values[k]) for k in [*GROUP, "density"]}
+        for seed in range(int(prm.seeds[sweep])):
             mine = av[av["seed"] == seed]
-            runs.append({**{k: float(v) for k, v in values.items()}, "seed": seed,
-                         "jammed": len(mine) > 0,
-                         "first_clog": float(mine["last_exit_step"].min()) if len(mine) else np.nan})  # fmt: skip
+            first = float(mine["last_exit_step"].min()) if len(mine) else np.nan
+            runs.append({**keys, "seed": seed, "jammed": len(mine) > 0, "first_clog": first})
     runs = pd.DataFrame(runs)
+    conf = float(prm.confidence)
     rows = []
-    for (landing, g), grp in runs.groupby(["landing", "g"]):
-        rc = critical_density(grp[["density", "jammed"]], n_resamples=int(p.n_resamples),
-                              confidence=float(p.confidence), seed=int(p.seed))  # fmt: skip
-        row = {"landing": landing, "g": g, **{k: rc[k] for k in ("rho_c", "low", "high", "status",
-                                                               "method", "n_runs")}}  # fmt: skip
+    for key, grp in runs.groupby(GROUP):
+        rc = critical_density(grp[["density", "jammed"]], n_resamples=int(prm.n_resamples),
+                              confidence=conf, seed=int(prm.seed))  # fmt: skip
+        gof = logistic_gof(grp.density, grp.jammed, n_resamples=int(prm.n_resamples),
+                           seed=int(prm.seed))  # fmt: skip
+        row = dict(zip(GROUP, key, strict=True))
+        row.update({k: rc[k] for k in ("rho_c", "low", "high", "width", "status", "method",
+                                       "n_runs", "n_densities")})  # fmt: skip
+        row.update({f"gof_{k}": v for k, v in gof._asdict().items()})
+        row["rejected"] = gof.status == "ok" and gof.p_value < 1 - conf
         for d, sub in grp.groupby("density"):
             row[f"jam_fraction_{d:g}"] = float(sub.jammed.mean())
             row[f"first_clog_{d:g}"] = float(sub.first_clog.median())
         rows.append(row)
-    io.write_table(pd.DataFrame(rows), snakemake.output[0], {"points": list(p.points)})
+    meta = {"sweeps": sorted({r[0] for r in prm.runs}), "confidence": conf}
+    io.write_table(pd.DataFrame(rows), snakemake.output[0], meta)
     logging.info("%d runs, %d parameter points", len(runs), len(rows))
 
 

@@ -1,4 +1,5 @@
-"""The interplay sweep's table: per fill density, the clog rate, the event-triggered outlet
+"""The interplay sweeps' tables (one job for all of them): per point (fill density, landing
+and g, or p), the clog rate, the event-triggered outlet
 density against random flowing times (permutation test), the clog hazard with and without a
 dense outlet, the compaction front and the waves in bands of rows; every number with its
 interval over runs (docs/outputs.md)."""
@@ -20,16 +21,25 @@ PERMUTATIONS = 9999
 def main(snakemake):
     log_to(snakemake)
     p = snakemake.params
+    files = zip(snakemake.input.runs, snakemake.input.events, snakemake.input.profiles,
+                strict=True)  # fmt: skip
+    for name, sweep in p.sweeps.items():  # the inputs are in this order, point by point
+        mine = [next(files) for _ in sweep["points"]]
+        one_sweep(name, sweep, mine, p)
+
+
+def one_sweep(name, sweep, files, p):
+    """The three tables of one sweep from its points' files ``(runs, events, profiles)``."""
     m = p.measure
     conf = float(p.confidence)
     nres = int(p.n_resamples)
     seed = int(p.seed)
+    axes = sweep["axes"]
     per_point = []
-    for fr, fe, fp in zip(snakemake.input.runs, snakemake.input.events, snakemake.input.profiles,
-                          strict=True):  # fmt: skip
+    for fr, fe, fp in files:
         g, ev, pr = io.read_frame(fr), io.read_frame(fe), io.read_frame(fp)
         pr = pr.rename(columns={"density": "outlet_density"})
-        for axis in p.axes:
+        for axis in axes:
             pr[axis] = float(g[axis].iloc[0])
         per_point.append((g, ev, pr))
     runs = pd.concat([g for g, _, _ in per_point], ignore_index=True)
@@ -42,14 +52,19 @@ def main(snakemake):
                      "n": int(n), "pvalue": float(pvalue)})  # fmt: skip
 
     for g, ev, _ in per_point:
-        d = {axis: float(g[axis].iloc[0]) for axis in p.axes}
+        d = {axis: float(g[axis].iloc[0]) for axis in axes}
         k, t = int(g.clogs.sum()), int(g.flowing_steps.sum())
         rate, lo, hi = ip.poisson_rate_ci(k, t, conf)
         add(d, "clog_rate", "", rate, lo, hi, k)
         add(
             d, "time_to_clog", "", 1 / rate if rate else np.inf, 1 / hi, 1 / lo if lo else np.inf, k
         )
-        add(d, "flowing_fraction", "", *_ci(g.flowing_steps / float(p.steps), conf, seed, nres))
+        add(
+            d,
+            "flowing_fraction",
+            "",
+            *_ci(g.flowing_steps / float(sweep["steps"]), conf, seed, nres),
+        )
         add(d, "flowing_density", "", *_ci(g.flowing_density, conf, seed, nres))
         for prefix in ("", "late_"):
             ev_c, ev_r = (
@@ -84,11 +99,13 @@ def main(snakemake):
             for q in ("velocity", "amplitude", "coherence", "alpha"):
                 add(d, q, band, *_ci(g[f"{q}_{lo_}_{hi_}"], conf, seed, nres))
     stats_frame = pd.DataFrame(rows)
-    meta = {"points": list(p.points), "axes": list(p.axes), "measure": dict(m), "confidence": conf}
-    io.write_table(runs, snakemake.output.runs, meta)
-    io.write_table(stats_frame, snakemake.output.stats, meta)
-    io.write_table(pd.concat(profiles, ignore_index=True), snakemake.output.profiles, meta)
-    logging.info("%d runs, %d rows", len(runs), len(stats_frame))
+    meta = {"sweep": name, "points": list(sweep["points"]), "axes": list(axes),
+            "measure": dict(m), "confidence": conf}  # fmt: skip
+    out = sweep["tables"]
+    io.write_table(runs, out["runs"], meta)
+    io.write_table(stats_frame, out["stats"], meta)
+    io.write_table(pd.concat(profiles, ignore_index=True), out["profiles"], meta)
+    logging.info("%s: %d runs, %d rows", name, len(runs), len(stats_frame))
 
 
 def _ci(values, conf, seed, nres):
