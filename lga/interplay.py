@@ -358,7 +358,7 @@ class LogisticGoF(NamedTuple):
     p_deviance_chi2: float  # chi-square(dof) tail of the deviance (asymptotic)
     p_pearson_chi2: float  # chi-square(dof) tail of the Pearson statistic (asymptotic)
     p_value: float  # parametric bootstrap of the deviance (the test to read)
-    n_resamples: int
+    n_resamples: int  # replicates with a finite refit (those the p-value is over)
 
 
 def _deviance(n, k, prob):
@@ -378,9 +378,10 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
     chi-square tails assume many runs per density and ``nP`` not small; with a few runs per
     density and most densities far from ``rho_c`` that does not hold, so the p-value to read is
     the parametric bootstrap's: ``n_resamples`` sets of counts drawn from Binomial(n_i, P_i),
-    each refitted, and the fraction whose deviance is at least the observed one (with the
-    usual +1 in numerator and denominator). A refit without a finite maximum (separated data)
-    fits its counts exactly and has deviance 0.
+    each refitted, and the fraction whose deviance is at least the observed one (with the usual
+    +1 in numerator and denominator). The data tested have a finite fit, so only the replicates
+    that have one count (a separated replicate fits its counts exactly, deviance 0, and would
+    make the test too ready to reject); ``n_resamples`` of the result is their number.
 
     Parameters
     ----------
@@ -417,13 +418,13 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
     nb = np.broadcast_to(n, kb.shape)
     # refits with the package's logistic solver, all replicates at once (lga.stats)
     status, *_ = _classify(dens, nb, kb)
-    fit_rows = np.flatnonzero(status == _OK)
-    dev_b = np.zeros(int(n_resamples))
-    if fit_rows.size:
-        c, sc = _standardise(dens)
-        b0, b1, _ = _newton_batch((dens - c) / sc, nb[fit_rows], kb[fit_rows])
-        pb = special.expit(b0[:, None] + b1[:, None] * (dens - c) / sc)
-        dev_b[fit_rows] = _deviance(n, kb[fit_rows], pb)
-    p_boot = float((np.sum(dev_b >= dev - 1e-9) + 1) / (n_resamples + 1))
+    rows = np.flatnonzero(status == _OK)
+    if rows.size == 0:
+        return LogisticGoF("ok", dev, pearson, dof, float(stats.chi2.sf(dev, dof)),
+                           float(stats.chi2.sf(pearson, dof)), nan, 0)  # fmt: skip
+    c, sc = _standardise(dens)
+    b0, b1, _ = _newton_batch((dens - c) / sc, nb[rows], kb[rows])
+    dev_b = _deviance(n, kb[rows], special.expit(b0[:, None] + b1[:, None] * (dens - c) / sc))
+    p_boot = float((np.sum(dev_b >= dev - 1e-9) + 1) / (rows.size + 1))
     return LogisticGoF("ok", dev, pearson, dof, float(stats.chi2.sf(dev, dof)),
-                       float(stats.chi2.sf(pearson, dof)), p_boot, int(n_resamples))  # fmt: skip
+                       float(stats.chi2.sf(pearson, dof)), p_boot, int(rows.size))  # fmt: skip

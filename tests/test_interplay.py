@@ -121,3 +121,83 @@ def test_band_waves_measure_an_upward_wave_on_flowing_stretches():
     assert w["coherence"] > 0.9
     (none,) = ip.band_waves(rho, [(100, 200)], [(0, 100, True)])
     assert none["steps"] == 0 and np.isnan(none["velocity"])
+
+
+def _logistic_runs(rng, dens, runs, prob):
+    d = np.repeat(dens, runs)
+    return d, rng.random(d.size) < np.repeat(prob, runs)
+
+
+def test_logistic_gof_statistics_by_hand():
+    from scipy import special
+
+    from lga.stats import fit_logistic
+
+    dens = np.array([0.2, 0.3, 0.4, 0.5, 0.6])
+    k = np.array([0, 1, 3, 4, 6])
+    d = np.repeat(dens, 6)
+    y = np.concatenate([np.arange(6) < j for j in k])
+    gof = ip.logistic_gof(d, y, n_resamples=200, seed=1)
+    fit = fit_logistic(d, y)
+    prob = special.expit((dens - fit.rho_c) / fit.width)
+    dev = 2 * np.sum(
+        special.xlogy(k, k / (6 * prob)) + special.xlogy(6 - k, (6 - k) / (6 - 6 * prob))
+    )
+    pearson = np.sum((k - 6 * prob) ** 2 / (6 * prob * (1 - prob)))
+    assert gof.status == "ok" and gof.dof == 3 and 0 < gof.n_resamples <= 200  # finite refits
+    assert np.isclose(gof.deviance, dev, rtol=1e-12) and np.isclose(
+        gof.pearson, pearson, rtol=1e-12
+    )
+    assert 1 / 201 <= gof.p_value <= 1
+    # separated outcomes: the fit has no finite maximum and there is nothing to test
+    sep = ip.logistic_gof(d, d > 0.35)
+    assert sep.status == "separated" and np.isnan(sep.p_value)
+
+
+def test_logistic_gof_is_calibrated_under_the_model():
+    # 40 data sets of 8 runs per fill (fills 0.2-0.8 in steps of 0.025, as the rho_c sweeps)
+    # drawn from a logistic (rho_c 0.45, w 0.03): the bootstrap p-value is then uniform, so the
+    # number below 0.05 is Binomial(40, 0.05) (at most 6: its 98.6 % point) and their mean is
+    # 0.5 with a standard deviation of 0.29 / sqrt(40) = 0.046 (0.5 +- 0.2: 4 sd). The
+    # chi-square tail of the deviance ignores how sparse the counts are: it is near 1 for
+    # almost every data set (mean 0.98 when written), so it cannot reject anything here.
+    rng = np.random.default_rng(1)
+    dens = np.arange(0.2, 0.81, 0.025)
+    p_boot, p_chi2 = [], []
+    for i in range(40):
+        d, y = _logistic_runs(rng, dens, 8, special_expit((dens - 0.45) / 0.03))
+        gof = ip.logistic_gof(d, y, n_resamples=300, seed=i)
+        if gof.status == "ok":
+            p_boot.append(gof.p_value)
+            p_chi2.append(gof.p_deviance_chi2)
+    assert len(p_boot) >= 30
+    assert np.sum(np.array(p_boot) < 0.05) <= 6
+    assert abs(np.mean(p_boot) - 0.5) < 0.2
+    assert np.mean(p_chi2) > 0.8
+
+
+def test_logistic_gof_rejects_a_plateau():
+    rng = np.random.default_rng(3)
+    dens = np.arange(0.2, 0.81, 0.025)
+    # a jam probability that rises to a plateau of 0.5 instead of 1: with 20 runs per fill the
+    # deviance is far out in the tail (the fitted curve overshoots at every high fill)
+    d, y = _logistic_runs(rng, dens, 20, np.where(dens < 0.45, 0.02, 0.5))
+    bad = ip.logistic_gof(d, y, n_resamples=1000, seed=0)
+    assert bad.status == "ok" and bad.p_value < 0.01
+
+
+def test_logistic_gof_bootstrap_matches_chi2_with_many_runs():
+    # with 400 runs per fill the deviance is chi-square(dof) under the model, so the bootstrap
+    # p-value agrees with the chi-square tail up to its Monte-Carlo error (sd <= 0.5 / sqrt(1000)
+    # = 0.016; the bound 0.08 is 5 sd)
+    rng = np.random.default_rng(5)
+    dens = np.linspace(0.3, 0.6, 7)
+    d, y = _logistic_runs(rng, dens, 400, special_expit((dens - 0.45) / 0.05))
+    gof = ip.logistic_gof(d, y, n_resamples=1000, seed=2)
+    assert gof.status == "ok"
+    assert abs(gof.p_value - gof.p_deviance_chi2) < 0.08
+    assert abs(gof.p_deviance_chi2 - gof.p_pearson_chi2) < 0.08
+
+
+def special_expit(x):
+    return 1 / (1 + np.exp(-x))
