@@ -412,7 +412,11 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
         return LogisticGoF(status, nan, nan, max(dof, 0), nan, nan, nan, 0)
     prob = special.expit((dens - fit.rho_c) / fit.width)
     dev = float(_deviance(n, k, prob))
-    pearson = float(np.sum((k - n * prob) ** 2 / (n * prob * (1 - prob))))
+    var = n * prob * (1 - prob)
+    # a fill where the curve is 0 or 1 to double precision adds nothing if its runs agree
+    pearson = float(
+        np.sum(np.divide((k - n * prob) ** 2, var, out=np.zeros_like(var), where=var > 0))
+    )
     rng = np.random.default_rng(seed)
     kb = rng.binomial(n.astype(np.int64), prob, size=(int(n_resamples), dens.size))
     nb = np.broadcast_to(n, kb.shape)

@@ -87,10 +87,10 @@ def one_sweep(name, sweep, files, p):
                 hr.clogs_on + hr.clogs_off)  # fmt: skip
             add(d, f"{prefix}hazard_ratio_exact", "", hr.ratio, hr.exact_low, hr.exact_high,
                 hr.clogs_on + hr.clogs_off)  # fmt: skip
-            for name, kk, tt in (("hazard_dense", hr.clogs_on, cols[1].sum()),
+            for hname, kk, tt in (("hazard_dense", hr.clogs_on, cols[1].sum()),
                                  ("hazard_calm", hr.clogs_off, cols[3].sum())):  # fmt: skip
                 r, lo, hi = ip.poisson_rate_ci(kk, tt, conf)
-                add(d, f"{prefix}{name}", "", r, lo, hi, kk)
+                add(d, f"{prefix}{hname}", "", r, lo, hi, kk)
         add(d, "front_predicted", "", *_ci(g.front_predicted, conf, seed, nres))
         add(d, "flux", "", *_ci(g.flux, conf, seed, nres))
         add(d, "front_speed", "", *_ci(g.front_speed, conf, seed, nres))
