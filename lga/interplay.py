@@ -26,9 +26,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy import ndimage, special, stats
+from scipy import ndimage, stats
 
-from .stats import _OK, _classify, _newton_batch, _standardise, fit_logistic
+from .stats import logistic_gof as stats_logistic_gof
 from .waves import (
     power_spectrum,
     ridge_coherence,
@@ -361,74 +361,12 @@ class LogisticGoF(NamedTuple):
     n_resamples: int  # replicates with a finite refit (those the p-value is over)
 
 
-def _deviance(n, k, prob):
-    """Binomial deviance of counts ``k`` of ``n`` against probabilities ``prob`` (any shape)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = special.xlogy(k, k / (n * prob)) + special.xlogy(n - k, (n - k) / (n * (1 - prob)))
-    return 2 * np.nansum(a, axis=-1)
-
-
 def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
-    """Goodness of fit of ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` to per-run outcomes.
-
-    The curve is the maximum-likelihood fit of :func:`lga.stats.fit_logistic`. With ``n_i`` runs
-    and ``k_i`` jams at density ``rho_i`` and fitted probabilities ``P_i``, the grouped deviance
-    ``D = 2 sum [k ln(k / nP) + (n - k) ln((n - k) / n(1 - P))]`` and the Pearson statistic
-    ``X2 = sum (k - nP)^2 / (nP(1 - P))`` both have ``densities - 2`` degrees of freedom. Their
-    chi-square tails assume many runs per density and ``nP`` not small; with a few runs per
-    density and most densities far from ``rho_c`` that does not hold, so the p-value to read is
-    the parametric bootstrap's: ``n_resamples`` sets of counts drawn from Binomial(n_i, P_i),
-    each refitted, and the fraction whose deviance is at least the observed one (with the usual
-    +1 in numerator and denominator). The data tested have a finite fit, so only the replicates
-    that have one count (a separated replicate fits its counts exactly, deviance 0, and would
-    make the test too ready to reject); ``n_resamples`` of the result is their number.
-
-    Parameters
-    ----------
-    density, jammed : array_like
-        Density and outcome of each run.
-    n_resamples : int, optional
-        Parametric-bootstrap replicates.
-    seed : int or numpy.random.Generator, optional
-        Seed of the replicates.
-
-    Returns
-    -------
-    LogisticGoF
-        ``status`` is ``"ok"`` when the fit on all runs is (else the fit's status, and NaN
-        statistics: a separated or degenerate fit reproduces the data exactly and tests
-        nothing), or ``"too-few-densities"`` with fewer than three densities.
+    """Goodness of fit of ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` to per-run
+    outcomes: :func:`lga.stats.logistic_gof` (grouped deviance and Pearson statistic, their
+    asymptotic chi-square tails, and the parametric-bootstrap p to read) as a
+    :class:`LogisticGoF`, whose ``n_resamples`` is the number of replicates with a finite refit.
     """
-    d = np.asarray(density, dtype=float)
-    y = np.asarray(jammed, dtype=bool)
-    fit = fit_logistic(d, y)
-    dens, inv = np.unique(d, return_inverse=True)
-    n = np.bincount(inv).astype(float)
-    k = np.bincount(inv, weights=y).astype(float)
-    dof = dens.size - 2
-    nan = float("nan")
-    if fit.status != "ok" or dof < 1:
-        status = fit.status if fit.status != "ok" else "too-few-densities"
-        return LogisticGoF(status, nan, nan, max(dof, 0), nan, nan, nan, 0)
-    prob = special.expit((dens - fit.rho_c) / fit.width)
-    dev = float(_deviance(n, k, prob))
-    var = n * prob * (1 - prob)
-    # a fill where the curve is 0 or 1 to double precision adds nothing if its runs agree
-    pearson = float(
-        np.sum(np.divide((k - n * prob) ** 2, var, out=np.zeros_like(var), where=var > 0))
-    )
-    rng = np.random.default_rng(seed)
-    kb = rng.binomial(n.astype(np.int64), prob, size=(int(n_resamples), dens.size))
-    nb = np.broadcast_to(n, kb.shape)
-    # refits with the package's logistic solver, all replicates at once (lga.stats)
-    status, *_ = _classify(dens, nb, kb)
-    rows = np.flatnonzero(status == _OK)
-    if rows.size == 0:
-        return LogisticGoF("ok", dev, pearson, dof, float(stats.chi2.sf(dev, dof)),
-                           float(stats.chi2.sf(pearson, dof)), nan, 0)  # fmt: skip
-    c, sc = _standardise(dens)
-    b0, b1, _ = _newton_batch((dens - c) / sc, nb[rows], kb[rows])
-    dev_b = _deviance(n, kb[rows], special.expit(b0[:, None] + b1[:, None] * (dens - c) / sc))
-    p_boot = float((np.sum(dev_b >= dev - 1e-9) + 1) / (rows.size + 1))
-    return LogisticGoF("ok", dev, pearson, dof, float(stats.chi2.sf(dev, dof)),
-                       float(stats.chi2.sf(pearson, dof)), p_boot, int(rows.size))  # fmt: skip
+    g = stats_logistic_gof(density, jammed, n_resamples, seed)
+    return LogisticGoF(g["status"], g["deviance"], g["pearson"], g["df"], g["p_deviance_chi2"],
+                       g["p_pearson_chi2"], g["p"], g["n_replicates"])  # fmt: skip

@@ -606,28 +606,37 @@ def _deviance(n, k, eta):
 def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> dict:
     """Goodness of fit of the logistic jam curve: its deviance and a parametric-bootstrap p.
 
-    The deviance ``D`` of the fit on all runs is compared with its distribution under the
-    fitted logistic itself: ``n_resamples`` tables of the same densities and runs are drawn
-    from the fitted probabilities and refitted, and ``p = (1 + #{D* >= D}) / (1 + B)`` over the
-    ``B`` replicates whose refit is finite (separated replicates have no finite maximum and are
-    left out; their number is returned). A bootstrap, not the chi-square law with ``D - 2``
-    degrees of freedom, because with tens of runs per density and probabilities near 0 or 1
-    the chi-square approximation of the deviance does not hold. A small ``p`` (say < 0.05)
-    rejects the logistic shape; its ``rho_c`` interval then describes a model that does not
-    describe the data.
+    With ``n_i`` runs and ``k_i`` jams at density ``rho_i`` and the fitted probabilities ``P_i``
+    (the maximum-likelihood fit of :func:`fit_logistic`), the grouped deviance
+    ``D = 2 sum [k ln(k / nP) + (n - k) ln((n - k) / n(1 - P))]`` and the Pearson statistic
+    ``X2 = sum (k - nP)^2 / (nP(1 - P))`` both have ``densities - 2`` degrees of freedom. Their
+    chi-square tails assume many runs per density and ``nP`` not small; with tens of runs per
+    density and most densities far from ``rho_c`` that does not hold, so the p to read is the
+    parametric bootstrap's: ``n_resamples`` tables of the same densities and runs drawn from the
+    fitted probabilities, each refitted, and ``p = (1 + #{D* >= D}) / (1 + B)`` over the ``B``
+    replicates whose refit is finite (a separated replicate fits its counts exactly, deviance 0,
+    and would make the test too ready to reject). A small ``p`` (say < 0.05) rejects the
+    logistic shape; its ``rho_c`` interval then describes a model that does not describe the
+    data.
 
     Returns
     -------
     dict
-        ``deviance``, ``df`` (distinct densities - 2), ``p`` (NaN when the fit on all runs is
-        not ``"ok"``), ``n_replicates`` (``B``).
+        ``status`` (``"ok"``; else the fit's own status, or ``"too-few-densities"`` with fewer
+        than three densities, and NaN statistics), ``deviance``, ``pearson``, ``df``
+        (densities - 2), ``p_deviance_chi2`` and ``p_pearson_chi2`` (the asymptotic tails),
+        ``p`` (the bootstrap's) and ``n_replicates`` (``B``).
     """
     d = _as_finite_1d(density, "density")
     y = _as_bool_1d(jammed, "jammed")
     dens, _, n, k = _group(d, y)
-    out = {"deviance": np.nan, "df": int(dens.size) - 2, "p": np.nan, "n_replicates": 0}
+    df = int(dens.size) - 2
+    nan = float("nan")
+    out = {"status": "ok", "deviance": nan, "pearson": nan, "df": max(df, 0),
+           "p_deviance_chi2": nan, "p_pearson_chi2": nan, "p": nan, "n_replicates": 0}  # fmt: skip
     status, *_ = _classify(dens, n[None, :], k[None, :])
-    if status[0] != _OK:
+    if status[0] != _OK or df < 1:
+        out["status"] = _STATUS[int(status[0])] if status[0] != _OK else "too-few-densities"
         return out
     c, s = _standardise(dens)
     z = (dens - c) / s
@@ -635,6 +644,13 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> dict:
     eta = b0[0] + b1[0] * z
     p_fit = special.expit(eta)
     dev = float(_deviance(n, k, eta))
+    var = n * p_fit * (1 - p_fit)
+    # a density where the curve is 0 or 1 to double precision adds nothing if its runs agree
+    pearson = float(
+        np.sum(np.divide((k - n * p_fit) ** 2, var, out=np.zeros_like(var), where=var > 0))
+    )
+    out.update(deviance=dev, pearson=pearson, p_deviance_chi2=float(stats.chi2.sf(dev, df)),
+               p_pearson_chi2=float(stats.chi2.sf(pearson, df)))  # fmt: skip
     rng = np.random.default_rng(seed)
     kb = rng.binomial(n, p_fit, size=(_check_resamples(n_resamples), dens.size))
     nb = np.broadcast_to(n, kb.shape)
@@ -644,8 +660,12 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> dict:
         bb0, bb1, _ = _newton_batch(z, nb[fit], kb[fit])
         devb = _deviance(nb[fit], kb[fit], bb0[:, None] + bb1[:, None] * z)
         out["p"] = float((1 + np.count_nonzero(devb >= dev - 1e-9)) / (1 + fit.size))
-    out.update(deviance=dev, n_replicates=int(fit.size))
+    out["n_replicates"] = int(fit.size)
     return out
+
+
+#: the goodness-of-fit keys :func:`critical_density` reports (prefixed ``gof_``)
+GOF_KEYS = ("deviance", "df", "p", "n_replicates")
 
 
 def _case_resample(inv: np.ndarray, y: np.ndarray, n_groups: int, n_resamples: int, rng):
@@ -749,6 +769,7 @@ def critical_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dict
     else:
         low, high = min(fit.low, b_low), max(fit.high, b_high)
         method = "bracket" if (low, high) == (fit.low, fit.high) else f"bracket+{boot}"
+    gof = logistic_gof(d, y, n_resamples, rng)  # after the interval's draws: it is unchanged
     return {
         "rho_c": float(fit.rho_c),
         "low": float(low),
@@ -759,7 +780,7 @@ def critical_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dict
         "n_runs": int(d.size),
         "n_densities": int(dens.size),
         "separated_fraction": float(np.mean(status_b != _OK)),
-        **{f"gof_{key}": value for key, value in logistic_gof(d, y, n_resamples, rng).items()},
+        **{f"gof_{key}": gof[key] for key in GOF_KEYS},
     }
 
 
