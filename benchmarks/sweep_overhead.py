@@ -2,6 +2,8 @@
 
     python benchmarks/sweep_overhead.py [--sweeps jam400,jam12000] [--per-job auto]
                                         [--out results/benchmarks]
+    python benchmarks/sweep_overhead.py --dry-run-only --sweeps jam400,jam12000,jam100000 \
+                                        [--before DIR] [--repeats 1]
 
 For each sweep (``jam400``: density 20 x g 5 x p 4, 1 seed x 300 steps; ``jam12000``: density 40
 x g 10 x p 10 x outlet_width 3, 4 seeds x 1000 steps; ``jam3000``: the same with g 5 x p 5, a
@@ -18,12 +20,19 @@ and animations off) and measures there
 
 ``--per-job`` sets the sweep key ``points_per_job`` (``auto``, or 1 for one job per point).
 Writes ``sweep_overhead.json`` and ``sweep_overhead.md`` to ``--out``.
+
+``--dry-run-only`` measures only the DAG (``snakemake -n``: wall time, peak memory, jobs), of
+this tree's workflow and package and, with ``--before DIR`` (a checkout of another commit,
+e.g. ``git archive 7712661 | tar -x -C DIR``), of DIR's, alternating before and after
+``--repeats`` times per sweep in the same run; ``jam100000`` is one density axis of 100,000
+values (1 seed x 300 steps). Writes ``sweep_dag.json`` and ``sweep_dag.md``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -40,8 +49,8 @@ JAM = {"H": 200, "W": 20, "mu": 0.02, "wall_roughness": 0.5, "friction": True,
        "friction_region": "narrow", "neck_length": 4, "funnel_slope": 1}  # fmt: skip
 
 
-def grid(n, low, high):
-    return [round(low + (high - low) * k / (n - 1), 4) for k in range(n)]
+def grid(n, low, high, digits=4):
+    return [round(low + (high - low) * k / (n - 1), digits) for k in range(n)]
 
 
 SWEEPS = {
@@ -59,6 +68,10 @@ SWEEPS = {
         "axes": {"density": grid(40, 0.025, 1.0), "g": grid(10, 0.1, 0.3),
                  "p": grid(10, 0.05, 0.25), "outlet_width": [4, 6, 8]},
     },
+    "jam100000": {
+        "scene": "jam", "steps": 300, "seeds": 1, "set": {**JAM, "outlet_width": 6},
+        "axes": {"density": grid(100_000, 0.05, 1.0, digits=7)},
+    },
 }  # fmt: skip
 
 MEASURE = (
@@ -69,26 +82,29 @@ MEASURE = (
 )
 
 
-def snakemake(folder: Path, *args: str) -> tuple[float, float]:
-    """Wall seconds and peak memory (MB) of one snakemake run in ``folder``."""
+def snakemake(folder: Path, *args: str, code: Path | None = None) -> tuple[float, float]:
+    """Wall seconds and peak memory (MB) of one snakemake run in ``folder`` (with the package
+    of the tree ``code`` first on the path, if given)."""
     env = dict(os.environ)  # the kernel's usual cache (lga/__pycache__), warm after the first run
+    if code is not None:
+        env["PYTHONPATH"] = str(code)
     cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args]
     proc = subprocess.run([sys.executable, "-c", MEASURE, *cmd], cwd=folder, env=env,
                           capture_output=True, text=True, check=False)  # fmt: skip
-    wall, rss, code = proc.stdout.split()
+    wall, rss, code = proc.stdout.split()[-3:]
     if int(code) != 0:
         sys.stderr.write(proc.stderr)
         raise SystemExit(f"snakemake {' '.join(args)} failed in {folder}")
     return float(wall), int(rss) / 1024
 
 
-def make_workflow(folder: Path, name: str, sweep: dict) -> None:
-    shutil.copy(ROOT / "Snakefile", folder)
-    shutil.copytree(ROOT / "workflow", folder / "workflow",
+def make_workflow(folder: Path, name: str, sweep: dict, code: Path = ROOT) -> None:
+    shutil.copy(code / "Snakefile", folder)
+    shutil.copytree(code / "workflow", folder / "workflow",
                     ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
     (folder / "sweeps").mkdir()
     (folder / "sweeps" / f"{name}.yaml").write_text(yaml.safe_dump(sweep))
-    defaults = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    defaults = yaml.safe_load((code / "config" / "config.yaml").read_text())
     config = {
         "sweeps_dir": "sweeps",
         "figures": {fig: None for fig in defaults["figures"]},
@@ -148,15 +164,77 @@ def measure(name: str, per_job, tmp: Path) -> dict:
     }
 
 
+def dry_run_jobs(folder: Path, code: Path) -> int:
+    """Jobs of the dry run (the 'total' line of ``snakemake -n``'s job counts)."""
+    env = {**os.environ, "PYTHONPATH": str(code)}
+    cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", "-n", "--cores", "2"]
+    out = subprocess.run(cmd, cwd=folder, env=env, capture_output=True, text=True).stdout
+    totals = [line.split()[-1] for line in out.splitlines() if line.startswith("total")]
+    return int(totals[-1]) if totals else -1
+
+
+def dry_runs(names: list[str], before: Path | None, repeats: int, tmp: Path) -> list[dict]:
+    """DAG wall time and peak memory of each sweep, after (this tree) and before (``before``),
+    alternating, ``repeats`` times each."""
+    trees = [("after", ROOT)] + ([("before", before)] if before is not None else [])
+    rows = []
+    for name in names:
+        sweep = {**SWEEPS[name], "outputs": ["summary"], "points_per_job": "auto"}
+        n = math.prod(len(v) for v in sweep["axes"].values())
+        folders = {}
+        for label, code in trees:
+            folders[label] = tmp / f"{name}_{label}"
+            folders[label].mkdir()
+            make_workflow(folders[label], name, sweep, code)
+        for rep in range(repeats):
+            for label, code in trees if rep % 2 == 0 else trees[::-1]:
+                wall, mb = snakemake(folders[label], "-n", "--quiet", "--cores", "2", code=code)
+                row = {"sweep": name, "points": n, "code": label, "repeat": rep,
+                       "dag_seconds": wall, "dag_peak_mb": mb,
+                       "load_average": os.getloadavg()[0]}  # fmt: skip
+                if rep == 0:
+                    row["jobs"] = dry_run_jobs(folders[label], code)
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+    return rows
+
+
+def write_dry_runs(rows: list[dict], out: Path, before: Path | None) -> None:
+    result = {"rows": rows, "before": str(before) if before else None, "cores": os.cpu_count(),
+              "date": time.strftime("%Y-%m-%d %H:%M:%S")}  # fmt: skip
+    (out / "sweep_dag.json").write_text(json.dumps(result, indent=2))
+    lines = [
+        "| sweep | points | code | jobs | `snakemake -n` wall (s) | peak (MB) | load average |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['sweep']} | {r['points']:,} | {r['code']} | {r.get('jobs', '')} | "
+            f"{r['dag_seconds']:.1f} | {r['dag_peak_mb']:.0f} | {r['load_average']:.1f} |"
+        )
+    lines.append(f"\nBefore: {result['before']}; {result['cores']} cores, {result['date']}.")
+    (out / "sweep_dag.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sweeps", default="jam400,jam12000")
     ap.add_argument("--per-job", default="auto", help="points_per_job: auto or a number")
     ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    ap.add_argument("--dry-run-only", action="store_true", help="measure only the DAG")
+    ap.add_argument("--before", help="another tree (workflow and package) to compare with")
+    ap.add_argument("--repeats", type=int, default=1, help="dry runs per sweep and tree")
     args = ap.parse_args(argv)
     per_job = args.per_job if args.per_job == "auto" else int(args.per_job)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.dry_run_only:
+        before = Path(args.before).resolve() if args.before else None
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = dry_runs(args.sweeps.split(","), before, args.repeats, Path(tmp))
+        write_dry_runs(rows, out, before)
+        return 0
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.sweeps.split(","):

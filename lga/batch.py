@@ -16,22 +16,37 @@ The points are the product of ``--axes`` expanded by :func:`lga.sweep.expand_poi
 names are the workflow's; ``--slice START:STOP`` picks a chunk of them (default: all).
 ``--skip-complete`` leaves out a point whose every output file already exists (a file with its
 final name is complete, since it was renamed only after it was written): a killed batch, rerun
-with it, does only the points it had not finished. The workflow does not pass it, because
-Snakemake removes a job's outputs before it runs the job; there a killed chunk reruns whole.
+with it, does only the points it had not finished. The workflow does not pass it to the chunk
+jobs that declare every file of their points, because Snakemake removes a job's outputs before
+it runs the job; there a killed chunk reruns whole.
+
+A large sweep's chunk job (sweep key ``manifests``) declares only its manifest and runs through
+:func:`run_chunk` (``workflow/scripts/simulate_chunk.py``): beside its files each point gets a
+record ``POINT/point.json`` (its parameter key, :func:`lga.sweep.point_key`, and the SHA-256
+of every file), written last and atomically, so a point with a record is complete. A rerun of
+the chunk (its points or their parameters changed, or it was killed) skips every point whose
+record has the same key and whose files still have the recorded checksums, and simulates the
+others; the manifest ``chunks/chunkI.json`` (every point's record) is written last.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
+import os
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from . import io
 from .cli import parse_seeds, parse_sets
 from .scenes import SCENES, ParameterError
-from .sweep import OUTPUT_FILES, expand_points
+from .sweep import OUTPUT_FILES, expand_points, point_key
+
+#: a point's record in its folder (chunk jobs with manifests)
+RECORD = "point.json"
 
 
 def write_outputs(res, paths: dict[str, Path]) -> None:
@@ -157,6 +172,135 @@ def run(args) -> int:
     wall = time.perf_counter() - t_all
     print(f"{done} points run, {skipped} skipped (complete) in {wall:.2f} s", file=sys.stderr)
     return 0
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 (hex) of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def point_record(folder: Path, key: str, files: Sequence[str]) -> dict | None:
+    """The record of a point in ``folder`` if it is complete under ``key``: a readable
+    ``point.json`` with that key and exactly ``files``, each present with the recorded
+    SHA-256; else None (the point is to be simulated)."""
+    try:
+        record = json.loads((folder / RECORD).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("key") != key:
+        return None
+    recorded = record.get("files")
+    if not isinstance(recorded, dict) or sorted(recorded) != sorted(files):
+        return None
+    for name in files:
+        try:
+            if file_digest(folder / name) != recorded[name]:
+                return None
+        except OSError:
+            return None
+    return record
+
+
+def write_json(path: Path, data) -> None:
+    """``data`` as JSON at ``path``, atomically (:func:`lga.io.atomic_path`)."""
+    with io.atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+
+
+def run_chunk(
+    *,
+    scene: str,
+    fixed: Mapping[str, str],
+    points: Sequence[tuple[str, Mapping[str, str]]],
+    outputs: Sequence[str],
+    seeds: int,
+    steps: int,
+    master_seed: int,
+    precision_bits: int,
+    record_every: int,
+    snapshot_every: int,
+    quiet_steps: int,
+    model: str,
+    root: str | os.PathLike,
+    manifest: str | os.PathLike,
+    sweep: str = "",
+    threads: int = 1,
+    out=None,
+) -> tuple[int, int]:
+    """Run the points of one chunk of a sweep with manifests; returns (run, skipped).
+
+    ``points``: (name, {axis: text}) of each point; ``fixed``: the sweep's ``set`` as text;
+    the files go to ``root/NAME/`` as :func:`run` writes them. A point whose record
+    (:func:`point_record`) matches its key is skipped; any other point's record is removed,
+    the point simulated, its files written, then its record. The manifest (sweep, chunk, and
+    each point's record, in the order given) is written at ``manifest`` last, atomically.
+    """
+    from .sim import RunOptions, run_scene
+
+    out = out or sys.stdout
+    root = Path(root)
+    files = [OUTPUT_FILES[kind] for kind in outputs]
+    record_every = record_every if "trace" in outputs else 0
+    snapshot_every = snapshot_every if "snapshots" in outputs else 0
+    records = {}
+    done = skipped = 0
+    t_all = time.perf_counter()
+    for name, values in points:
+        params = {**fixed, **values}
+        spec = {"scene": scene, "params": params, "seeds": int(seeds), "steps": int(steps),
+                "master_seed": int(master_seed), "precision_bits": int(precision_bits),
+                "record_every": int(record_every), "snapshot_every": int(snapshot_every),
+                "quiet_steps": int(quiet_steps), "outputs": sorted(outputs),
+                "model": model}  # fmt: skip
+        key = point_key(spec)
+        folder = root / name
+        record = point_record(folder, key, files)
+        if record is not None:
+            records[name] = record
+            skipped += 1
+            continue
+        (folder / RECORD).unlink(missing_ok=True)
+        opts = RunOptions(
+            int(steps), list(range(int(seeds))), int(master_seed), int(precision_bits),
+            record_every, snapshot_every, entropy="entropy" in outputs,
+            spacetime="spacetime" in outputs, quiet_steps=int(quiet_steps), threads=threads,
+        )  # fmt: skip
+        t0 = time.perf_counter()
+        try:
+            res = run_scene(scene, params, opts)
+        except ParameterError as err:
+            raise ParameterError(f"point {name}: {err}") from None
+        wall = time.perf_counter() - t0
+        write_outputs(res, {kind: folder / OUTPUT_FILES[kind] for kind in outputs})
+        record = {"key": key, "files": {f: file_digest(folder / f) for f in files}}
+        write_json(folder / RECORD, record)
+        records[name] = record
+        out.write(f"{name}\n" + "\n".join(report_lines(res, wall)) + "\n")
+        done += 1
+    chunk = Path(manifest).stem
+    write_json(Path(manifest), {"sweep": sweep, "chunk": chunk, "points": records})
+    wall = time.perf_counter() - t_all
+    out.write(f"{done} points run, {skipped} skipped (complete, same parameters) in {wall:.2f} s\n")
+    return done, skipped
+
+
+def read_manifests(paths: Sequence[str | os.PathLike]) -> dict[str, dict]:
+    """Point name -> record over the manifests ``paths`` (:func:`run_chunk`); a point listed
+    twice is an error naming both manifests."""
+    records: dict[str, dict] = {}
+    where: dict[str, str] = {}
+    for path in paths:
+        data = json.loads(Path(path).read_text())
+        for name, record in data["points"].items():
+            if name in records:
+                raise ValueError(f"point {name} is in both {where[name]} and {path}")
+            records[name] = record
+            where[name] = os.fspath(path)
+    return records
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -326,9 +326,54 @@ def get_scene(name: str) -> Scene:
     return SCENES[name]
 
 
-def resolve(scene: str, overrides: Mapping[str, Any] | None = None) -> dict:
-    """Defaults of ``scene`` updated by ``overrides``, converted and range-checked."""
-    return resolve_point(scene, overrides)[0]
+def resolve(
+    scene: str, overrides: Mapping[str, Any] | None = None, cache: dict | None = None
+) -> dict:
+    """Defaults of ``scene`` updated by ``overrides``, converted and range-checked.
+
+    ``cache``: a dict kept across the calls for many points of one scene (a sweep): each
+    ``(parameter, value)`` is converted once, and the fill check's numbers (fluid cells and
+    fill cells of the geometry, which does not depend on the density) are computed once per
+    set of the other parameters. Same results and errors as without it.
+    """
+    if cache is None:
+        return resolve_point(scene, overrides)[0]
+    sc = get_scene(scene)
+    prm = sc.defaults()
+    for key, value in (overrides or {}).items():
+        memo = (scene, key, value)
+        if memo not in cache:
+            cache[memo] = _convert(sc, scene, key, value)
+        prm[key] = cache[memo]
+    sc.checks(prm)
+    shape = (scene, tuple(sorted((k, v) for k, v in prm.items() if k != "density")))
+    if shape not in cache:
+        geo = sc.build(prm)
+        cache[shape] = (geo.n_fluid, int(geo.fill.sum()))
+    _check_fill(prm, *cache[shape])
+    return prm
+
+
+def _convert(sc: Scene, scene: str, key: str, value: Any) -> Any:
+    try:
+        spec = sc.param(key)
+    except KeyError:
+        names = ", ".join(p.name for p in sc.params)
+        raise ParameterError(
+            f"unknown parameter {key!r} for scene {scene}: allowed {names}"
+        ) from None
+    return spec.convert(value)
+
+
+def _check_fill(prm: dict, n_fluid: int, fill_cells: int) -> None:
+    """The point's particles must fit in the channels of its fill region."""
+    n = int(round(prm["density"] * n_fluid))
+    capacity = 7 * fill_cells
+    if n > capacity:
+        raise ParameterError(
+            f"density={prm['density']:g}: {n} particles do not fit in the fill region "
+            f"({capacity} channels); must be at most {capacity / max(n_fluid, 1):.4g}"
+        )
 
 
 def resolve_point(scene: str, overrides: Mapping[str, Any] | None = None) -> tuple[dict, Geometry]:
@@ -336,24 +381,10 @@ def resolve_point(scene: str, overrides: Mapping[str, Any] | None = None) -> tup
     sc = get_scene(scene)
     prm = sc.defaults()
     for key, value in (overrides or {}).items():
-        try:
-            spec = sc.param(key)
-        except KeyError:
-            names = ", ".join(p.name for p in sc.params)
-            raise ParameterError(
-                f"unknown parameter {key!r} for scene {scene}: allowed {names}"
-            ) from None
-        prm[key] = spec.convert(value)
+        prm[key] = _convert(sc, scene, key, value)
     sc.checks(prm)
     geo = sc.build(prm)
-    n_fluid = geo.n_fluid
-    n = int(round(prm["density"] * n_fluid))
-    capacity = 7 * int(geo.fill.sum())
-    if n > capacity:
-        raise ParameterError(
-            f"density={prm['density']:g}: {n} particles do not fit in the fill region "
-            f"({capacity} channels); must be at most {capacity / max(n_fluid, 1):.4g}"
-        )
+    _check_fill(prm, geo.n_fluid, int(geo.fill.sum()))
     return prm, geo
 
 

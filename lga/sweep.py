@@ -13,7 +13,9 @@ are computed in one place:
   ``lga run``;
 * :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`;
 * :func:`points_per_job`, :func:`chunks`: how many points one simulation job runs (the key
-  ``points_per_job``, or chosen from the work of a point) and the points of each job.
+  ``points_per_job``, or chosen from the work of a point) and the points of each job;
+  :func:`manifest_chunks`, :func:`point_key`: the chunks of a sweep run with manifests (key
+  ``manifests``: large sweeps), points assigned by a hash of their names.
 
 Nothing here simulates. Checking a sweep against its schema needs ``jsonschema`` and reading
 files needs ``pyyaml`` (both come with Snakemake); they are imported only when used.
@@ -25,7 +27,9 @@ from the non-scene part in SCHEMA (default ``workflow/schemas/sweep.schema.yaml`
 from __future__ import annotations
 
 import copy
+import hashlib
 import itertools
+import json
 import math
 import re
 import sys
@@ -81,6 +85,9 @@ MIN_JOBS = 4
 MAX_FILE_BYTES = 16 * 2**20
 MAX_YAML_VALUES = 1_000_000
 MAX_POINTS = 200_000
+# Sweeps of more points than this declare one manifest per chunk job instead of every point's
+# files (key `manifests: auto`, manifest_chunks): Snakemake's cost is per declared file.
+MANIFEST_POINTS = 2000
 # A sweep or point name is a folder name and, with ".log", a log's file name.
 NAME_MAX = 255 - len(".log")
 # Characters of a value quoted in a message.
@@ -277,7 +284,9 @@ def read_yaml(path: str | Path, what: str = "YAML file") -> Any:
         raise SweepError(
             f"{where}: not UTF-8 text (byte {err.start} is 0x{data[err.start]:02x})"
         ) from None
-    loader = yaml.SafeLoader(text)
+    # libyaml's parser when PyYAML has it (about 10x faster on long axes; same nodes, same
+    # errors with their line and column), else the pure-Python one
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)(text)
     try:
         node = loader.get_single_node()
         if node is None:
@@ -359,6 +368,7 @@ class Sweep:
     description: str = ""
     cells: int = 0  # cells (H x W) of the sweep's largest grid
     job_points: int | str = "auto"  # key `points_per_job`: a number or "auto"
+    manifests: bool | str = "auto"  # key `manifests`: chunk manifests (see manifest_chunks)
     adapt: Any = None  # key `adapt`: a lga.adapt.Design (points are then the slices)
 
     def params(self, point: str) -> dict[str, str]:
@@ -488,6 +498,7 @@ def expand(
     cells = 0
     shapes: set[tuple[int, int]] = set()
     recirculates = True
+    cache: dict = {}  # conversions and fill checks shared by the points (lga.scenes.resolve)
     for point, values in points.items():
         try:
             check_name("point", point)
@@ -495,7 +506,7 @@ def expand(
             raise SweepError(f"{where}: {err}") from None
         for end in ends:
             try:
-                params = resolve(sweep["scene"], {**fixed, **values, **end})
+                params = resolve(sweep["scene"], {**fixed, **values, **end}, cache=cache)
             except ParameterError as err:
                 at = f" (key 'adapt/range' at {design.axis}={end[design.axis]})" if end else ""
                 raise SweepError(f"{where}: point {point}{at}: {err}") from None
@@ -525,6 +536,7 @@ def expand(
         description=sweep["description"],
         cells=cells,
         job_points=sweep["points_per_job"],
+        manifests=sweep.get("manifests", "auto"),
         adapt=design,
     )
 
@@ -572,12 +584,56 @@ def chunks(sweep: Sweep) -> list[list[str]]:
     return [names[a:b] for a, b in chunk_slices(len(names), points_per_job(sweep))]
 
 
+def wants_manifests(sweep: Sweep) -> bool:
+    """Whether the key ``manifests`` asks for chunk manifests: ``true``, or ``auto`` with more
+    than :data:`MANIFEST_POINTS` points (the workflow also needs that no rule reads the
+    sweep's per-point files, workflow/rules/common.smk)."""
+    if sweep.manifests == "auto":
+        return len(sweep.points) > MANIFEST_POINTS
+    return bool(sweep.manifests)
+
+
+def chunk_index(point: str, count: int) -> int:
+    """The chunk (0 .. count-1) of a point: a hash of its name, so a point stays in its chunk
+    whatever other points the sweep gains or loses (while the number of chunks stays)."""
+    digest = hashlib.blake2b(point.encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "big") % count
+
+
+def manifest_chunks(sweep: Sweep) -> dict[str, list[str]]:
+    """Chunk name (``chunkI``) -> point names, in point order, of a sweep run with manifests.
+
+    Each point goes to chunk :func:`chunk_index` of ``count`` chunks, ``count`` the power of
+    two at or above points / :func:`points_per_job` (so a chunk holds about half to all of
+    ``points_per_job`` points, and the count changes only when the sweep doubles or halves).
+    A changed or added point changes only its own chunk. Empty chunks are left out.
+    """
+    names = list(sweep.points)
+    jobs = -(-len(names) // points_per_job(sweep))
+    count = 1 << (jobs - 1).bit_length()
+    out: dict[int, list[str]] = {}
+    for name in names:
+        out.setdefault(chunk_index(name, count), []).append(name)
+    return {f"chunk{i}": out[i] for i in sorted(out)}
+
+
+def point_key(spec: Mapping[str, Any]) -> str:
+    """Digest (SHA-256, hex) of a point's run as a mapping: scene, parameters as text, seeds,
+    steps, master seed, run options of its outputs and the model (package version and scene
+    defaults; :func:`lga.batch.run_chunk` builds it). A chunk job skips a point whose files
+    were written under the same key."""
+    text = json.dumps(spec, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def rule_names(sweep: Sweep) -> list[str]:
     """Names of the simulation rules of ``sweep`` in workflow/rules/simulate.smk: one rule
-    ``simulate_NAME`` for one point per job, else ``simulate_NAME_chunkI`` per chunk."""
+    ``simulate_NAME`` for one point per job (and for a sweep run with manifests, whose rule
+    has a ``chunk`` wildcard), else ``simulate_NAME_chunkI`` per chunk."""
     if points_per_job(sweep) == 1:
         return [f"simulate_{sweep.name}"]
-    return [f"simulate_{sweep.name}_chunk{i}" for i in range(len(chunks(sweep)))]
+    names = [f"simulate_{sweep.name}_chunk{i}" for i in range(len(chunks(sweep)))]
+    return [f"simulate_{sweep.name}", *names]
 
 
 def check_rule_names(sweeps: Mapping[str, Sweep]) -> None:
@@ -642,8 +698,6 @@ def load_sweeps(
 
 
 def main(argv: list[str] | None = None) -> int:
-    import json
-
     args = sys.argv[1:] if argv is None else argv
     path = args[0] if args else "workflow/schemas/sweep.schema.yaml"
     print(json.dumps(read_schema(path), indent=2))

@@ -1,5 +1,6 @@
 # Per-sweep tables: all summaries, per-point statistics, critical density and peak flow, and
-# the density-wave numbers of sweeps with space-time output.
+# the density-wave numbers of sweeps with space-time output. The summaries of a sweep run with
+# chunk manifests are found through its manifests (the aggregate job's inputs).
 
 
 rule aggregate:
@@ -15,6 +16,7 @@ rule aggregate:
     params:
         sweep="{sweep}",
         points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
+        root="results/sweeps/{sweep}",
         by=stats_by,
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],

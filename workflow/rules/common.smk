@@ -18,9 +18,11 @@ from lga.sweep import (
     SweepError,
     chunk_slices,
     load_sweeps,
+    manifest_chunks,
     points_per_job,
     read_schema,
     seed_range,
+    wants_manifests,
 )
 
 # The sweep output each figure reads.
@@ -132,7 +134,27 @@ def point_file(sweep, point, kind):
 
 
 def sweep_files(sweep, kind):
+    """Every point's file of one kind, as the inputs of a rule that reads them all. A sweep
+    run with manifests does not declare these files (uses_manifests)."""
+    if uses_manifests(sweep):
+        raise WorkflowError(
+            f"sweep '{sweep}' ({SWEEPS[sweep].file}) runs with chunk manifests (key "
+            f"'manifests', {len(SWEEPS[sweep].points):,} points), so a rule cannot take its "
+            "per-point files as inputs; set 'manifests: false' in it to declare them"
+        )
     return [point_file(sweep, point, kind) for point in SWEEPS[sweep].points]
+
+
+def point_targets(sweep):
+    """What stands for a sweep's per-point files among the targets: the files themselves, or
+    the chunk manifests of a sweep run with manifests."""
+    if uses_manifests(sweep):
+        return sweep_manifests(sweep)
+    return [
+        point_file(sweep, p, kind)
+        for kind in SWEEPS[sweep].outputs
+        for p in SWEEPS[sweep].points
+    ]
 
 
 def density_sweeps():
@@ -147,8 +169,7 @@ def density_sweeps():
 def all_targets():
     targets = []
     for name, sweep in SWEEPS.items():
-        for kind in sweep.outputs:
-            targets += sweep_files(name, kind)
+        targets += point_targets(name)
         if "summary" in sweep.outputs:
             targets += [f"results/sweeps/{name}/summary.parquet"]
             targets += [f"results/sweeps/{name}/stats.parquet"]
@@ -217,6 +238,58 @@ def chunk_outputs(sweep, start, stop):
     return [point_file(sweep, p, kind) for p in points for kind in kinds]
 
 
+# Sweeps with chunk manifests (sweep key `manifests`, lga.sweep.manifest_chunks): one rule with
+# a `chunk` wildcard per sweep, whose job declares only results/sweeps/NAME/chunks/chunkI.json
+# and writes its points' files and records (lga.batch.run_chunk). Snakemake's cost is per
+# declared file and job (a 100,000-point sweep: 100,000 files before, 256 manifests now).
+MANIFEST_CHUNKS = {}
+
+
+def point_readers():
+    """Sweeps whose per-point files other rules take as inputs (figures, animations, the
+    discharge, clogging, avalanche and wave tables): these declare every file."""
+    names = {sweep for sweep, _ in FIGURES.values()}
+    names |= {sweep for sweep, _ in ANIMATIONS.values()}
+    names |= set(present([*DISCHARGE_SWEEPS.values(), AVALANCHE_FLAT, INTERPLAY_RHOC]))
+    readers = {"spacetime", "avalanches"}
+    return names | {n for n, sw in SWEEPS.items() if readers & set(sw.outputs)}
+
+
+def uses_manifests(sweep):
+    """Whether a sweep runs with chunk manifests: the key `manifests` asks for them
+    (lga.sweep.wants_manifests) and no rule reads its per-point files."""
+    if sweep not in MANIFEST_CHUNKS:
+        sw = SWEEPS[sweep]
+        chunked = wants_manifests(sw) and sweep not in point_readers()
+        if sw.manifests is True and not chunked:
+            raise WorkflowError(
+                f"{sw.where}: key 'manifests': true, but other rules read this sweep's "
+                "per-point files (figures, animations, discharge, clogging or wave tables); "
+                "set it to auto or false"
+            )
+        MANIFEST_CHUNKS[sweep] = manifest_chunks(sw) if chunked else None
+    return MANIFEST_CHUNKS[sweep] is not None
+
+
+def manifest_file(sweep, chunk):
+    return f"results/sweeps/{sweep}/chunks/{chunk}.json"
+
+
+def sweep_manifests(sweep):
+    """The chunk manifests of a sweep run with manifests: the inputs of its tables."""
+    uses_manifests(sweep)
+    return [manifest_file(sweep, chunk) for chunk in MANIFEST_CHUNKS[sweep]]
+
+
+def chunk_points(wildcards):
+    """(name, {axis: text}) of every point of one chunk (params of the chunk job)."""
+    sweep = SWEEPS[wildcards.sweep]
+    names = MANIFEST_CHUNKS[wildcards.sweep].get(wildcards.chunk)
+    if names is None:
+        raise WorkflowError(f"sweep '{wildcards.sweep}' has no {wildcards.chunk}")
+    return [(name, sweep.points[name]) for name in names]
+
+
 def chunk_args(sweep):
     """`python -m lga.batch` options of a sweep: fixed parameters, axes (JSON), outputs."""
     sw = SWEEPS[sweep]
@@ -231,6 +304,8 @@ def chunk_args(sweep):
 def summary_inputs(wildcards):
     if "summary" not in SWEEPS[wildcards.sweep].outputs:
         raise WorkflowError(f"sweep '{wildcards.sweep}' does not write 'summary'")
+    if uses_manifests(wildcards.sweep):
+        return sweep_manifests(wildcards.sweep)
     return sweep_files(wildcards.sweep, "summary")
 
 

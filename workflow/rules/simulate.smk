@@ -4,13 +4,56 @@
 # point per job gets one rule with a `{point}` wildcard that runs `lga run`; a chunked sweep
 # gets one rule per chunk, its outputs the files of the chunk's points (an output list cannot
 # hold a wildcard that differs between its files). A killed chunk job reruns whole.
+# A sweep run with chunk manifests (key `manifests`: large sweeps, common.smk uses_manifests)
+# gets one rule with a `{chunk}` wildcard whose output is the chunk's manifest only; its job
+# (workflow/scripts/simulate_chunk.py, lga.batch.run_chunk) writes the same per-point files
+# plus a record of each point, and on a rerun simulates only the points whose files are
+# missing or whose parameters changed. Points are assigned to chunks by a hash of their names.
 # SWEEPS holds the expanded sweeps (lga.sweep.Sweep): points, canonical values, run options.
 # `model` (unused by the command) ties each job to the package's scene defaults, so that a
 # changed default (a parameter the sweep does not set) reruns the job.
 
 
 for sweep_name, sweep in SWEEPS.items():
-    if points_per_job(sweep) == 1:
+    if uses_manifests(sweep_name):
+
+        rule:
+            name:
+                f"simulate_{sweep_name}"
+            output:
+                "results/sweeps/{sweep}/chunks/{chunk}.json",
+            log:
+                "results/logs/simulate/{sweep}/{chunk}.log",
+            wildcard_constraints:
+                sweep=sweep_name,
+                chunk="chunk[0-9]+",
+            group:
+                "sims"
+            conda:
+                "../envs/lga.yaml"
+            threads: config["threads"]
+            resources:
+                mem_mb=sim_resource(sweep_name, "mem_mb"),
+                runtime=sim_resource(sweep_name, "runtime"),
+            params:
+                sweep=sweep_name,
+                scene=sweep.scene,
+                fixed=sweep.fixed,
+                points=chunk_points,
+                outputs=sweep.outputs,
+                seeds=sweep.seeds,
+                steps=sweep.steps,
+                record_every=sweep.record_every,
+                snapshot_every=sweep.snapshot_every,
+                quiet_steps=sweep.quiet_steps,
+                precision_bits=sweep.precision_bits,
+                master_seed=config["master_seed"],
+                model=scene_model(sweep.scene),
+                root=f"results/sweeps/{sweep_name}",
+            script:
+                "../scripts/simulate_chunk.py"
+
+    elif points_per_job(sweep) == 1:
 
         rule:
             name:

@@ -105,6 +105,20 @@ properties:
       of simulation per job (estimated from steps x seeds x cells), with at least 4 jobs when
       the sweep has 4 points or more; 1: one job per point. Each point still writes its own
       files (results/sweeps/NAME/POINT/...); a job that is stopped reruns whole.
+  manifests:
+    oneOf:
+      - type: boolean
+      - const: auto
+    default: auto
+    description: >
+      Whether a simulation job declares one manifest per chunk
+      (results/sweeps/NAME/chunks/chunkI.json: its points, their parameter keys and file
+      checksums) instead of every file of its points, so that a sweep of many points builds
+      its workflow in seconds. The points' files are the same either way. `auto`: for a sweep
+      of more than 2,000 points whose per-point files no other rule reads (figures,
+      animations, discharge, clogging, wave tables); `true` for any chunked sweep that no such
+      rule reads; `false`: never. With manifests a chunk rerun skips the points whose files are
+      complete and whose parameters did not change (docs/performance.md).
   resources:
     type: object
     default: {}

@@ -1,12 +1,43 @@
-"""Concatenate a sweep's per-point summaries and compute per-point statistics."""
+"""Concatenate a sweep's per-point summaries and compute per-point statistics.
+
+The inputs are the summaries, or for a sweep run with chunk manifests the manifests
+(``chunks/chunkI.json``): then each point's summary is found in the sweep's folder and checked
+against the SHA-256 its manifest records."""
 
 import logging
+from pathlib import Path
 
 import numpy as np
 from workflow_io import log_to
 
+from lga.batch import file_digest, read_manifests
 from lga.io import read_many, write_table
 from lga.stats import point_stats
+
+
+def summary_paths(inputs, points, root):
+    """The summary of every point, in the sweep's point order: the inputs themselves, or
+    from the manifests among them (every point must be listed, with the file unchanged)."""
+    if not inputs or not str(inputs[0]).endswith(".json"):
+        return list(inputs)
+    records = read_manifests(inputs)
+    paths = []
+    for point in points:
+        record = records.get(point)
+        if record is None:
+            raise ValueError(f"point {point} is in none of the {len(inputs)} chunk manifests")
+        path = Path(root) / point / "summary.parquet"
+        try:
+            same = file_digest(path) == record["files"]["summary.parquet"]
+        except OSError:
+            same = False
+        if not same:
+            raise ValueError(
+                f"{path} is missing or differs from its chunk manifest; delete the manifest "
+                f"of point {point} (in {Path(root) / 'chunks'}) and run the workflow again"
+            )
+        paths.append(str(path))
+    return paths
 
 
 def aggregate(paths, points, sweep, by, confidence, n_resamples, seed, out_summary, out_stats):
@@ -31,7 +62,7 @@ if __name__ == "__main__":
     smk = snakemake  # noqa: F821
     log_to(smk)
     aggregate(
-        paths=list(smk.input),
+        paths=summary_paths(list(smk.input), smk.params.points, smk.params.root),
         points=smk.params.points,
         sweep=smk.params.sweep,
         by=smk.params.by,
