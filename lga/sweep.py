@@ -628,12 +628,13 @@ def point_key(spec: Mapping[str, Any]) -> str:
 
 def rule_names(sweep: Sweep) -> list[str]:
     """Names of the simulation rules of ``sweep`` in workflow/rules/simulate.smk: one rule
-    ``simulate_NAME`` for one point per job (and for a sweep run with manifests, whose rule
-    has a ``chunk`` wildcard), else ``simulate_NAME_chunkI`` per chunk."""
+    ``simulate_NAME`` for one point per job, else ``simulate_NAME_chunkI`` per chunk, and for
+    a sweep that may run with manifests (:func:`wants_manifests`) also ``simulate_NAME``,
+    whose rule then has a ``chunk`` wildcard."""
     if points_per_job(sweep) == 1:
         return [f"simulate_{sweep.name}"]
     names = [f"simulate_{sweep.name}_chunk{i}" for i in range(len(chunks(sweep)))]
-    return [f"simulate_{sweep.name}", *names]
+    return [f"simulate_{sweep.name}", *names] if wants_manifests(sweep) else names
 
 
 def check_rule_names(sweeps: Mapping[str, Sweep]) -> None:

@@ -4,13 +4,17 @@
   as one ``lga run`` job per point;
 - an interrupted sweep (a hard kill, no clean-up) resumes with a plain rerun and gives the same
   tables and traces as the uninterrupted run, with one job per point and with chunks (a killed
-  chunk job reruns whole); no partial file is ever accepted.
+  chunk job reruns whole; with manifests it reruns only its unfinished points); no partial
+  file is ever accepted;
+- with chunk manifests (sweep key ``manifests``, large sweeps) the same files, and a changed
+  point reruns only its own chunk and, in it, only itself.
 
 The reference run starts in the background when the first test asks for it and runs next to
 that test's own workflow (the machine has two cores); every test waits for it before comparing.
 """
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -19,6 +23,10 @@ import time
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+import yaml
+
+from lga.batch import RECORD
+from lga.sweep import chunk_index
 
 from .helpers import same_file
 from .test_workflow import TINY_JAM, importable, make_workflow
@@ -49,7 +57,9 @@ def results(folder):
 
 
 def files(folder):
-    return sorted(p.relative_to(results(folder)) for p in results(folder).rglob("*") if p.is_file())
+    """The sweep's result files, without the records and manifests of a sweep with manifests."""
+    found = [p.relative_to(results(folder)) for p in results(folder).rglob("*") if p.is_file()]
+    return sorted(p for p in found if p.name != RECORD and p.parts[0] != "chunks")
 
 
 class Reference:
@@ -101,10 +111,62 @@ def test_chunked_workflow_gives_the_same_files(tmp_path, reference):
     assert sorted(p.name for p in logs.iterdir()) == ["chunk0.log", "chunk1.log"]
 
 
-# one job per point (lga run), and chunks of points (lga.batch: `auto` gives 2 points a job here)
-@pytest.mark.parametrize("per_job", [1, "auto"])
+def simulated(folder):
+    """Points simulated by the chunk jobs of a sweep with manifests, from their logs."""
+    logs = folder / "results" / "logs" / "simulate" / "tiny"
+    return sorted(
+        line for log in logs.glob("chunk*.log") for line in log.read_text().splitlines()
+        if line.startswith("density=")
+    )  # fmt: skip
+
+
+def test_manifest_workflow_gives_the_same_files_and_reruns_one_point(tmp_path, reference):
+    """manifests: true (chunks of 2 points, 4 hashed chunks): the same per-point files and
+    tables as one `lga run` per point; replacing one axis value reruns the chunks of the old
+    and the new point only, which simulate the new point only."""
+    sweep = {**SWEEP, "points_per_job": 2, "manifests": True}
+    make_workflow(tmp_path, {"tiny": sweep})
+    plan = finish(start(tmp_path, "-n", "--cores", "1", "--quiet", "rules"))
+    assert "simulate_tiny " in plan and "simulate_tiny_chunk" not in plan
+    finish(start(tmp_path, "-j2"))
+    assert "Nothing to be done" in finish(start(tmp_path, "-n", "--cores", "1"))
+    assert simulated(tmp_path) == [f"density={d}" for d in ("0.1", "0.2", "0.3", "0.5", "0.7")]
+    ref = reference.folder()
+    assert files(tmp_path) == files(ref)
+    for rel in files(ref):
+        if rel.parent.name != "":
+            same_file(results(ref) / rel, results(tmp_path) / rel)
+    for table in ("summary.parquet", "stats.parquet"):
+        assert pq.read_table(results(ref) / table).equals(pq.read_table(results(tmp_path) / table))
+
+    stamps = {p: p.stat().st_mtime_ns for p in results(tmp_path).glob("density=*/*.parquet")}
+    new = ["0.1", "0.2", "0.3", "0.5", "0.6"]
+    changed = {**sweep, "axes": {"density": [float(d) for d in new]}}
+    (tmp_path / "config" / "sweeps" / "tiny.yaml").write_text(yaml.safe_dump(changed))
+    plan = finish(start(tmp_path, "-n", "--cores", "1", "--quiet", "rules"))
+    # 5 points, 2 a job: 3 jobs -> 4 chunks; the chunk that gains 0.6 reruns, and the one that
+    # loses 0.7 unless it is left empty (then it is no longer a job)
+    occupied = {chunk_index(f"density={d}", 4) for d in new}
+    rerun = {chunk_index("density=0.6", 4)} | ({chunk_index("density=0.7", 4)} & occupied)
+    assert re.search(rf"^simulate_tiny\s+{len(rerun)}$", plan, re.M), plan
+    finish(start(tmp_path, "-j2"))
+    logs = tmp_path / "results" / "logs" / "simulate" / "tiny"
+    ran = [line for i in sorted(rerun) for line in (logs / f"chunk{i}.log").read_text().split("\n")
+           if line.startswith("density=")]  # fmt: skip
+    assert ran == ["density=0.6"]
+    for path, stamp in stamps.items():
+        assert path.stat().st_mtime_ns == stamp, path  # untouched (0.7's too: no longer used)
+    summary = pd.read_parquet(results(tmp_path) / "summary.parquet")
+    assert sorted(summary["density"].unique()) == [0.1, 0.2, 0.3, 0.5, 0.6]
+    assert "Nothing to be done" in finish(start(tmp_path, "-n", "--cores", "1"))
+
+
+# one job per point (lga run), chunks of points (lga.batch: `auto` gives 2 points a job here),
+# and chunks with manifests
+@pytest.mark.parametrize("per_job", [1, "auto", "manifests"])
 def test_killed_workflow_resumes_to_the_same_result(tmp_path, reference, per_job):
-    make_workflow(tmp_path, {"tiny": {**SWEEP, "points_per_job": per_job}})
+    keys = {"points_per_job": 2, "manifests": True} if per_job == "manifests" else {}
+    make_workflow(tmp_path, {"tiny": {**SWEEP, "points_per_job": per_job, **keys}})
     proc = start(tmp_path, "-j1")
     points = results(tmp_path)
     deadline = time.time() + 300
@@ -121,7 +183,7 @@ def test_killed_workflow_resumes_to_the_same_result(tmp_path, reference, per_job
         pq.read_table(f)
     # a job killed while writing leaves only a hidden temporary ".NAME.XXXX.part" file
     for f in points.rglob("*"):
-        if f.is_file() and f.suffix not in (".parquet", ".npz"):
+        if f.is_file() and f.suffix not in (".parquet", ".npz") and f.name != RECORD:
             assert f.name.startswith(".") and f.suffix == ".part", f
 
     finish(start(tmp_path, "--unlock", "-j1"), timeout=120)
