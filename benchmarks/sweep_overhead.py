@@ -77,9 +77,14 @@ SWEEPS = {
 MEASURE = (
     "import resource, subprocess, sys, time; t = time.perf_counter(); "
     "r = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+    "jobs = [l.split()[-1] for l in r.stdout.splitlines() if l.startswith('total')] or ['-1']; "
     "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, "
-    "r.returncode); sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:] if r.returncode else '')"
+    "jobs[-1], r.returncode); "
+    "sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:] if r.returncode else '')"
 )
+
+
+LAST_JOBS = [-1]  # jobs of the last run, from its job counts ("total N"), -1 if not printed
 
 
 def snakemake(folder: Path, *args: str, code: Path | None = None) -> tuple[float, float]:
@@ -91,10 +96,11 @@ def snakemake(folder: Path, *args: str, code: Path | None = None) -> tuple[float
     cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args]
     proc = subprocess.run([sys.executable, "-c", MEASURE, *cmd], cwd=folder, env=env,
                           capture_output=True, text=True, check=False)  # fmt: skip
-    wall, rss, code = proc.stdout.split()[-3:]
+    wall, rss, jobs, code = proc.stdout.split()[-4:]
     if int(code) != 0:
         sys.stderr.write(proc.stderr)
         raise SystemExit(f"snakemake {' '.join(args)} failed in {folder}")
+    LAST_JOBS[0] = int(jobs)
     return float(wall), int(rss) / 1024
 
 
@@ -164,15 +170,6 @@ def measure(name: str, per_job, tmp: Path) -> dict:
     }
 
 
-def dry_run_jobs(folder: Path, code: Path) -> int:
-    """Jobs of the dry run (the 'total' line of ``snakemake -n``'s job counts)."""
-    env = {**os.environ, "PYTHONPATH": str(code)}
-    cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", "-n", "--cores", "2"]
-    out = subprocess.run(cmd, cwd=folder, env=env, capture_output=True, text=True).stdout
-    totals = [line.split()[-1] for line in out.splitlines() if line.startswith("total")]
-    return int(totals[-1]) if totals else -1
-
-
 def dry_runs(names: list[str], before: Path | None, repeats: int, tmp: Path) -> list[dict]:
     """DAG wall time and peak memory of each sweep, after (this tree) and before (``before``),
     alternating, ``repeats`` times each."""
@@ -188,12 +185,11 @@ def dry_runs(names: list[str], before: Path | None, repeats: int, tmp: Path) -> 
             make_workflow(folders[label], name, sweep, code)
         for rep in range(repeats):
             for label, code in trees if rep % 2 == 0 else trees[::-1]:
-                wall, mb = snakemake(folders[label], "-n", "--quiet", "--cores", "2", code=code)
+                args = ("-n", "--quiet", "rules", "--cores", "2")
+                wall, mb = snakemake(folders[label], *args, code=code)
                 row = {"sweep": name, "points": n, "code": label, "repeat": rep,
-                       "dag_seconds": wall, "dag_peak_mb": mb,
+                       "jobs": LAST_JOBS[0], "dag_seconds": wall, "dag_peak_mb": mb,
                        "load_average": os.getloadavg()[0]}  # fmt: skip
-                if rep == 0:
-                    row["jobs"] = dry_run_jobs(folders[label], code)
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     return rows
