@@ -137,6 +137,26 @@ def test_sweep_overrides_change_the_jobs(tmp_path):
     assert "--set g=0.2" in result.stdout  # the file's fixed parameters stay
 
 
+def test_manifests_only_where_no_rule_reads_the_points(tmp_path):
+    """A sweep with chunk manifests declares its manifests, not its points' files; `true` on a
+    sweep whose per-point files a figure reads stops the dry run naming the key; a rule asked
+    for the per-point files of a sweep with manifests stops naming the sweep."""
+    sweep = {**TINY_JAM, "axes": {"density": [0.1, 0.2, 0.3, 0.4]}, "points_per_job": 2,
+             "manifests": True}  # fmt: skip
+    make_workflow(tmp_path, {"tiny_jam": sweep})
+    result = snakemake(tmp_path, "-n", "--cores", "1")
+    assert result.returncode == 0, result.stderr
+    assert "results/sweeps/tiny_jam/chunks/chunk" in result.stdout
+    assert "density=0.1/summary.parquet" not in result.stdout
+    result = snakemake(tmp_path, "-n", "--cores", "1", "results/sweeps/tiny_jam/waves.parquet")
+    out = result.stdout + result.stderr
+    assert result.returncode != 0 and "sweep 'tiny_jam'" in out and "manifests" in out
+    (tmp_path / "fig").mkdir()
+    make_workflow(tmp_path / "fig", {"tiny_jam": sweep}, figures={"fig12": "tiny_jam"})
+    message = dry_run_error(tmp_path / "fig")
+    assert "tiny_jam.yaml" in message and "key 'manifests': true" in message
+
+
 # the other bad overrides: test_sweep.py (test_load_sweeps_*)
 def test_bad_sweep_override(tmp_path):
     overrides = {"tiny_jam": {"set": {"g": 2}}}
