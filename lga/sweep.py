@@ -329,7 +329,19 @@ def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
         yield from check_properties(validator, properties, instance, subschema)
 
     filling = validators.extend(Draft202012Validator, {"properties": properties_with_defaults})
-    error = next(iter(filling(schema).iter_errors(sweep)), None)
+    # A long axis of plain numbers that are all certainly valid is checked here, and only its
+    # first value by jsonschema (about 30 us a value there); any doubt: the whole axis there.
+    axes = sweep.get("axes")
+    if isinstance(axes, dict):
+        sweep["axes"] = {
+            key: values[:1] if plainly_valid(schema, sweep.get("scene"), key, values) else values
+            for key, values in axes.items()
+        }
+    try:
+        error = next(iter(filling(schema).iter_errors(sweep)), None)
+    finally:
+        if isinstance(axes, dict):
+            sweep["axes"] = axes
     if error is not None:
         where = "/".join(str(part) for part in error.absolute_path)
         message = _one_line(error.message)
@@ -343,6 +355,41 @@ def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
             except ValueError:
                 pass
         raise SweepError(f"key '{where}': {message}" if where else message)
+
+
+# Axes shorter than this are left to jsonschema whole.
+FAST_AXIS = 64
+_PLAIN_KEYS = {"type", "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum",
+               "description", "default"}  # fmt: skip
+
+
+def plainly_valid(schema: Mapping[str, Any], scene: Any, key: str, values: Any) -> bool:
+    """Whether every item of the axis ``values`` is valid under the scene's item schema of
+    ``key`` when that schema is only a numeric type and bounds: True only when it certainly
+    is (numbers of the type, not flags, within the bounds; integers as ints), False for
+    anything else (a short axis, another kind of schema, a doubtful value), which jsonschema
+    then checks item by item with its usual message."""
+    if not isinstance(values, list) or len(values) < FAST_AXIS or not isinstance(scene, str):
+        return False
+    try:
+        item = schema["$defs"][f"{scene}_axes"]["properties"][key]["items"]
+    except (KeyError, TypeError):
+        return False
+    if not isinstance(item, dict) or not set(item) <= _PLAIN_KEYS:
+        return False
+    kinds = {"number": (int, float), "integer": (int,)}.get(item.get("type"))
+    if kinds is None:
+        return False
+    low, high = item.get("minimum"), item.get("maximum")
+    x_low, x_high = item.get("exclusiveMinimum"), item.get("exclusiveMaximum")
+    for v in values:
+        if type(v) not in kinds or v != v:  # bools, numpy scalars, text, NaN: jsonschema
+            return False
+        if (low is not None and not v >= low) or (high is not None and not v <= high):
+            return False
+        if (x_low is not None and not v > x_low) or (x_high is not None and not v < x_high):
+            return False
+    return True
 
 
 # ---------------------------------------------------------------------------- sweeps

@@ -6,6 +6,7 @@ lga.scenes.resolve and RunOptions.check. The door tests feed the same values to 
 the same verdict; the command line gets each value as the workflow writes it (format_value).
 """
 
+import copy
 import dataclasses
 import json
 from pathlib import Path
@@ -16,6 +17,7 @@ import lga.sim
 from lga import cli
 from lga.scenes import SCENES, Param
 from lga.sweep import (
+    FAST_AXIS,
     JOB_SECONDS,
     MIN_JOBS,
     OUTPUT_FILES,
@@ -37,6 +39,7 @@ from lga.sweep import (
     read_yaml,
     seed_range,
     sweep_schema,
+    validate,
 )
 
 from .helpers import TINY_JAM
@@ -486,3 +489,34 @@ def test_doors_agree_on_run_options(monkeypatch, capsys, tmp_path, key, value, o
     if not ok:
         assert key in workflow_message
         assert {"snapshot_every": "every"}.get(key, key) in cli_message
+
+
+@pytest.mark.parametrize(
+    "key, bad",
+    [("density", 1.5), ("density", -0.0001), ("density", True), ("density", float("nan")),
+     ("density", "0.5"), ("outlet_width", 4.5), ("outlet_width", 0), ("outlet_width", False)],
+)  # fmt: skip
+def test_long_axes_get_the_same_verdict_as_item_by_item(key, bad):
+    """A long axis of plain numbers is checked by lga.sweep.plainly_valid, whose every doubt
+    goes to jsonschema: one bad value anywhere gives jsonschema's message for that item, and
+    a good axis (integers given as 4.0 included) passes."""
+    n = FAST_AXIS + 36
+    good = (
+        [round(0.01 + 0.9 * k / n, 6) for k in range(n)]
+        if key == "density"
+        else [4.0, *range(5, n + 4)]
+    )
+    sweep = {**TINY_JAM, "set": {**TINY_JAM["set"], "W": 200}, "axes": {key: good}}
+    validate(copy.deepcopy(sweep), SCHEMA)
+    where = n // 2
+    values = [*good[:where], bad, *good[where + 1 :]]
+    from jsonschema import Draft202012Validator
+
+    full = {**sweep, "axes": {key: values}}
+    plain = next(iter(Draft202012Validator(SCHEMA).iter_errors(copy.deepcopy(full))), None)
+    if plain is None:  # NaN: jsonschema's bounds let it through (lga.scenes refuses it later)
+        validate(full, SCHEMA)
+        return
+    with pytest.raises(SweepError, match=rf"key 'axes/{key}/{where}': ") as fast:
+        validate(full, SCHEMA)
+    assert plain.message in str(fast.value)
