@@ -331,26 +331,34 @@ def resolve(
 ) -> dict:
     """Defaults of ``scene`` updated by ``overrides``, converted and range-checked.
 
-    ``cache``: a dict kept across the calls for many points of one scene (a sweep): each
-    ``(parameter, value)`` is converted once, and the fill check's numbers (fluid cells and
-    fill cells of the geometry, which does not depend on the density) are computed once per
-    set of the other parameters. Same results and errors as without it.
+    ``cache``: a dict kept across the calls for many points of one scene (a sweep): the
+    parameters other than the density are converted and checked, and the geometry's fluid
+    and fill cells (for the fill check) computed, once per set of their values; the density
+    is converted once per value. Same results and errors as without it (the scenes' checks
+    and geometries do not use the density).
     """
     if cache is None:
         return resolve_point(scene, overrides)[0]
     sc = get_scene(scene)
-    prm = sc.defaults()
-    for key, value in (overrides or {}).items():
-        memo = (scene, key, value)
-        if memo not in cache:
-            cache[memo] = _convert(sc, scene, key, value)
-        prm[key] = cache[memo]
-    sc.checks(prm)
-    shape = (scene, tuple(sorted((k, v) for k, v in prm.items() if k != "density")))
-    if shape not in cache:
+    overrides = overrides or {}
+    # Neither a scene's checks nor its geometry use the density (only the fill check does):
+    # points that differ in the density alone share everything else.
+    others = (scene, "others", tuple((k, v) for k, v in overrides.items() if k != "density"))
+    if others not in cache:
+        prm = sc.defaults()
+        for key, value in others[2]:
+            prm[key] = _convert(sc, scene, key, value)
+        sc.checks(prm)
         geo = sc.build(prm)
-        cache[shape] = (geo.n_fluid, int(geo.fill.sum()))
-    _check_fill(prm, *cache[shape])
+        cache[others] = (prm, geo.n_fluid, int(geo.fill.sum()))
+    base, n_fluid, fill_cells = cache[others]
+    prm = dict(base)
+    if "density" in overrides:
+        memo = (scene, "density", overrides["density"])
+        if memo not in cache:
+            cache[memo] = _convert(sc, scene, "density", overrides["density"])
+        prm["density"] = cache[memo]
+    _check_fill(prm, n_fluid, fill_cells)
     return prm
 
 

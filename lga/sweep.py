@@ -128,13 +128,14 @@ def expand_points(axes: Mapping[str, Sequence[Any]]) -> dict[str, dict[str, str]
     :class:`SweepError` when two values of an axis print the same (``0.1`` and ``0.10``).
     """
     keys = sorted(axes)
+    # each value's text and `key=text` once per axis, not once per point (point_name's result)
+    texts = [[(t, f"{key}={t}") for t in map(format_value, axes[key])] for key in keys]
     points: dict[str, dict[str, str]] = {}
-    for combo in itertools.product(*(axes[key] for key in keys)):
-        values = {key: format_value(value) for key, value in zip(keys, combo, strict=True)}
-        name = point_name(values)
+    for combo in itertools.product(*texts):
+        name = "_".join(pair for _, pair in combo) or SINGLE_POINT
         if name in points:
             raise SweepError(f"two axis values give the same point '{name}'")
-        points[name] = values
+        points[name] = {key: text for key, (text, _) in zip(keys, combo, strict=True)}
     return points
 
 
@@ -234,6 +235,10 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
     Raises :class:`SweepError` when the count exceeds ``limit`` or an alias refers to a value
     that contains it (a recursive value).
     """
+    from yaml.nodes import ScalarNode
+
+    if isinstance(root, ScalarNode):
+        return 1
     sizes: dict[int, int] = {}
     open_nodes: set[int] = set()
     stack = [(root, False)]
@@ -242,7 +247,11 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
         key = id(node)
         if closing:
             open_nodes.discard(key)
-            sizes[key] = 1 + sum(sizes[id(child)] for child in _children(node))
+            # a scalar is one value wherever it is used (aliases included)
+            sizes[key] = 1 + sum(
+                1 if isinstance(child, ScalarNode) else sizes[id(child)]
+                for child in _children(node)
+            )
             if sizes[key] > limit:
                 raise SweepError(
                     f"holds more than {limit:,} values once its aliases (*name) are expanded"
@@ -254,7 +263,11 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
             raise SweepError("an alias (*name) refers to a value that contains it")
         open_nodes.add(key)
         stack.append((node, True))
-        stack.extend((child, False) for child in _children(node) if id(child) not in sizes)
+        stack.extend(
+            (child, False)
+            for child in _children(node)
+            if not isinstance(child, ScalarNode) and id(child) not in sizes
+        )
     return sizes[id(root)]
 
 
