@@ -157,6 +157,18 @@ def test_manifests_only_where_no_rule_reads_the_points(tmp_path):
     assert "tiny_jam.yaml" in message and "key 'manifests': true" in message
 
 
+def test_axes_too_long_for_a_command_line_without_manifests(tmp_path):
+    """A chunk job without manifests gets the axes on its command line, at most 128 kB on
+    Linux ("Argument list too long"): 12,000 values (119 kB of JSON, more than the half of it
+    that common.smk allows the axes) stop the dry run first, naming the sweep file."""
+    values = [round(0.05 + 7e-5 * k, 6) for k in range(12_000)]
+    sweep = {**TINY_JAM, "axes": {"density": values}, "points_per_job": 100,
+             "manifests": False}  # fmt: skip
+    make_workflow(tmp_path, {"tiny_jam": sweep})
+    message = dry_run_error(tmp_path)
+    assert "tiny_jam.yaml" in message and "'manifests: false'" in message
+
+
 # the other bad overrides: test_sweep.py (test_load_sweeps_*)
 def test_bad_sweep_override(tmp_path):
     overrides = {"tiny_jam": {"set": {"g": 2}}}

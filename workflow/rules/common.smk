@@ -290,11 +290,22 @@ def chunk_points(wildcards):
     return [(name, sweep.points[name]) for name in names]
 
 
+# Longest shell command a job may have: `bash -c CMD` passes CMD as one argument, at most
+# 32 pages (MAX_ARG_STRLEN) on Linux; a longer one fails with "Argument list too long".
+MAX_COMMAND = 131072
+
+
 def chunk_args(sweep):
     """`python -m lga.batch` options of a sweep: fixed parameters, axes (JSON), outputs."""
     sw = SWEEPS[sweep]
     sets = [f"--set {key}={text}" for key, text in sw.fixed.items()]
     axes = shlex.quote(json.dumps(sw.axes, separators=(",", ":")))
+    if len(axes) > MAX_COMMAND // 2:
+        raise WorkflowError(
+            f"{sw.where}: its axes ({len(axes):,} characters as JSON) do not fit on the command "
+            f"line of a chunk job (Linux allows {MAX_COMMAND:,} bytes); remove key "
+            "'manifests: false' (a sweep with manifests passes its points to the job otherwise)"
+        )
     return " ".join([*sets, f"--axes {axes}", f"--outputs {','.join(sw.outputs)}"])
 
 
