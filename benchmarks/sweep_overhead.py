@@ -21,6 +21,11 @@ and animations off) and measures there
 ``--per-job`` sets the sweep key ``points_per_job`` (``auto``, or 1 for one job per point).
 Writes ``sweep_overhead.json`` and ``sweep_overhead.md`` to ``--out``.
 
+``--chunk-cost N`` runs the first N points of ``jam400`` in this process, alternately as a chunk
+job without manifests runs them (``python -m lga.batch``'s loop) and as one with manifests
+(``lga.batch.run_chunk``: the same files plus a record per point and the manifest), twice
+each, and writes the seconds per point to ``sweep_chunk_cost.json`` and ``.md``.
+
 ``--dry-run-only`` measures only the DAG (``snakemake -n``: wall time, peak memory, jobs), of
 this tree's workflow and package and, with ``--before DIR`` (a checkout of another commit,
 e.g. ``git archive 7712661 | tar -x -C DIR``), of DIR's, alternating before and after
@@ -213,6 +218,61 @@ def write_dry_runs(rows: list[dict], out: Path, before: Path | None) -> None:
     print("\n".join(lines))
 
 
+def chunk_cost(n: int, out: Path, tmp: Path) -> None:
+    """Seconds per point of N jam400 points through lga.batch.run and lga.batch.run_chunk."""
+    from lga import batch
+    from lga.sweep import expand_points, format_value
+
+    sweep = SWEEPS["jam400"]
+    fixed = {key: format_value(value) for key, value in sweep["set"].items()}
+    points = list(expand_points(sweep["axes"]).items())[:n]
+    axes = {"density": sorted({v["density"] for _, v in points}, key=float),
+            "g": sorted({v["g"] for _, v in points}, key=float),
+            "p": sorted({v["p"] for _, v in points}, key=float)}  # fmt: skip
+    points = list(expand_points(axes).items())
+    sets = [a for k, v in fixed.items() for a in ("--set", f"{k}={v}")]
+    steps = str(sweep["steps"])
+    from lga.sim import RunOptions, run_scene
+
+    run_scene(sweep["scene"], {**fixed, **points[0][1]}, RunOptions(10, [0], record_every=0))
+    rows = []
+    for rep in range(2):
+        for way in ("files", "manifests") if rep == 0 else ("manifests", "files"):
+            root = tmp / f"{way}{rep}"
+            t = time.perf_counter()
+            if way == "files":
+                args = [sweep["scene"], *sets, "--axes", json.dumps(axes), "--outputs",
+                        "summary", "--steps", steps, "--root", str(root)]  # fmt: skip
+                with open(os.devnull, "w") as sink:
+                    stdout, sys.stdout = sys.stdout, sink
+                    try:
+                        batch.main(args)
+                    finally:
+                        sys.stdout = stdout
+            else:
+                with open(os.devnull, "w") as sink:
+                    batch.run_chunk(scene=sweep["scene"], fixed=fixed, points=points,
+                                    outputs=["summary"], seeds=1, steps=sweep["steps"],
+                                    master_seed=0, precision_bits=16, record_every=1,
+                                    snapshot_every=100, quiet_steps=500, model="m", root=root,
+                                    manifest=root / "chunks" / "chunk0.json",
+                                    out=sink)  # fmt: skip
+            wall = time.perf_counter() - t
+            rows.append({"way": way, "repeat": rep, "points": len(points),
+                         "seconds_per_point": wall / len(points),
+                         "load_average": os.getloadavg()[0]})  # fmt: skip
+            print(json.dumps(rows[-1]), flush=True)
+    (out / "sweep_chunk_cost.json").write_text(json.dumps(rows, indent=2))
+    lines = [
+        "| chunk job | repeat | points | ms per point | load average |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [f"| {r['way']} | {r['repeat']} | {r['points']} | {1e3 * r['seconds_per_point']:.1f} "
+              f"| {r['load_average']:.1f} |" for r in rows]  # fmt: skip
+    (out / "sweep_chunk_cost.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sweeps", default="jam400,jam12000")
@@ -221,10 +281,15 @@ def main(argv=None) -> int:
     ap.add_argument("--dry-run-only", action="store_true", help="measure only the DAG")
     ap.add_argument("--before", help="another tree (workflow and package) to compare with")
     ap.add_argument("--repeats", type=int, default=1, help="dry runs per sweep and tree")
+    ap.add_argument("--chunk-cost", type=int, help="points of jam400 run both ways in-process")
     args = ap.parse_args(argv)
     per_job = args.per_job if args.per_job == "auto" else int(args.per_job)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.chunk_cost:
+        with tempfile.TemporaryDirectory() as tmp:
+            chunk_cost(args.chunk_cost, out, Path(tmp))
+        return 0
     if args.dry_run_only:
         before = Path(args.before).resolve() if args.before else None
         with tempfile.TemporaryDirectory() as tmp:
