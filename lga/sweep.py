@@ -663,14 +663,17 @@ def chunk_index(point: str, count: int) -> int:
 def manifest_chunks(sweep: Sweep) -> dict[str, list[str]]:
     """Chunk name (``chunkI``) -> point names, in point order, of a sweep run with manifests.
 
-    Each point goes to chunk :func:`chunk_index` of ``count`` chunks, ``count`` the power of
-    two at or above points / :func:`points_per_job` (so a chunk holds about half to all of
-    ``points_per_job`` points, and the count changes only when the sweep doubles or halves).
+    Each point goes to chunk :func:`chunk_index` of ``count`` chunks, ``count`` a power of
+    two, so that it changes only when the sweep about doubles or halves: with a number
+    ``points_per_job`` the one at or above points / ``points_per_job`` (a chunk holds about
+    half to all of that many points), with ``auto`` the one at or below (about one to two
+    times the points of :data:`JOB_SECONDS` of simulation, at least :data:`MIN_JOBS` chunks).
     A changed or added point changes only its own chunk. Empty chunks are left out.
     """
     names = list(sweep.points)
     jobs = -(-len(names) // points_per_job(sweep))
-    count = 1 << (jobs - 1).bit_length()
+    ceiling = 1 << (jobs - 1).bit_length()
+    count = ceiling if sweep.job_points != "auto" or ceiling == jobs else ceiling // 2
     out: dict[int, list[str]] = {}
     for name in names:
         out.setdefault(chunk_index(name, count), []).append(name)

@@ -18,6 +18,7 @@ from lga.sweep import (
     expand_points,
     manifest_chunks,
     point_key,
+    points_per_job,
     wants_manifests,
 )
 
@@ -51,6 +52,17 @@ def test_manifests_auto_only_above_the_size():
     many = [round(0.05 + k * 1e-4, 4) for k in range(MANIFEST_POINTS + 1)]
     assert wants_manifests(sweep_of(many, points_per_job=100))
     assert not wants_manifests(sweep_of(many, points_per_job=100, manifests=False))
+
+
+def test_chunk_count_is_a_power_of_two():
+    """auto: the power of two at or below the jobs points_per_job gives (chunks of at least
+    that many points on average); a number: the one at or above (at most that many)."""
+    many = [round(0.05 + k * 1e-4, 4) for k in range(MANIFEST_POINTS + 1)]
+    auto = sweep_of(many)
+    jobs = -(-len(many) // points_per_job(auto))
+    assert jobs == 5  # 483 points a job (0.02 s each), see lga.sweep.points_per_job
+    assert len(manifest_chunks(auto)) == 4
+    assert len(manifest_chunks(sweep_of(many, points_per_job=400))) == 8  # 6 jobs -> 8
 
 
 def test_changed_point_changes_only_its_own_chunks():
