@@ -13,6 +13,7 @@ The reference run starts in the background when the first test asks for it and r
 that test's own workflow (the machine has two cores); every test waits for it before comparing.
 """
 
+import json
 import os
 import re
 import signal
@@ -181,9 +182,12 @@ def test_killed_workflow_resumes_to_the_same_result(tmp_path, reference, per_job
     # every file that carries a final name is complete and readable
     for f in points.rglob("*.parquet"):
         pq.read_table(f)
+    for f in points.rglob("*.json"):  # records and manifests (with manifests)
+        assert f.name == RECORD or f.parent.name == "chunks", f
+        json.loads(f.read_text())
     # a job killed while writing leaves only a hidden temporary ".NAME.XXXX.part" file
     for f in points.rglob("*"):
-        if f.is_file() and f.suffix not in (".parquet", ".npz") and f.name != RECORD:
+        if f.is_file() and f.suffix not in (".parquet", ".npz", ".json"):
             assert f.name.startswith(".") and f.suffix == ".part", f
 
     finish(start(tmp_path, "--unlock", "-j1"), timeout=120)
