@@ -2,6 +2,8 @@
 
     python benchmarks/sweep_overhead.py [--sweeps jam400,jam12000] [--per-job auto]
                                         [--out results/benchmarks]
+    python benchmarks/sweep_overhead.py --dry-run-only --sweeps jam400,jam12000,jam100000 \
+                                        [--before DIR] [--repeats 1]
 
 For each sweep (``jam400``: density 20 x g 5 x p 4, 1 seed x 300 steps; ``jam12000``: density 40
 x g 10 x p 10 x outlet_width 3, 4 seeds x 1000 steps; ``jam3000``: the same with g 5 x p 5, a
@@ -18,12 +20,24 @@ and animations off) and measures there
 
 ``--per-job`` sets the sweep key ``points_per_job`` (``auto``, or 1 for one job per point).
 Writes ``sweep_overhead.json`` and ``sweep_overhead.md`` to ``--out``.
+
+``--chunk-cost N`` runs the first N points of ``jam400`` in this process, alternately as a chunk
+job without manifests runs them (``python -m lga.batch``'s loop) and as one with manifests
+(``lga.batch.run_chunk``: the same files plus a record per point and the manifest), twice
+each, and writes the seconds per point to ``sweep_chunk_cost.json`` and ``.md``.
+
+``--dry-run-only`` measures only the DAG (``snakemake -n``: wall time, peak memory, jobs), of
+this tree's workflow and package and, with ``--before DIR`` (a checkout of another commit,
+e.g. ``git archive 7712661 | tar -x -C DIR``), of DIR's, alternating before and after
+``--repeats`` times per sweep in the same run; ``jam100000`` is one density axis of 100,000
+values (1 seed x 300 steps). Writes ``sweep_dag.json`` and ``sweep_dag.md``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -40,8 +54,8 @@ JAM = {"H": 200, "W": 20, "mu": 0.02, "wall_roughness": 0.5, "friction": True,
        "friction_region": "narrow", "neck_length": 4, "funnel_slope": 1}  # fmt: skip
 
 
-def grid(n, low, high):
-    return [round(low + (high - low) * k / (n - 1), 4) for k in range(n)]
+def grid(n, low, high, digits=4):
+    return [round(low + (high - low) * k / (n - 1), digits) for k in range(n)]
 
 
 SWEEPS = {
@@ -59,36 +73,49 @@ SWEEPS = {
         "axes": {"density": grid(40, 0.025, 1.0), "g": grid(10, 0.1, 0.3),
                  "p": grid(10, 0.05, 0.25), "outlet_width": [4, 6, 8]},
     },
+    "jam100000": {
+        "scene": "jam", "steps": 300, "seeds": 1, "set": {**JAM, "outlet_width": 6},
+        "axes": {"density": grid(100_000, 0.05, 1.0, digits=7)},
+    },
 }  # fmt: skip
 
 MEASURE = (
     "import resource, subprocess, sys, time; t = time.perf_counter(); "
     "r = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+    "jobs = [l.split()[-1] for l in r.stdout.splitlines() if l.startswith('total')] or ['-1']; "
     "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, "
-    "r.returncode); sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:] if r.returncode else '')"
+    "jobs[-1], r.returncode); "
+    "sys.stderr.write(r.stdout[-4000:] + r.stderr[-4000:] if r.returncode else '')"
 )
 
 
-def snakemake(folder: Path, *args: str) -> tuple[float, float]:
-    """Wall seconds and peak memory (MB) of one snakemake run in ``folder``."""
+LAST_JOBS = [-1]  # jobs of the last run, from its job counts ("total N"), -1 if not printed
+
+
+def snakemake(folder: Path, *args: str, code: Path | None = None) -> tuple[float, float]:
+    """Wall seconds and peak memory (MB) of one snakemake run in ``folder`` (with the package
+    of the tree ``code`` first on the path, if given)."""
     env = dict(os.environ)  # the kernel's usual cache (lga/__pycache__), warm after the first run
+    if code is not None:
+        env["PYTHONPATH"] = str(code)
     cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args]
     proc = subprocess.run([sys.executable, "-c", MEASURE, *cmd], cwd=folder, env=env,
                           capture_output=True, text=True, check=False)  # fmt: skip
-    wall, rss, code = proc.stdout.split()
+    wall, rss, jobs, code = proc.stdout.split()[-4:]
     if int(code) != 0:
         sys.stderr.write(proc.stderr)
         raise SystemExit(f"snakemake {' '.join(args)} failed in {folder}")
+    LAST_JOBS[0] = int(jobs)
     return float(wall), int(rss) / 1024
 
 
-def make_workflow(folder: Path, name: str, sweep: dict) -> None:
-    shutil.copy(ROOT / "Snakefile", folder)
-    shutil.copytree(ROOT / "workflow", folder / "workflow",
+def make_workflow(folder: Path, name: str, sweep: dict, code: Path = ROOT) -> None:
+    shutil.copy(code / "Snakefile", folder)
+    shutil.copytree(code / "workflow", folder / "workflow",
                     ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
     (folder / "sweeps").mkdir()
     (folder / "sweeps" / f"{name}.yaml").write_text(yaml.safe_dump(sweep))
-    defaults = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    defaults = yaml.safe_load((code / "config" / "config.yaml").read_text())
     config = {
         "sweeps_dir": "sweeps",
         "figures": {fig: None for fig in defaults["figures"]},
@@ -148,15 +175,127 @@ def measure(name: str, per_job, tmp: Path) -> dict:
     }
 
 
+def dry_runs(names: list[str], before: Path | None, repeats: int, tmp: Path) -> list[dict]:
+    """DAG wall time and peak memory of each sweep, after (this tree) and before (``before``),
+    alternating, ``repeats`` times each."""
+    trees = [("after", ROOT)] + ([("before", before)] if before is not None else [])
+    rows = []
+    for name in names:
+        sweep = {**SWEEPS[name], "outputs": ["summary"], "points_per_job": "auto"}
+        n = math.prod(len(v) for v in sweep["axes"].values())
+        folders = {}
+        for label, code in trees:
+            folders[label] = tmp / f"{name}_{label}"
+            folders[label].mkdir()
+            make_workflow(folders[label], name, sweep, code)
+        for rep in range(repeats):
+            for label, code in trees if rep % 2 == 0 else trees[::-1]:
+                args = ("-n", "--quiet", "rules", "--cores", "2")
+                wall, mb = snakemake(folders[label], *args, code=code)
+                row = {"sweep": name, "points": n, "code": label, "repeat": rep,
+                       "jobs": LAST_JOBS[0], "dag_seconds": wall, "dag_peak_mb": mb,
+                       "load_average": os.getloadavg()[0]}  # fmt: skip
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+    return rows
+
+
+def write_dry_runs(rows: list[dict], out: Path, before: Path | None) -> None:
+    result = {"rows": rows, "before": str(before) if before else None, "cores": os.cpu_count(),
+              "date": time.strftime("%Y-%m-%d %H:%M:%S")}  # fmt: skip
+    (out / "sweep_dag.json").write_text(json.dumps(result, indent=2))
+    lines = [
+        "| sweep | points | code | jobs | `snakemake -n` wall (s) | peak (MB) | load average |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['sweep']} | {r['points']:,} | {r['code']} | {r.get('jobs', '')} | "
+            f"{r['dag_seconds']:.1f} | {r['dag_peak_mb']:.0f} | {r['load_average']:.1f} |"
+        )
+    lines.append(f"\nBefore: {result['before']}; {result['cores']} cores, {result['date']}.")
+    (out / "sweep_dag.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def chunk_cost(n: int, out: Path, tmp: Path) -> None:
+    """Seconds per point of N jam400 points through lga.batch.run and lga.batch.run_chunk."""
+    from lga import batch
+    from lga.sweep import expand_points, format_value
+
+    sweep = SWEEPS["jam400"]
+    fixed = {key: format_value(value) for key, value in sweep["set"].items()}
+    points = list(expand_points(sweep["axes"]).items())[:n]
+    axes = {"density": sorted({v["density"] for _, v in points}, key=float),
+            "g": sorted({v["g"] for _, v in points}, key=float),
+            "p": sorted({v["p"] for _, v in points}, key=float)}  # fmt: skip
+    points = list(expand_points(axes).items())
+    sets = [a for k, v in fixed.items() for a in ("--set", f"{k}={v}")]
+    steps = str(sweep["steps"])
+    from lga.sim import RunOptions, run_scene
+
+    run_scene(sweep["scene"], {**fixed, **points[0][1]}, RunOptions(10, [0], record_every=0))
+    rows = []
+    for rep in range(2):
+        for way in ("files", "manifests") if rep == 0 else ("manifests", "files"):
+            root = tmp / f"{way}{rep}"
+            t = time.perf_counter()
+            if way == "files":
+                args = [sweep["scene"], *sets, "--axes", json.dumps(axes), "--outputs",
+                        "summary", "--steps", steps, "--root", str(root)]  # fmt: skip
+                with open(os.devnull, "w") as sink:
+                    stdout, sys.stdout = sys.stdout, sink
+                    try:
+                        batch.main(args)
+                    finally:
+                        sys.stdout = stdout
+            else:
+                with open(os.devnull, "w") as sink:
+                    batch.run_chunk(scene=sweep["scene"], fixed=fixed, points=points,
+                                    outputs=["summary"], seeds=1, steps=sweep["steps"],
+                                    master_seed=0, precision_bits=16, record_every=1,
+                                    snapshot_every=100, quiet_steps=500, model="m", root=root,
+                                    manifest=root / "chunks" / "chunk0.json",
+                                    out=sink)  # fmt: skip
+            wall = time.perf_counter() - t
+            rows.append({"way": way, "repeat": rep, "points": len(points),
+                         "seconds_per_point": wall / len(points),
+                         "load_average": os.getloadavg()[0]})  # fmt: skip
+            print(json.dumps(rows[-1]), flush=True)
+    (out / "sweep_chunk_cost.json").write_text(json.dumps(rows, indent=2))
+    lines = [
+        "| chunk job | repeat | points | ms per point | load average |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [f"| {r['way']} | {r['repeat']} | {r['points']} | {1e3 * r['seconds_per_point']:.1f} "
+              f"| {r['load_average']:.1f} |" for r in rows]  # fmt: skip
+    (out / "sweep_chunk_cost.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sweeps", default="jam400,jam12000")
     ap.add_argument("--per-job", default="auto", help="points_per_job: auto or a number")
     ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    ap.add_argument("--dry-run-only", action="store_true", help="measure only the DAG")
+    ap.add_argument("--before", help="another tree (workflow and package) to compare with")
+    ap.add_argument("--repeats", type=int, default=1, help="dry runs per sweep and tree")
+    ap.add_argument("--chunk-cost", type=int, help="points of jam400 run both ways in-process")
     args = ap.parse_args(argv)
     per_job = args.per_job if args.per_job == "auto" else int(args.per_job)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.chunk_cost:
+        with tempfile.TemporaryDirectory() as tmp:
+            chunk_cost(args.chunk_cost, out, Path(tmp))
+        return 0
+    if args.dry_run_only:
+        before = Path(args.before).resolve() if args.before else None
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = dry_runs(args.sweeps.split(","), before, args.repeats, Path(tmp))
+        write_dry_runs(rows, out, before)
+        return 0
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.sweeps.split(","):

@@ -326,9 +326,62 @@ def get_scene(name: str) -> Scene:
     return SCENES[name]
 
 
-def resolve(scene: str, overrides: Mapping[str, Any] | None = None) -> dict:
-    """Defaults of ``scene`` updated by ``overrides``, converted and range-checked."""
-    return resolve_point(scene, overrides)[0]
+def resolve(
+    scene: str, overrides: Mapping[str, Any] | None = None, cache: dict | None = None
+) -> dict:
+    """Defaults of ``scene`` updated by ``overrides``, converted and range-checked.
+
+    ``cache``: a dict kept across the calls for many points of one scene (a sweep): the
+    parameters other than the density are converted and checked, and the geometry's fluid
+    and fill cells (for the fill check) computed, once per set of their values; the density
+    is converted once per value. Same results and errors as without it (the scenes' checks
+    and geometries do not use the density).
+    """
+    if cache is None:
+        return resolve_point(scene, overrides)[0]
+    sc = get_scene(scene)
+    overrides = overrides or {}
+    # Neither a scene's checks nor its geometry use the density (only the fill check does):
+    # points that differ in the density alone share everything else.
+    others = (scene, "others", tuple((k, v) for k, v in overrides.items() if k != "density"))
+    if others not in cache:
+        prm = sc.defaults()
+        for key, value in others[2]:
+            prm[key] = _convert(sc, scene, key, value)
+        sc.checks(prm)
+        geo = sc.build(prm)
+        cache[others] = (prm, geo.n_fluid, int(geo.fill.sum()))
+    base, n_fluid, fill_cells = cache[others]
+    prm = dict(base)
+    if "density" in overrides:
+        memo = (scene, "density", overrides["density"])
+        if memo not in cache:
+            cache[memo] = _convert(sc, scene, "density", overrides["density"])
+        prm["density"] = cache[memo]
+    _check_fill(prm, n_fluid, fill_cells)
+    return prm
+
+
+def _convert(sc: Scene, scene: str, key: str, value: Any) -> Any:
+    try:
+        spec = sc.param(key)
+    except KeyError:
+        names = ", ".join(p.name for p in sc.params)
+        raise ParameterError(
+            f"unknown parameter {key!r} for scene {scene}: allowed {names}"
+        ) from None
+    return spec.convert(value)
+
+
+def _check_fill(prm: dict, n_fluid: int, fill_cells: int) -> None:
+    """The point's particles must fit in the channels of its fill region."""
+    n = int(round(prm["density"] * n_fluid))
+    capacity = 7 * fill_cells
+    if n > capacity:
+        raise ParameterError(
+            f"density={prm['density']:g}: {n} particles do not fit in the fill region "
+            f"({capacity} channels); must be at most {capacity / max(n_fluid, 1):.4g}"
+        )
 
 
 def resolve_point(scene: str, overrides: Mapping[str, Any] | None = None) -> tuple[dict, Geometry]:
@@ -336,24 +389,10 @@ def resolve_point(scene: str, overrides: Mapping[str, Any] | None = None) -> tup
     sc = get_scene(scene)
     prm = sc.defaults()
     for key, value in (overrides or {}).items():
-        try:
-            spec = sc.param(key)
-        except KeyError:
-            names = ", ".join(p.name for p in sc.params)
-            raise ParameterError(
-                f"unknown parameter {key!r} for scene {scene}: allowed {names}"
-            ) from None
-        prm[key] = spec.convert(value)
+        prm[key] = _convert(sc, scene, key, value)
     sc.checks(prm)
     geo = sc.build(prm)
-    n_fluid = geo.n_fluid
-    n = int(round(prm["density"] * n_fluid))
-    capacity = 7 * int(geo.fill.sum())
-    if n > capacity:
-        raise ParameterError(
-            f"density={prm['density']:g}: {n} particles do not fit in the fill region "
-            f"({capacity} channels); must be at most {capacity / max(n_fluid, 1):.4g}"
-        )
+    _check_fill(prm, geo.n_fluid, int(geo.fill.sum()))
     return prm, geo
 
 

@@ -13,7 +13,9 @@ are computed in one place:
   ``lga run``;
 * :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`;
 * :func:`points_per_job`, :func:`chunks`: how many points one simulation job runs (the key
-  ``points_per_job``, or chosen from the work of a point) and the points of each job.
+  ``points_per_job``, or chosen from the work of a point) and the points of each job;
+  :func:`manifest_chunks`, :func:`point_key`: the chunks of a sweep run with manifests (key
+  ``manifests``: large sweeps), points assigned by a hash of their names.
 
 Nothing here simulates. Checking a sweep against its schema needs ``jsonschema`` and reading
 files needs ``pyyaml`` (both come with Snakemake); they are imported only when used.
@@ -25,7 +27,9 @@ from the non-scene part in SCHEMA (default ``workflow/schemas/sweep.schema.yaml`
 from __future__ import annotations
 
 import copy
+import hashlib
 import itertools
+import json
 import math
 import re
 import sys
@@ -81,6 +85,9 @@ MIN_JOBS = 4
 MAX_FILE_BYTES = 16 * 2**20
 MAX_YAML_VALUES = 1_000_000
 MAX_POINTS = 200_000
+# Sweeps of more points than this declare one manifest per chunk job instead of every point's
+# files (key `manifests: auto`, manifest_chunks): Snakemake's cost is per declared file.
+MANIFEST_POINTS = 2000
 # A sweep or point name is a folder name and, with ".log", a log's file name.
 NAME_MAX = 255 - len(".log")
 # Characters of a value quoted in a message.
@@ -121,13 +128,14 @@ def expand_points(axes: Mapping[str, Sequence[Any]]) -> dict[str, dict[str, str]
     :class:`SweepError` when two values of an axis print the same (``0.1`` and ``0.10``).
     """
     keys = sorted(axes)
+    # each value's text and `key=text` once per axis, not once per point (point_name's result)
+    texts = [[(t, f"{key}={t}") for t in map(format_value, axes[key])] for key in keys]
     points: dict[str, dict[str, str]] = {}
-    for combo in itertools.product(*(axes[key] for key in keys)):
-        values = {key: format_value(value) for key, value in zip(keys, combo, strict=True)}
-        name = point_name(values)
+    for combo in itertools.product(*texts):
+        name = "_".join(pair for _, pair in combo) or SINGLE_POINT
         if name in points:
             raise SweepError(f"two axis values give the same point '{name}'")
-        points[name] = values
+        points[name] = {key: text for key, (text, _) in zip(keys, combo, strict=True)}
     return points
 
 
@@ -227,6 +235,10 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
     Raises :class:`SweepError` when the count exceeds ``limit`` or an alias refers to a value
     that contains it (a recursive value).
     """
+    from yaml.nodes import ScalarNode
+
+    if isinstance(root, ScalarNode):
+        return 1
     sizes: dict[int, int] = {}
     open_nodes: set[int] = set()
     stack = [(root, False)]
@@ -235,7 +247,11 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
         key = id(node)
         if closing:
             open_nodes.discard(key)
-            sizes[key] = 1 + sum(sizes[id(child)] for child in _children(node))
+            # a scalar is one value wherever it is used (aliases included)
+            sizes[key] = 1 + sum(
+                1 if isinstance(child, ScalarNode) else sizes[id(child)]
+                for child in _children(node)
+            )
             if sizes[key] > limit:
                 raise SweepError(
                     f"holds more than {limit:,} values once its aliases (*name) are expanded"
@@ -247,7 +263,11 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
             raise SweepError("an alias (*name) refers to a value that contains it")
         open_nodes.add(key)
         stack.append((node, True))
-        stack.extend((child, False) for child in _children(node) if id(child) not in sizes)
+        stack.extend(
+            (child, False)
+            for child in _children(node)
+            if not isinstance(child, ScalarNode) and id(child) not in sizes
+        )
     return sizes[id(root)]
 
 
@@ -277,7 +297,9 @@ def read_yaml(path: str | Path, what: str = "YAML file") -> Any:
         raise SweepError(
             f"{where}: not UTF-8 text (byte {err.start} is 0x{data[err.start]:02x})"
         ) from None
-    loader = yaml.SafeLoader(text)
+    # libyaml's parser when PyYAML has it (about 10x faster on long axes; same nodes, same
+    # errors with their line and column), else the pure-Python one
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)(text)
     try:
         node = loader.get_single_node()
         if node is None:
@@ -320,7 +342,19 @@ def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
         yield from check_properties(validator, properties, instance, subschema)
 
     filling = validators.extend(Draft202012Validator, {"properties": properties_with_defaults})
-    error = next(iter(filling(schema).iter_errors(sweep)), None)
+    # A long axis of plain numbers that are all certainly valid is checked here, and only its
+    # first value by jsonschema (about 30 us a value there); any doubt: the whole axis there.
+    axes = sweep.get("axes")
+    if isinstance(axes, dict):
+        sweep["axes"] = {
+            key: values[:1] if plainly_valid(schema, sweep.get("scene"), key, values) else values
+            for key, values in axes.items()
+        }
+    try:
+        error = next(iter(filling(schema).iter_errors(sweep)), None)
+    finally:
+        if isinstance(axes, dict):
+            sweep["axes"] = axes
     if error is not None:
         where = "/".join(str(part) for part in error.absolute_path)
         message = _one_line(error.message)
@@ -334,6 +368,41 @@ def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
             except ValueError:
                 pass
         raise SweepError(f"key '{where}': {message}" if where else message)
+
+
+# Axes shorter than this are left to jsonschema whole.
+FAST_AXIS = 64
+_PLAIN_KEYS = {"type", "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum",
+               "description", "default"}  # fmt: skip
+
+
+def plainly_valid(schema: Mapping[str, Any], scene: Any, key: str, values: Any) -> bool:
+    """Whether every item of the axis ``values`` is valid under the scene's item schema of
+    ``key`` when that schema is only a numeric type and bounds: True only when it certainly
+    is (numbers of the type, not flags, within the bounds; integers as ints), False for
+    anything else (a short axis, another kind of schema, a doubtful value), which jsonschema
+    then checks item by item with its usual message."""
+    if not isinstance(values, list) or len(values) < FAST_AXIS or not isinstance(scene, str):
+        return False
+    try:
+        item = schema["$defs"][f"{scene}_axes"]["properties"][key]["items"]
+    except (KeyError, TypeError):
+        return False
+    if not isinstance(item, dict) or not set(item) <= _PLAIN_KEYS:
+        return False
+    kinds = {"number": (int, float), "integer": (int,)}.get(item.get("type"))
+    if kinds is None:
+        return False
+    low, high = item.get("minimum"), item.get("maximum")
+    x_low, x_high = item.get("exclusiveMinimum"), item.get("exclusiveMaximum")
+    for v in values:
+        if type(v) not in kinds or v != v:  # bools, numpy scalars, text, NaN: jsonschema
+            return False
+        if (low is not None and not v >= low) or (high is not None and not v <= high):
+            return False
+        if (x_low is not None and not v > x_low) or (x_high is not None and not v < x_high):
+            return False
+    return True
 
 
 # ---------------------------------------------------------------------------- sweeps
@@ -359,6 +428,7 @@ class Sweep:
     description: str = ""
     cells: int = 0  # cells (H x W) of the sweep's largest grid
     job_points: int | str = "auto"  # key `points_per_job`: a number or "auto"
+    manifests: bool | str = "auto"  # key `manifests`: chunk manifests (see manifest_chunks)
     adapt: Any = None  # key `adapt`: a lga.adapt.Design (points are then the slices)
 
     def params(self, point: str) -> dict[str, str]:
@@ -488,6 +558,7 @@ def expand(
     cells = 0
     shapes: set[tuple[int, int]] = set()
     recirculates = True
+    cache: dict = {}  # conversions and fill checks shared by the points (lga.scenes.resolve)
     for point, values in points.items():
         try:
             check_name("point", point)
@@ -495,7 +566,7 @@ def expand(
             raise SweepError(f"{where}: {err}") from None
         for end in ends:
             try:
-                params = resolve(sweep["scene"], {**fixed, **values, **end})
+                params = resolve(sweep["scene"], {**fixed, **values, **end}, cache=cache)
             except ParameterError as err:
                 at = f" (key 'adapt/range' at {design.axis}={end[design.axis]})" if end else ""
                 raise SweepError(f"{where}: point {point}{at}: {err}") from None
@@ -525,6 +596,7 @@ def expand(
         description=sweep["description"],
         cells=cells,
         job_points=sweep["points_per_job"],
+        manifests=sweep.get("manifests", "auto"),
         adapt=design,
     )
 
@@ -572,12 +644,60 @@ def chunks(sweep: Sweep) -> list[list[str]]:
     return [names[a:b] for a, b in chunk_slices(len(names), points_per_job(sweep))]
 
 
+def wants_manifests(sweep: Sweep) -> bool:
+    """Whether the key ``manifests`` asks for chunk manifests: ``true``, or ``auto`` with more
+    than :data:`MANIFEST_POINTS` points (the workflow also needs that no rule reads the
+    sweep's per-point files, workflow/rules/common.smk)."""
+    if sweep.manifests == "auto":
+        return len(sweep.points) > MANIFEST_POINTS
+    return bool(sweep.manifests)
+
+
+def chunk_index(point: str, count: int) -> int:
+    """The chunk (0 .. count-1) of a point: a hash of its name, so a point stays in its chunk
+    whatever other points the sweep gains or loses (while the number of chunks stays)."""
+    digest = hashlib.blake2b(point.encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "big") % count
+
+
+def manifest_chunks(sweep: Sweep) -> dict[str, list[str]]:
+    """Chunk name (``chunkI``) -> point names, in point order, of a sweep run with manifests.
+
+    Each point goes to chunk :func:`chunk_index` of ``count`` chunks, ``count`` a power of
+    two, so that it changes only when the sweep about doubles or halves: with a number
+    ``points_per_job`` the one at or above points / ``points_per_job`` (a chunk holds about
+    half to all of that many points), with ``auto`` the one at or below (about one to two
+    times the points of :data:`JOB_SECONDS` of simulation, at least :data:`MIN_JOBS` chunks).
+    A changed or added point changes only its own chunk. Empty chunks are left out.
+    """
+    names = list(sweep.points)
+    jobs = -(-len(names) // points_per_job(sweep))
+    ceiling = 1 << (jobs - 1).bit_length()
+    count = ceiling if sweep.job_points != "auto" or ceiling == jobs else ceiling // 2
+    out: dict[int, list[str]] = {}
+    for name in names:
+        out.setdefault(chunk_index(name, count), []).append(name)
+    return {f"chunk{i}": out[i] for i in sorted(out)}
+
+
+def point_key(spec: Mapping[str, Any]) -> str:
+    """Digest (SHA-256, hex) of a point's run as a mapping: scene, parameters as text, seeds,
+    steps, master seed, run options of its outputs and the model (package version and scene
+    defaults; :func:`lga.batch.run_chunk` builds it). A chunk job skips a point whose files
+    were written under the same key."""
+    text = json.dumps(spec, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def rule_names(sweep: Sweep) -> list[str]:
     """Names of the simulation rules of ``sweep`` in workflow/rules/simulate.smk: one rule
-    ``simulate_NAME`` for one point per job, else ``simulate_NAME_chunkI`` per chunk."""
+    ``simulate_NAME`` for one point per job, else ``simulate_NAME_chunkI`` per chunk, and for
+    a sweep that may run with manifests (:func:`wants_manifests`) also ``simulate_NAME``,
+    whose rule then has a ``chunk`` wildcard."""
     if points_per_job(sweep) == 1:
         return [f"simulate_{sweep.name}"]
-    return [f"simulate_{sweep.name}_chunk{i}" for i in range(len(chunks(sweep)))]
+    names = [f"simulate_{sweep.name}_chunk{i}" for i in range(len(chunks(sweep)))]
+    return [f"simulate_{sweep.name}", *names] if wants_manifests(sweep) else names
 
 
 def check_rule_names(sweeps: Mapping[str, Sweep]) -> None:
@@ -642,8 +762,6 @@ def load_sweeps(
 
 
 def main(argv: list[str] | None = None) -> int:
-    import json
-
     args = sys.argv[1:] if argv is None else argv
     path = args[0] if args else "workflow/schemas/sweep.schema.yaml"
     print(json.dumps(read_schema(path), indent=2))
