@@ -80,8 +80,9 @@ MIN_JOBS = 4
 # Limits of a sweep file, checked before anything is expanded (docs/reliability.md). A YAML
 # file can name a value once and use it many times (anchors and aliases): MAX_YAML_VALUES
 # counts every use, so a few hundred bytes cannot stand for billions of values. MAX_POINTS:
-# the workflow's dry run costs about 1 ms and 10 kB per point (FACTS: a 100,000-point sweep
-# takes 92 s and 1 GB); 200,000 points is about 2 GB and 3-4 minutes before the first job.
+# a dry run that declares every point's files costs about 1 ms and 10 kB per point (a
+# 100,000-point sweep: 92 s and 1 GB), with chunk manifests (MANIFEST_POINTS) 12 s and 265 MB;
+# 200,000 points keeps the first under about 2 GB.
 MAX_FILE_BYTES = 16 * 2**20
 MAX_YAML_VALUES = 1_000_000
 MAX_POINTS = 200_000
