@@ -208,9 +208,11 @@ def test_ctrl_c_then_a_plain_rerun(tmp_path):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) while a chunk job has
     written some of its points: the job removes them, so a plain rerun (no
     --rerun-incomplete, no --unlock) resumes instead of stopping with IncompleteFilesException.
-    The periodic pipe never stops early, so each point takes a while."""
+    The periodic pipe never stops early, so each point takes a while (about 2 s); with 8 points
+    the job still has most of them to run when the signal arrives, even on a loaded machine."""
+    values = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45]
     sweep = {"scene": "pipe", "steps": 200_000, "seeds": 2, "set": {"H": 64, "W": 16},
-             "axes": {"density": [0.1, 0.2, 0.3, 0.4]}, "points_per_job": 4,
+             "axes": {"density": values}, "points_per_job": 8,
              "outputs": ["summary"]}  # fmt: skip
     make_workflow(tmp_path, {"tiny": sweep})
     proc = start(tmp_path, "-j1")
@@ -226,4 +228,4 @@ def test_ctrl_c_then_a_plain_rerun(tmp_path):
     assert "IncompleteFilesException" not in rerun
     assert "Nothing to be done" in finish(start(tmp_path, "-n", "--cores", "1"))
     summary = pd.read_parquet(points / "summary.parquet")
-    assert sorted(summary["density"].unique()) == [0.1, 0.2, 0.3, 0.4] and len(summary) == 8
+    assert sorted(summary["density"].unique()) == values and len(summary) == 16
