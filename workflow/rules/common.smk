@@ -253,7 +253,8 @@ def point_readers():
     names = {sweep for sweep, _ in FIGURES.values()}
     names |= {sweep for sweep, _ in ANIMATIONS.values()}
     names |= set(present([*DISCHARGE_SWEEPS.values(), AVALANCHE_FLAT, INTERPLAY_RHOC]))
-    names |= set(present(KINEMATIC_SWEEPS.values()))  # per-point files of in-memory jobs
+    # the pipe sweeps: their in-memory jobs write the per-point files
+    names |= set(present(KINEMATIC_SWEEPS.values()))
     readers = {"spacetime", "avalanches"}
     return names | {n for n, sw in SWEEPS.items() if readers & set(sw.outputs)}
 
