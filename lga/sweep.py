@@ -624,8 +624,14 @@ def points_per_job(sweep: Sweep) -> int:
     n = len(sweep.points)
     if sweep.job_points != "auto":
         return max(1, min(int(sweep.job_points), n))
-    size = max(1, int(JOB_SECONDS // point_seconds(sweep)))
-    return max(1, min(size, -(-n // MIN_JOBS)))
+    return job_size(n, point_seconds(sweep))
+
+
+def job_size(n_points: int, seconds_per_point: float) -> int:
+    """Points per job for about :data:`JOB_SECONDS` of work a job, with at least
+    :data:`MIN_JOBS` jobs when there are that many points."""
+    size = max(1, int(JOB_SECONDS // seconds_per_point))
+    return max(1, min(size, -(-n_points // MIN_JOBS)))
 
 
 def chunk_slices(n_points: int, size: int) -> list[tuple[int, int]]:

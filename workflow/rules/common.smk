@@ -16,8 +16,8 @@ from lga.sweep import (
     OUTPUT_FILES,
     OUTPUT_FLAGS,
     SweepError,
-    MIN_JOBS,
     chunk_slices,
+    job_size,
     load_sweeps,
     manifest_chunks,
     points_per_job,
@@ -451,10 +451,9 @@ BEVERLOO_MAX_WIDTH = 10
 # Steps between the byte grids the flux is measured on (lga.waves.vertical_flux).
 FLUX_EVERY = 10
 # A pipe run measured in memory costs about 25 us per step (simulation with row counts and
-# snapshots, flux, waves, plugs; 10 runs x 10,000 steps took 2.5 s, 2026-12-21), so a job of
-# KINEMATIC_JOB_SECONDS carries a few points and their process start-up is paid once.
+# snapshots, flux, waves, plugs; 10 runs x 10,000 steps took 2.5 s, 2026-12-21), so a job
+# of about lga.sweep.JOB_SECONDS carries a few points and their start-up is paid once.
 KINEMATIC_RUN_STEP_SECONDS = 2.5e-5
-KINEMATIC_JOB_SECONDS = 10.0
 # Ridge coherence at and above which (with a speed CI excluding 0) waves count as present.
 COHERENCE_MIN = 0.3
 
@@ -472,9 +471,7 @@ def kinematic_chunks(sweep):
     MIN_JOBS jobs when the sweep has that many points."""
     sw = SWEEPS[sweep]
     names = list(sw.points)
-    per_point = sw.seeds * sw.steps * KINEMATIC_RUN_STEP_SECONDS
-    size = max(1, int(KINEMATIC_JOB_SECONDS // per_point))
-    size = max(1, min(size, -(-len(names) // MIN_JOBS)))
+    size = job_size(len(names), sw.seeds * sw.steps * KINEMATIC_RUN_STEP_SECONDS)
     return [names[a:b] for a, b in chunk_slices(len(names), size)]
 
 
