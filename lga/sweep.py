@@ -85,6 +85,9 @@ MIN_JOBS = 4
 # 200,000 points keeps the first under about 2 GB.
 MAX_FILE_BYTES = 16 * 2**20
 MAX_YAML_VALUES = 1_000_000
+# Nesting of values (a list in a list ...): a sweep file needs about 4 levels; the loaded data
+# is copied and checked by recursive code, which a few thousand levels overflow.
+MAX_YAML_DEPTH = 64
 MAX_POINTS = 200_000
 # Sweeps of more points than this declare one manifest per chunk job instead of every point's
 # files (key `manifests: auto`, manifest_chunks): Snakemake's cost is per declared file.
@@ -228,19 +231,21 @@ def _children(node) -> list:
     return []
 
 
-def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
+def yaml_values(root, limit: int = MAX_YAML_VALUES, depth: int = MAX_YAML_DEPTH) -> int:
     """Number of values (YAML nodes) of a composed document with every alias expanded where it
     is used, as the loaded data would hold them; counted on the node graph, so it costs one
     visit per distinct node whatever the aliases multiply to.
 
-    Raises :class:`SweepError` when the count exceeds ``limit`` or an alias refers to a value
-    that contains it (a recursive value).
+    Raises :class:`SweepError` when the count exceeds ``limit``, values nest more than
+    ``depth`` levels deep (counted through aliases too) or an alias refers to a value that
+    contains it (a recursive value).
     """
     from yaml.nodes import ScalarNode
 
     if isinstance(root, ScalarNode):
         return 1
     sizes: dict[int, int] = {}
+    heights: dict[int, int] = {}
     open_nodes: set[int] = set()
     stack = [(root, False)]
     while stack:
@@ -257,6 +262,11 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES) -> int:
                 raise SweepError(
                     f"holds more than {limit:,} values once its aliases (*name) are expanded"
                 )
+            heights[key] = 1 + max(
+                (heights.get(id(child), 0) for child in _children(node)), default=0
+            )
+            if heights[key] > depth:
+                raise SweepError(f"values nested more than {depth} levels deep")
             continue
         if key in sizes:
             continue

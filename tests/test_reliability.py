@@ -103,9 +103,23 @@ def test_recursive_alias_is_refused(tmp_path):
     assert "loop.yaml" in message and "refers to a value that contains it" in message
 
 
-def test_deep_nesting_is_refused(tmp_path):
-    folder = sweep_folder(tmp_path, {"deep.yaml": "scene: jam\nset: " + "[" * 5000 + "]" * 5000})
-    assert "deep.yaml" in refused(folder)
+@pytest.mark.parametrize("levels", [100, 5000])
+def test_deep_nesting_is_refused(tmp_path, levels):
+    # 5000 levels: refused by libyaml's own limit (1000 levels, in newer builds) or by ours,
+    # whichever parser PyYAML has; 100 levels pass every parser and must meet ours
+    text = "scene: jam\nset: " + "[" * levels + "]" * levels
+    message = refused(sweep_folder(tmp_path, {"deep.yaml": text}))
+    assert "deep.yaml" in message
+    if levels < 1000:
+        assert f"nested more than {lga.sweep.MAX_YAML_DEPTH} levels deep" in message
+
+
+def test_deep_nesting_is_refused_by_the_pure_python_parser(tmp_path, monkeypatch):
+    import yaml
+
+    monkeypatch.delattr(yaml, "CSafeLoader", raising=False)
+    text = "scene: jam\nset: " + "[" * 5000 + "]" * 5000
+    assert "deep.yaml" in refused(sweep_folder(tmp_path, {"deep.yaml": text}))
 
 
 def test_a_few_aliases_are_still_read(tmp_path):
