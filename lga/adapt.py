@@ -64,7 +64,8 @@ OUTLET_PARAM = "outlet_width"
 #: a round's simulation is split into tasks of about this many seconds for the worker
 #: processes of the sweep's job (estimated from runs x steps x cells, as lga.sweep does)
 TASK_SECONDS = 1.0
-#: candidate runs drawn for a predicted round (it takes the first ones it needs)
+#: candidate runs drawn for a predicted round (it takes the first ones it needs, at most the
+#: runs left); a fixed number, so the candidates do not depend on max_runs
 POOL = 3000
 #: a round estimated to take at least this long gets at least two tasks (two cores)
 SPLIT_SECONDS = 0.5
@@ -477,7 +478,9 @@ def next_values(x, y, history, design: Design, rng, confidence: float = 0.95) ->
     room = design.max_runs - len(x)
     if not design.growth or len(history) < 2:  # the pilot round (or fixed batches)
         return place(x, y, design, rng, min(design.batch, room), history[-1])
-    pool = draws(x, y, design, rng, min(room, POOL), history[-1])
+    # always POOL candidates, so the runs placed do not depend on how many are left
+    # (a larger max_runs continues with the same runs) unless the cap itself binds
+    pool = draws(x, y, design, rng, POOL, history[-1])
     level = interval_level(confidence, design.calibration)
     need = runs_to_target(x, pool, history[-1], design.halfwidth, level)
     size = min(need, max(design.batch, math.ceil(design.growth * len(x))))

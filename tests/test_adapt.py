@@ -185,6 +185,18 @@ def test_synthetic_design_reaches_its_target():
     assert again[0] == history and np.array_equal(again[1], x)
 
 
+def test_a_larger_max_runs_places_the_same_runs():
+    """The runs of a slice do not depend on max_runs until it binds: the same synthetic slice
+    with max_runs 3000 and 20000 has the same fits and the same runs, round for round (a
+    candidate pool sized by the runs left would change every predicted round)."""
+    small = Design("density", 0.05, 1.0, 0.005, 0.05, 1, 30, 3000)
+    large = Design("density", 0.05, 1.0, 0.005, 0.05, 1, 30, 20000)
+    h1, x1, y1 = simulate_slice(0.24, 0.017, small, seed=7)
+    h2, x2, y2 = simulate_slice(0.24, 0.017, large, seed=7)
+    assert len(h1) >= 4 and len(x1) < 3000  # predicted rounds, and the cap never bound
+    assert h1 == h2 and np.array_equal(x1, x2) and np.array_equal(y1, y2)
+
+
 def tiny_spec(halfwidth, max_runs=40):
     sweep = expand(changed(("adapt", "halfwidth"), halfwidth), SCHEMA, name="tiny")
     design = sweep.adapt
