@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 import pyarrow.parquet as pq
 
@@ -9,6 +11,13 @@ from lga import kernels
 from lga.engine import Geometry, pack_plane, words_per_column
 
 from . import reference
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` of a child that a test interrupts with SIGINT: a suite started in the
+    background of a non-interactive shell inherits SIGINT ignored, and so would the child
+    (Python keeps an ignored SIGINT ignored), so the signal would never arrive."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def walled_geometry(H, W, outlet=(), region_rows=None, periodic_y=False, periodic_x=False,

@@ -23,7 +23,7 @@ import lga.sweep
 from lga import cli, io
 from lga.sweep import SweepError, expand, load_sweeps, read_schema, read_yaml
 
-from .helpers import TINY_JAM
+from .helpers import TINY_JAM, default_sigint
 from .test_sweep import SCHEMA, cli_door, workflow_door
 
 pytest.importorskip("jsonschema")
@@ -631,7 +631,8 @@ def test_ctrl_c_stops_a_run_without_a_progress_bar(tmp_path):
     args = ["run", "pipe", "--set", "H=64", "--set", "W=16", "--steps", str(10**12),
             "--summary", str(out), "--no-progress"]  # fmt: skip
     proc = subprocess.Popen([sys.executable, "-c", script, str(started), *args], env=env,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)  # fmt: skip
     try:
         for _ in range(600):
             if started.exists() or proc.poll() is not None:

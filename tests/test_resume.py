@@ -29,7 +29,7 @@ import yaml
 from lga.batch import RECORD
 from lga.sweep import chunk_index
 
-from .helpers import same_file
+from .helpers import default_sigint, same_file
 from .test_workflow import TINY_JAM, importable, make_workflow
 
 pytestmark = pytest.mark.skipif(
@@ -44,6 +44,7 @@ def start(folder, *args):
     return subprocess.Popen(
         [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args], cwd=folder,
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
+        preexec_fn=default_sigint,
     )  # fmt: skip
 
 
@@ -163,8 +164,13 @@ def test_manifest_workflow_gives_the_same_files_and_reruns_one_point(tmp_path, r
 
 
 # one job per point (lga run), chunks of points (lga.batch: `auto` gives 2 points a job here),
-# and chunks with manifests
-@pytest.mark.parametrize("per_job", [1, "auto", "manifests"])
+# and chunks with manifests; the fast suite kills the last (it shares the chunk jobs of the
+# second), the slow suite all three
+@pytest.mark.parametrize(
+    "per_job",
+    [pytest.param(1, marks=pytest.mark.slow), pytest.param("auto", marks=pytest.mark.slow),
+     "manifests"],
+)  # fmt: skip
 def test_killed_workflow_resumes_to_the_same_result(tmp_path, reference, per_job):
     keys = {"points_per_job": 2, "manifests": True} if per_job == "manifests" else {}
     make_workflow(tmp_path, {"tiny": {**SWEEP, "points_per_job": per_job, **keys}})
