@@ -43,7 +43,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import optimize, special, stats
 
 #: keys of the ``adapt`` block (``workflow/schemas/sweep.schema.yaml`` has their types)
 ADAPT_KEYS = (
@@ -272,6 +271,8 @@ def grouped(x, y):
 
 def loglik(c, s, x, n, k):
     """Log-likelihood of ``(rho_c, 1/w) = (c, s)`` for grouped counts (broadcasts c, s)."""
+    from scipy import special
+
     t = np.asarray(s, dtype=float)[..., None] * (x - np.asarray(c, dtype=float)[..., None])
     return np.sum(k * special.log_expit(t) + (n - k) * special.log_expit(-t), axis=-1)
 
@@ -283,6 +284,8 @@ def _profile_s(c, x, n, k, s_max, iters=40, s0=None):
     iteration (a bisection, in ``log s``, whenever the step leaves the bracket) finds the
     maximiser. Returns (profile log-likelihood, maximising s), one of each per ``c``.
     """
+    from scipy import special
+
     c = np.atleast_1d(np.asarray(c, dtype=float))
     z = x[None, :] - c[:, None]
 
@@ -325,6 +328,8 @@ def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001, scale=1.0) -> d
     ``status`` (``"ok"``, ``"range"``: a bound at the end of the search range, or
     ``"no-trend"``: the profile is flat), ``n_runs``, ``n_values``.
     """
+    from scipy import optimize, stats
+
     xs, n, k = grouped(x, y)
     s_max = 1.0 / w_min
     q = stats.chi2.ppf(confidence, 1) * scale
@@ -414,6 +419,8 @@ def place(x, y, design: Design, rng, size: int, fit: dict | None = None) -> list
 def information(x, c: float, w: float) -> np.ndarray:
     """Fisher information matrix of ``(rho_c, 1/w)`` of runs at ``x`` under the logistic
     ``(c, w)``: the sum over runs of p (1 - p) [[s^2, -s z], [-s z, z^2]], s = 1/w, z = x - c."""
+    from scipy import special
+
     s = 1.0 / w
     z = np.asarray(x, dtype=float) - c
     p = special.expit(s * z)
@@ -428,6 +435,8 @@ def runs_to_target(x, new, fit: dict, halfwidth: float, level: float) -> int:
     half-width of rho_c to ``halfwidth``, predicted from the Fisher information on rho_c (w
     profiled out, at the fit's (rho_c, w)): the half-width scales as information^(-1/2) from
     the fit's own half-width. ``len(new)`` when even all of them do not."""
+    from scipy import special, stats
+
     w = fit["width"]
     if not (np.isfinite(w) and w > 0):
         return len(new)

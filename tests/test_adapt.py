@@ -5,7 +5,10 @@ continued after a tighter target). The coverage study is the slow test at the en
 
 import copy
 import json
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -312,3 +315,16 @@ def test_workflow_runs_an_adaptive_sweep_and_reruns_nothing(tmp_path):
     assert crit["rho_c_low"].iloc[0] <= crit["rho_c"].iloc[0] <= crit["rho_c_high"].iloc[0]
     again = snakemake(tmp_path, "-n", "--cores", "1", "results/sweeps/tiny/critical.parquet")
     assert "Nothing to be done" in again.stdout + again.stderr
+
+
+def test_the_workflow_start_does_not_import_scipy_stats():
+    """workflow/rules/adapt_common.smk imports lga.adapt on every `snakemake` start for its
+    constants; SciPy's stats and optimize (about 1 s) wait until a fit needs them."""
+    code = (
+        "import sys, lga.adapt; "
+        "bad = [m for m in ('scipy.stats', 'scipy.optimize') if m in sys.modules]; "
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
