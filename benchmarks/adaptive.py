@@ -114,6 +114,7 @@ RULES = [
         TRUTH,
         0.1,
     ),
+    ("default (+-0.0025, twin's truth)", twin(0.0025), TRUTH, 0.25),
 ]
 
 
