@@ -439,7 +439,7 @@ def parameter_cases():
                                    id=f"{scene}-{param.name}={value}")  # fmt: skip
 
 
-@pytest.mark.parametrize(("scene", "name", "value", "must_fail"), parameter_cases())
+@pytest.mark.parametrize(("scene", "name", "value", "must_fail"), list(parameter_cases()))
 def test_doors_agree_on_parameters(monkeypatch, capsys, tmp_path, scene, name, value, must_fail):
     sweep = {"scene": scene, "set": {name: value}, "steps": 10, "outputs": ["summary"]}
     workflow_ok, workflow_message = workflow_door(sweep)
