@@ -86,9 +86,16 @@ def coverage_rule(label: str, design: Design, reps: int, truth=TRUTH) -> dict:
     return row
 
 
+def resolution_for(resolution: float, halfwidth: float) -> float:
+    """``resolution``, or the largest 1, 2 or 5 x 10^k below it that is at most ``halfwidth``
+    (a sweep's resolution must be such a number and at most its target)."""
+    steps = [m * 10.0**k for k in range(-6, 1) for m in (1, 2, 5)]
+    return max(v for v in steps if v <= min(resolution, halfwidth) * (1 + 1e-9))
+
+
 def twin(halfwidth: float, **changes) -> Design:
     """The design of config/sweeps/jam_adapt.yaml at ``halfwidth`` (``changes``: other fields)."""
-    fields = {"seeds": 1, "batch": 30, "resolution": 0.005, **changes}
+    fields = {"seeds": 1, "batch": 30, "resolution": resolution_for(0.005, halfwidth), **changes}
     return Design("density", 0.05, 1.0, halfwidth, 0.05, fields.pop("seeds"),
                   fields.pop("batch"), 3000, **fields)  # fmt: skip
 
@@ -302,7 +309,9 @@ def pair(target: float, seeds: int, repeats: int, out: Path) -> dict:
     load. Writes ``adapt_pair_TARGET.json``."""
     adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
     adapt["adapt"].pop("compare", None)
-    res = min(float(adapt["adapt"].get("resolution", 0.001)), target)
+    # the sweep file's design at another target, with its resolution unless that is coarser
+    # than the target (then the largest 1, 2 or 5 x 10^k that is not: what a sweep accepts)
+    res = resolution_for(float(adapt["adapt"].get("resolution", 0.001)), target)
     twin = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": target, "max_runs": 6000,
                                "resolution": res}}  # fmt: skip
     hand = [float(v) for v in jam_sweep()["axes"]["density"]]
