@@ -129,7 +129,15 @@ CASES = {
 
 
 def setup(scene, over, replicas, close):
-    prm = scenes.resolve(scene, over)
+    """``(prm, geo, cells)`` of a case, or ``None`` when the measured tree lacks a rule the case
+    turns on (a rule set to 0 that the tree does not know is left out: it is off there)."""
+    try:
+        prm = scenes.resolve(scene, over)
+    except scenes.ParameterError:
+        try:
+            prm = scenes.resolve(scene, {key: value for key, value in over.items() if value})
+        except scenes.ParameterError:
+            return None
     geo = scenes.build(scene, prm)
     if close:
         solid = geo.solid.copy()
@@ -142,9 +150,22 @@ def setup(scene, over, replicas, close):
     return prm, geo, cells
 
 
+def probabilities(prm, bits=16):
+    """The case's :class:`Probabilities` in the measured tree's own terms, or ``None`` when it
+    sets a rule that tree does not have (an older baseline: a0e1ad2 has no landing)."""
+    import dataclasses
+
+    values = {"g": prm["g"], "p": prm["p"], "mu": prm["mu"],
+              "wall_roughness": prm["wall_roughness"], "bits": bits,
+              "landing": prm.get("landing", 0.0)}  # fmt: skip
+    known = {f.name for f in dataclasses.fields(Probabilities)}
+    if any(value and key not in known for key, value in values.items()):
+        return None
+    return Probabilities(**{key: value for key, value in values.items() if key in known})
+
+
 def sups(prm, geo, cells, steps, threads, bits=16, repeats=5):
-    probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], bits,
-                          prm.get("landing", 0.0))  # fmt: skip
+    probs = probabilities(prm, bits)
     seeds = np.arange(1, len(cells) + 1, dtype=np.uint64)
     simulate(geo, cells, seeds, 2, probs, friction=prm["friction"], threads=threads)  # compile
     rates = []
@@ -227,9 +248,11 @@ def one_round(quick: bool) -> dict:
             continue
         if "2000x2000" in name:
             reps = 1
-        prm, geo, cells = setup(scene, over, reps, close)
-        probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16,
-                              prm.get("landing", 0.0))  # fmt: skip
+        case = setup(scene, over, reps, close)
+        probs = None if case is None else probabilities(case[0])
+        if probs is None:  # a rule the measured tree does not have
+            continue
+        prm, geo, cells = case
         seeds = np.arange(1, reps + 1, dtype=np.uint64)
         simulate(geo, cells, seeds, 2, probs, friction=prm["friction"], threads=1)
         t = time.thread_time()
@@ -292,7 +315,10 @@ def measure(quick: bool) -> dict:
     for name, (scene, over, steps, reps, close) in CASES.items():
         if quick and "2000x2000" in name:
             continue
-        prm, geo, cells = setup(scene, over, reps, close)
+        case = setup(scene, over, reps, close)
+        if case is None or probabilities(case[0]) is None:  # a rule the tree does not have
+            continue
+        prm, geo, cells = case
         for threads in (1, 2):
             sups(prm, geo, cells, 2, threads, repeats=1)  # compile / warm up
         todo[name] = (prm, geo, cells, steps, {1: [], 2: []})
