@@ -294,6 +294,8 @@ def interleaved(rev: str, rounds: int, quick: bool) -> list[dict]:
                             rates[tag].setdefault(case, []).append(v["rate"])
             rows = []
             for case in rates["after"]:
+                if case not in rates["before"]:  # a rule the baseline does not have
+                    continue
                 b, a = rates["before"][case], rates["after"][case]
                 row = {"case": case, "before": statistics.median(b), "before_best": max(b),
                        "after": statistics.median(a), "after_best": max(a),
