@@ -143,19 +143,23 @@ def time_and_speed_against_p(ax, par):
 
 
 def rho_c_panel(ax, rc):
-    """(h) rho_c with its interval per (landing, g, p); open symbols: logistic rejected."""
+    """(h) rho_c with its interval per (landing, g, p); open symbols: logistic rejected (then
+    no interval: it would be the uncertainty of a model the data reject) or not fitted."""
     labels, xs = [], []
     for i, (_, r) in enumerate(rc.sort_values(["p", "g", "landing"]).iterrows()):
         labels.append(f"l {r.landing:g}, g {r.g:g}, p {r.p:g}")
         xs.append(i)
         fitted = r.status == "ok"
         face = "none" if bool(r.rejected) or not fitted else f"C{int(r.g * 10) % 10}"
-        ax.errorbar([i], [r.rho_c], yerr=[[r.rho_c - r.low], [r.high - r.rho_c]],
+        yerr = None if bool(r.rejected) else [[r.rho_c - r.low], [r.high - r.rho_c]]
+        ax.errorbar([i], [r.rho_c], yerr=yerr,
                     marker="o" if fitted else "s", mfc=face, color=f"C{int(r.g * 10) % 10}",
                     capsize=3)  # fmt: skip
     ax.set_xticks(xs, labels, rotation=60, ha="right", fontsize=7)
     ax.set_ylabel("rho_c (95 % interval)")
-    ax.set_title("(h) onset of clogging (open: logistic rejected or not fitted)", fontsize=9)
+    ax.set_title(
+        "(h) onset of clogging (open: logistic rejected, no bar, or not fitted)", fontsize=9
+    )
 
 
 main(snakemake)  # noqa: F821
