@@ -96,6 +96,9 @@ def test_expand_points_product_in_value_order():
     ]
     assert points["density=0.05_outlet_width=4"] == {"density": "0.05", "outlet_width": "4"}
     assert expand_points({}) == {"base": {}}
+    # expand_points builds the names itself (once per axis value): they are point_name's
+    mixed = expand_points({"outlet_width": [6, 4], "density": [0.10, 0.05], "g": [1e-05, 0.2]})
+    assert all(point_name(values) == name for name, values in mixed.items())
 
 
 def test_expand_points_same_text_twice():
