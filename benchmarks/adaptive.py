@@ -239,17 +239,23 @@ def workflow_run(sweep_name: str, sweep: dict) -> tuple[float, dict]:
         return wall, {k: (v.item() if hasattr(v, "item") else v) for k, v in crit.items()}
 
 
+def twin_sweep(target: float) -> dict:
+    """config/sweeps/jam_adapt.yaml at another target (``max_runs`` 6000, no comparison), with
+    its resolution unless that is coarser than the target: then the largest 1, 2 or 5 x 10^k
+    that is not (what a sweep accepts; 0.0025 itself is not such a number)."""
+    adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
+    adapt["adapt"].pop("compare", None)
+    res = resolution_for(float(adapt["adapt"].get("resolution", 0.001)), target)
+    return {**adapt, "adapt": {**adapt["adapt"], "halfwidth": target, "max_runs": 6000,
+                               "resolution": res}}  # fmt: skip
+
+
 def efficiency(targets: list[float], out: Path, grids_from: str | None = None) -> dict:
     """``grids_from``: a previous adapt_efficiency.json whose fixed-grid rows are kept (the
     grids do not depend on the adaptive code); only the adaptive design is run again."""
     rows = []
-    adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
-    adapt["adapt"].pop("compare", None)
     for t in targets:
-        res = min(float(adapt["adapt"].get("resolution", 0.001)), t)
-        sweep = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": t, "max_runs": 6000,
-                                    "resolution": res}}  # fmt: skip
-        wall, crit = workflow_run("twin", sweep)
+        wall, crit = workflow_run("twin", twin_sweep(t))
         rows.append({"design": "adaptive", "target": t, "runs": crit["runs"], "wall": wall,
                      "halfwidth": crit["rho_c_halfwidth"], "rho_c": crit["rho_c"],
                      "rounds": crit["rounds"]})  # fmt: skip
@@ -307,13 +313,7 @@ def pair(target: float, seeds: int, repeats: int, out: Path) -> dict:
     ``seeds`` runs per density (the number the efficiency search found for that target), run
     alternately ``repeats`` times each in this process: the ratio is measured under the same
     load. Writes ``adapt_pair_TARGET.json``."""
-    adapt = yaml.safe_load((ROOT / "config" / "sweeps" / "jam_adapt.yaml").read_text())
-    adapt["adapt"].pop("compare", None)
-    # the sweep file's design at another target, with its resolution unless that is coarser
-    # than the target (then the largest 1, 2 or 5 x 10^k that is not: what a sweep accepts)
-    res = resolution_for(float(adapt["adapt"].get("resolution", 0.001)), target)
-    twin = {**adapt, "adapt": {**adapt["adapt"], "halfwidth": target, "max_runs": 6000,
-                               "resolution": res}}  # fmt: skip
+    twin = twin_sweep(target)
     hand = [float(v) for v in jam_sweep()["axes"]["density"]]
     grid = {**jam_sweep(), "seeds": seeds, "axes": {"density": hand}, "outputs": ["summary"]}
     rows = []
