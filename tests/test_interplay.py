@@ -3,6 +3,7 @@ answers."""
 
 import numpy as np
 import pytest
+from scipy.special import expit
 
 from lga import interplay as ip
 
@@ -165,7 +166,7 @@ def test_logistic_gof_is_calibrated_under_the_model():
     dens = np.arange(0.2, 0.81, 0.025)
     p_boot, p_chi2 = [], []
     for i in range(40):
-        d, y = _logistic_runs(rng, dens, 8, special_expit((dens - 0.45) / 0.03))
+        d, y = _logistic_runs(rng, dens, 8, expit((dens - 0.45) / 0.03))
         gof = ip.logistic_gof(d, y, n_resamples=300, seed=i)
         if gof.status == "ok":
             p_boot.append(gof.p_value)
@@ -192,12 +193,8 @@ def test_logistic_gof_bootstrap_matches_chi2_with_many_runs():
     # = 0.016; the bound 0.08 is 5 sd)
     rng = np.random.default_rng(5)
     dens = np.linspace(0.3, 0.6, 7)
-    d, y = _logistic_runs(rng, dens, 400, special_expit((dens - 0.45) / 0.05))
+    d, y = _logistic_runs(rng, dens, 400, expit((dens - 0.45) / 0.05))
     gof = ip.logistic_gof(d, y, n_resamples=1000, seed=2)
     assert gof.status == "ok"
     assert abs(gof.p_value - gof.p_deviance_chi2) < 0.08
     assert abs(gof.p_deviance_chi2 - gof.p_pearson_chi2) < 0.08
-
-
-def special_expit(x):
-    return 1 / (1 + np.exp(-x))
