@@ -6,6 +6,7 @@ The engine never imports pandas, pyarrow or matplotlib; it takes and returns Num
 
 from __future__ import annotations
 
+import os
 import threading
 import weakref
 from collections.abc import Callable, Iterator
@@ -174,6 +175,21 @@ class Probabilities:
         }
 
 
+#: the kernel a run uses: "specialised" compiles :func:`kernels.run` for each rule set with its
+#: flags as constants (1.3-1.5x faster light scenes, one compile and cache entry per rule set);
+#: "shared" runs every rule set on one compiled kernel that tests the flags (the test suite: one
+#: compile serves it). The same source: the runs are identical. Environment: ``LGA_KERNEL``.
+KERNELS = ("specialised", "shared")
+
+
+def kernel_mode() -> str:
+    """The kernel runs use (:data:`KERNELS`): ``$LGA_KERNEL``, by default "specialised"."""
+    mode = os.environ.get("LGA_KERNEL", "specialised")
+    if mode not in KERNELS:
+        raise ValueError(f"LGA_KERNEL must be one of {', '.join(KERNELS)}, got {mode!r}")
+    return mode
+
+
 #: skip quiet words (kernels.flags) on grids of at least this many words per plane: on smaller
 #: grids, which stay in the cache, checking the flags costs more than the skipped words
 #: (benchmarks/speed.py: 0.90-0.98x on the 200 x 20-50 and 100 x 100 scenes, 1.4-2.0x on the
@@ -336,6 +352,7 @@ def simulate(
     ticks: np.ndarray | None = None,
     clog_steps: int = 0,
     max_avalanches: int = 0,
+    kernel: str | None = None,
 ) -> Output:
     """Run replicas of one scene point from their initial byte grids.
 
@@ -376,7 +393,13 @@ def simulate(
         particle has left for ``clog_steps`` steps the clog is broken by releasing every lock.
     max_avalanches : int
         Avalanches recorded per replica (with recirculation); later ones are counted only.
+    kernel : {"specialised", "shared"}, optional
+        The compiled kernel (:data:`KERNELS`; default :func:`kernel_mode`). The results do not
+        depend on it.
     """
+    kernel = kernel_mode() if kernel is None else kernel
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
     cells = np.asarray(cells, dtype=np.uint8)
     R, H, W = cells.shape
     if (H, W) != geometry.shape:
@@ -393,6 +416,7 @@ def simulate(
         rules = rules._replace(given=False)
         decisions = np.zeros((1, 1, 1, 1), dtype=np.uint64)
     rules = kernels.Rules(*(bool(x) for x in rules))
+    krules = kernels.FixedRules(rules) if kernel == "specialised" else rules
     static = static_arrays(geometry)
     thr = probs.kernel_thresholds(H)
     nw = words_per_column(H)
@@ -447,7 +471,7 @@ def simulate(
     work = [kernels.new_work(H, W, nw, rules) for _ in range(n_workers)]
 
     def advance(a: int, b: int, done: int, n: int, i: int) -> None:
-        kernels.run(rules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
+        kernels.run(krules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
                     work[i], decisions, done, n, steps, ticks)  # fmt: skip
 
     def worker(i: int, todo: Iterator[tuple[int, int]], lock: threading.Lock, done: int,

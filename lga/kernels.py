@@ -1,8 +1,14 @@
-"""Bit-plane kernels: one compiled step serves every rule set.
+"""Bit-plane kernels: one source for every rule set, compiled shared or per rule set.
 
-The rule set (:class:`Rules`) is an ordinary argument, not a compile-time constant: a rule that
-is off is skipped by a test of its flag (once per word or once per step, never per cell) and
-draws no random bits, so one compiled kernel serves every scene, the tests and the benchmarks.
+The rule set is an argument of :func:`run` and of every phase. Given as :class:`Rules` (a
+NamedTuple of booleans) it is an ordinary value: a rule that is off is skipped by a test of its
+flag (once per word or once per step, never per cell) and draws no random bits, and one
+compiled kernel serves every rule set (the tests use it: one compile for the whole suite).
+Given as :class:`FixedRules` its flags are part of the argument's *type*, so Numba compiles
+:func:`run` for that rule set alone, every test of a flag is a constant and folded away, and
+the compiled kernel is cached as a signature of its own (the engine's default: the light
+scenes run 1.3-1.5x faster than on the shared kernel; docs/performance.md). The two are the
+same source and give the same runs bit for bit (``tests/test_fixed_rules.py``).
 Each phase of a step (:func:`local_rules`, :func:`friction`, :func:`land`, :func:`stream`) is a
 function of its own, compiled once and linked into :func:`run`, the one entry point and the
 one function cached on disk; :func:`step` calls them in order and
@@ -35,7 +41,17 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core.datamodel import models
+from numba.core.typing.templates import AttributeTemplate
+from numba.extending import (
+    NativeValue,
+    infer_getattr,
+    lower_getattr_generic,
+    register_model,
+    typeof_impl,
+    unbox,
+)
 from numba.core.registry import cpu_target
 
 try:  # Numba internals: checked by cache_hooks_missing, with a fallback to the plain cache
@@ -89,6 +105,58 @@ class Rules(NamedTuple):
     recirculate: bool = False  # particles that leave re-enter at the inlet; clogs are broken
     load: bool = False  # the lock probability of a compressed cell grows with the load above it
     quiet: bool = False  # skip quiet words (no mover near, no grain that can fall): :func:`flags`
+
+
+class FixedRules:
+    """A rule set whose flags are compile-time constants of :func:`run` (see the module's
+    docstring): ``rules.friction`` inside the kernel is then a constant, not a load and a test.
+    Each distinct rule set is a compile of its own (and one entry of the kernel's disk cache)."""
+
+    __slots__ = ("rules",)
+
+    def __init__(self, rules: Rules):
+        self.rules = Rules(*(bool(v) for v in rules))
+
+    def __repr__(self) -> str:
+        return f"FixedRules({self.rules})"
+
+
+class FixedRulesType(types.Type):
+    """Numba's type of a :class:`FixedRules`: the flags are the type (its name spells them, in
+    the order of :class:`Rules`), so the compiled code holds them as constants."""
+
+    def __init__(self, values):
+        self.values = tuple(bool(v) for v in values)
+        super().__init__(name="FixedRules(" + "".join("1" if v else "0" for v in self.values) + ")")
+
+
+@typeof_impl.register(FixedRules)
+def _typeof_fixed_rules(val, c):
+    return FixedRulesType(val.rules)
+
+
+# the value carries nothing: a null pointer is passed, every attribute is a constant of the type
+register_model(FixedRulesType)(models.OpaqueModel)
+
+
+@unbox(FixedRulesType)
+def _unbox_fixed_rules(typ, obj, c):
+    return NativeValue(c.context.get_constant_null(typ))
+
+
+@infer_getattr
+class _FixedRulesAttributes(AttributeTemplate):
+    key = FixedRulesType
+
+    def generic_resolve(self, typ, attr):
+        if attr in Rules._fields:
+            return types.boolean
+        return None
+
+
+@lower_getattr_generic(FixedRulesType)
+def _fixed_rules_attribute(context, builder, typ, value, attr):
+    return context.get_constant(types.boolean, typ.values[Rules._fields.index(attr)])
 
 
 class Thresholds(NamedTuple):

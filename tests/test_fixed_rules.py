@@ -1,0 +1,154 @@
+"""The two compiled forms of the kernel: *specialised* (the rule set's flags are constants of the
+compiled code, one compile per rule set: the engine's default) and *shared* (one compile tests
+the flags at run time: the test suite's, ``LGA_KERNEL=shared`` in ``tests/conftest.py``). They
+are one source, so every run must be the same bit for bit; these tests run scenes in both and
+compare states, locks, snapshots, traces and avalanches. Each specialised rule set is a compile
+of its own (10-20 s), so the fast suite takes two rule sets that between them turn every flag
+but the periodic ones both on and off; the slow suite adds the hopper, the periodic pipe and
+given decisions.
+"""
+
+import numpy as np
+import pytest
+
+from lga import engine, kernels
+from lga.sim import RunOptions, run_scene
+
+from . import helpers
+
+EVERY_RULE = (
+    "jam",
+    {
+        "H": 100,
+        "W": 14,
+        "outlet_width": 2,
+        "density": 0.4,
+        "recirculate": True,
+        "clog_steps": 20,
+        "load_ref": 10.0,
+    },
+    800,
+)
+CASES = {
+    # gravity, dissipation, friction under load, rough walls, outlets, landing, recirculation and
+    # (forced on this small grid) quiet words
+    "jam, every rule but wrap": (*EVERY_RULE, True),
+    # collisions and rough walls only: every other flag off
+    "box, no gravity, no dissipation": ("box", {"H": 40, "W": 40}, 300, False),
+}
+SLOW_CASES = {
+    "hopper, outlet open, landing off": ("hopper", {"H": 120, "W": 60, "landing": 0.0}, 400, False),
+    "pipe, periodic, friction and landing": (
+        "pipe",
+        {"H": 64, "W": 10, "friction": True, "mu": 0.05},
+        600,
+        False,
+    ),
+}
+
+
+_KERNEL_RUN = kernels.run
+
+
+def _run(scene, over, steps, quiet, kernel, monkeypatch):
+    """The run of a case on one kernel, and the rule-set arguments the engine passed it."""
+    plain_rules = engine.rules_for
+    passed = []
+
+    def rules_for(geometry, probs, friction):
+        rules = plain_rules(geometry, probs, friction)
+        return rules._replace(quiet=True) if quiet else rules
+
+    def run(rules, *args):
+        passed.append(rules)
+        return _KERNEL_RUN(rules, *args)
+
+    monkeypatch.setattr(engine, "rules_for", rules_for)
+    monkeypatch.setattr(kernels, "run", run)
+    monkeypatch.setenv("LGA_KERNEL", kernel)
+    opts = RunOptions(steps=steps, seeds=[0, 1], record_every=1, snapshot_every=100)
+    return run_scene(scene, over, opts), passed
+
+
+def _same_runs(scene, over, steps, quiet, monkeypatch):
+    """Run a case on both kernels, check the engine gave each its form of the rule set, and
+    that the runs are the same; returns the rule set."""
+    a, shared = _run(scene, over, steps, quiet, "shared", monkeypatch)
+    b, fixed = _run(scene, over, steps, quiet, "specialised", monkeypatch)
+    assert shared and all(type(r) is kernels.Rules for r in shared)
+    assert fixed and all(type(r) is kernels.FixedRules for r in fixed)
+    assert {r.rules for r in fixed} == set(shared)
+    assert np.array_equal(a.output.final, b.output.final)
+    assert np.array_equal(a.output.locked, b.output.locked)
+    assert np.array_equal(a.output.snaps, b.output.snaps)
+    for key, col in a.trace().items():
+        assert np.array_equal(col, b.trace()[key]), key
+    assert np.array_equal(a.output.avalanches, b.output.avalanches)
+    assert np.array_equal(a.output.n_aval, b.output.n_aval)
+    return shared[0]
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_specialised_and_shared_kernels_give_the_same_runs(name, monkeypatch):
+    scene, over, steps, quiet = CASES[name]
+    rules = _same_runs(scene, over, steps, quiet, monkeypatch)
+    if name.startswith("jam"):  # every flag but the wrap and the tests' given decisions is on
+        off = {f for f, v in rules._asdict().items() if not v}
+        assert off == {"periodic_y", "periodic_x", "given"}, off
+    else:
+        on = {f for f, v in rules._asdict().items() if v}
+        assert on == {"collisions", "walls_random"}, on
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(SLOW_CASES))
+def test_specialised_and_shared_kernels_agree_on_the_other_scenes(name, monkeypatch):
+    scene, over, steps, quiet = SLOW_CASES[name]
+    rules = _same_runs(scene, over, steps, quiet, monkeypatch)
+    if scene == "pipe":
+        assert rules.periodic_y and rules.friction and rules.landing
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("periodic", [False, True])
+def test_specialised_and_shared_kernels_agree_on_given_decisions(periodic):
+    """Given decisions (the kernel-reference tests' mode), with walls, an outlet and friction,
+    and wrapped both ways (the only case with ``periodic_x``)."""
+    if periodic:
+        geo = helpers.walled_geometry(20, 8, periodic_y=True, periodic_x=True, walls=False)
+    else:
+        geo = helpers.walled_geometry(70, 12, outlet=(5, 6, 7), region_rows=(30, 70))
+    rng = np.random.default_rng(7)
+    cells = helpers.random_cells(rng, geo, 1, 0.35)
+    _, packed = helpers.random_decisions(rng, 25, geo)
+    fric = bool(geo.friction_region.any())
+    rules = kernels.Rules(gravity=True, collisions=True, dissipation=True, walls_random=True,
+                          friction=fric, outlets=bool(geo.exit_directions().any()),
+                          periodic_y=geo.periodic_y, periodic_x=geo.periodic_x)  # fmt: skip
+    runs = [
+        engine.simulate(geo, cells, np.ones(1, np.uint64), 25,
+                        engine.Probabilities(0.3, 0.3, 0.3, 0.5), friction=fric, rules=rules,
+                        decisions=packed, kernel=kernel)  # fmt: skip
+        for kernel in engine.KERNELS
+    ]
+    for name in ("final", "locked", "exits", "rec_mov"):
+        assert np.array_equal(getattr(runs[0], name), getattr(runs[1], name)), name
+
+
+def test_a_bad_kernel_name_is_refused_naming_the_variable(monkeypatch):
+    monkeypatch.setenv("LGA_KERNEL", "fast")
+    with pytest.raises(ValueError, match="LGA_KERNEL must be one of specialised, shared"):
+        engine.kernel_mode()
+    with pytest.raises(ValueError, match="LGA_KERNEL must be one of"):  # before any work
+        run_scene("box", {}, RunOptions(steps=1, seeds=[0]))
+
+
+def test_the_rule_set_type_spells_its_flags():
+    """Two rule sets are two types (two compiles, two cache entries); the same one is one."""
+    from numba import typeof
+
+    a = kernels.Rules(True, True, False, False, True, False, False, False)
+    b = a._replace(landing=True)
+    assert typeof(kernels.FixedRules(a)) == typeof(kernels.FixedRules(a))
+    assert typeof(kernels.FixedRules(a)) != typeof(kernels.FixedRules(b))
+    assert str(typeof(kernels.FixedRules(a))) == "FixedRules(1100100000000)"
