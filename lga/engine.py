@@ -470,9 +470,16 @@ def simulate(
     # scratch of each worker thread, reused for every replica and call
     work = [kernels.new_work(H, W, nw, rules) for _ in range(n_workers)]
 
+    def args(a: int, b: int, done: int, n: int, i: int) -> tuple:
+        return (krules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
+                work[i], decisions, done, n, steps, ticks)  # fmt: skip
+
     def advance(a: int, b: int, done: int, n: int, i: int) -> None:
-        kernels.run(krules, _rows(state, a, b), static, thr, _rows(rec, a, b), _rows(cnt, a, b),
-                    work[i], decisions, done, n, steps, ticks)  # fmt: skip
+        kernels.run(*args(a, b, done, n, i))
+
+    # compiled (or loaded from the cache) once, before the worker threads start; concurrent
+    # jobs wait for one another's compile of the same kernel instead of compiling it too
+    kernels.ensure_compiled(*args(0, R, 0, 1, 0))
 
     def worker(i: int, todo: Iterator[tuple[int, int]], lock: threading.Lock, done: int,
                n: int) -> None:  # fmt: skip

@@ -34,6 +34,7 @@ bounds checks; guards read as empty, or hold the wrapped rows and columns of a p
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import inspect
 import warnings
@@ -41,7 +42,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, types
+from numba import njit, typeof, types
 from numba.core.datamodel import models
 from numba.core.typing.templates import AttributeTemplate
 from numba.extending import (
@@ -149,8 +150,8 @@ class _FixedRulesAttributes(AttributeTemplate):
     key = FixedRulesType
 
     def generic_resolve(self, typ, attr):
-        if attr in Rules._fields:
-            return types.boolean
+        if attr in Rules._fields:  # a literal: calls taking it compile for the value
+            return types.BooleanLiteral(typ.values[Rules._fields.index(attr)])
         return None
 
 
@@ -1432,6 +1433,33 @@ def _snapshot(S, L, dest, w, nw, valid):
     _unpad(L, dest[7], w, nw, valid)
 
 
+def ensure_compiled(*args) -> None:
+    """Load or compile :func:`run` for these arguments (those of a call), holding a file lock
+    named after the signature in the kernel cache's folder: jobs started together
+    (``snakemake -j2``, jobs of a cluster sharing the cache) compile a rule set's kernel once,
+    and the others wait and load it from the cache instead of compiling it too. Without a
+    cache folder it can create, it just compiles (or loads)."""
+    sig = tuple(typeof(a) for a in args)
+    if sig in _RUN.overloads:
+        return
+    folder = getattr(getattr(_RUN, "_cache", None), "cache_path", None)
+    try:
+        if folder is None:
+            raise OSError("no cache folder")
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        name = hashlib.sha256(f"{_SOURCE_HASH} {sig}".encode()).hexdigest()[:16]
+        fh = open(Path(folder) / f"run-{name}.lock", "a")  # noqa: SIM115 - held while compiling
+    except OSError:
+        _RUN.compile(sig)
+        return
+    with fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        except OSError:  # a file system without locks: compile (or load) unlocked
+            pass
+        _RUN.compile(sig)
+
+
 def new_work(h, w, nw, rules):
     """Scratch for one group of replicas (:class:`Work`), allocated by the caller so that
     nothing in :func:`run` allocates or counts references; :func:`run` zeroes it per replica.
@@ -1688,6 +1716,10 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
         cnt.aval_acc[rep] = aval_acc
         cnt.quiet_from[rep] = quiet_from
         cnt.pending[rep] = pending
+
+
+#: the compiled entry point itself (tests replace ``kernels.run`` by wrappers that call it)
+_RUN = run
 
 
 @kernel
