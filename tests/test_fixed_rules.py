@@ -152,3 +152,32 @@ def test_the_rule_set_type_spells_its_flags():
     assert typeof(kernels.FixedRules(a)) == typeof(kernels.FixedRules(a))
     assert typeof(kernels.FixedRules(a)) != typeof(kernels.FixedRules(b))
     assert str(typeof(kernels.FixedRules(a))) == "FixedRules(1100100000000)"
+
+
+@pytest.mark.slow
+def test_jobs_started_together_compile_a_kernel_once(tmp_path):
+    """Two processes that start the same scene together on an empty cache: one compiles the
+    kernel, the other waits for it (kernels.ensure_compiled's lock) and loads it from the cache.
+    Without the lock both compile (each sees a miss); the stats of Numba's dispatcher count
+    the cache misses of each process."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "from lga import kernels, sim\n"
+        "sim.run_scene('box', {'H': 30, 'W': 30}, sim.RunOptions(steps=5, seeds=[0]))\n"
+        "print(sum(kernels.run.stats.cache_misses.values()),"
+        " sum(kernels.run.stats.cache_hits.values()))\n"
+    )
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "LGA_KERNEL": "specialised",
+           "PYTHONPATH": str(root)}  # fmt: skip
+    procs = [
+        subprocess.Popen([sys.executable, "-c", script], env=env, stdout=subprocess.PIPE, text=True)
+        for _ in range(2)
+    ]
+    counts = sorted(tuple(map(int, p.communicate()[0].split())) for p in procs)
+    assert all(p.returncode == 0 for p in procs)
+    assert counts == [(0, 1), (1, 0)], counts  # (misses, hits): one compiled, one loaded
