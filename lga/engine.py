@@ -6,7 +6,6 @@ The engine never imports pandas, pyarrow or matplotlib; it takes and returns Num
 
 from __future__ import annotations
 
-import os
 import threading
 import weakref
 from collections.abc import Callable, Iterator
@@ -18,6 +17,7 @@ import numpy as np
 from . import kernels
 from .bitops import threshold
 from .geometry import Geometry
+from .kernelmode import KERNELS, kernel_mode
 from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
 
 #: site updates per kernel call at most: Python acts on a signal (Ctrl-C) only between calls,
@@ -173,21 +173,6 @@ class Probabilities:
             "third": t["t3"] / scale,
             "landing": t["tland"] / scale,
         }
-
-
-#: the kernel a run uses: "specialised" compiles :func:`kernels.run` for each rule set with its
-#: flags as constants (1.3-1.5x faster light scenes, one compile and cache entry per rule set);
-#: "shared" runs every rule set on one compiled kernel that tests the flags (the test suite: one
-#: compile serves it). The same source: the runs are identical. Environment: ``LGA_KERNEL``.
-KERNELS = ("specialised", "shared")
-
-
-def kernel_mode() -> str:
-    """The kernel runs use (:data:`KERNELS`): ``$LGA_KERNEL``, by default "specialised"."""
-    mode = os.environ.get("LGA_KERNEL", "specialised")
-    if mode not in KERNELS:
-        raise ValueError(f"LGA_KERNEL must be one of {', '.join(KERNELS)}, got {mode!r}")
-    return mode
 
 
 #: skip quiet words (kernels.flags) on grids of at least this many words per plane: on smaller
@@ -394,8 +379,8 @@ def simulate(
     max_avalanches : int
         Avalanches recorded per replica (with recirculation); later ones are counted only.
     kernel : {"specialised", "shared"}, optional
-        The compiled kernel (:data:`KERNELS`; default :func:`kernel_mode`). The results do not
-        depend on it.
+        The compiled form of the kernel (:mod:`lga.kernelmode`; default ``$LGA_KERNEL``, else
+        "specialised"). The results do not depend on it.
     """
     kernel = kernel_mode() if kernel is None else kernel
     if kernel not in KERNELS:

@@ -7,8 +7,9 @@ compiled kernel serves every rule set (the tests use it: one compile for the who
 Given as :class:`FixedRules` its flags are part of the argument's *type*, so Numba compiles
 :func:`run` for that rule set alone, every test of a flag is a constant and folded away, and
 the compiled kernel is cached as a signature of its own (the engine's default: the light
-scenes run 1.3-1.5x faster than on the shared kernel; docs/performance.md). The two are the
-same source and give the same runs bit for bit (``tests/test_fixed_rules.py``).
+scenes run 1.3-1.6x faster than on the shared kernel, and a rule set compiles in 12-14 s
+instead of 18-20 s; docs/performance.md). The two are the same source and give the same runs
+bit for bit (``tests/test_fixed_rules.py``).
 Each phase of a step (:func:`local_rules`, :func:`friction`, :func:`land`, :func:`stream`) is a
 function of its own, compiled once and linked into :func:`run`, the one entry point and the
 one function cached on disk; :func:`step` calls them in order and
@@ -44,6 +45,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, typeof, types
 from numba.core.datamodel import models
+from numba.core.registry import cpu_target
 from numba.core.typing.templates import AttributeTemplate
 from numba.extending import (
     NativeValue,
@@ -53,7 +55,6 @@ from numba.extending import (
     typeof_impl,
     unbox,
 )
-from numba.core.registry import cpu_target
 
 try:  # Numba internals: checked by cache_hooks_missing, with a fallback to the plain cache
     from numba.core.caching import FunctionCache
@@ -1440,7 +1441,7 @@ def ensure_compiled(*args) -> None:
     and the others wait and load it from the cache instead of compiling it too. Without a
     cache folder it can create, it just compiles (or loads)."""
     sig = tuple(typeof(a) for a in args)
-    if sig in _RUN.overloads:
+    if sig in getattr(_RUN, "overloads", {sig: None}):  # loaded, or not a Numba dispatcher
         return
     folder = getattr(getattr(_RUN, "_cache", None), "cache_path", None)
     try:

@@ -14,8 +14,7 @@ from dataclasses import InitVar, dataclass, field
 
 import numpy as np
 
-from . import __version__
-from . import engine
+from . import __version__, engine
 from .engine import Output, Probabilities, simulate
 from .lattice import PARTICLES
 from .observables import (

@@ -126,9 +126,17 @@ def test_specialised_and_shared_kernels_agree_on_given_decisions(periodic):
                           friction=fric, outlets=bool(geo.exit_directions().any()),
                           periodic_y=geo.periodic_y, periodic_x=geo.periodic_x)  # fmt: skip
     runs = [
-        engine.simulate(geo, cells, np.ones(1, np.uint64), 25,
-                        engine.Probabilities(0.3, 0.3, 0.3, 0.5), friction=fric, rules=rules,
-                        decisions=packed, kernel=kernel)  # fmt: skip
+        engine.simulate(
+            geo,
+            cells,
+            np.ones(1, np.uint64),
+            25,
+            engine.Probabilities(0.3, 0.3, 0.3, 0.5),
+            friction=fric,
+            rules=rules,
+            decisions=packed,
+            kernel=kernel,
+        )  # fmt: skip
         for kernel in engine.KERNELS
     ]
     for name in ("final", "locked", "exits", "rec_mov"):

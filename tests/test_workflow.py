@@ -115,6 +115,14 @@ def test_bad_config_key(tmp_path):
     assert "bootstrap_resample" in result.stdout + result.stderr
 
 
+def test_bad_kernel_is_refused_naming_the_key_and_the_choices(tmp_path):
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM})
+    result = snakemake(tmp_path, "-n", "--cores", "1", "--config", "kernel=fast")
+    assert result.returncode != 0
+    out = result.stdout + result.stderr
+    assert "key 'kernel'" in out and "specialised" in out and "shared" in out, out[-2000:]
+
+
 def test_point_paths_are_canonical(tmp_path):
     """0.1 and 0.10 name the same point; adding a sweep leaves existing paths alone."""
     spelled = {**TINY_JAM, "axes": {"density": [0.10, 0.4]}}

@@ -11,6 +11,7 @@ import jsonschema
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
+from lga.kernelmode import set_kernel_mode
 from lga.sweep import (
     NAME_PATTERN,
     OUTPUT_FILES,
@@ -403,6 +404,10 @@ try:
     validate(config, "../schemas/config.schema.yaml")
 except WorkflowError as err:
     raise WorkflowError(f"config: {schema_problem(err)}") from None
+
+# the compiled kernel of the jobs: $LGA_KERNEL, which they inherit (on a cluster too: sbatch
+# --export=ALL)
+set_kernel_mode(config.get("kernel"))
 
 SWEEPS = read_sweeps()
 # Adaptive sweeps (key `adapt`) run in rounds, by rules of their own (rules/adapt.smk).
