@@ -3,9 +3,6 @@
 # sweep file of that name (config/README.md), so a change to a sweep file reaches CI too.
 # Takes well under 3 minutes on 2 cores.
 bootstrap_resamples: 200
-# the jobs are short and use 9 rule sets: one shared kernel compiles once (18-20 s), a kernel per
-# rule set would compile 9 times (12-14 s each) for steps that take seconds
-kernel: shared
 sweep_overrides:
   # 10 runs x 600 steps: plateau within ~0.3 % of its expectation (docs/performance.md)
   box_entropy: {seeds: 10, steps: 600, snapshot_every: 100}

@@ -4,6 +4,11 @@ sweeps_dir: config/sweeps
 master_seed: 0
 threads: 1
 bootstrap_resamples: 2000
+# the jobs' compiled kernel (LGA_KERNEL): one shared kernel for every rule set. A kernel per rule
+# set has faster steps (1.3-1.6x in the light scenes) but the workflow uses about 15 rule sets
+# in many short jobs: measured, every figure took 804 s cold and 734 s warm that way against
+# 692 and 658 s on the shared kernel (docs/performance.md). null keeps $LGA_KERNEL.
+kernel: shared
 confidence: 0.95
 sim_resources:
   mem_mb: 2000

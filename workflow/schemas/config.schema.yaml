@@ -46,9 +46,10 @@ properties:
       The compiled kernel of the simulation jobs (LGA_KERNEL, docs/performance.md):
       `specialised` compiles one for each rule set, with the rules that are off left out
       (1.3-1.6x faster light scenes, one compile of 12-14 s per rule set on a 2-core machine);
-      `shared` compiles one for every rule set (18-20 s once), the better choice when the
-      jobs are short, as in the downsampled config/ci.yaml. null keeps $LGA_KERNEL, by default
-      `specialised`. The results are the same either way.
+      `shared` compiles one for every rule set (18-20 s once), which config/config.yaml sets:
+      the workflow's many short jobs use about 15 rule sets, and measured end to end it ran
+      faster on the shared kernel. null keeps $LGA_KERNEL, by default `specialised`. The
+      results are the same either way.
   bootstrap_resamples:
     type: integer
     minimum: 10
