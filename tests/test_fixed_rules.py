@@ -15,20 +15,11 @@ from lga import engine, kernels
 from lga.sim import RunOptions, run_scene
 
 from . import helpers
+from .test_quiet import CASES as QUIET_CASES
 
-EVERY_RULE = (
-    "jam",
-    {
-        "H": 100,
-        "W": 14,
-        "outlet_width": 2,
-        "density": 0.4,
-        "recirculate": True,
-        "clog_steps": 20,
-        "load_ref": 10.0,
-    },
-    800,
-)
+# the recirculating jam of the quiet-word tests, with friction under load on
+_, _RECIRCULATING, _ = QUIET_CASES["jam, recirculating, clogs broken"]
+EVERY_RULE = ("jam", {**_RECIRCULATING, "load_ref": 10.0}, 800)
 CASES = {
     # gravity, dissipation, friction under load, rough walls, outlets, landing, recirculation and
     # (forced on this small grid) quiet words
