@@ -17,7 +17,7 @@ import numpy as np
 from . import kernels
 from .bitops import threshold
 from .geometry import Geometry
-from .kernelmode import KERNELS, kernel_mode
+from .kernelmode import kernel_mode
 from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
 
 #: site updates per kernel call at most: Python acts on a signal (Ctrl-C) only between calls,
@@ -382,9 +382,7 @@ def simulate(
         The compiled form of the kernel (:mod:`lga.kernelmode`; default ``$LGA_KERNEL``, else
         "specialised"). The results do not depend on it.
     """
-    kernel = kernel_mode() if kernel is None else kernel
-    if kernel not in KERNELS:
-        raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+    kernel = kernel_mode(kernel)
     cells = np.asarray(cells, dtype=np.uint8)
     R, H, W = cells.shape
     if (H, W) != geometry.shape:

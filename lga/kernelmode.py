@@ -15,18 +15,22 @@ KERNELS = ("specialised", "shared")
 VARIABLE = "LGA_KERNEL"
 
 
-def kernel_mode() -> str:
-    """The kernel runs use (:data:`KERNELS`): ``$LGA_KERNEL``, by default "specialised"."""
-    mode = os.environ.get(VARIABLE, "specialised")
+def check(mode: str, name: str = "kernel") -> str:
+    """``mode`` if it is one of :data:`KERNELS`, else a ValueError naming ``name``."""
     if mode not in KERNELS:
-        raise ValueError(f"{VARIABLE} must be one of {', '.join(KERNELS)}, got {mode!r}")
+        raise ValueError(f"{name} must be one of {', '.join(KERNELS)}, got {mode!r}")
     return mode
+
+
+def kernel_mode(kernel: str | None = None) -> str:
+    """The kernel runs use (:data:`KERNELS`): ``kernel`` if given, else ``$LGA_KERNEL``, by
+    default "specialised"."""
+    if kernel is not None:
+        return check(kernel)
+    return check(os.environ.get(VARIABLE, "specialised"), VARIABLE)
 
 
 def set_kernel_mode(mode: str | None) -> None:
     """Set ``$LGA_KERNEL`` for this process and the ones it starts; ``None`` leaves it alone."""
-    if mode is None:
-        return
-    if mode not in KERNELS:
-        raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {mode!r}")
-    os.environ[VARIABLE] = mode
+    if mode is not None:
+        os.environ[VARIABLE] = check(mode)

@@ -14,8 +14,9 @@ from dataclasses import InitVar, dataclass, field
 
 import numpy as np
 
-from . import __version__, engine
+from . import __version__
 from .engine import Output, Probabilities, simulate
+from .kernelmode import kernel_mode
 from .lattice import PARTICLES
 from .observables import (
     ensemble_entropy,
@@ -369,7 +370,7 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
     memory the recorded arrays need (:func:`check_memory`); a ParameterError names the key.
     """
     options.check()
-    engine.kernel_mode()  # a bad LGA_KERNEL is refused before anything is placed or run
+    kernel_mode()  # a bad LGA_KERNEL is refused before anything is placed or run
     check_memory(options, *grid_shape(scene, overrides))  # before resolve builds the geometry
     params, geometry = resolve_point(scene, overrides)
     cells = []

@@ -11,7 +11,7 @@ given decisions.
 import numpy as np
 import pytest
 
-from lga import engine, kernels
+from lga import engine, kernelmode, kernels
 from lga.sim import RunOptions, run_scene
 
 from . import helpers
@@ -128,7 +128,7 @@ def test_specialised_and_shared_kernels_agree_on_given_decisions(periodic):
             decisions=packed,
             kernel=kernel,
         )  # fmt: skip
-        for kernel in engine.KERNELS
+        for kernel in kernelmode.KERNELS
     ]
     for name in ("final", "locked", "exits", "rec_mov"):
         assert np.array_equal(getattr(runs[0], name), getattr(runs[1], name)), name
@@ -137,9 +137,11 @@ def test_specialised_and_shared_kernels_agree_on_given_decisions(periodic):
 def test_a_bad_kernel_name_is_refused_naming_the_variable(monkeypatch):
     monkeypatch.setenv("LGA_KERNEL", "fast")
     with pytest.raises(ValueError, match="LGA_KERNEL must be one of specialised, shared"):
-        engine.kernel_mode()
+        kernelmode.kernel_mode()
     with pytest.raises(ValueError, match="LGA_KERNEL must be one of"):  # before any work
         run_scene("box", {}, RunOptions(steps=1, seeds=[0]))
+    with pytest.raises(ValueError, match="kernel must be one of specialised, shared"):
+        engine.simulate(None, None, None, 1, None, kernel="fast")  # before the arguments
 
 
 def test_the_rule_set_type_spells_its_flags():
