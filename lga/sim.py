@@ -370,7 +370,10 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
     memory the recorded arrays need (:func:`check_memory`); a ParameterError names the key.
     """
     options.check()
-    kernel_mode()  # a bad LGA_KERNEL is refused before anything is placed or run
+    try:  # a bad LGA_KERNEL is refused before anything is placed or run, as a bad option is
+        kernel_mode()
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
     check_memory(options, *grid_shape(scene, overrides))  # before resolve builds the geometry
     params, geometry = resolve_point(scene, overrides)
     cells = []

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from lga import engine, kernelmode, kernels
+from lga.scenes import ParameterError
 from lga.sim import RunOptions, run_scene
 
 from . import helpers
@@ -138,10 +139,27 @@ def test_a_bad_kernel_name_is_refused_naming_the_variable(monkeypatch):
     monkeypatch.setenv("LGA_KERNEL", "fast")
     with pytest.raises(ValueError, match="LGA_KERNEL must be one of specialised, shared"):
         kernelmode.kernel_mode()
-    with pytest.raises(ValueError, match="LGA_KERNEL must be one of"):  # before any work
+    with pytest.raises(ParameterError, match="LGA_KERNEL must be one of"):  # before any work
         run_scene("box", {}, RunOptions(steps=1, seeds=[0]))
     with pytest.raises(ValueError, match="kernel must be one of specialised, shared"):
         engine.simulate(None, None, None, 1, None, kernel="fast")  # before the arguments
+
+
+def test_lga_run_refuses_a_bad_kernel_in_one_line(tmp_path):
+    """`LGA_KERNEL=fast lga run ...`: one line naming the variable and the choices, exit 2, no
+    file written (as any bad option)."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "t.parquet"
+    env = {**os.environ, "LGA_KERNEL": "fast"}
+    cmd = [sys.executable, "-m", "lga", "run", "box", "--steps", "2", "--out", str(out)]
+    result = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "LGA_KERNEL must be one of specialised, shared" in lines[0], lines
+    assert not out.exists()
 
 
 def test_the_rule_set_type_spells_its_flags():
