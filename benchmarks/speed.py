@@ -125,6 +125,15 @@ CASES = {
         2,
         False,
     ),  # fmt: skip
+    # the same scene on a grid whose state stays in L2: the ratio to 2000 x 2000 is what memory
+    # traffic costs the step (docs/performance.md, "Speed, part 3, third round")
+    "box 200x200, g=0.2 p=0.1": (
+        "box",
+        {"H": 200, "W": 200, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 198, "fill_w": 198},
+        3000,
+        2,
+        False,
+    ),  # fmt: skip
 }
 
 
