@@ -8,7 +8,9 @@ Given as :class:`FixedRules` its flags are part of the argument's *type*, so Num
 :func:`run` for that rule set alone, every test of a flag is a constant and folded away, and
 the compiled kernel is cached as a signature of its own (the engine's default: the light
 scenes run 1.3-1.6x faster than on the shared kernel, and a rule set compiles in 12-14 s
-instead of 18-20 s; docs/performance.md). The two are the same source and give the same runs
+instead of 18-20 s; docs/performance.md). A phase whose rule is off is not even typed there:
+:func:`step` and :func:`run` call friction, landing, the jam check and the inlet through
+``_if_*`` overloads that resolve to nothing for such a type. The two are the same source and give the same runs
 bit for bit (``tests/test_fixed_rules.py``).
 Each phase of a step (:func:`local_rules`, :func:`friction`, :func:`land`, :func:`stream`) is a
 function of its own, compiled once and linked into :func:`run`, the one entry point and the
@@ -22,7 +24,8 @@ Arguments are a few NamedTuples: :class:`State` (planes, locks, random state), :
 recorded and where), :class:`Counters` (per-replica bookkeeping) and :class:`Work` (scratch,
 allocated by the caller: nothing in a run allocates or counts references). To add a rule: a
 field of :class:`Rules`, its probability in :class:`Thresholds` (and a pool ``Q_*`` and a
-decision kind ``K_*`` if it draws), and one phase function called from :func:`step`; random
+decision kind ``K_*`` if it draws), and one phase function called from :func:`step` through
+an ``_if_*`` overload of its own (as ``_if_land``); random
 decisions go through :func:`decide` / :func:`decide6`, which also serve the tests' given
 decisions.
 
@@ -51,6 +54,7 @@ from numba.extending import (
     NativeValue,
     infer_getattr,
     lower_getattr_generic,
+    overload,
     register_model,
     typeof_impl,
     unbox,
@@ -159,6 +163,15 @@ class _FixedRulesAttributes(AttributeTemplate):
 @lower_getattr_generic(FixedRulesType)
 def _fixed_rules_attribute(context, builder, typ, value, attr):
     return context.get_constant(types.boolean, typ.values[Rules._fields.index(attr)])
+
+
+def _off(rules, flag: str) -> bool:
+    """At typing time: whether ``rules`` is a :class:`FixedRules` type with ``flag`` off. A
+    phase called through one of the ``_if_*`` functions below is then neither typed nor
+    compiled (Numba types a branch on a constant flag all the same, and so compiles every
+    function called in it): the light scenes' kernels compile without the code of the rules
+    they do not use."""
+    return isinstance(rules, FixedRulesType) and not rules.values[Rules._fields.index(flag)]
 
 
 class Thresholds(NamedTuple):
@@ -1434,6 +1447,76 @@ def _snapshot(S, L, dest, w, nw, valid):
     _unpad(L, dest[7], w, nw, valid)
 
 
+#: the ``_if_*`` overloads compile as the phases do: without reference counting (as :func:`run`)
+_PHASE_OPTIONS = {"_nrt": False}
+
+
+def _if_friction(rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, yl, yr, comp):
+    """:func:`friction` where the rule set has it, else nothing (compiled code only)."""
+
+
+@overload(_if_friction, jit_options=_PHASE_OPTIONS)
+def _if_friction_impl(rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, yl, yr, comp):
+    if _off(rules, "friction"):
+        return lambda rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, yl, yr, comp: rng
+
+    def call(rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, yl, yr, comp):
+        if rules.friction:
+            return friction(rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, yl, yr, comp)
+        return rng
+
+    return call
+
+
+def _if_land(rules, thr, geo, S, L, Q, rng, pool, dec, t, w, nw, lr):
+    """:func:`land` where the rule set has landing, else nothing (compiled code only)."""
+
+
+@overload(_if_land, jit_options=_PHASE_OPTIONS)
+def _if_land_impl(rules, thr, geo, S, L, Q, rng, pool, dec, t, w, nw, lr):
+    if _off(rules, "landing"):
+        return lambda rules, thr, geo, S, L, Q, rng, pool, dec, t, w, nw, lr: rng
+
+    def call(rules, thr, geo, S, L, Q, rng, pool, dec, t, w, nw, lr):
+        if rules.landing:
+            return land(rules, thr, geo, S, L, Q, rng, pool, dec, t, w, nw, lr)
+        return rng
+
+    return call
+
+
+def _if_jam_check(rules, S, L, geo, work, h, w, nw):
+    """:func:`jam_is_permanent` where the rule set has friction (no lock, no permanent jam),
+    else False (compiled code only)."""
+
+
+@overload(_if_jam_check, jit_options=_PHASE_OPTIONS)
+def _if_jam_check_impl(rules, S, L, geo, work, h, w, nw):
+    if _off(rules, "friction"):
+        return lambda rules, S, L, geo, work, h, w, nw: False
+
+    def call(rules, S, L, geo, work, h, w, nw):
+        return jam_is_permanent(S, L, geo, work, h, w, nw)
+
+    return call
+
+
+def _if_inject(rules, S, L, geo, n, rng, w, nw):
+    """:func:`inject` where the rule set recirculates, else nothing placed (compiled code
+    only)."""
+
+
+@overload(_if_inject, jit_options=_PHASE_OPTIONS)
+def _if_inject_impl(rules, S, L, geo, n, rng, w, nw):
+    if _off(rules, "recirculate"):
+        return lambda rules, S, L, geo, n, rng, w, nw: (np.int64(0), rng)
+
+    def call(rules, S, L, geo, n, rng, w, nw):
+        return inject(S, L, geo, n, rng, w, nw)
+
+    return call
+
+
 def ensure_compiled(*args) -> None:
     """Load or compile :func:`run` for these arguments (those of a call), holding a file lock
     named after the signature in the kernel cache's folder: jobs started together
@@ -1510,13 +1593,11 @@ def step(rules, thr, geo, S, N, F, FN, work, rng, dec, t, lb0, lb1, ticks):
     if rules.gravity or rules.collisions:
         rng = local_rules(rules, thr, S, L, F, work.qt, rng, pool, dec, t, geo.h, w, nw)
     c1 = tsc() if timed else 0
-    if rules.friction:
-        rng = friction(
-            rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, work.yl, work.yr, work.comp
-        )
+    rng = _if_friction(
+        rules, thr, geo, S, L, lcol, rng, pool, dec, t, w, nw, work.yl, work.yr, work.comp
+    )
     c2 = tsc() if timed else 0
-    if rules.landing:
-        rng = land(rules, thr, geo, S, L, work.qt, rng, pool, dec, t, w, nw, work.lr)
+    rng = _if_land(rules, thr, geo, S, L, work.qt, rng, pool, dec, t, w, nw, work.lr)
     c3 = tsc() if timed else 0
     o, rng = stream(
         rules, thr, geo, S, N, L, F, FN, work.qt, lcol, rng, pool, dec, t, w, nw, work.scr, lb0, lb1
@@ -1658,7 +1739,7 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
                             rec.aval[rep, 3, n_aval - 1] = t  # the flow restarted
                 pending += o
                 if pending > 0:
-                    placed, rng = inject(S, L, geo, pending, rng, w, nw)
+                    placed, rng = _if_inject(rules, S, L, geo, pending, rng, w, nw)
                     pending -= placed
                     particles += placed
                     if QUIET and placed > 0:  # the inlet's words hold new particles
@@ -1684,7 +1765,7 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
                 if particles == 0:
                     stop = True
                 elif rules.friction and t % JAM_CHECK_EVERY == 0 and t - last >= JAM_CHECK_EVERY:
-                    stop = jam_is_permanent(S, L, geo, work, h, w, nw)
+                    stop = _if_jam_check(rules, S, L, geo, work, h, w, nw)
             if rec.record_every > 0 and (t % rec.record_every == 0 or (stop and t < total_steps)):
                 rec.rec[rep, 0, nr] = t
                 rec.rec[rep, 1, nr] = acc_out

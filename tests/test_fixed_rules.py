@@ -200,3 +200,31 @@ def test_jobs_started_together_compile_a_kernel_once(tmp_path):
     counts = sorted(tuple(map(int, p.communicate()[0].split())) for p in procs)
     assert all(p.returncode == 0 for p in procs)
     assert counts == [(0, 1), (1, 0)], counts  # (misses, hits): one compiled, one loaded
+
+
+def test_a_phase_that_is_off_is_not_typed_in_a_specialised_kernel():
+    """Friction, landing, the jam check and the inlet are called through ``kernels._if_*``:
+    for a rule set that has the rule off, the phase is not typed or compiled at all (its
+    arguments here are of types it could never take, so typing it would fail); with the rule
+    on, or for the shared kernel's run-time flags, it is typed as before."""
+    import numba
+    from numba import njit
+
+    box = kernels.Rules(gravity=False, collisions=True, dissipation=False, friction=False,
+                        walls_random=True, outlets=False, periodic_y=False, periodic_x=False)  # fmt: skip
+
+    @njit
+    def phases(rules, rng):
+        z = 0  # an int where the phases expect arrays and NamedTuples
+        rng = kernels._if_friction(rules, z, z, z, z, z, rng, z, z, z, z, z, z, z, z)
+        rng = kernels._if_land(rules, z, z, z, z, z, rng, z, z, z, z, z, z)
+        placed, rng = kernels._if_inject(rules, z, z, z, z, rng, z, z)
+        jammed = kernels._if_jam_check(rules, z, z, z, z, z, z, z)
+        return rng, placed, jammed
+
+    assert phases(kernels.FixedRules(box), 7) == (7, 0, False)
+    for flag in ("friction", "landing", "recirculate"):
+        with pytest.raises(numba.core.errors.TypingError):
+            phases(kernels.FixedRules(box._replace(**{flag: True})), 7)
+    with pytest.raises(numba.core.errors.TypingError):
+        phases(box, 7)  # the shared kernel: flags known at run time only
