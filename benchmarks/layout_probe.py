@@ -99,6 +99,25 @@ def _collide(n1, n2, n3, n4, n5, n6, hh_w, ax_w):
     return m1, m2, m3, m4, m5, m6, ho
 
 
+@njit(inline="always")
+def _collide_word(S, x, rng, hs, ha, es, ea):
+    """Collisions of word ``x`` with the 1/3 and 1/2 decisions dealt from the pools
+    ``(es, ea)`` and ``(hs, ha)`` (``lga.bitops.take``: nothing drawn for an empty word)."""
+    n1, n2, n3 = S[1, x], S[2, x], S[3, x]
+    n4, n5, n6 = S[4, x], S[5, x], S[6, x]
+    if (n1 | n2 | n3 | n4 | n5 | n6) == U0:  # an empty word (as the kernel skips them)
+        return rng, hs, ha, es, ea
+    ho = n1 & n4 & ~(n2 | n3 | n5 | n6)
+    ho |= n2 & n5 & ~(n1 | n3 | n4 | n6)
+    ho |= n3 & n6 & ~(n1 | n2 | n4 | n5)
+    ax, rng, es, ea = take(rng, es, ea, T3, BITS, ho)
+    hh, rng, hs, ha = take(rng, hs, ha, TH, BITS, ho & ~ax)
+    n1, n2, n3, n4, n5, n6, _ = _collide(n1, n2, n3, n4, n5, n6, hh, ax)
+    S[1, x], S[2, x], S[3, x] = n1, n2, n3
+    S[4, x], S[5, x], S[6, x] = n4, n5, n6
+    return rng, hs, ha, es, ea
+
+
 # --- layout "columns": P[ch, (c + 1) * npad + k + 1], npad = nw + 2 (today's kernel) ---------
 
 
@@ -119,25 +138,12 @@ def _ghosts_columns(P, w, nw):
 def run_columns(S, N, w, nw, steps, rng, pool):
     """Collisions (pools) and streaming, column by column, ``steps`` steps; returns the state."""
     npad = nw + 2
-    th = TH
-    t3 = T3
     hs, ha, es, ea = pool[0], pool[1], pool[2], pool[3]
     for _ in range(steps):
         for c in range(w):
             for k in range(nw):
                 x = (c + 1) * npad + k + 1
-                n1, n2, n3 = S[1, x], S[2, x], S[3, x]
-                n4, n5, n6 = S[4, x], S[5, x], S[6, x]
-                if (n1 | n2 | n3 | n4 | n5 | n6) == U0:
-                    continue
-                ho = n1 & n4 & ~(n2 | n3 | n5 | n6)
-                ho |= n2 & n5 & ~(n1 | n3 | n4 | n6)
-                ho |= n3 & n6 & ~(n1 | n2 | n4 | n5)
-                ax, rng, es, ea = take(rng, es, ea, t3, BITS, ho)
-                hh, rng, hs, ha = take(rng, hs, ha, th, BITS, ho & ~ax)
-                n1, n2, n3, n4, n5, n6, _ = _collide(n1, n2, n3, n4, n5, n6, hh, ax)
-                S[1, x], S[2, x], S[3, x] = n1, n2, n3
-                S[4, x], S[5, x], S[6, x] = n4, n5, n6
+                rng, hs, ha, es, ea = _collide_word(S, x, rng, hs, ha, es, ea)
         _ghosts_columns(S, w, nw)
         for c in range(w):
             even = (c & 1) == 0
@@ -208,25 +214,12 @@ def _stream_bands(S, N, w, nw):
 @njit
 def run_bands_pool(S, N, w, nw, steps, rng, pool):
     wpad = w + 2
-    th = TH
-    t3 = T3
     hs, ha, es, ea = pool[0], pool[1], pool[2], pool[3]
     for _ in range(steps):
         for k in range(nw):
             for c in range(w):
                 x = (k + 1) * wpad + c + 1
-                n1, n2, n3 = S[1, x], S[2, x], S[3, x]
-                n4, n5, n6 = S[4, x], S[5, x], S[6, x]
-                if (n1 | n2 | n3 | n4 | n5 | n6) == U0:
-                    continue
-                ho = n1 & n4 & ~(n2 | n3 | n5 | n6)
-                ho |= n2 & n5 & ~(n1 | n3 | n4 | n6)
-                ho |= n3 & n6 & ~(n1 | n2 | n4 | n5)
-                ax, rng, es, ea = take(rng, es, ea, t3, BITS, ho)
-                hh, rng, hs, ha = take(rng, hs, ha, th, BITS, ho & ~ax)
-                n1, n2, n3, n4, n5, n6, _ = _collide(n1, n2, n3, n4, n5, n6, hh, ax)
-                S[1, x], S[2, x], S[3, x] = n1, n2, n3
-                S[4, x], S[5, x], S[6, x] = n4, n5, n6
+                rng, hs, ha, es, ea = _collide_word(S, x, rng, hs, ha, es, ea)
         _ghosts_bands(S, w, nw)
         _stream_bands(S, N, w, nw)
         S, N = N, S
