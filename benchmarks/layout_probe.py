@@ -74,16 +74,23 @@ def _hash(key):
 
 
 @njit(inline="always")
+def _head_on(n1, n2, n3, n4, n5, n6):
+    """Cells holding a head-on pair and nothing else: the candidates of the 1/3 decision."""
+    return (
+        (n1 & n4 & ~(n2 | n3 | n5 | n6))
+        | (n2 & n5 & ~(n1 | n3 | n4 | n6))
+        | (n3 & n6 & ~(n1 | n2 | n4 | n5))
+    )
+
+
+@njit(inline="always")
 def _collide(n1, n2, n3, n4, n5, n6, hh_w, ax_w):
     """The collision rule of the kernel without dissipation (lga.kernels.local_rules, COLL):
     head-on pairs and symmetric triples alone rotate; ``ax_w`` picks the first of three
     outcomes (1/3), ``hh_w`` the second of the remaining two (1/2)."""
-    ho1 = n1 & n4 & ~(n2 | n3 | n5 | n6)
-    ho2 = n2 & n5 & ~(n1 | n3 | n4 | n6)
-    ho3 = n3 & n6 & ~(n1 | n2 | n4 | n5)
+    ho = _head_on(n1, n2, n3, n4, n5, n6)
     tr1 = n1 & n3 & n5 & ~(n2 | n4 | n6)
     tr2 = n2 & n4 & n6 & ~(n1 | n3 | n5)
-    ho = ho1 | ho2 | ho3
     tr = tr1 | tr2
     ax1 = ax_w & ho
     rest = ho & ~ax1
@@ -96,7 +103,7 @@ def _collide(n1, n2, n3, n4, n5, n6, hh_w, ax_w):
     m4 = (n4 & keep) | ax1 | (tr & tr1)
     m5 = (n5 & keep) | ax2 | (tr & tr2)
     m6 = (n6 & keep) | ax3 | (tr & tr1)
-    return m1, m2, m3, m4, m5, m6, ho
+    return m1, m2, m3, m4, m5, m6
 
 
 @njit(inline="always")
@@ -107,12 +114,10 @@ def _collide_word(S, x, rng, hs, ha, es, ea):
     n4, n5, n6 = S[4, x], S[5, x], S[6, x]
     if (n1 | n2 | n3 | n4 | n5 | n6) == U0:  # an empty word (as the kernel skips them)
         return rng, hs, ha, es, ea
-    ho = n1 & n4 & ~(n2 | n3 | n5 | n6)
-    ho |= n2 & n5 & ~(n1 | n3 | n4 | n6)
-    ho |= n3 & n6 & ~(n1 | n2 | n4 | n5)
+    ho = _head_on(n1, n2, n3, n4, n5, n6)
     ax, rng, es, ea = take(rng, es, ea, T3, BITS, ho)
     hh, rng, hs, ha = take(rng, hs, ha, TH, BITS, ho & ~ax)
-    n1, n2, n3, n4, n5, n6, _ = _collide(n1, n2, n3, n4, n5, n6, hh, ax)
+    n1, n2, n3, n4, n5, n6 = _collide(n1, n2, n3, n4, n5, n6, hh, ax)
     S[1, x], S[2, x], S[3, x] = n1, n2, n3
     S[4, x], S[5, x], S[6, x] = n4, n5, n6
     return rng, hs, ha, es, ea
@@ -243,8 +248,7 @@ def _collide_bands_split(S, w, nw, rng, pool, scr):
         for c in range(w):
             x = base + c
             n1, n2, n3, n4, n5, n6 = s1[x], s2[x], s3[x], s4[x], s5[x], s6[x]
-            cand[c] = ((n1 & n4 & ~(n2 | n3 | n5 | n6)) | (n2 & n5 & ~(n1 | n3 | n4 | n6))
-                       | (n3 & n6 & ~(n1 | n2 | n4 | n5)))  # fmt: skip
+            cand[c] = _head_on(n1, n2, n3, n4, n5, n6)
         for c in range(w):
             ho = cand[c]
             if ho == U0:
@@ -258,7 +262,7 @@ def _collide_bands_split(S, w, nw, rng, pool, scr):
         for c in range(w):
             x = base + c
             n1, n2, n3, n4, n5, n6 = s1[x], s2[x], s3[x], s4[x], s5[x], s6[x]
-            n1, n2, n3, n4, n5, n6, _ = _collide(n1, n2, n3, n4, n5, n6, hh[c], ax[c])
+            n1, n2, n3, n4, n5, n6 = _collide(n1, n2, n3, n4, n5, n6, hh[c], ax[c])
             s1[x], s2[x], s3[x], s4[x], s5[x], s6[x] = n1, n2, n3, n4, n5, n6
     pool[0], pool[1], pool[2], pool[3] = hs, ha, es, ea
     return rng
@@ -310,7 +314,7 @@ def _collide_bands_counter(S, w, nw, seed, t, bits, th, t3, mode, scr):
         for c in range(w):
             x = base + c
             n1, n2, n3, n4, n5, n6 = s1[x], s2[x], s3[x], s4[x], s5[x], s6[x]
-            n1, n2, n3, n4, n5, n6, _ = _collide(n1, n2, n3, n4, n5, n6, rh[c], ra[c])
+            n1, n2, n3, n4, n5, n6 = _collide(n1, n2, n3, n4, n5, n6, rh[c], ra[c])
             s1[x], s2[x], s3[x], s4[x], s5[x], s6[x] = n1, n2, n3, n4, n5, n6
 
 
@@ -352,6 +356,13 @@ def columns_to_bands(P, w, nw):
     return Q
 
 
+def interior(w, nw, bands):
+    """Indices of the grid's words (not the guard words) in a padded plane of either layout."""
+    if bands:
+        return np.array([(k + 1) * (w + 2) + c + 1 for k in range(nw) for c in range(w)])
+    return np.array([(c + 1) * (nw + 2) + k + 1 for c in range(w) for k in range(nw)])
+
+
 def particles(P, interior):
     """Particles in the moving channels of the grid's words (not the guard words)."""
     return int(sum(bin(int(v)).count("1") for v in P[1:, interior].ravel()))
@@ -369,9 +380,8 @@ def measure(h, w, steps, trials, density=0.2):
     cells = initial(h, w, density, 1)
     A0 = pack_columns(cells, h, w)
     B0 = columns_to_bands(A0, w, nw)
-    npad, wpad = nw + 2, w + 2
-    inner_a = np.array([(c + 1) * npad + k + 1 for c in range(w) for k in range(nw)])
-    inner_b = np.array([(k + 1) * wpad + c + 1 for k in range(nw) for c in range(w)])
+    inner_a = interior(w, nw, bands=False)
+    inner_b = interior(w, nw, bands=True)
     n0 = particles(A0, inner_a)
     rows = []
 
@@ -427,7 +437,7 @@ def checks() -> dict:
     the pools' bits to the same decisions as the plain loop (same state after 50 steps)."""
     h, w = 256, 200
     nw = h // 64
-    inner = np.array([(k + 1) * (w + 2) + c + 1 for k in range(nw) for c in range(w)])
+    inner = interior(w, nw, bands=True)
     cells = np.zeros((7, h, w), bool)
     for d, (r, c) in enumerate([(5, 7), (100, 50), (63, 63), (64, 120), (200, 199), (0, 0)], 1):
         cells[d, r, c] = True

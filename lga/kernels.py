@@ -10,8 +10,8 @@ the compiled kernel is cached as a signature of its own (the engine's default: t
 scenes run 1.3-1.6x faster than on the shared kernel, and a rule set compiles in 12-14 s
 instead of 18-20 s; docs/performance.md). A phase whose rule is off is not even typed there:
 :func:`step` and :func:`run` call friction, landing, the jam check and the inlet through
-``_if_*`` overloads that resolve to nothing for such a type. The two are the same source and give the same runs
-bit for bit (``tests/test_fixed_rules.py``).
+``_if_*`` overloads that resolve to nothing for such a type. The two are the same source and
+give the same runs bit for bit (``tests/test_fixed_rules.py``).
 Each phase of a step (:func:`local_rules`, :func:`friction`, :func:`land`, :func:`stream`) is a
 function of its own, compiled once and linked into :func:`run`, the one entry point and the
 one function cached on disk; :func:`step` calls them in order and
