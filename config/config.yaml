@@ -4,11 +4,13 @@ sweeps_dir: config/sweeps
 master_seed: 0
 threads: 1
 bootstrap_resamples: 2000
-# the jobs' compiled kernel (LGA_KERNEL): one shared kernel for every rule set. A kernel per rule
-# set has faster steps (1.3-1.6x in the light scenes) but the workflow uses about 15 rule sets
-# in many short jobs: measured, every figure took 804 s cold and 734 s warm that way against
-# 692 and 658 s on the shared kernel (docs/performance.md). null keeps $LGA_KERNEL.
-kernel: shared
+# the jobs' compiled kernel (LGA_KERNEL): `auto`, one shared kernel for every rule set, and a
+# kernel of their own for the runs of at least 1e10 site updates (the discharge silos, whose
+# steps are 1.13-1.2x faster on it). A kernel per rule set everywhere has faster steps in the
+# light scenes, but the workflow uses about 15 rule sets in many short jobs: measured, every
+# figure took 804 s cold and 734 s warm that way against 692 and 658 s on the shared kernel
+# (docs/performance.md). null keeps $LGA_KERNEL.
+kernel: auto
 confidence: 0.95
 sim_resources:
   mem_mb: 2000

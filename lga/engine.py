@@ -17,7 +17,7 @@ import numpy as np
 from . import kernels
 from .bitops import threshold
 from .geometry import Geometry
-from .kernelmode import kernel_mode
+from .kernelmode import kernel_mode, resolve
 from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
 
 #: site updates per kernel call at most: Python acts on a signal (Ctrl-C) only between calls,
@@ -378,9 +378,10 @@ def simulate(
         particle has left for ``clog_steps`` steps the clog is broken by releasing every lock.
     max_avalanches : int
         Avalanches recorded per replica (with recirculation); later ones are counted only.
-    kernel : {"specialised", "shared"}, optional
+    kernel : {"specialised", "shared", "auto"}, optional
         The compiled form of the kernel (:mod:`lga.kernelmode`; default ``$LGA_KERNEL``, else
-        "specialised"). The results do not depend on it.
+        "specialised"; "auto" picks by the run's size, :func:`lga.kernelmode.resolve`). The
+        results do not depend on it.
     """
     kernel = kernel_mode(kernel)
     cells = np.asarray(cells, dtype=np.uint8)
@@ -399,6 +400,7 @@ def simulate(
         rules = rules._replace(given=False)
         decisions = np.zeros((1, 1, 1, 1), dtype=np.uint64)
     rules = kernels.Rules(*(bool(x) for x in rules))
+    kernel = resolve(kernel, R * int(steps) * H * W)
     krules = kernels.FixedRules(rules) if kernel == "specialised" else rules
     static = static_arrays(geometry)
     thr = probs.kernel_thresholds(H)

@@ -3,7 +3,10 @@
 ``specialised`` (the default) compiles :func:`lga.kernels.run` for each rule set with its flags
 as constants: faster steps, one compile and one cache entry per rule set. ``shared`` runs every
 rule set on one compiled kernel that tests the flags: one compile serves them all (the test
-suite's choice). The same source: the runs are the same bit for bit. This module imports
+suite's choice). ``auto`` takes the specialised kernel for a run of at least
+:data:`AUTO_SITE_UPDATES` site updates (replicas x steps x cells) and the shared one for any
+smaller run: a compile per rule set pays only where the steps are many (the workflow's choice,
+docs/performance.md). The same source: the runs are the same bit for bit. This module imports
 nothing heavy, so that the workflow can set the mode at parse time (config key ``kernel``).
 """
 
@@ -11,7 +14,12 @@ from __future__ import annotations
 
 import os
 
-KERNELS = ("specialised", "shared")
+KERNELS = ("specialised", "shared", "auto")
+#: ``auto``: the smallest run (replicas x steps x cells) that gets the specialised kernel. The
+#: discharge silos (10 runs x 6000 steps of 800 x 240-560 cells, 1.2-2.7e10) step 1.13-1.2x
+#: faster on it, a compile of about 8 s paid once per rule set; a 200 x 26 jam of 4 x 150,000
+#: steps (3e9) or a pipe point (2e8) is as fast on the shared kernel (docs/performance.md).
+AUTO_SITE_UPDATES = 10**10
 VARIABLE = "LGA_KERNEL"
 
 
@@ -34,3 +42,11 @@ def set_kernel_mode(mode: str | None) -> None:
     """Set ``$LGA_KERNEL`` for this process and the ones it starts; ``None`` leaves it alone."""
     if mode is not None:
         os.environ[VARIABLE] = check(mode)
+
+
+def resolve(mode: str, site_updates: int) -> str:
+    """The kernel (``specialised`` or ``shared``) a run of ``site_updates`` site updates uses
+    under ``mode`` (one of :data:`KERNELS`): ``auto`` picks by :data:`AUTO_SITE_UPDATES`."""
+    if check(mode) != "auto":
+        return mode
+    return "specialised" if site_updates >= AUTO_SITE_UPDATES else "shared"

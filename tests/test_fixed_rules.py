@@ -129,10 +129,35 @@ def test_specialised_and_shared_kernels_agree_on_given_decisions(periodic):
             decisions=packed,
             kernel=kernel,
         )  # fmt: skip
-        for kernel in kernelmode.KERNELS
+        for kernel in ("specialised", "shared")
     ]
     for name in ("final", "locked", "exits", "rec_mov"):
         assert np.array_equal(getattr(runs[0], name), getattr(runs[1], name)), name
+
+
+def test_auto_takes_the_specialised_kernel_from_its_threshold_on():
+    resolve = kernelmode.resolve
+    big = kernelmode.AUTO_SITE_UPDATES
+    assert resolve("auto", big) == "specialised" and resolve("auto", big - 1) == "shared"
+    assert resolve("shared", 100 * big) == "shared" and resolve("specialised", 1) == "specialised"
+    with pytest.raises(ValueError, match="kernel must be one of specialised, shared, auto"):
+        resolve("fast", 1)
+
+
+def test_auto_decides_by_replicas_times_steps_times_cells(monkeypatch):
+    """`simulate(kernel="auto")` hands the kernel a FixedRules (the specialised form) exactly
+    when replicas x steps x cells reach the threshold (here lowered to one replica of 10 x 10
+    cells for 10 steps); the kernel itself is replaced, so nothing is compiled."""
+    handed = []
+    monkeypatch.setattr(kernels, "ensure_compiled", lambda *args: handed.append(args[0]))
+    monkeypatch.setattr(kernels, "run", lambda *args: None)
+    monkeypatch.setattr(kernelmode, "AUTO_SITE_UPDATES", 2 * 10 * 10 * 10)
+    geo = helpers.walled_geometry(10, 10)
+    probs = engine.Probabilities(0.2, 0.1, 0.0, 0.5)
+    for replicas, steps in ((2, 10), (1, 19), (1, 20)):
+        cells = np.zeros((replicas, 10, 10), np.uint8)
+        engine.simulate(geo, cells, np.ones(replicas, np.uint64), steps, probs, kernel="auto")
+    assert [isinstance(r, kernels.FixedRules) for r in handed] == [True, False, True]
 
 
 def test_a_bad_kernel_name_is_refused_naming_the_variable(monkeypatch):

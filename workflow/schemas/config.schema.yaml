@@ -40,16 +40,18 @@ properties:
       Threads per simulation job (`lga run --threads`). One single-threaded job per core is
       fastest on the paper's small grids.
   kernel:
-    enum: [null, specialised, shared]
+    enum: [null, specialised, shared, auto]
     default: null
     description: >
       The compiled kernel of the simulation jobs (LGA_KERNEL, docs/performance.md):
       `specialised` compiles one for each rule set, with the rules that are off left out
-      (1.3-1.6x faster light scenes, one compile of 12-14 s per rule set on a 2-core machine);
-      `shared` compiles one for every rule set (18-20 s once), which config/config.yaml sets:
-      the workflow's many short jobs use about 15 rule sets, and measured end to end it ran
-      faster on the shared kernel. null keeps $LGA_KERNEL, by default `specialised`. The
-      results are the same either way.
+      (faster steps, one compile of 8-15 s per rule set on a 2-core machine); `shared`
+      compiles one for every rule set (12-20 s once); `auto`, which config/config.yaml sets,
+      takes the specialised kernel for a run of at least 1e10 site updates (replicas x steps x
+      cells: the discharge silos) and the shared one for the rest. The workflow's many short
+      jobs use about 15 rule sets, so a compile for each does not pay: end to end it ran
+      faster on the shared kernel than on the specialised one. null keeps $LGA_KERNEL, by
+      default `specialised`. The results are the same either way.
   bootstrap_resamples:
     type: integer
     minimum: 10
