@@ -3,7 +3,9 @@
 # job's worker processes, repeat. Each round is written to results/sweeps/{sweep}/rounds/ as it
 # completes (plan{r}.json, data{r}.parquet, each run's files), so a killed job rerun continues
 # where it stopped; a changed target or max_runs (params) reruns the job, which continues from
-# the rounds already run. Measured against one checkpoint per round: docs/adaptive.md.
+# the rounds already run. Measured against one checkpoint per round: docs/adaptive.md. One
+# thread (config `threads`) like a simulation job: the fits between rounds are serial, so a
+# job holding two cores left one idle for most of its time (docs/performance.md, fifth round).
 
 
 rule adapt_sweep:
@@ -19,7 +21,7 @@ rule adapt_sweep:
         "adapt"
     conda:
         "../envs/lga.yaml"
-    threads: max(2, config["threads"])
+    threads: config["threads"]
     resources:
         mem_mb=config["sim_resources"]["mem_mb"],
         runtime=config["sim_resources"]["runtime"],
