@@ -1,11 +1,14 @@
 """End-to-end wall time of the workflow at paper scale, cold and warm Numba cache.
 
     python benchmarks/endtoend.py [--target paper|all] [--configfile config/config.yaml]
-                                  [--out results/benchmarks]
+                                  [--sweeps-of REV] [--out results/benchmarks]
 
 ``--target paper`` (the default) makes the paper's figures (Figs. 6-13 and the animations),
 ``all`` every figure (Figs. 6-19: the paper's and the clogging, discharge and kinematic-wave
-studies, whose sweeps are most of the work).
+studies, whose sweeps are most of the work). ``--sweeps-of REV`` keeps only the sweep files
+that commit REV had (``git ls-tree``), as they are today: the workflow of an earlier round's
+sweeps with today's code (e.g. ``--target all --sweeps-of 4e137e9``, the measure of "Speed,
+part 3", target 5: Figs. 6-19).
 
 Copies the workflow into a temporary folder (so results/ is not touched), runs
 ``snakemake -j2`` there with an empty Numba cache (cold: every kernel compiles), deletes the
@@ -89,18 +92,18 @@ def job_times(folder: Path) -> dict:
     return out
 
 
-def workload(configfile: str) -> dict:
-    """Sweeps, simulation jobs (sweep points), runs and simulated steps under ``configfile``:
-    config/config.yaml updated by it as Snakemake does, sweeps and overrides by lga.sweep.
-    Every sweep counts (target ``all``)."""
+def workload(configfile: str, root: Path = ROOT) -> dict:
+    """Sweeps, simulation jobs (sweep points), runs and simulated steps under ``configfile``
+    in the workflow copy ``root``: its config/config.yaml updated by it as Snakemake does,
+    sweeps and overrides by lga.sweep. Every sweep counts (target ``all``)."""
     from snakemake.utils import update_config
 
     from lga.sweep import chunks, load_sweeps, read_schema, read_yaml
 
-    config = read_yaml(ROOT / "config" / "config.yaml")
-    update_config(config, read_yaml(ROOT / configfile))  # an absolute path stays as it is
-    schema = read_schema(ROOT / "workflow" / "schemas" / "sweep.schema.yaml")
-    sweeps = load_sweeps(ROOT / config["sweeps_dir"], schema, config.get("sweep_overrides"))
+    config = read_yaml(root / "config" / "config.yaml")
+    update_config(config, read_yaml(root / configfile))  # an absolute path stays as it is
+    schema = read_schema(root / "workflow" / "schemas" / "sweep.schema.yaml")
+    sweeps = load_sweeps(root / config["sweeps_dir"], schema, config.get("sweep_overrides"))
     return {
         "sweeps": len(sweeps),
         "points": sum(len(sw.points) for sw in sweeps.values()),
@@ -110,15 +113,31 @@ def workload(configfile: str) -> dict:
     }
 
 
+def keep_sweeps_of(rev: str, folder: Path) -> None:
+    """Remove from the copy ``folder`` every sweep file that commit ``rev`` did not have."""
+    listing = subprocess.run(["git", "ls-tree", "--name-only", rev, "config/sweeps/"], cwd=ROOT,
+                             capture_output=True, text=True, check=True).stdout  # fmt: skip
+    then = {Path(name).name for name in listing.split()}
+    if not then:
+        raise SystemExit(f"--sweeps-of {rev}: that commit has no sweep files")
+    for path in (folder / "config" / "sweeps").glob("*.yaml"):
+        if path.name not in then:
+            path.unlink()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--target", default="paper", choices=["paper", "all"])
     ap.add_argument("--configfile", default="config/config.yaml")
+    ap.add_argument(
+        "--sweeps-of",
+        metavar="REV",
+        help="keep only the sweep files this commit had (as they are today)",
+    )
     ap.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    work = workload(args.configfile) if args.target == "all" else {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "wf"
         folder.mkdir()
@@ -126,6 +145,9 @@ def main(argv=None) -> int:
         shutil.copytree(ROOT / "workflow", folder / "workflow",
                         ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
         shutil.copytree(ROOT / "config", folder / "config")
+        if args.sweeps_of:
+            keep_sweeps_of(args.sweeps_of, folder)
+        work = workload(args.configfile, folder) if args.target == "all" else {}
         cache = Path(tmp) / "numba_cache"
         cold, _ = run(folder, cache, args.configfile, args.target)
         shutil.rmtree(folder / "results")
@@ -136,6 +158,7 @@ def main(argv=None) -> int:
     result = {
         "target": args.target,
         "configfile": args.configfile,
+        "sweeps_of": args.sweeps_of,
         "cold_cache_seconds": cold,
         "warm_cache_seconds": warm,
         **work,
@@ -146,6 +169,8 @@ def main(argv=None) -> int:
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
     stem = "endtoend" if args.target == "paper" else f"endtoend_{args.target}"
+    if args.sweeps_of:
+        stem += f"_sweeps_of_{args.sweeps_of}"
     (out / f"{stem}.json").write_text(json.dumps(result, indent=2))
     parts = ", ".join(
         f"{name} {row['jobs']} jobs {row['seconds']:.0f} s"
@@ -157,7 +182,8 @@ def main(argv=None) -> int:
     size = (f"{work['simulation_jobs']} simulation jobs ({work['points']} sweep points), "
             f"{work['runs']} runs, {work['run_steps']} run steps; ") if work else ""  # fmt: skip
     (out / f"{stem}.md").write_text(
-        f"`snakemake -j2 --configfile {args.configfile} {args.target}`: cold Numba cache "
+        f"`snakemake -j2 --configfile {args.configfile} {args.target}`"
+        f"{f' with the sweep files of {args.sweeps_of}' if args.sweeps_of else ''}: cold Numba cache "
         f"{cold:.0f} s, warm cache {warm:.0f} s; {size}"
         f"{n_parquet} Parquet files; warm run, summed job wall times: {parts} (of which "
         f"simulating {times['simulation']['simulating_seconds']:.0f} s); "
