@@ -181,9 +181,9 @@ def main(argv=None) -> int:
                          for rule, t in times["per_rule"].items())  # fmt: skip
     size = (f"{work['simulation_jobs']} simulation jobs ({work['points']} sweep points), "
             f"{work['runs']} runs, {work['run_steps']} run steps; ") if work else ""  # fmt: skip
+    sweeps_of = f" with the sweep files of {args.sweeps_of}" if args.sweeps_of else ""
     (out / f"{stem}.md").write_text(
-        f"`snakemake -j2 --configfile {args.configfile} {args.target}`"
-        f"{f' with the sweep files of {args.sweeps_of}' if args.sweeps_of else ''}: cold Numba cache "
+        f"`snakemake -j2 --configfile {args.configfile} {args.target}`{sweeps_of}: cold Numba cache "
         f"{cold:.0f} s, warm cache {warm:.0f} s; {size}"
         f"{n_parquet} Parquet files; warm run, summed job wall times: {parts} (of which "
         f"simulating {times['simulation']['simulating_seconds']:.0f} s); "
