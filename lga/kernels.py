@@ -1818,17 +1818,94 @@ def _record(rec, rep, t, S, L, h, w, nw, valid):
                 x = b + k
                 occ[c, k] = S[0, x] | S[1, x] | S[2, x] | S[3, x] | S[4, x] | S[5, x] | S[6, x]
     if rec.rows_every > 0 and t % rec.rows_every == 0:
-        rows = rec.rows[rep, t // rec.rows_every]  # particles per row
-        for r in range(h):
-            rows[r] = 0
-        for ch in range(7):
-            for c in range(w):
-                b = (c + 1) * npad + 1
-                for k in range(nw):
-                    x = S[ch, b + k]
-                    while x != U0:
-                        low = x & (U0 - x)
-                        r = 64 * k + popcount(low - U1)
-                        if r < h:
-                            rows[r] += 1
-                        x ^= low
+        row_counts(S, rec.rows[rep, t // rec.rows_every], h, w, nw)
+
+
+#: ``_SPREAD[b]`` has bit i of the byte ``b`` in the lowest bit of its byte i (0 or 1 per byte)
+_SPREAD = np.array(
+    [sum(((b >> i) & 1) << (8 * i) for i in range(8)) for b in range(256)], dtype=np.uint64
+)
+#: byte counters of :func:`row_counts` are emptied before they can pass 255 (each column adds
+#: at most 7 particles to a byte)
+_ROW_FLUSH = 255 // 7
+
+
+@kernel(_nrt=False)
+def _spread3(s0, s1, s2, j):
+    """Byte ``j`` of the three bit planes of 3-bit counts: its eight counts, one a byte."""
+    sh = np.uint64(8 * j)
+    m = np.uint64(255)
+    return (
+        _SPREAD[(s0 >> sh) & m]
+        | (_SPREAD[(s1 >> sh) & m] << U1)
+        | (_SPREAD[(s2 >> sh) & m] << np.uint64(2))
+    )
+
+
+@kernel(_nrt=False)
+def _flush_rows(rows, a, r0, h):
+    """Add the byte counters of ``a`` (byte i: row ``r0 + i``) to ``rows``."""
+    if a == U0:
+        return
+    for i in range(min(8, h - r0)):
+        rows[r0 + i] += np.int32((a >> np.uint64(8 * i)) & np.uint64(255))
+
+
+@kernel(_nrt=False)
+def _flush_word(rows, a0, a1, a2, a3, a4, a5, a6, a7, r0, h):
+    """Add the eight byte counters of a word's 64 rows (``aj``: rows ``r0 + 8 j ..``)."""
+    _flush_rows(rows, a0, r0, h)
+    _flush_rows(rows, a1, r0 + 8, h)
+    _flush_rows(rows, a2, r0 + 16, h)
+    _flush_rows(rows, a3, r0 + 24, h)
+    _flush_rows(rows, a4, r0 + 32, h)
+    _flush_rows(rows, a5, r0 + 40, h)
+    _flush_rows(rows, a6, r0 + 48, h)
+    _flush_rows(rows, a7, r0 + 56, h)
+
+
+@kernel(_nrt=False)
+def row_counts(S, rows, h, w, nw):
+    """Particles of every row of state ``S`` (all seven channels, every column) into ``rows``.
+
+    Word by word of a column: the seven channels are summed per cell into three bit planes
+    (full adders), and each byte of the planes adds its eight cells' counts to eight byte
+    counters at once (``_SPREAD``); the counters go into ``rows`` every :data:`_ROW_FLUSH`
+    columns. The same counts as one per set bit, with no loop over the particles
+    (``tests/test_engine.py``)."""
+    npad = nw + 2
+    for r in range(h):
+        rows[r] = 0
+    for k in range(nw):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = U0  # byte i of aj: row 64 k + 8 j + i
+        n = 0
+        for c in range(w):
+            x = (c + 1) * npad + 1 + k
+            p, q, u = S[0, x], S[1, x], S[2, x]
+            sa = p ^ q ^ u
+            ca = (p & q) | (u & (p ^ q))
+            p, q, u = S[3, x], S[4, x], S[5, x]
+            sb = p ^ q ^ u
+            cb = (p & q) | (u & (p ^ q))
+            e = S[6, x]
+            s0 = sa ^ sb ^ e  # ones of the count
+            cc = (sa & sb) | (e & (sa ^ sb))
+            s1 = ca ^ cb ^ cc  # twos
+            s2 = (ca & cb) | (cc & (ca ^ cb))  # fours
+            if (s0 | s1 | s2) == U0:
+                continue
+            a0 += _spread3(s0, s1, s2, 0)
+            a1 += _spread3(s0, s1, s2, 1)
+            a2 += _spread3(s0, s1, s2, 2)
+            a3 += _spread3(s0, s1, s2, 3)
+            a4 += _spread3(s0, s1, s2, 4)
+            a5 += _spread3(s0, s1, s2, 5)
+            a6 += _spread3(s0, s1, s2, 6)
+            a7 += _spread3(s0, s1, s2, 7)
+            n += 1
+            if n == _ROW_FLUSH:
+                _flush_word(rows, a0, a1, a2, a3, a4, a5, a6, a7, 64 * k, h)
+                a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = U0
+                n = 0
+        if n > 0:
+            _flush_word(rows, a0, a1, a2, a3, a4, a5, a6, a7, 64 * k, h)

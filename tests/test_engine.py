@@ -114,6 +114,33 @@ def test_closed_and_periodic_scenes_conserve_particles_every_step():
     assert (o.rec_out == 0).all()
 
 
+def _cell_particles(cells):
+    """Particles per row of byte grids (..., H, W): set bits 0..6 of each cell."""
+    return np.unpackbits((cells & 0x7F)[..., None], axis=-1).sum(axis=(-1, -2))
+
+
+@pytest.mark.parametrize(
+    ("H", "W", "periodic_x"),
+    # one word; 36 fluid columns (the byte counters emptied once, at the last), 37 (once in
+    # the row, once at its end), 78 (walls on both sides: twice in the row)
+    [(20, 6, False), (64, 36, True), (130, 37, True), (70, 80, False)],
+)
+def test_row_counts_are_the_particles_of_each_row(H, W, periodic_x):
+    """The kernel's row counts (``spacetime``) against the snapshots, every step: a full
+    grid first (7 particles in every fluid cell, so a byte counter reaches 7 x 36 = 252
+    before it is emptied, and one more column would overflow it), then a random fill with
+    every rule on; H not a multiple of 64 leaves rows of the last word unused."""
+    geo = helpers.walled_geometry(H, W, periodic_x=periodic_x)
+    full = np.where(geo.fluid, 0x7F, 0).astype(np.uint8)[None]
+    rng = np.random.default_rng(H * W)
+    cells = np.concatenate([full, helpers.random_cells(rng, geo, 1, 0.4)])
+    out = simulate(geo, cells, np.array([1, 2], np.uint64), 30,
+                   Probabilities(0.2, 0.1, 0.05, 0.5), friction=True, snap_every=1,
+                   rows_every=1)  # fmt: skip
+    assert out.rows[0, 0].max() == 7 * geo.fluid.sum(axis=1).max()
+    np.testing.assert_array_equal(out.rows, _cell_particles(out.snaps))
+
+
 def _momentum(cells):
     total = np.zeros(2, dtype=np.int64)
     for s, n in zip(*np.unique(cells & 0x7F, return_counts=True), strict=True):
