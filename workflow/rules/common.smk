@@ -597,6 +597,9 @@ INTERPLAY_MEASURE = {
     "settle": 600,
     "front_threshold": 2.0,
     "bands": [[0, 40], [40, 100], [100, 200], [200, 320]],
+    # resamples of the permutation test of clog windows against random ones (interplay_point.py;
+    # its smallest p-value is 1 / (permutations + 1))
+    "permutations": 9999,
 }
 
 

@@ -33,6 +33,19 @@ def triggered(xo, iv, before, m, rng):
     )
 
 
+def permutation_tests(pooled, m, seed):
+    """The permutation test of the point's pooled clog windows against its random ones, per
+    kind (``clog``, ``late_clog``): done here, in the point's own job, rather than in the one
+    table job after every point, where the tests of all points took most of its time."""
+    out = {}
+    for prefix in ("", "late_"):
+        test = ip.triggered_test(pooled["value"][pooled["kind"] == f"{prefix}clog"],
+                                 pooled["value"][pooled["kind"] == f"{prefix}random"],
+                                 n_resamples=int(m.permutations), seed=seed)  # fmt: skip
+        out[f"{prefix}clog"] = test._asdict()
+    return out
+
+
 def measure_run(rho, av, steps, yb, exits, m):
     """All numbers of one run; ``rho`` (steps, rows), ``av`` its clog records."""
     iv = ip.flowing_intervals(av["last_exit_step"], av["restart_step"], steps)
@@ -139,8 +152,9 @@ def main(snakemake):
         cols[key] = np.full(len(rows), float(text))
     info = {**meta, "seeds": seeds, "point": p.point, "measure": dict(p.measure), "outlet_row": yb}
     io.write_parquet(cols, snakemake.output.runs, info)
-    io.write_parquet({k: np.concatenate([e[k] for e in events]) for k in events[0]},
-                     snakemake.output.events, info)  # fmt: skip
+    pooled = {k: np.concatenate([e[k] for e in events]) for k in events[0]}
+    io.write_parquet(pooled, snakemake.output.events,
+                     {**info, "triggered": permutation_tests(pooled, m, int(p.master_seed))})  # fmt: skip
     io.write_parquet({k: np.concatenate([e[k] for e in profiles]) for k in profiles[0]},
                      snakemake.output.profiles, info)  # fmt: skip
     logging.info("%s: %d runs, %.1f s", p.point, len(rows), time.perf_counter() - start)

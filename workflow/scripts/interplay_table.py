@@ -14,9 +14,6 @@ from lga import interplay as ip
 from lga import io
 from lga.waves import velocity_ci
 
-#: resamples of the permutation test (its smallest p-value is 1 / (PERMUTATIONS + 1))
-PERMUTATIONS = 9999
-
 
 def main(snakemake):
     log_to(snakemake)
@@ -37,11 +34,12 @@ def one_sweep(name, sweep, files, p):
     axes = sweep["axes"]
     per_point = []
     for fr, fe, fp in files:
-        g, ev, pr = io.read_frame(fr), io.read_frame(fe), io.read_frame(fp)
+        # the point job's permutation tests of its pooled windows (interplay_point.py)
+        g, tests, pr = io.read_frame(fr), io.read_meta(fe)["triggered"], io.read_frame(fp)
         pr = pr.rename(columns={"density": "outlet_density"})
         for axis in axes:
             pr[axis] = float(g[axis].iloc[0])
-        per_point.append((g, ev, pr))
+        per_point.append((g, tests, pr))
     runs = pd.concat([g for g, _, _ in per_point], ignore_index=True)
     profiles = [pr for _, _, pr in per_point]
     rows = []
@@ -51,7 +49,7 @@ def one_sweep(name, sweep, files, p):
                      "estimate": float(est), "low": float(low), "high": float(high),
                      "n": int(n), "pvalue": float(pvalue)})  # fmt: skip
 
-    for g, ev, _ in per_point:
+    for g, tests, _ in per_point:
         d = {axis: float(g[axis].iloc[0]) for axis in axes}
         k, t = int(g.clogs.sum()), int(g.flowing_steps.sum())
         rate, lo, hi = ip.poisson_rate_ci(k, t, conf)
@@ -67,10 +65,6 @@ def one_sweep(name, sweep, files, p):
         )
         add(d, "flowing_density", "", *_ci(g.flowing_density, conf, seed, nres))
         for prefix in ("", "late_"):
-            ev_c, ev_r = (
-                ev.value[ev.kind == f"{prefix}clog"],
-                ev.value[ev.kind == f"{prefix}random"],
-            )
             add(
                 d, f"{prefix}event_density", "", *_ci(g[f"{prefix}event_density"], conf, seed, nres)
             )
@@ -78,9 +72,9 @@ def one_sweep(name, sweep, files, p):
                 *_ci(g[f"{prefix}control_density"], conf, seed, nres))  # fmt: skip
             diff = velocity_ci(g[f"{prefix}event_density"] - g[f"{prefix}control_density"], conf,
                                seed, nres, "omit")  # fmt: skip
-            perm = ip.triggered_test(ev_c, ev_r, n_resamples=PERMUTATIONS, seed=seed)
+            perm = tests[f"{prefix}clog"]
             add(d, f"{prefix}triggered_difference", "", diff.estimate, diff.low, diff.high,
-                perm.n_events, perm.pvalue)  # fmt: skip
+                perm["n_events"], perm["pvalue"])  # fmt: skip
             cols = [g[f"{prefix}{c}"] for c in ("clogs_on", "steps_on", "clogs_off", "steps_off")]
             hr = ip.hazard_ratio(*cols, conf, nres, seed)
             add(d, f"{prefix}hazard_ratio", "", hr.ratio, hr.low, hr.high,
