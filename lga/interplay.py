@@ -133,6 +133,12 @@ class TriggeredTest(NamedTuple):
     n_controls: int
 
 
+#: resamples of :func:`triggered_test` evaluated at once: the same permutations in the same
+#: order as all at once (the null distribution is the same), without the index array of every
+#: resample times every value (400 MB for 10,000 resamples of 5,000 values; 3.5x the time)
+PERMUTATION_BATCH = 500
+
+
 def triggered_test(event_values, control_values, n_resamples: int = 9999, seed=0):
     """Difference of means of two samples with ``scipy.stats.permutation_test`` (independent
     samples, two-sided). Returns :class:`TriggeredTest`."""
@@ -148,6 +154,7 @@ def triggered_test(event_values, control_values, n_resamples: int = 9999, seed=0
         n_resamples=n_resamples,
         alternative="two-sided",
         random_state=np.random.default_rng(seed),
+        batch=PERMUTATION_BATCH,
     )
     return TriggeredTest(float(res.statistic), float(res.pvalue), int(a.size), int(b.size))
 

@@ -57,14 +57,16 @@ def measure(scene: str, values: Mapping[str, str], run: PointRun) -> tuple[dict,
         ),
     )
     out = res.output
-    dens = out.rows / np.maximum(res.fluid_per_row, 1)[None, None, :]
+    per_row = np.maximum(res.fluid_per_row, 1)[None, :]
+    dens = np.empty(out.rows.shape[1:])  # one run's row densities, one buffer for all runs
     fluid_row = float(np.median(res.fluid_per_row))
     steady = out.snap_steps > PIPE_SKIP
     rows = []
     for j, seed in enumerate(res.seeds):
+        np.divide(out.rows[j], per_row, out=dens)
         flux = vertical_flux(out.snaps[j, steady])
-        waves = pipe_wave_summary(dens[j, 1:])  # record 0 is the initial state
-        plugs = plug_gap_summary(dens[j, 1:], out.snaps[j], out.snap_steps, fluid_row)
+        waves = pipe_wave_summary(dens[1:])  # record 0 is the initial state
+        plugs = plug_gap_summary(dens[1:], out.snaps[j], out.snap_steps, fluid_row)
         rows.append(
             {
                 "seed": int(seed),

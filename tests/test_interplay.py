@@ -3,6 +3,7 @@ answers."""
 
 import numpy as np
 import pytest
+from scipy import stats
 from scipy.special import expit
 
 from lga import interplay as ip
@@ -41,6 +42,23 @@ def test_random_flowing_times_respect_history():
     # uniform over the 50 + 450 allowed steps: 10 % in the first stretch; the binomial s.d. of
     # the fraction is 0.0021 for 20,000 draws, so 0.1 +- 0.01 is about 5 s.d.
     assert np.mean(t < 100) == pytest.approx(0.1, abs=0.01)
+
+
+def test_triggered_test_in_batches_is_the_test_of_all_resamples_at_once():
+    """Batching the resamples (PERMUTATION_BATCH) leaves scipy's permutations and their order,
+    so the p-value is that of one batch of every resample, exactly (sizes of the workflow's
+    points: 16 and 300 clogs against 800 and 4800 random times)."""
+    rng = np.random.default_rng(4)
+    for n_a, n_b in ((16, 800), (300, 4800)):
+        a, b = rng.normal(0.1, 1, n_a), rng.normal(0, 1, n_b)
+        whole = stats.permutation_test(
+            (a, b), lambda u, v, axis: np.mean(u, axis=axis) - np.mean(v, axis=axis),
+            vectorized=True, n_resamples=9999, alternative="two-sided",
+            random_state=np.random.default_rng(7),
+        )  # fmt: skip
+        res = ip.triggered_test(a, b, n_resamples=9999, seed=7)
+        assert ip.PERMUTATION_BATCH < 9999
+        assert res.pvalue == whole.pvalue and res.difference == whole.statistic
 
 
 def test_triggered_test_detects_a_shift_and_not_its_absence():

@@ -122,6 +122,9 @@ def main(snakemake):
     seeds = list(range(int(p.seeds)))
     rows, events, profiles = [], [], []
     meta = None
+    # the row densities of every chunk in one buffer: a fresh 200 MB array a chunk cost up to
+    # 0.5 s of page faults (huge pages compacted on demand)
+    buf = None
     for first in range(0, len(seeds), CHUNK):
         chunk = seeds[first : first + CHUNK]
         res = run_scene(p.scene, dict(p.values),
@@ -131,7 +134,10 @@ def main(snakemake):
         fpr = res.fluid_per_row
         yb = int(np.flatnonzero(fpr == fpr.max()).max())  # lowest row of the full width
         av = res.avalanches()
-        rho = res.output.rows[:, 1:] / np.maximum(fpr, 1)[None, None, :]
+        counts = res.output.rows[:, 1:]
+        if buf is None or buf.shape[1:] != counts.shape[1:] or buf.shape[0] < counts.shape[0]:
+            buf = np.empty(counts.shape)
+        rho = np.divide(counts, np.maximum(fpr, 1)[None, None, :], out=buf[: counts.shape[0]])
         for j, seed in enumerate(res.seeds):
             sel = av["seed"] == seed
             run_av = {k: v[sel] for k, v in av.items()}
