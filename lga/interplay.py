@@ -23,6 +23,7 @@ clog records (:meth:`lga.sim.Result.avalanches`); nothing here needs the simulat
 
 from __future__ import annotations
 
+import warnings
 from typing import NamedTuple
 
 import numpy as np
@@ -232,9 +233,12 @@ def hazard_ratio(k_on, t_on, k_off, t_off, confidence=0.95, n_resamples=2000, se
         rng = np.random.default_rng(seed)
         for method in ("BCa", "percentile"):
             try:
-                res = stats.bootstrap(arrs, stat, paired=True, vectorized=True, method=method,
-                                      confidence_level=confidence, n_resamples=n_resamples,
-                                      random_state=rng)  # fmt: skip
+                with warnings.catch_warnings():  # a BCa that fails is NaN: the percentile next
+                    warnings.simplefilter("ignore", stats.DegenerateDataWarning)
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    res = stats.bootstrap(arrs, stat, paired=True, vectorized=True,
+                                          method=method, confidence_level=confidence,
+                                          n_resamples=n_resamples, random_state=rng)  # fmt: skip
             except Exception:  # noqa: BLE001 - BCa is undefined for some samples
                 continue
             lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)

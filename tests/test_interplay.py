@@ -1,6 +1,8 @@
 """Jamming and density waves in one container (lga.interplay), on synthetic data with known
 answers."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -99,6 +101,19 @@ def test_hazard_ratio_recovers_a_known_ratio():
     assert hr.exact_high / hr.exact_low < 1.5
     none = ip.hazard_ratio([0, 0, 0], [10, 10, 10], [0, 0, 0], [10, 10, 10])
     assert np.isnan(none.ratio) and np.isnan(none.exact_low)
+
+
+def test_hazard_ratio_where_bca_fails_warns_nothing():
+    """The clogs of a point of the workflow's interplay_p sweep (6 runs; all calm clogs in one
+    run): BCa's jackknife meets infinite ratios (a third of the resamples have no calm clog),
+    and nothing of it reaches the log of the table job (it warned four times per point)."""
+    k_on, t_on = [13, 28, 28, 25, 0, 0], [6841, 6081, 6086, 5732, 7494, 7495]
+    k_off, t_off = [0, 0, 0, 10, 0, 0], [20541, 18274, 18277, 17215, 22506, 22505]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        hr = ip.hazard_ratio(k_on, t_on, k_off, t_off, n_resamples=2000, seed=0)
+    assert caught == []
+    assert 0 < hr.exact_low < hr.ratio < hr.exact_high
 
 
 def test_poisson_rate_ci_known_values():
