@@ -9,7 +9,7 @@ dependencies:
   - numba >=0.60
   - pandas >=2.1
   - pyarrow >=15
-  - scipy >=1.11
+  - scipy >=1.15
   - matplotlib-base >=3.8
   - seaborn-base >=0.13
   - pillow >=10
