@@ -6,7 +6,7 @@ channels:
 dependencies:
   - python >=3.11
   - numpy >=1.26
-  - numba >=0.60
+  - numba >=0.60,<0.69
   - pandas >=2.1
   - pyarrow >=15
   - scipy >=1.15
