@@ -231,6 +231,7 @@ def plug_gap_summary(
     fluid_per_row: float = 1.0,
     block: int = PIPE_BLOCK,
     skip: int = PIPE_SKIP,
+    flux=None,
 ) -> PlugGap:
     """Plugs and gaps of one pipe run, from its row densities (and, for the fluxes, its grids).
 
@@ -256,6 +257,8 @@ def plug_gap_summary(
         Fluid cells of a row: converts the fluxes to particles per cell per step.
     block, skip : int
         As in ``pipe_wave_summary``.
+    flux : array_like of int, shape (S, H), optional
+        ``boundary_flux(snaps)``, where the caller has it already (``lga.kinematic.measure``).
 
     Returns
     -------
@@ -282,7 +285,11 @@ def plug_gap_summary(
         b = (steps - 1 - skip) // block  # record steps - 1 of rho, minus skip
         ok = (steps - 1 >= skip) & (b < nb)
         if ok.any():
-            F = boundary_flux(np.asarray(snaps)[ok]).astype(float)  # (S, H): boundary r
+            if flux is None:
+                F = boundary_flux(np.asarray(snaps)[ok])  # (S, H): boundary r
+            else:
+                F = np.asarray(flux)[ok]
+            F = F.astype(float)
             m = mask[b[ok]]
             both_plug = m & np.roll(m, 1, axis=1)
             both_gap = ~m & ~np.roll(m, 1, axis=1)
