@@ -6,8 +6,9 @@ The engine never imports pandas, pyarrow or matplotlib; it takes and returns Num
 
 from __future__ import annotations
 
+import hashlib
 import threading
-import weakref
+from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -132,8 +133,9 @@ class Probabilities:
         loads = np.arange(7 * int(h) + 1)
         if self.load_ref <= 0:
             return len(loads), np.zeros(1, dtype=np.int64)
-        table = np.array([threshold(float(q), self.bits) for q in self.load_probability(loads)],
-                         dtype=np.int64)  # fmt: skip
+        # threshold() of every load at once: the same product and the same rounding (half to
+        # even, as Python's round), without a Python call per load (1401 on a 200-row grid)
+        table = np.round(self.load_probability(loads) * float(1 << self.bits)).astype(np.int64)
         over = np.nonzero(self.effective_load(loads) > self.load_ref)[0]
         return (int(over[0]) if over.size else len(loads)), table
 
@@ -238,7 +240,20 @@ def pad_planes(planes: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(out.reshape(planes.shape[:-2] + ((W + 2) * (NW + 2),)))
 
 
-_STATIC: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# The static planes of the last few geometries, by their content: a sweep builds a new, equal
+# Geometry for every point (an adaptive round hundreds of them), and the planes took about
+# 1 ms a point to build.
+_STATIC: OrderedDict[bytes, kernels.Static] = OrderedDict()
+STATIC_CACHE = 16
+
+
+def _geometry_key(geometry: Geometry) -> bytes:
+    """A digest of everything :func:`static_arrays` reads from a geometry."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(repr((geometry.shape, geometry.periodic_y, geometry.periodic_x)).encode())
+    for plane in (geometry.solid, geometry.fill, geometry.friction_region):
+        h.update(np.packbits(np.asarray(plane, dtype=bool)).tobytes())
+    return h.digest()
 
 
 def inlet_cells(geometry: Geometry) -> np.ndarray:
@@ -253,9 +268,11 @@ def inlet_cells(geometry: Geometry) -> np.ndarray:
 
 
 def static_arrays(geometry: Geometry) -> kernels.Static:
-    """The kernel's padded static planes of a geometry (built once per geometry)."""
-    static = _STATIC.get(geometry)
+    """The kernel's padded static planes of a geometry (built once per geometry content)."""
+    key = _geometry_key(geometry)
+    static = _STATIC.get(key)
     if static is not None:
+        _STATIC.move_to_end(key)
         return static
     H, W = geometry.shape
     wall = pack_plane(geometry.solid)
@@ -308,7 +325,9 @@ def static_arrays(geometry: Geometry) -> kernels.Static:
         inlet_r=inlet_r.astype(np.int64),
         inlet_c=inlet_c.astype(np.int64),
     )
-    _STATIC[geometry] = static
+    _STATIC[key] = static
+    while len(_STATIC) > STATIC_CACHE:
+        _STATIC.popitem(last=False)
     return static
 
 

@@ -114,6 +114,23 @@ def test_closed_and_periodic_scenes_conserve_particles_every_step():
     assert (o.rec_out == 0).all()
 
 
+def test_static_planes_are_shared_by_equal_geometries_and_kept_for_a_few():
+    """static_arrays caches by content: an equal, new Geometry gets the same planes, a
+    different one (a wall moved, a periodic flag) its own; at most STATIC_CACHE are kept."""
+    from lga import engine
+
+    a, b = helpers.walled_geometry(40, 16), helpers.walled_geometry(40, 16)
+    assert a is not b and engine.static_arrays(a) is engine.static_arrays(b)
+    other = helpers.walled_geometry(40, 16, outlet=(7, 8))
+    wrapped = helpers.walled_geometry(40, 16, periodic_x=True)
+    assert engine.static_arrays(other) is not engine.static_arrays(a)
+    assert engine.static_arrays(wrapped) is not engine.static_arrays(a)
+    assert not np.array_equal(engine.static_arrays(other).exitm, engine.static_arrays(a).exitm)
+    for h in range(engine.STATIC_CACHE + 2):
+        engine.static_arrays(helpers.walled_geometry(10 + h, 6))
+    assert len(engine._STATIC) == engine.STATIC_CACHE
+
+
 def _cell_particles(cells):
     """Particles per row of byte grids (..., H, W): set bits 0..6 of each cell."""
     return np.unpackbits((cells & 0x7F)[..., None], axis=-1).sum(axis=(-1, -2))

@@ -11,6 +11,7 @@ import pytest
 from scipy import stats
 
 from lga import kernels
+from lga.bitops import threshold
 from lga.engine import Probabilities, rules_for, simulate
 from lga.scenes import build, resolve
 
@@ -28,6 +29,12 @@ def test_load_probability_follows_the_formula_and_load_from_is_where_it_starts()
     assert len(t) == 7 * 60 + 1
     assert t[0] == t[80] == p.thresholds()["tmu"]
     assert t[81] > t[80] and np.all(np.diff(t) >= 0)
+    # the table (one vectorised rounding) is threshold() of each load's probability, at any
+    # precision
+    for bits in (8, 16, 24):
+        pb = Probabilities(0.2, 0.1, 0.015, 0.5, bits=bits, load_ref=80, load_exponent=3)
+        q = pb.load_probability(np.arange(7 * 60 + 1))
+        assert pb.load_table(60)[1].tolist() == [threshold(float(x), bits) for x in q]
     # Janssen: the load saturates at W_sat, so W0 >= W_sat is never reached
     sat = Probabilities(0.2, 0.1, 0.015, 0.5, load_ref=30, load_exponent=3, load_saturation=60)
     ws = 60 * -np.expm1(-w / 60)
