@@ -23,12 +23,12 @@ clog records (:meth:`lga.sim.Result.avalanches`); nothing here needs the simulat
 
 from __future__ import annotations
 
-import warnings
 from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage, stats
 
+from .stats import bootstrap_warnings_off
 from .stats import logistic_gof as stats_logistic_gof
 from .waves import (
     power_spectrum,
@@ -233,9 +233,7 @@ def hazard_ratio(k_on, t_on, k_off, t_off, confidence=0.95, n_resamples=2000, se
         rng = np.random.default_rng(seed)
         for method in ("BCa", "percentile"):
             try:
-                with warnings.catch_warnings():  # a BCa that fails is NaN: the percentile next
-                    warnings.simplefilter("ignore", stats.DegenerateDataWarning)
-                    warnings.simplefilter("ignore", RuntimeWarning)
+                with bootstrap_warnings_off():  # a BCa that fails is NaN: the percentile next
                     res = stats.bootstrap(arrs, stat, paired=True, vectorized=True,
                                           method=method, confidence_level=confidence,
                                           n_resamples=n_resamples, random_state=rng)  # fmt: skip

@@ -19,7 +19,7 @@ import numpy as np
 
 from .plugs import boundary_flux, plug_gap_summary
 from .sim import Result, RunOptions, run_scene
-from .waves import PIPE_SKIP, pipe_wave_summary
+from .waves import PIPE_SKIP, crossings_flux, pipe_wave_summary
 
 
 @dataclass(frozen=True)
@@ -64,10 +64,9 @@ def measure(scene: str, values: Mapping[str, str], run: PointRun) -> tuple[dict,
     rows = []
     for j, seed in enumerate(res.seeds):
         np.divide(out.rows[j], per_row, out=dens)
-        # the crossings of every row boundary at every grid, once for the flux and the plugs:
-        # the flux is their vertical_flux (the sum over the ring's H boundaries, over H)
+        # the crossings of every row boundary at every grid, once for the flux and the plugs
         crossings = boundary_flux(out.snaps[j])
-        flux = crossings[steady].sum(axis=-1) / float(crossings.shape[-1])
+        flux = crossings_flux(crossings[steady])  # vertical_flux of the steady grids
         waves = pipe_wave_summary(dens[1:])  # record 0 is the initial state
         plugs = plug_gap_summary(dens[1:], out.snaps[j], out.snap_steps, fluid_row,
                                  flux=crossings)  # fmt: skip

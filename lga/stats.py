@@ -25,6 +25,7 @@ Only numpy, scipy and pandas are imported, so this module loads without the simu
 from __future__ import annotations
 
 import warnings
+from contextlib import contextmanager
 from typing import NamedTuple
 
 import numpy as np
@@ -164,11 +165,19 @@ def _column(summary: pd.DataFrame, name: str) -> np.ndarray:
 # one group: mean and proportion
 
 
-def _bootstrap(x: np.ndarray, confidence: float, n_resamples: int, seed, method: str):
-    """scipy bootstrap of the mean; returns (low, high), NaN if the method failed."""
+@contextmanager
+def bootstrap_warnings_off():
+    """Silence SciPy's warnings of a bootstrap whose BCa fails (degenerate or infinite
+    resamples): the callers see its NaN interval and take the percentile one instead."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", stats.DegenerateDataWarning)
         warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def _bootstrap(x: np.ndarray, confidence: float, n_resamples: int, seed, method: str):
+    """scipy bootstrap of the mean; returns (low, high), NaN if the method failed."""
+    with bootstrap_warnings_off():
         res = stats.bootstrap(
             (x,),
             np.mean,

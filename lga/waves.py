@@ -1086,8 +1086,16 @@ def vertical_flux(cells, periodic: bool = True) -> np.ndarray:
     x = np.asarray(cells)
     if x.dtype != np.uint8 or x.ndim < 2:
         raise ValueError(f"cells must be uint8 byte grids (..., H, W); got {x.dtype}, {x.shape}")
-    H = x.shape[-2]
-    return boundary_flux(x, periodic).sum(axis=-1) / float(H if periodic else H - 1)
+    return crossings_flux(boundary_flux(x, periodic), periodic)
+
+
+def crossings_flux(crossings, periodic: bool = True) -> np.ndarray:
+    """:func:`vertical_flux` from the row-boundary crossings ``lga.plugs.boundary_flux`` gives
+    (shape (..., H)): their sum over the boundaries, per boundary (``H`` on a ring, else
+    ``H - 1``), for a caller that needs the crossings themselves as well."""
+    F = np.asarray(crossings)
+    H = F.shape[-1]
+    return F.sum(axis=-1) / float(H if periodic else H - 1)
 
 
 class FluxFit(NamedTuple):
