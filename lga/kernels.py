@@ -42,11 +42,14 @@ import fcntl
 import hashlib
 import inspect
 import warnings
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit, typeof, types
+from numba.core import config as numba_config
+from numba.core.compiler_lock import global_compiler_lock
 from numba.core.datamodel import models
 from numba.core.registry import cpu_target
 from numba.core.typing.templates import AttributeTemplate
@@ -1526,6 +1529,7 @@ def ensure_compiled(*args) -> None:
     sig = tuple(typeof(a) for a in args)
     if sig in getattr(_RUN, "overloads", {sig: None}):  # loaded, or not a Numba dispatcher
         return
+    options = no_loop_vectorize() if isinstance(sig[0], FixedRulesType) else nullcontext()
     folder = getattr(getattr(_RUN, "_cache", None), "cache_path", None)
     try:
         if folder is None:
@@ -1534,14 +1538,38 @@ def ensure_compiled(*args) -> None:
         name = hashlib.sha256(f"{_SOURCE_HASH} {sig}".encode()).hexdigest()[:16]
         fh = open(Path(folder) / f"run-{name}.lock", "a")  # noqa: SIM115 - held while compiling
     except OSError:
-        _RUN.compile(sig)
+        with options:
+            _RUN.compile(sig)
         return
     with fh:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX)
         except OSError:  # a file system without locks: compile (or load) unlocked
             pass
-        _RUN.compile(sig)
+        with options:
+            _RUN.compile(sig)
+
+
+@contextmanager
+def no_loop_vectorize():
+    """Compile without LLVM's loop vectoriser (Numba's ``NUMBA_LOOP_VECTORIZE=0``) inside,
+    holding Numba's compiler lock so that no other thread compiles meanwhile.
+
+    The specialised kernels are compiled so: their loops run over the 1-13 words of a column,
+    too few for vectors, and the vectorised copies LLVM adds (with their run-time checks) made
+    the 200 x 10-20 scenes 1.1-1.35x slower and left the large grids as they were
+    (docs/performance.md, "Speed, part 3, seventh round"). The shared kernel is faster with
+    them and keeps them. The machine code differs, the runs do not (the same operations on
+    integers). Numba reads the setting when it builds each optimisation pipeline
+    (``numba.core.codegen``); ``tests/test_engine.py`` checks that it still does.
+    """
+    with global_compiler_lock:
+        old = numba_config.LOOP_VECTORIZE
+        numba_config.LOOP_VECTORIZE = 0
+        try:
+            yield
+        finally:
+            numba_config.LOOP_VECTORIZE = old
 
 
 def new_work(h, w, nw, rules):

@@ -350,6 +350,36 @@ def test_numba_cache_internals_are_the_ones_the_kernel_cache_relies_on():
     )
 
 
+def test_specialised_kernels_compile_without_the_loop_vectoriser():
+    """kernels.no_loop_vectorize sets Numba's LOOP_VECTORIZE for the compiles inside it, which
+    Numba reads each time it builds an optimisation pipeline. A Numba release that reads it
+    elsewhere (once per process, say) would make the specialised kernels slower again without
+    a word: this test says so. A plain reduction loop is vectorised (LLVM's "vector.body"
+    block) unless it is compiled inside the context, and the setting is restored after it."""
+    import numba
+
+    def total(a):
+        s = 0
+        for i in range(a.shape[0]):
+            s += a[i]
+        return s
+
+    a = np.arange(10, dtype=np.int64)
+    before = numba.core.config.LOOP_VECTORIZE
+    plain, quiet = numba.njit(total), numba.njit(total)
+    assert plain(a) == 45
+    with kernels.no_loop_vectorize():
+        assert quiet(a) == 45
+    assert numba.core.config.LOOP_VECTORIZE == before
+    ir = [next(iter(f.inspect_llvm().values())) for f in (plain, quiet)]
+    assert ("vector.body" in ir[0]) == bool(before), "the control compile is not as configured"
+    assert "vector.body" not in ir[1], (
+        f"Numba {numba.__version__} vectorised a loop compiled inside kernels.no_loop_vectorize: "
+        "it no longer reads config.LOOP_VECTORIZE per compile (numba.core.codegen); adapt "
+        "no_loop_vectorize or pin numba below this release in pyproject.toml"
+    )
+
+
 def test_kernel_cache_falls_back_to_numbas_own_when_its_internals_change(monkeypatch):
     monkeypatch.setattr(kernels, "_CACHE_HOOKS_MISSING", "FunctionCache._index_key is gone")
 

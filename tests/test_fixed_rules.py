@@ -160,6 +160,30 @@ def test_auto_decides_by_replicas_times_steps_times_cells(monkeypatch):
     assert [isinstance(r, kernels.FixedRules) for r in handed] == [True, False, True]
 
 
+def test_only_the_specialised_kernel_compiles_without_the_loop_vectoriser(monkeypatch):
+    """kernels.ensure_compiled compiles a FixedRules signature inside no_loop_vectorize and a
+    plain Rules one as Numba is configured (the shared kernel is faster with vectorised loops;
+    docs/performance.md). The compiled entry point is replaced by one that records the setting
+    it is compiled under, so nothing is compiled."""
+    from numba.core import config
+
+    seen = []
+
+    class Entry:
+        overloads: dict = {}
+
+        def compile(self, sig):
+            seen.append((isinstance(sig[0], kernels.FixedRulesType), config.LOOP_VECTORIZE))
+
+    monkeypatch.setattr(kernels, "_RUN", Entry())
+    monkeypatch.setattr(config, "LOOP_VECTORIZE", 1)
+    rules = kernels.Rules(*([True] * 8))
+    kernels.ensure_compiled(kernels.FixedRules(rules), np.zeros(3))
+    kernels.ensure_compiled(rules, np.zeros(3))
+    assert seen == [(True, 0), (False, 1)], seen
+    assert config.LOOP_VECTORIZE == 1
+
+
 def test_a_bad_kernel_name_is_refused_naming_the_variable(monkeypatch):
     monkeypatch.setenv("LGA_KERNEL", "fast")
     with pytest.raises(ValueError, match="LGA_KERNEL must be one of specialised, shared"):
