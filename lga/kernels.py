@@ -42,7 +42,7 @@ import fcntl
 import hashlib
 import inspect
 import warnings
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
 
@@ -1529,7 +1529,7 @@ def ensure_compiled(*args) -> None:
     sig = tuple(typeof(a) for a in args)
     if sig in getattr(_RUN, "overloads", {sig: None}):  # loaded, or not a Numba dispatcher
         return
-    options = no_loop_vectorize() if isinstance(sig[0], FixedRulesType) else nullcontext()
+    options = kernel_pipeline(isinstance(sig[0], FixedRulesType))
     folder = getattr(getattr(_RUN, "_cache", None), "cache_path", None)
     try:
         if folder is None:
@@ -1551,25 +1551,30 @@ def ensure_compiled(*args) -> None:
 
 
 @contextmanager
-def no_loop_vectorize():
-    """Compile without LLVM's loop vectoriser (Numba's ``NUMBA_LOOP_VECTORIZE=0``) inside,
-    holding Numba's compiler lock so that no other thread compiles meanwhile.
+def kernel_pipeline(specialised: bool):
+    """Compile inside with LLVM's SLP vectoriser on and, for a specialised kernel, its loop
+    vectoriser off (Numba's ``NUMBA_SLP_VECTORIZE`` and ``NUMBA_LOOP_VECTORIZE``, whose
+    defaults are off and on), holding Numba's compiler lock so that no other thread compiles
+    meanwhile; the settings are restored after.
 
-    The specialised kernels are compiled so: their loops run over the 1-13 words of a column,
-    too few for vectors, and the vectorised copies LLVM adds (with their run-time checks) made
-    the 200 x 10-20 scenes 1.1-1.35x slower and left the large grids as they were
-    (docs/performance.md, "Speed, part 3, seventh round"). The shared kernel is faster with
-    them and keeps them. The machine code differs, the runs do not (the same operations on
-    integers). Numba reads the setting when it builds each optimisation pipeline
-    (``numba.core.codegen``); ``tests/test_engine.py`` checks that it still does.
+    Measured on every case of ``benchmarks/speed.py`` (docs/performance.md, "Speed, part 3,
+    seventh round"): the specialised kernels' loops run over the 1-13 words of a column, too few
+    for vectors, and the vectorised copies LLVM adds (with their run-time checks) made the
+    200 x 10-20 scenes 1.1-1.35x slower and left the large grids as they were; the shared
+    kernel is 0.91-0.98x without them. The SLP vectoriser (straight-line code: the seven planes
+    of a word) gives both 1.0-1.07x. The machine code differs, the runs do not (the same
+    operations on integers). Numba reads both settings each time it builds an optimisation
+    pipeline (``numba.core.codegen``); ``tests/test_engine.py`` checks that it still does.
     """
     with global_compiler_lock:
-        old = numba_config.LOOP_VECTORIZE
-        numba_config.LOOP_VECTORIZE = 0
+        old = numba_config.LOOP_VECTORIZE, numba_config.SLP_VECTORIZE
+        numba_config.SLP_VECTORIZE = 1
+        if specialised:
+            numba_config.LOOP_VECTORIZE = 0
         try:
             yield
         finally:
-            numba_config.LOOP_VECTORIZE = old
+            numba_config.LOOP_VECTORIZE, numba_config.SLP_VECTORIZE = old
 
 
 def new_work(h, w, nw, rules):

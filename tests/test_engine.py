@@ -1,5 +1,6 @@
 """The fast kernel against the NumPy reference, conservation laws, realised rates, determinism."""
 
+from contextlib import nullcontext
 from fractions import Fraction
 
 import numpy as np
@@ -350,12 +351,14 @@ def test_numba_cache_internals_are_the_ones_the_kernel_cache_relies_on():
     )
 
 
-def test_specialised_kernels_compile_without_the_loop_vectoriser():
-    """kernels.no_loop_vectorize sets Numba's LOOP_VECTORIZE for the compiles inside it, which
-    Numba reads each time it builds an optimisation pipeline. A Numba release that reads it
-    elsewhere (once per process, say) would make the specialised kernels slower again without
-    a word: this test says so. A plain reduction loop is vectorised (LLVM's "vector.body"
-    block) unless it is compiled inside the context, and the setting is restored after it."""
+def test_the_kernels_vectoriser_settings_reach_the_compile():
+    """kernels.kernel_pipeline sets Numba's LOOP_VECTORIZE and SLP_VECTORIZE for the compiles
+    inside it, which Numba reads each time it builds an optimisation pipeline. A Numba release
+    that reads them elsewhere (once per process, say) would make the kernels slower without a
+    word: this test says so. A reduction loop is vectorised (LLVM's "vector.body" block) unless
+    compiled inside the context for a specialised kernel; four lanes of straight-line code are
+    packed into vectors ("x i64>") inside the context and not outside (Numba's default is off);
+    the settings are restored after."""
     import numba
 
     def total(a):
@@ -364,20 +367,29 @@ def test_specialised_kernels_compile_without_the_loop_vectoriser():
             s += a[i]
         return s
 
-    a = np.arange(10, dtype=np.int64)
-    before = numba.core.config.LOOP_VECTORIZE
-    plain, quiet = numba.njit(total), numba.njit(total)
-    assert plain(a) == 45
-    with kernels.no_loop_vectorize():
-        assert quiet(a) == 45
-    assert numba.core.config.LOOP_VECTORIZE == before
-    ir = [next(iter(f.inspect_llvm().values())) for f in (plain, quiet)]
-    assert ("vector.body" in ir[0]) == bool(before), "the control compile is not as configured"
-    assert "vector.body" not in ir[1], (
-        f"Numba {numba.__version__} vectorised a loop compiled inside kernels.no_loop_vectorize: "
-        "it no longer reads config.LOOP_VECTORIZE per compile (numba.core.codegen); adapt "
-        "no_loop_vectorize or pin numba below this release in pyproject.toml"
-    )
+    def lanes(a):
+        x0 = a[0] * np.uint64(3) ^ a[4]
+        x1 = a[1] * np.uint64(3) ^ a[5]
+        x2 = a[2] * np.uint64(3) ^ a[6]
+        x3 = a[3] * np.uint64(3) ^ a[7]
+        a[0], a[1], a[2], a[3] = x0, x1, x2, x3
+
+    config = numba.core.config
+    before = config.LOOP_VECTORIZE, config.SLP_VECTORIZE
+    assert before == (1, 0), "Numba's defaults changed, or NUMBA_*_VECTORIZE is set"
+    outside = [numba.njit(total), numba.njit(lanes)]
+    inside = [numba.njit(total), numba.njit(lanes)]
+    for fns in (outside, inside):
+        with kernels.kernel_pipeline(specialised=True) if fns is inside else nullcontext():
+            assert fns[0](np.arange(10, dtype=np.int64)) == 45
+            fns[1](np.arange(8, dtype=np.uint64))
+    assert (config.LOOP_VECTORIZE, config.SLP_VECTORIZE) == before
+    ir = {id(f): next(iter(f.inspect_llvm().values())) for f in outside + inside}
+    where = f"Numba {numba.__version__} no longer reads config.%s per compile (numba.core.codegen)"
+    assert "vector.body" in ir[id(outside[0])], "the control loop is not vectorised"
+    assert "vector.body" not in ir[id(inside[0])], where % "LOOP_VECTORIZE"
+    assert "x i64>" not in ir[id(outside[1])], "the control lanes are vectorised"
+    assert "x i64>" in ir[id(inside[1])], where % "SLP_VECTORIZE"
 
 
 def test_kernel_cache_falls_back_to_numbas_own_when_its_internals_change(monkeypatch):

@@ -161,10 +161,10 @@ def test_auto_decides_by_replicas_times_steps_times_cells(monkeypatch):
 
 
 def test_only_the_specialised_kernel_compiles_without_the_loop_vectoriser(monkeypatch):
-    """kernels.ensure_compiled compiles a FixedRules signature inside no_loop_vectorize and a
-    plain Rules one as Numba is configured (the shared kernel is faster with vectorised loops;
-    docs/performance.md). The compiled entry point is replaced by one that records the setting
-    it is compiled under, so nothing is compiled."""
+    """kernels.ensure_compiled compiles both kernels with the SLP vectoriser, a FixedRules
+    signature without the loop vectoriser and a plain Rules one with it (the shared kernel is
+    faster with vectorised loops; docs/performance.md). The compiled entry point is replaced by
+    one that records the settings it is compiled under, so nothing is compiled."""
     from numba.core import config
 
     seen = []
@@ -173,15 +173,17 @@ def test_only_the_specialised_kernel_compiles_without_the_loop_vectoriser(monkey
         overloads: dict = {}
 
         def compile(self, sig):
-            seen.append((isinstance(sig[0], kernels.FixedRulesType), config.LOOP_VECTORIZE))
+            fixed = isinstance(sig[0], kernels.FixedRulesType)
+            seen.append((fixed, config.LOOP_VECTORIZE, config.SLP_VECTORIZE))
 
     monkeypatch.setattr(kernels, "_RUN", Entry())
     monkeypatch.setattr(config, "LOOP_VECTORIZE", 1)
+    monkeypatch.setattr(config, "SLP_VECTORIZE", 0)
     rules = kernels.Rules(*([True] * 8))
     kernels.ensure_compiled(kernels.FixedRules(rules), np.zeros(3))
     kernels.ensure_compiled(rules, np.zeros(3))
-    assert seen == [(True, 0), (False, 1)], seen
-    assert config.LOOP_VECTORIZE == 1
+    assert seen == [(True, 0, 1), (False, 1, 1)], seen
+    assert (config.LOOP_VECTORIZE, config.SLP_VECTORIZE) == (1, 0)
 
 
 def test_a_bad_kernel_name_is_refused_naming_the_variable(monkeypatch):
