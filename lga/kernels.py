@@ -7,9 +7,9 @@ compiled kernel serves every rule set (the tests use it: one compile for the who
 Given as :class:`FixedRules` its flags are part of the argument's *type*, so Numba compiles
 :func:`run` for that rule set alone, every test of a flag is a constant and folded away, and
 the compiled kernel is cached as a signature of its own (the engine's default: the light
-scenes run 1.3-1.6x faster than on the shared kernel, and a rule set compiles in 12-14 s
-instead of 18-20 s; docs/performance.md). A phase whose rule is off is not even typed there:
-:func:`step` and :func:`run` call friction, landing, the jam check and the inlet through
+scenes run 1.2-1.6x faster than on the shared kernel, and a rule set compiles in less time
+than the shared kernel; docs/performance.md). A phase whose rule is off is not even typed
+there: :func:`step` and :func:`run` call friction, landing, the jam check and the inlet through
 ``_if_*`` overloads that resolve to nothing for such a type. The two are the same source and
 give the same runs bit for bit (``tests/test_fixed_rules.py``).
 Each phase of a step (:func:`local_rules`, :func:`friction`, :func:`land`, :func:`stream`) is a
@@ -1525,7 +1525,8 @@ def ensure_compiled(*args) -> None:
     named after the signature in the kernel cache's folder: jobs started together
     (``snakemake -j2``, jobs of a cluster sharing the cache) compile a rule set's kernel once,
     and the others wait and load it from the cache instead of compiling it too. Without a
-    cache folder it can create, it just compiles (or loads)."""
+    cache folder it can create, it just compiles (or loads). A compile runs inside
+    :func:`kernel_pipeline` (LLVM's vectorisers as each kernel runs fastest)."""
     sig = tuple(typeof(a) for a in args)
     if sig in getattr(_RUN, "overloads", {sig: None}):  # loaded, or not a Numba dispatcher
         return
