@@ -1562,8 +1562,8 @@ def kernel_pipeline(specialised: bool):
     seventh round"): the specialised kernels' loops run over the 1-13 words of a column, too few
     for vectors, and the vectorised copies LLVM adds (with their run-time checks) made the
     200 x 10-20 scenes 1.1-1.35x slower and left the large grids as they were; the shared
-    kernel is 0.91-0.98x without them. The SLP vectoriser (straight-line code: the seven planes
-    of a word) gives both 1.0-1.07x. The machine code differs, the runs do not (the same
+    kernel is 0.91-0.98x without them. The SLP vectoriser (which packs straight-line code)
+    gives both 1.0-1.07x. The machine code differs, the runs do not (the same
     operations on integers). Numba reads both settings each time it builds an optimisation
     pipeline (``numba.core.codegen``); ``tests/test_engine.py`` checks that it still does.
     """
