@@ -42,7 +42,7 @@ import fcntl
 import hashlib
 import inspect
 import warnings
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import NamedTuple
 
@@ -1530,7 +1530,6 @@ def ensure_compiled(*args) -> None:
     sig = tuple(typeof(a) for a in args)
     if sig in getattr(_RUN, "overloads", {sig: None}):  # loaded, or not a Numba dispatcher
         return
-    options = kernel_pipeline(isinstance(sig[0], FixedRulesType))
     folder = getattr(getattr(_RUN, "_cache", None), "cache_path", None)
     try:
         if folder is None:
@@ -1539,15 +1538,14 @@ def ensure_compiled(*args) -> None:
         name = hashlib.sha256(f"{_SOURCE_HASH} {sig}".encode()).hexdigest()[:16]
         fh = open(Path(folder) / f"run-{name}.lock", "a")  # noqa: SIM115 - held while compiling
     except OSError:
-        with options:
-            _RUN.compile(sig)
-        return
-    with fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX)
-        except OSError:  # a file system without locks: compile (or load) unlocked
-            pass
-        with options:
+        fh = None  # no lock file: compile (or load) unlocked
+    with fh if fh is not None else nullcontext():
+        if fh is not None:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX)
+            except OSError:  # a file system without locks: compile (or load) unlocked
+                pass
+        with kernel_pipeline(isinstance(sig[0], FixedRulesType)):
             _RUN.compile(sig)
 
 
