@@ -310,3 +310,9 @@ def up(typingctx, word, below):
 def threshold(prob: float, bits: int) -> int:
     """Integer ``t`` with ``t / 2**bits`` the realised value of probability ``prob``."""
     return int(round(float(prob) * (1 << bits)))
+
+
+def thresholds(probs, bits: int) -> np.ndarray:
+    """:func:`threshold` of every probability of an array at once (int64): the same product
+    and the same rounding (half to even, as Python's ``round``), without a Python call each."""
+    return np.round(np.asarray(probs, dtype=float) * float(1 << bits)).astype(np.int64)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels
-from .bitops import threshold
+from .bitops import threshold, thresholds
 from .geometry import Geometry
 from .kernelmode import kernel_mode, resolve
 from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
@@ -133,9 +133,7 @@ class Probabilities:
         loads = np.arange(7 * int(h) + 1)
         if self.load_ref <= 0:
             return len(loads), np.zeros(1, dtype=np.int64)
-        # threshold() of every load at once: the same product and the same rounding (half to
-        # even, as Python's round), without a Python call per load (1401 on a 200-row grid)
-        table = np.round(self.load_probability(loads) * float(1 << self.bits)).astype(np.int64)
+        table = thresholds(self.load_probability(loads), self.bits)  # 1401 loads on 200 rows
         over = np.nonzero(self.effective_load(loads) > self.load_ref)[0]
         return (int(over[0]) if over.size else len(loads)), table
 

@@ -29,8 +29,8 @@ def test_load_probability_follows_the_formula_and_load_from_is_where_it_starts()
     assert len(t) == 7 * 60 + 1
     assert t[0] == t[80] == p.thresholds()["tmu"]
     assert t[81] > t[80] and np.all(np.diff(t) >= 0)
-    # the table (one vectorised rounding) is threshold() of each load's probability, at any
-    # precision
+    # the table (bitops.thresholds, one vectorised rounding) is threshold() of each load's
+    # probability, at any precision
     for bits in (8, 16, 24):
         pb = Probabilities(0.2, 0.1, 0.015, 0.5, bits=bits, load_ref=80, load_exponent=3)
         q = pb.load_probability(np.arange(7 * 60 + 1))
