@@ -216,7 +216,16 @@ def _ratio_ci_exact(k1, t1, k2, t2, confidence):
 def hazard_ratio(k_on, t_on, k_off, t_off, confidence=0.95, n_resamples=2000, seed=0):
     """Ratio of the clog rates with and without a condition, from per-run counts and exposures
     (:func:`state_hazard` per run). The interval over runs resamples whole runs
-    (``scipy.stats.bootstrap``, paired); the exact one treats the pooled counts as Poisson."""
+    (``scipy.stats.bootstrap``, paired); the exact one treats the pooled counts as Poisson.
+
+    The bootstrap works on the share ``f = r_on / (r_on + r_off)`` of the two pooled rates, in
+    [0, 1] and increasing with the ratio ``R = f / (1 - f)``, so that a resample with no clog
+    without the condition (``R`` infinite, ``f = 1``) is an ordinary value: where such
+    resamples make the upper side unbounded, it is reported as inf. A resample with no clog at
+    all has no ratio; if there are any, the interval counts them as ``f = 0`` for its lower
+    side and ``f = 1`` for its upper one (percentiles of the resamples), which can only widen
+    it. Fewer than 3 runs or no ratio: NaN.
+    """
     arrs = [np.asarray(v, dtype=float) for v in (k_on, t_on, k_off, t_off)]
     k1, t1, k2, t2 = (float(a.sum()) for a in arrs)
     r_on = k1 / t1 if t1 > 0 else np.nan
@@ -226,22 +235,33 @@ def hazard_ratio(k_on, t_on, k_off, t_off, confidence=0.95, n_resamples=2000, se
     lo = hi = np.nan
     if len(arrs[0]) >= 3 and np.isfinite(ratio):
 
-        def stat(a, b, c, d, axis=-1):
+        def share(a, b, c, d, axis=-1):
             with np.errstate(divide="ignore", invalid="ignore"):
-                return (a.sum(axis) / b.sum(axis)) / (c.sum(axis) / d.sum(axis))
+                on = a.sum(axis) / b.sum(axis)
+                off = c.sum(axis) / d.sum(axis)
+                return on / (on + off)  # NaN: no clog in the resample
 
         rng = np.random.default_rng(seed)
+        f_lo = f_hi = np.nan
         for method in ("BCa", "percentile"):
             try:
                 with bootstrap_warnings_off():  # a BCa that fails is NaN: the percentile next
-                    res = stats.bootstrap(arrs, stat, paired=True, vectorized=True,
+                    res = stats.bootstrap(arrs, share, paired=True, vectorized=True,
                                           method=method, confidence_level=confidence,
                                           n_resamples=n_resamples, random_state=rng)  # fmt: skip
             except Exception:  # noqa: BLE001 - BCa is undefined for some samples
                 continue
-            lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
-            if np.isfinite(lo) and np.isfinite(hi):
+            f_lo, f_hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
+            if np.isfinite(f_lo) and np.isfinite(f_hi):
                 break
+            dist = res.bootstrap_distribution
+            none = np.isnan(dist)
+            if method == "percentile" and none.any():
+                alpha = (1 - confidence) / 2
+                f_lo = float(np.quantile(np.where(none, 0.0, dist), alpha))
+                f_hi = float(np.quantile(np.where(none, 1.0, dist), 1 - alpha))
+        lo, hi = (np.nan if not np.isfinite(f) else np.inf if f >= 1 else f / (1 - f)
+                  for f in (f_lo, f_hi))  # fmt: skip
     return HazardRatio(float(ratio), lo, hi, lo_e, hi_e, float(r_on), float(r_off),
                        int(k1), int(k2), len(arrs[0]))  # fmt: skip
 

@@ -114,6 +114,27 @@ def test_hazard_ratio_where_bca_fails_warns_nothing():
         hr = ip.hazard_ratio(k_on, t_on, k_off, t_off, n_resamples=2000, seed=0)
     assert caught == []
     assert 0 < hr.exact_low < hr.ratio < hr.exact_high
+    # a resample leaves out run 4, the only one with calm clogs, with probability (5/6)**6 =
+    # 0.33, far above the 2.5 % of the upper side: the ratio is unbounded above (inf, not NaN),
+    # while the lower side is a finite ratio below the estimate
+    assert hr.high == np.inf
+    assert 0 < hr.low < hr.ratio
+
+
+def test_hazard_ratio_resamples_without_clogs_widen_the_interval():
+    """8 runs with one dense and one calm clog in different runs: a resample holds no clog at
+    all with probability (6/8)**8 = 0.10, more than either tail's 2.5 %. Such a resample has no
+    ratio; the interval counts it as 0 on its lower side and as inf on its upper side, so it is
+    [0, inf], never NaN. With the same clogs in every run every resample has the ratio 3, and
+    the interval is finite."""
+    t = [100] * 8
+    hr = ip.hazard_ratio([1, 0, 0, 0, 0, 0, 0, 0], t, [0, 0, 0, 1, 0, 0, 0, 0], [300] * 8,
+                         n_resamples=2000, seed=1)  # fmt: skip
+    assert hr.ratio == pytest.approx(3.0)
+    assert (hr.low, hr.high) == (0.0, np.inf)
+    full = ip.hazard_ratio([5] * 8, t, [5] * 8, [300] * 8, n_resamples=2000, seed=1)
+    assert full.ratio == pytest.approx(3.0)
+    assert 0 < full.low <= 3.0 <= full.high < np.inf  # equal counts: every resample gives 3
 
 
 def test_poisson_rate_ci_known_values():
