@@ -4,7 +4,7 @@
     python benchmarks/adaptive.py efficiency [--targets 0.01 0.005 0.0025] [--out ...]
     python benchmarks/adaptive.py pair --targets 0.005 --seeds 45 [--repeats 3]
 
-``coverage``: the adaptive design (lga.adapt.simulate_slice: the workflow's placement, round
+``coverage``: the adaptive design (lga.sweeps.adapt.simulate_slice: the workflow's placement, round
 sizing, fit and stopping rule) against a synthetic logistic truth at the twin's measured
 transition (rho_c = 0.253, w = 0.025), ``--reps`` repetitions for each rule of ``RULES`` (some
 rules take a share of them; ``--rules`` picks some by index): the default at +-0.005 and +-0.01,
@@ -49,8 +49,9 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lga.adapt import Design, profile_ci, simulate_slice  # noqa: E402
-from lga.stats import binomial_ci  # noqa: E402
+from lga.analysis.stats import binomial_ci  # noqa: E402
+from lga.sweeps.adapt import profile_ci, simulate_slice  # noqa: E402
+from lga.sweeps.design import Design  # noqa: E402
 
 #: the twin's transition: the profile fit of 3200 runs (100 per density) on Fig. 13's grid
 TRUTH = (0.253, 0.025)
@@ -138,7 +139,7 @@ def coverage(reps: int, out: Path, only: list[int] | None = None) -> dict:
     (out / f"adapt_coverage{tag}.json").write_text(json.dumps(result, indent=1))
     lines = [
         "Coverage of the 95 % profile-likelihood interval of the adaptive design "
-        "(lga.adapt.simulate_slice) against a synthetic logistic truth.",
+        "(lga.sweeps.adapt.simulate_slice) against a synthetic logistic truth.",
         "",
         "| rule | truth (rho_c, w) | repetitions | coverage [95 % CI] | truth below / above "
         "| mean runs (90th percentile) | mean rounds | mean half-width |",
@@ -196,7 +197,8 @@ def seeds_needed(values, targets, block=5, k_max=300):
 
 
 def run_point(sweep, density, seeds):
-    from lga.sim import RunOptions, run_scene
+    from lga.options import RunOptions
+    from lga.sim import run_scene
 
     opts = RunOptions(sweep["steps"], seeds, 0, 16, 0, 0, quiet_steps=500, threads=1)
     res = run_scene("jam", {**sweep["set"], "density": density}, opts)

@@ -9,7 +9,7 @@ calibration grid of ``config/sweeps/jam_density.yaml`` (0.05 steps, 0.01 steps a
 and is scored against the authors' curve as read off their Fig. 13 and normalised by its peak:
 the RMSE of our normalised mean flow at the ten read-off densities, the tail (mean flow at
 rho 0.9-1.0 over the peak), the peak-flow density and the fitted critical density with their
-bootstrap 95 % CIs (lga.stats, as the workflow computes them), and the jam fractions at
+bootstrap 95 % CIs (lga.analysis.stats, as the workflow computes them), and the jam fractions at
 rho <= 0.1 and rho >= 0.35. Writes ``TAG.parquet`` (one row per candidate), ``TAG_runs.parquet``
 (one row per run) and ``TAG.md`` (the table); ``--candidates scan`` (or ``fine``) runs a scan grid.
 """
@@ -27,9 +27,10 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lga.paper import fig13_shape  # noqa: E402
-from lga.sim import RunOptions, run_scene  # noqa: E402
-from lga.stats import critical_density, peak_flow_density  # noqa: E402
+from lga.analysis.reference import fig13_shape  # noqa: E402
+from lga.analysis.stats import critical_density, peak_flow_density  # noqa: E402
+from lga.options import RunOptions  # noqa: E402
+from lga.sim import run_scene  # noqa: E402
 
 #: name: (mu, load_ref, load_exponent, load_saturation, landing)
 CANDIDATES = {

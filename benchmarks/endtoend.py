@@ -14,7 +14,7 @@ Copies the workflow into a temporary folder (so results/ is not touched), runs
 ``snakemake -j2`` there with an empty Numba cache (cold: every kernel compiles), deletes the
 results and runs it again with the cache kept (warm). Writes ``endtoend.json`` and
 ``endtoend.md`` with the times, the work done (sweep points = simulation jobs, runs, simulated
-steps: the config's sweeps expanded by lga.sweep, as the workflow expands them), the number of
+steps: the config's sweeps expanded by lga.sweeps.spec, as the workflow expands them), the number of
 Parquet files written and the machine's load, and where the warm run's time goes: per kind of
 job (simulation, aggregate tables, figures, animations) the number of jobs and their summed wall
 time (from Snakemake's metadata: each job's start and the time its last output was written), and
@@ -95,10 +95,10 @@ def job_times(folder: Path) -> dict:
 def workload(configfile: str, root: Path = ROOT) -> dict:
     """Sweeps, simulation jobs (sweep points), runs and simulated steps under ``configfile``
     in the workflow copy ``root``: its config/config.yaml updated by it as Snakemake does,
-    sweeps and overrides by lga.sweep. Every sweep counts (target ``all``)."""
+    sweeps and overrides by lga.sweeps.spec. Every sweep counts (target ``all``)."""
     from snakemake.utils import update_config
 
-    from lga.sweep import chunks, load_sweeps, read_schema, read_yaml
+    from lga.sweeps.spec import chunks, load_sweeps, read_schema, read_yaml
 
     config = read_yaml(root / "config" / "config.yaml")
     update_config(config, read_yaml(root / configfile))  # an absolute path stays as it is

@@ -4,7 +4,7 @@
 
 The kernel stores a plane column by column (``[W + 2, NW + 2]`` padded words; a word is 64 rows
 of one column) and deals random bits from per-probability pools of one SplitMix64 stream in
-word order (``lga.bitops.take``). The open question of "Speed, part 3" is whether the same
+word order (``lga.engine.bitops.take``). The open question of "Speed, part 3" is whether the same
 step with the words of a row band side by side (``[NW + 2, W + 2]``), so that a loop over the
 columns has unit stride, would let LLVM vectorise the word loop and run the step twice as
 fast, and what random bits that allows. Answering it with the real kernel is the rewrite
@@ -20,7 +20,7 @@ decision) on a periodic grid without walls, in six variants:
   applied in a third; the same random stream as ``bands, pool``, bit for bit;
 - ``bands, counter, 16 bits``: every decision word from a hash of (seed, step, word, kind,
   round) (the SplitMix64 finaliser of a counter), realised exactly as
-  ``lga.bitops.bernoulli`` does but with all 16 rounds (no early exit, no data-dependent
+  ``lga.engine.bitops.bernoulli`` does but with all 16 rounds (no early exit, no data-dependent
   branch), so that no state passes from word to word;
 - ``bands, counter, 8 bits``: the same at 8 bits (a realised 1/3 of 85/256 instead of
   21845/65536: a model change);
@@ -54,7 +54,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from speed import machine  # noqa: E402
 
-from lga.bitops import ONES, U0, dn, take, threshold, up  # noqa: E402
+from lga.engine.bitops import ONES, U0, dn, take, threshold, up  # noqa: E402
 
 BITS = 16
 TH = threshold(0.5, BITS)
@@ -85,7 +85,7 @@ def _head_on(n1, n2, n3, n4, n5, n6):
 
 @njit(inline="always")
 def _collide(n1, n2, n3, n4, n5, n6, hh_w, ax_w):
-    """The collision rule of the kernel without dissipation (lga.kernels.local_rules, COLL):
+    """The collision rule of the kernel without dissipation (lga.engine.kernels.local_rules, COLL):
     head-on pairs and symmetric triples alone rotate; ``ax_w`` picks the first of three
     outcomes (1/3), ``hh_w`` the second of the remaining two (1/2)."""
     ho = _head_on(n1, n2, n3, n4, n5, n6)
@@ -109,7 +109,7 @@ def _collide(n1, n2, n3, n4, n5, n6, hh_w, ax_w):
 @njit(inline="always")
 def _collide_word(S, x, rng, hs, ha, es, ea):
     """Collisions of word ``x`` with the 1/3 and 1/2 decisions dealt from the pools
-    ``(es, ea)`` and ``(hs, ha)`` (``lga.bitops.take``: nothing drawn for an empty word)."""
+    ``(es, ea)`` and ``(hs, ha)`` (``lga.engine.bitops.take``: nothing drawn for an empty word)."""
     n1, n2, n3 = S[1, x], S[2, x], S[3, x]
     n4, n5, n6 = S[4, x], S[5, x], S[6, x]
     if (n1 | n2 | n3 | n4 | n5 | n6) == U0:  # an empty word (as the kernel skips them)
@@ -283,7 +283,7 @@ def run_bands_split(S, N, w, nw, steps, rng, pool):
 def _collide_bands_counter(S, w, nw, seed, t, bits, th, t3, mode, scr):
     """Collisions of one step, decisions hashed from (seed, step, word, kind, round): no state
     is carried from word to word. Per band, each decision word is realised exactly as
-    ``lga.bitops.bernoulli`` does (a ``bits``-bit uniform integer per lane, most significant
+    ``lga.engine.bitops.bernoulli`` does (a ``bits``-bit uniform integer per lane, most significant
     bit first, below the threshold), round by round over the band's words with a branch-free
     update and no early exit, so every loop over the columns is straight-line code.
     ``mode`` 0: random; 1: decisions fixed to 0 (the layout's cost alone). ``scr``: uint64

@@ -22,9 +22,10 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lga.sim import RunOptions, run_scene  # noqa: E402
-from lga.stats import critical_density, peak_flow_density, point_stats  # noqa: E402
-from lga.sweep import expand, read_schema  # noqa: E402
+from lga.analysis.stats import critical_density, peak_flow_density, point_stats  # noqa: E402
+from lga.options import RunOptions  # noqa: E402
+from lga.sim import run_scene  # noqa: E402
+from lga.sweeps.spec import expand, read_schema  # noqa: E402
 
 SWEEP_SCHEMA = ROOT / "workflow" / "schemas" / "sweep.schema.yaml"
 
@@ -35,7 +36,7 @@ FINE = np.round(np.r_[np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01),
 def sweep(grid, seeds, steps, bits=16, over=None, threads=2):
     """Summary rows of a jam sweep over the densities ``grid`` and its run time.
 
-    The setting is written as a sweep file would be and expanded by lga.sweep as the workflow
+    The setting is written as a sweep file would be and expanded by lga.sweeps.spec as the workflow
     expands it (checked first, then its points with the values `lga run` would get).
     """
     spec = expand(

@@ -5,8 +5,8 @@
 Runs the jam scene (all rules; flowing at rho = 0.2 and with the outlet closed at rho = 0.3, each
 with landing off and on; the friction under load against the plain lock at landing 0.3, flowing
 and closed at rho = 0.3 and 0.6; and the closed jam with collisions and streaming only, the floor of a
-step on that grid) through the kernel itself: ``lga.kernels.run`` given a ``ticks`` array
-makes :func:`lga.kernels.step` read the CPU's time-stamp counter around each phase, so the phases
+step on that grid) through the kernel itself: ``lga.engine.kernels.run`` given a ``ticks`` array
+makes :func:`lga.engine.kernels.step` read the CPU's time-stamp counter around each phase, so the phases
 timed are the ones a run executes (one replica at a time, same arguments). Reports the best of
 ``--trials`` sweeps over 8 replicas, in microseconds per step, assuming the counter ticks at the
 nominal clock read from /proc/cpuinfo. Writes ``phases.json`` and ``phases.md``. Nothing is
@@ -29,8 +29,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from speed import machine, setup  # noqa: E402
 
-from lga import kernels as K  # noqa: E402
-from lga.engine import Probabilities, rules_for, simulate  # noqa: E402
+from lga.engine import kernels as K  # noqa: E402
+from lga.engine.simulate import Probabilities, rules_for, simulate  # noqa: E402
 
 PHASES = K.PHASES
 

@@ -31,8 +31,10 @@ if "--tree" in sys.argv:  # measure another checkout (the baseline) with this sc
     ROOT = Path(sys.argv[sys.argv.index("--tree") + 1]).resolve()
 sys.path.insert(0, str(ROOT))
 
-from lga import __version__, scenes  # noqa: E402
-from lga.engine import Geometry, Probabilities, simulate  # noqa: E402
+from lga import __version__  # noqa: E402
+from lga.engine.simulate import Probabilities, simulate  # noqa: E402
+from lga.model import scenes  # noqa: E402
+from lga.model.geometry import Geometry  # noqa: E402
 from tests import reference  # noqa: E402
 
 

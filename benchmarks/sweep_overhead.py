@@ -22,8 +22,8 @@ and animations off) and measures there
 Writes ``sweep_overhead.json`` and ``sweep_overhead.md`` to ``--out``.
 
 ``--chunk-cost N`` runs the first N points of ``jam400`` in this process, alternately as a chunk
-job without manifests runs them (``python -m lga.batch``'s loop) and as one with manifests
-(``lga.batch.run_chunk``: the same files plus a record per point and the manifest), twice
+job without manifests runs them (``python -m lga.sweeps.batch``'s loop) and as one with manifests
+(``lga.sweeps.batch.run_chunk``: the same files plus a record per point and the manifest), twice
 each, and writes the seconds per point to ``sweep_chunk_cost.json`` and ``.md``.
 
 ``--dry-run-only`` measures only the DAG (``snakemake -n``: wall time, peak memory, jobs), of
@@ -127,8 +127,9 @@ def make_workflow(folder: Path, name: str, sweep: dict, code: Path = ROOT) -> No
 
 def pure_simulation(sweep: dict) -> float:
     """Seconds to run every point of ``sweep`` with lga.sim.run_scene in this process."""
-    from lga.sim import RunOptions, run_scene
-    from lga.sweep import expand_points, format_value
+    from lga.options import RunOptions
+    from lga.sim import run_scene
+    from lga.sweeps.points import expand_points, format_value
 
     fixed = {key: format_value(value) for key, value in sweep["set"].items()}
     points = list(expand_points(sweep["axes"]).values())
@@ -146,7 +147,7 @@ def measure(name: str, per_job, tmp: Path) -> dict:
     folder = tmp / name
     folder.mkdir()
     make_workflow(folder, name, sweep)
-    from lga.sweep import load_sweeps, points_per_job, read_schema
+    from lga.sweeps.spec import load_sweeps, points_per_job, read_schema
 
     expanded = load_sweeps(folder / "sweeps", read_schema(ROOT / "workflow" / "schemas" /
                                                          "sweep.schema.yaml"))[name]  # fmt: skip
@@ -219,9 +220,9 @@ def write_dry_runs(rows: list[dict], out: Path, before: Path | None) -> None:
 
 
 def chunk_cost(n: int, out: Path, tmp: Path) -> None:
-    """Seconds per point of N jam400 points through lga.batch.run and lga.batch.run_chunk."""
-    from lga import batch
-    from lga.sweep import expand_points, format_value
+    """Seconds per point of N jam400 points through lga.sweeps.batch.run and lga.sweeps.batch.run_chunk."""
+    from lga.sweeps import batch
+    from lga.sweeps.points import expand_points, format_value
 
     sweep = SWEEPS["jam400"]
     fixed = {key: format_value(value) for key, value in sweep["set"].items()}
@@ -232,7 +233,8 @@ def chunk_cost(n: int, out: Path, tmp: Path) -> None:
     points = list(expand_points(axes).items())
     sets = [a for k, v in fixed.items() for a in ("--set", f"{k}={v}")]
     steps = str(sweep["steps"])
-    from lga.sim import RunOptions, run_scene
+    from lga.options import RunOptions
+    from lga.sim import run_scene
 
     run_scene(sweep["scene"], {**fixed, **points[0][1]}, RunOptions(10, [0], record_every=0))
     rows = []

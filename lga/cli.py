@@ -11,17 +11,16 @@ import os
 import sys
 import time
 
-from . import __version__
-from .progress import ProgressBar
-from .scenes import SCENES, ParameterError
-from .sim import DEFAULT_BITS
+from lga import __version__
+from lga.errors import ParameterError
+from lga.model.scenes import SCENES
+from lga.options import DEFAULT_BITS, parse_seeds, parse_sets
+from lga.progress import ProgressBar
 
 #: default snapshot interval, as a sweep file's `snapshot_every`
 DEFAULT_SNAPSHOT_EVERY = 100
 #: the output options of `lga run` (``--out`` ... as named in messages)
 RUN_OUTPUTS = ("out", "summary", "snapshots", "entropy", "spacetime", "avalanches")
-#: at most this many replicates in one `lga run`
-MAX_SEEDS = 1_000_000
 #: a GIF stores each frame's duration as a 16-bit count of 1/100 s (1 to 65,535 of them): up to
 #: 100 frames a second, and down to 100/65,535 = 0.0015; the lower bound is 0.002 (500 s a frame)
 FPS_LOW, FPS_HIGH = 0.002, 100.0
@@ -38,48 +37,6 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``0-29``, ``0,3,7`` or combinations like ``0-4,10`` -> list of ints.
-
-    At most :data:`MAX_SEEDS` replicates in all (counted over every part before any range is
-    listed), each an int in [0, 2**63 - 1] (seeds are int64 in the tables).
-    """
-    from .sim import INT64_MAX
-
-    parts: list[tuple[int, int]] = []
-    try:
-        for part in text.split(","):
-            part = part.strip()
-            a, dash, b = part.partition("-")
-            lo = int(a)
-            hi = int(b) if dash else lo
-            if hi < lo:
-                raise ValueError
-            parts.append((lo, hi))
-    except ValueError:
-        raise ParameterError(
-            f"seeds={text!r}: must be ints >= 0 as a list or ranges, e.g. 0-29 or 0,3,7"
-        ) from None
-    if sum(hi - lo + 1 for lo, hi in parts) > MAX_SEEDS:
-        raise ParameterError(f"seeds={text!r}: must name at most {MAX_SEEDS} replicates")
-    if min(lo for lo, _ in parts) < 0 or max(hi for _, hi in parts) > INT64_MAX:
-        raise ParameterError(f"seeds={text!r}: must be distinct ints in [0, 2**63 - 1]")
-    seeds = [seed for lo, hi in parts for seed in range(lo, hi + 1)]
-    if len(set(seeds)) != len(seeds):
-        raise ParameterError(f"seeds={text!r}: must be distinct ints >= 0, e.g. 0-29 or 0,3,7")
-    return seeds
-
-
-def parse_sets(items: list[str]) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items:
-        if "=" not in item:
-            raise ParameterError(f"--set {item!r}: must be KEY=VALUE")
-        key, value = item.split("=", 1)
-        out[key.strip()] = value.strip()
-    return out
-
-
 def _parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="lga", description="Hexagonal lattice-gas automaton for granular flow.")
     ap.add_argument("--version", action="version", version=f"lga {__version__}")
@@ -93,7 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scene parameter (repeatable)")  # fmt: skip
     run.add_argument("--seeds", default="0", help="replicates, e.g. 0-29 or 0,3,7")
-    # integers are read as text and checked by name and range in cmd_run (lga.sim.OPTION_RANGES)
+    # integers are read as text and checked by name and range in cmd_run (lga.options.OPTION_RANGES)
     run.add_argument("--steps", help="steps per run (default: the scene's)")
     run.add_argument("--master-seed", default="0")
     run.add_argument("--precision-bits", default=str(DEFAULT_BITS),
@@ -153,7 +110,7 @@ def cmd_scenes(args) -> int:
 
 def check_outputs(paths: dict[str, str | None]) -> None:
     """Every output path (name -> path or None) can be written, and no two are the same file."""
-    from .io import check_output_path
+    from lga.io import check_output_path
 
     seen: dict[str, str] = {}
     for name, path in paths.items():
@@ -178,7 +135,7 @@ def _recirculates(scene, overrides: dict) -> bool:
 
 
 def cmd_run(args) -> int:
-    from .sim import RunOptions, check_option
+    from lga.options import RunOptions, check_option
 
     scene = SCENES.get(args.scene)
     if scene is None:
@@ -210,8 +167,8 @@ def cmd_run(args) -> int:
     )
     if sys.stderr.isatty() and not args.no_progress:
         opts.progress = ProgressBar(opts.steps, len(seeds))
-    from . import io
-    from .sim import run_scene
+    from lga import io
+    from lga.sim import run_scene
 
     t0 = time.perf_counter()
     res = run_scene(args.scene, overrides, opts)  # checks parameters and memory, then simulates
@@ -254,7 +211,7 @@ def _number(name: str, text: str, kind: type, low: float, high: float, allowed: 
 
 
 def cmd_animate(args) -> int:
-    from .io import check_output_path, read_snapshots
+    from lga.io import check_output_path, read_snapshots
 
     fps = _number("fps", args.fps, float, FPS_LOW, FPS_HIGH, FPS_RANGE)
     scale = _number("scale", args.scale, int, 1, 16, SCALE_RANGE)
@@ -270,7 +227,7 @@ def cmd_animate(args) -> int:
         except ValueError:
             raise ParameterError(f"seed={args.seed!r}: must be one of {seeds}") from None
 
-    from .render import raster, write_gif
+    from lga.render import raster, write_gif
 
     frames = [
         raster(data["cells"][j, t], data["locked"][j, t]) for t in range(data["cells"].shape[1])

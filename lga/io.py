@@ -37,8 +37,8 @@ SNAPSHOT_ARRAYS = ("cells", "locked", "steps", "seeds", "meta")
 
 
 def _bad(message: str) -> Exception:
-    """A :class:`lga.scenes.ParameterError` (imported here: lga.scenes loads the kernels)."""
-    from .scenes import ParameterError
+    """A :class:`lga.model.scenes.ParameterError` (imported here: lga.model.scenes loads the kernels)."""
+    from lga.errors import ParameterError
 
     return ParameterError(message)
 
@@ -123,7 +123,7 @@ def atomic_path(path: str | os.PathLike):
 
 
 def check_output_path(path: str | os.PathLike, option: str) -> Path:
-    """Raise :class:`lga.scenes.ParameterError` naming ``option`` unless a file can be written at ``path``.
+    """Raise :class:`lga.model.scenes.ParameterError` naming ``option`` unless a file can be written at ``path``.
 
     Nothing is created: the path must not be a folder, and its nearest existing parent must be
     a folder this process may write into (missing folders below it are created when writing).
@@ -291,7 +291,7 @@ def read_npz(path) -> dict[str, np.ndarray]:
 def read_snapshots(path, option: str = "snapshots") -> dict:
     """A snapshot file of ``lga run --snapshots``: its arrays, ``meta`` parsed from JSON.
 
-    Raises :class:`lga.scenes.ParameterError` naming ``option`` if the file is missing or is not a
+    Raises :class:`lga.model.scenes.ParameterError` naming ``option`` if the file is missing or is not a
     snapshot file.
     """
     try:
@@ -317,8 +317,8 @@ def write_result(res, paths: dict) -> None:
     """Write the outputs of a :class:`lga.sim.Result`, each kind to its path, atomically.
 
     ``paths`` maps output kinds (``trace``, ``summary``, ``snapshots``, ``entropy``,
-    ``spacetime``, ``avalanches``: lga.sweep.OUTPUT_FILES) to paths; the one writer that
-    ``lga run`` and ``python -m lga.batch`` share.
+    ``spacetime``, ``avalanches``: lga.sweeps.points.OUTPUT_FILES) to paths; the one writer that
+    ``lga run`` and ``python -m lga.sweeps.batch`` share.
     """
     meta = res.meta
     writers = {

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lattice import SOLID_BIT, occupancy
+from lga.model.lattice import SOLID_BIT, occupancy
 
 #: colours: empty, 1..7 particles (light to dark blue), wall, locked cell
 _EMPTY = (255, 255, 255)
@@ -63,7 +63,7 @@ def write_gif(frames: list[np.ndarray], path, fps: float = 10.0, scale: int = 3)
     """Write RGB frames as an animated GIF (atomically)."""
     from PIL import Image
 
-    from .io import atomic_path
+    from lga.io import atomic_path
 
     images = [
         Image.fromarray(f).resize((f.shape[1] * scale * 2, f.shape[0] * scale), Image.NEAREST)

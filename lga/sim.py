@@ -5,151 +5,22 @@ Everything here returns NumPy arrays and plain dicts; :mod:`lga.io` writes them 
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
-import warnings
-from collections.abc import Callable
-from dataclasses import InitVar, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import __version__
-from .engine import Output, Probabilities, simulate
-from .kernelmode import kernel_mode
-from .lattice import PARTICLES
-from .observables import (
-    ensemble_entropy,
-    equilibrium_occupancy,
-    expected_entropy,
-    row_density,
-)
-from .scenes import ParameterError, get_scene, initial_cells, resolve_point, settled_cells
-
-DEFAULT_BITS = 16
-
-#: the largest int64: step counts, intervals and seeds are int64 in the kernels and tables
-INT64_MAX = 2**63 - 1
-
-#: run options: (lowest, highest) allowed value; the command line, :meth:`RunOptions.check`
-#: and the sweep schema (lga.sweep.option_maxima) use the same table. ``record_every`` and
-#: ``snapshot_every`` may also be 0 (off) in :class:`RunOptions`; the command line always asks
-#: for an interval.
-OPTION_RANGES: dict[str, tuple[int, int]] = {
-    "steps": (1, INT64_MAX),
-    "master_seed": (0, INT64_MAX),
-    "precision_bits": (1, 32),
-    "record_every": (1, INT64_MAX),
-    "snapshot_every": (1, INT64_MAX),
-    "quiet_steps": (0, INT64_MAX),
-    "threads": (1, INT64_MAX),
-}
+from lga import __version__
+from lga.engine.mode import kernel_mode
+from lga.engine.simulate import Output, Probabilities, simulate
+from lga.errors import ParameterError
+from lga.model.lattice import PARTICLES
+from lga.model.scenes import get_scene, initial_cells, resolve_point, settled_cells
+from lga.observables import ensemble_entropy, equilibrium_occupancy, expected_entropy, row_density
+from lga.options import RunOptions, seed_sequence
 
 #: fraction of the available memory a run may plan to use (see :func:`check_memory`)
 MEMORY_FRACTION = 0.8
-
-
-def allowed(name: str) -> str:
-    """The allowed range of run option ``name`` as messages spell it: ``int in [1, 32]``."""
-    low, high = OPTION_RANGES[name]
-    return f"int in [{low}, {'2**63 - 1' if high == INT64_MAX else high}]"
-
-
-def check_option(name: str, value) -> int:
-    """``value`` as an int within the range of run option ``name``, else ParameterError."""
-    low, high = OPTION_RANGES[name]
-    try:
-        if isinstance(value, bool):
-            raise ValueError
-        number = int(value) if not isinstance(value, str) else int(value.strip())
-        if not isinstance(value, str) and number != value:
-            raise ValueError
-    except (TypeError, ValueError, OverflowError):
-        raise ParameterError(f"{name}={value!r}: must be {allowed(name)}") from None
-    if number < low or number > high:
-        raise ParameterError(f"{name}={value!r}: must be {allowed(name)}")
-    return number
-
-
-def params_json(params: dict) -> str:
-    """Resolved parameters as compact JSON with sorted keys (the seed key of a scene point)."""
-    return json.dumps(params, sort_keys=True, separators=(",", ":"))
-
-
-#: parameters added after the first release, with the value that means "as before": left out
-#: of the seed key at that value, so that runs of the earlier model keep their streams bit for bit
-_ADDED_LATER = {
-    "landing": 0.0,
-    "fill_mode": "random",
-    "recirculate": False,
-    "clog_steps": 200,
-    "load_ref": 0.0,
-    "load_exponent": 3.0,
-    "load_saturation": 0.0,
-}
-
-
-def seed_sequence(master_seed: int, scene: str, params: dict, replicate: int):
-    """The replicate's ``SeedSequence``: from the master seed, the scene, its parameters and the
-    replicate number, so every sweep point and replicate has its own independent stream."""
-    key = {k: v for k, v in params.items() if not (k in _ADDED_LATER and v == _ADDED_LATER[k])}
-    digest = hashlib.sha256(f"{scene}|{params_json(key)}".encode()).digest()
-    words = [int.from_bytes(digest[i : i + 4], "little") for i in range(0, 16, 4)]
-    return np.random.SeedSequence(entropy=int(master_seed), spawn_key=(*words, int(replicate)))
-
-
-@dataclass
-class RunOptions:
-    """How to run the replicas of one scene point.
-
-    ``record_every``, ``snapshot_every``: intervals of the trace and of the snapshots (0 = not
-    recorded); ``entropy``, ``spacetime``: record the occupancy of every cell and the particles
-    of every row at every step. ``bits`` and ``snap_every`` are deprecated spellings of
-    ``precision_bits`` and ``snapshot_every`` (keywords only).
-    """
-
-    steps: int
-    seeds: list[int]
-    master_seed: int = 0
-    precision_bits: int = DEFAULT_BITS
-    record_every: int = 1
-    snapshot_every: int = 0
-    entropy: bool = False
-    spacetime: bool = False
-    quiet_steps: int = 500
-    threads: int = 1
-    progress: Callable[[int, int], None] | bool | None = False
-    bits: InitVar[int | None] = None
-    snap_every: InitVar[int | None] = None
-
-    def __post_init__(self, bits, snap_every):
-        for old, new, value in (("bits", "precision_bits", bits),
-                                ("snap_every", "snapshot_every", snap_every)):  # fmt: skip
-            if value is not None:
-                warnings.warn(f"RunOptions({old}=...) is deprecated; use {new}",
-                              DeprecationWarning, stacklevel=3)  # fmt: skip
-                setattr(self, new, value)
-
-    def check(self) -> None:
-        if isinstance(self.steps, bool) or not isinstance(self.steps, int | np.integer):
-            raise ParameterError(f"steps={self.steps!r}: must be {allowed('steps')}")
-        check_option("steps", self.steps)
-        if not self.seeds:
-            raise ParameterError("seeds: must name at least one replicate")
-        if (any(s < 0 or s > INT64_MAX for s in self.seeds)
-                or len(set(self.seeds)) != len(self.seeds)):  # fmt: skip
-            raise ParameterError(f"seeds={self.seeds!r}: must be distinct ints in [0, 2**63 - 1]")
-        for name in ("master_seed", "precision_bits", "quiet_steps", "threads"):
-            check_option(name, getattr(self, name))
-        for name in ("record_every", "snapshot_every"):
-            value = getattr(self, name)
-            if value != 0:
-                try:
-                    check_option(name, value)
-                except ParameterError:
-                    raise ParameterError(
-                        f"{name}={value!r}: must be {allowed(name)}, or 0 (not recorded)"
-                    ) from None
 
 
 # ----------------------------------------------------------------------------- memory

@@ -1,5 +1,5 @@
 """The test suite runs on the shared kernel (one compile for every rule set; ``LGA_KERNEL``,
-:mod:`lga.kernelmode`), also in the workflow jobs it starts, which inherit the environment.
+:mod:`lga.engine.mode`), also in the workflow jobs it starts, which inherit the environment.
 Runs are the same on the specialised kernel, the engine's default: ``tests/test_fixed_rules.py``.
 """
 

@@ -7,8 +7,9 @@ import signal
 import numpy as np
 import pyarrow.parquet as pq
 
-from lga import kernels
-from lga.engine import Geometry, pack_plane, words_per_column
+from lga.engine import kernels
+from lga.engine.simulate import pack_plane, words_per_column
+from lga.model.geometry import Geometry
 
 from . import reference
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from lga import kernels as K
-from lga.engine import Geometry
-from lga.lattice import MOVING, PARTICLES, neighbour, opposite, rotate
+from lga.engine import kernels as K
+from lga.model.geometry import Geometry
+from lga.model.lattice import MOVING, PARTICLES, neighbour, opposite, rotate
 
 # ----------------------------------------------------------------------------- tables
 

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lga.sim import RunOptions, run_scene
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 FIXTURE = Path(__file__).parent / "fixtures" / "regression.npz"
 

@@ -1,4 +1,4 @@
-"""Adaptive sweeps (lga.adapt): the checks of an `adapt` block, the profile-likelihood interval,
+"""Adaptive sweeps (lga.sweeps.adapt): the checks of an `adapt` block, the profile-likelihood interval,
 the placement, the stopping rule, and the driver's rounds (deterministic, resumed after a kill,
 continued after a tighter target). The coverage study is the slow test at the end
 (docs/adaptive.md has its numbers)."""
@@ -16,10 +16,12 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from lga import adapt
-from lga.adapt import Design, decide, drive, profile_ci, simulate_slice
-from lga.stats import fit_logistic
-from lga.sweep import SweepError, expand, read_schema
+from lga.analysis.stats import fit_logistic
+from lga.errors import SweepError
+from lga.sweeps import adapt
+from lga.sweeps.adapt import decide, drive, profile_ci, simulate_slice
+from lga.sweeps.design import Design
+from lga.sweeps.spec import expand, read_schema
 
 from .helpers import same_file
 
@@ -103,7 +105,7 @@ def test_profile_interval_is_the_likelihood_ratio_set():
     fit = profile_ci(x, y, 0.0, 1.0, w_min=0.001)
     ref = fit_logistic(x, y)
     assert fit["status"] == "ok" and ref.status == "ok"
-    # the maximum is the logistic MLE of lga.stats (an independent Newton fit)
+    # the maximum is the logistic MLE of lga.analysis.stats (an independent Newton fit)
     assert fit["rho_c"] == pytest.approx(ref.rho_c, abs=1e-5)
     assert fit["width"] == pytest.approx(ref.width, rel=1e-3)
     # at each end the profile deviance is the chi-square quantile
@@ -318,10 +320,10 @@ def test_workflow_runs_an_adaptive_sweep_and_reruns_nothing(tmp_path):
 
 
 def test_the_workflow_start_does_not_import_scipy_stats():
-    """workflow/rules/adapt_common.smk imports lga.adapt on every `snakemake` start for its
+    """workflow/rules/adapt_common.smk imports lga.sweeps.adapt on every `snakemake` start for its
     constants; SciPy's stats and optimize (about 1 s) wait until a fit needs them."""
     code = (
-        "import sys, lga.adapt; "
+        "import sys, lga.sweeps.adapt; "
         "bad = [m for m in ('scipy.stats', 'scipy.optimize') if m in sys.modules]; "
         "print(bad); sys.exit(1 if bad else 0)"
     )

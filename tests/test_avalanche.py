@@ -5,7 +5,8 @@ import sys
 
 import numpy as np
 
-from lga.sim import RunOptions, run_scene
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 SMALL = {"H": 60, "W": 16, "outlet_width": 3, "density": 0.3, "recirculate": True,
          "clog_steps": 50}  # fmt: skip

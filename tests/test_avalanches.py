@@ -1,11 +1,11 @@
-"""Avalanche records with censoring, the renewal mean and the size laws (lga.avalanches), on
+"""Avalanche records with censoring, the renewal mean and the size laws (lga.analysis.avalanches), on
 synthetic data with known answers."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from lga.avalanches import avalanche_records, censored_mean_size, fit_size_laws
+from lga.analysis.avalanches import avalanche_records, censored_mean_size, fit_size_laws
 
 
 def table(rows):

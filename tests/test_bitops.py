@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from numba import njit
 
-from lga import bitops
-from lga.bitops import U0, bernoulli, deposit, deposit_soft, next_word, popcount, take, take6
+from lga.engine import bitops
+from lga.engine.bitops import U0, bernoulli, deposit, deposit_soft, next_word, popcount, take, take6
 
 
 def pdep_reference(src: int, mask: int) -> int:

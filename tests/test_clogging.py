@@ -1,4 +1,4 @@
-"""Tests for lga.clogging: jam probability against width, time to clog, avalanche statistics.
+"""Tests for lga.analysis.clogging: jam probability against width, time to clog, avalanche statistics.
 
 Synthetic data with known answers and fixed seeds, so every test is deterministic. Each
 stochastic tolerance is derived from the sampling error of the quantity checked (stated next
@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 from scipy import optimize, special, stats
 
-from lga.clogging import (
+from lga.analysis.clogging import (
     ClogTime,
     CriticalWidth,
     ExponentialGoF,
@@ -31,7 +31,7 @@ from lga.clogging import (
     mean_size,
     scaled_size_histograms,
 )
-from lga.stats import CI
+from lga.analysis.stats import CI
 
 Z95 = stats.norm.ppf(0.975)
 WIDTHS = np.arange(2.0, 11.0)  # outlet widths 2, 3, ..., 10

@@ -15,7 +15,7 @@ sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
 import clog_times  # noqa: E402
 import clog_width  # noqa: E402
 
-from lga.sweep import load_sweeps, merge, read_schema, read_yaml  # noqa: E402
+from lga.sweeps.spec import load_sweeps, merge, read_schema, read_yaml  # noqa: E402
 
 
 def test_width_table_one_row_per_density_with_brackets():

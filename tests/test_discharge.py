@@ -1,4 +1,4 @@
-"""Tests for lga.discharge: steady-discharge window, discharge rate, Beverloo fit.
+"""Tests for lga.analysis.discharge: steady-discharge window, discharge rate, Beverloo fit.
 
 Synthetic traces and rates with known answers and fixed seeds, so every test is deterministic.
 Each stochastic tolerance is derived from the sampling error of the quantity checked (stated
@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from lga.discharge import (
+from lga.analysis.discharge import (
     BeverlooFit,
     BeverlooResult,
     DischargeRate,

@@ -6,8 +6,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from lga import kernels, rules
-from lga.engine import (
+from lga.engine import kernels
+from lga.engine.simulate import (
     Probabilities,
     pack_cells,
     pack_plane,
@@ -16,8 +16,10 @@ from lga.engine import (
     unpack_cells,
     unpack_plane,
 )
-from lga.lattice import MOVING
-from lga.sim import RunOptions, run_scene
+from lga.model import rules
+from lga.model.lattice import MOVING
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 from . import helpers, reference
 
@@ -118,7 +120,7 @@ def test_closed_and_periodic_scenes_conserve_particles_every_step():
 def test_static_planes_are_shared_by_equal_geometries_and_kept_for_a_few():
     """static_arrays caches by content: an equal, new Geometry gets the same planes, a
     different one (a wall moved, a periodic flag) its own; at most STATIC_CACHE are kept."""
-    from lga import engine
+    from lga.engine import simulate as engine
 
     a, b = helpers.walled_geometry(40, 16), helpers.walled_geometry(40, 16)
     assert a is not b and engine.static_arrays(a) is engine.static_arrays(b)
@@ -170,7 +172,7 @@ def test_momentum_conserved_in_periodic_box_without_gravity_and_dissipation():
     res = run_scene("box", {"H": 32, "W": 32, "periodic": True, "density": 0.3, "fill_h": 32,
                             "fill_w": 32}, RunOptions(steps=1, seeds=[0]))  # fmt: skip
     geo_cells = res.output.final
-    from lga.scenes import build
+    from lga.model.scenes import build
 
     geo = build("box", res.params)
     p0 = _momentum(geo_cells[0])
@@ -287,7 +289,7 @@ def test_early_stop_when_empty_and_when_permanently_jammed():
     s = res.summary()
     assert s["jammed"][0] and s["final_particles"][0] > 0 and s["stop_step"][0] < 5000
     # a permanent jam: continuing the run from its final state (locks included) lets nothing out
-    from lga.scenes import build
+    from lga.model.scenes import build
 
     geo = build("jam", res.params)
     out = simulate(geo, res.output.final & 0x7F, np.array([99], np.uint64), 3000,
@@ -304,8 +306,8 @@ def test_simulation_code_does_not_import_pandas_pyarrow_or_matplotlib():
     import sys
 
     code = (
-        "import sys; import numpy as np; import lga.engine, lga.kernels, lga.sim; "
-        "from lga.engine import Geometry, Probabilities, simulate; "
+        "import sys; import numpy as np; import lga.engine.simulate, lga.engine.kernels, lga.sim; "
+        "from lga.engine.simulate import Geometry, Probabilities, simulate; "
         "s = np.ones((10, 6), bool); s[1:-1, 1:-1] = False; "
         "geo = Geometry(solid=s, fill=~s, friction_region=np.zeros_like(s)); "
         "simulate(geo, np.zeros((1, 10, 6), np.uint8), np.ones(1, np.uint64), 3, "
@@ -331,7 +333,8 @@ def test_progress_is_a_callback_and_does_not_change_the_result():
 
 
 def test_geometry_moved_but_importable_from_the_engine():
-    from lga import engine, geometry
+    from lga.engine import simulate as engine
+    from lga.model import geometry
 
     assert engine.Geometry is geometry.Geometry
     geo = helpers.walled_geometry(10, 6, outlet=(2,))
@@ -339,14 +342,14 @@ def test_geometry_moved_but_importable_from_the_engine():
 
 
 def test_numba_cache_internals_are_the_ones_the_kernel_cache_relies_on():
-    """lga.kernels._SourceCache overrides and calls private parts of Numba's cache; a Numba
+    """lga.engine.kernels._SourceCache overrides and calls private parts of Numba's cache; a Numba
     release that changes them makes the kernels fall back to the plain cache (with a warning).
     This test names the change, so that the fallback is never silent in CI."""
     import numba
 
     missing = kernels.cache_hooks_missing()
     assert missing is None, (
-        f"Numba {numba.__version__}: {missing}; lga.kernels falls back to Numba's plain cache. "
+        f"Numba {numba.__version__}: {missing}; lga.engine.kernels falls back to Numba's plain cache. "
         "Adapt _SourceCache (and CACHE_HOOKS) or pin numba below this release in pyproject.toml"
     )
 

@@ -11,9 +11,12 @@ given decisions.
 import numpy as np
 import pytest
 
-from lga import engine, kernelmode, kernels
-from lga.scenes import ParameterError
-from lga.sim import RunOptions, run_scene
+from lga.engine import kernels
+from lga.engine import mode as kernelmode
+from lga.engine import simulate as engine
+from lga.errors import ParameterError
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 from . import helpers
 from .test_quiet import CASES as QUIET_CASES
@@ -236,8 +239,9 @@ def test_jobs_started_together_compile_a_kernel_once(tmp_path):
     from pathlib import Path
 
     script = (
-        "from lga import kernels, sim\n"
-        "sim.run_scene('box', {'H': 30, 'W': 30}, sim.RunOptions(steps=5, seeds=[0]))\n"
+        "from lga import options, sim\n"
+        "from lga.engine import kernels\n"
+        "sim.run_scene('box', {'H': 30, 'W': 30}, options.RunOptions(steps=5, seeds=[0]))\n"
         "print(sum(kernels.run.stats.cache_misses.values()),"
         " sum(kernels.run.stats.cache_hits.values()))\n"
     )

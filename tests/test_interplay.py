@@ -1,4 +1,4 @@
-"""Jamming and density waves in one container (lga.interplay), on synthetic data with known
+"""Jamming and density waves in one container (lga.analysis.interplay), on synthetic data with known
 answers."""
 
 import warnings
@@ -8,7 +8,7 @@ import pytest
 from scipy import stats
 from scipy.special import expit
 
-from lga import interplay as ip
+from lga.analysis import interplay as ip
 
 
 def test_flowing_intervals_from_clog_records():
@@ -186,7 +186,7 @@ def _logistic_runs(rng, dens, runs, prob):
 def test_logistic_gof_statistics_by_hand():
     from scipy import special
 
-    from lga.stats import fit_logistic
+    from lga.analysis.stats import fit_logistic
 
     dens = np.array([0.2, 0.3, 0.4, 0.5, 0.6])
     k = np.array([0, 1, 3, 4, 6])

@@ -8,7 +8,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from lga import io
-from lga.scenes import ParameterError
+from lga.errors import ParameterError
 
 
 def files(folder):

@@ -1,5 +1,5 @@
-"""A pipe point measured in memory (lga.kinematic) writes the run summary that the sweep's own
-simulation job (``lga run --summary``, lga.batch) would write: same rows, same metadata."""
+"""A pipe point measured in memory (lga.studies.pipe) writes the run summary that the sweep's own
+simulation job (``lga run --summary``, lga.sweeps.batch) would write: same rows, same metadata."""
 
 import subprocess
 import sys
@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from lga import io
-from lga.kinematic import PointRun, measure, summary_result
+from lga.studies.pipe import PointRun, measure, summary_result
 
 VALUES = {"H": "200", "W": "10", "g": "0.2", "p": "0.1", "friction": "false", "density": "0.5"}
 RUN = PointRun(steps=2000, seeds=3, master_seed=7, flux_every=10, record_every=0, quiet_steps=50)

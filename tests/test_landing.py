@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from lga import kernels
-from lga.engine import Probabilities, rules_for, simulate
-from lga.lattice import MOVING, neighbour
-from lga.scenes import build, resolve
-from lga.sim import RunOptions, run_scene
+from lga.engine import kernels
+from lga.engine.simulate import Probabilities, rules_for, simulate
+from lga.model.lattice import MOVING, neighbour
+from lga.model.scenes import build, resolve
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 from . import helpers, reference
 from .test_engine import GEOMETRIES, RULES_ALL

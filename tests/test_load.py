@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from lga import kernels
-from lga.bitops import threshold
-from lga.engine import Probabilities, rules_for, simulate
-from lga.scenes import build, resolve
+from lga.engine import kernels
+from lga.engine.bitops import threshold
+from lga.engine.simulate import Probabilities, rules_for, simulate
+from lga.model.scenes import build, resolve
 
 from . import helpers, reference
 from .test_engine import RULES_ALL

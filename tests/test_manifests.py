@@ -1,6 +1,6 @@
 """Large sweeps run with chunk manifests (sweep key `manifests`): which chunk a point is in, the
-parameter key of a point, and :func:`lga.batch.run_chunk`, which writes exactly the files
-`python -m lga.batch` writes, skips only points that are complete under the same key, and
+parameter key of a point, and :func:`lga.sweeps.batch.run_chunk`, which writes exactly the files
+`python -m lga.sweeps.batch` writes, skips only points that are complete under the same key, and
 writes its manifest last and atomically. (The workflow runs are in test_resume.py.)
 """
 
@@ -9,13 +9,14 @@ import os
 
 import pytest
 
-from lga import batch
-from lga.scenes import ParameterError, resolve
-from lga.sweep import (
+from lga.errors import ParameterError
+from lga.model.scenes import resolve
+from lga.sweeps import batch
+from lga.sweeps.points import expand_points
+from lga.sweeps.spec import (
     MANIFEST_POINTS,
     chunk_index,
     expand,
-    expand_points,
     manifest_chunks,
     point_key,
     points_per_job,
@@ -60,7 +61,7 @@ def test_chunk_count_is_a_power_of_two():
     many = [round(0.05 + k * 1e-4, 4) for k in range(MANIFEST_POINTS + 1)]
     auto = sweep_of(many)
     jobs = -(-len(many) // points_per_job(auto))
-    assert jobs == 5  # 483 points a job (0.02 s each), see lga.sweep.points_per_job
+    assert jobs == 5  # 483 points a job (0.02 s each), see lga.sweeps.spec.points_per_job
     assert len(manifest_chunks(auto)) == 4
     assert len(manifest_chunks(sweep_of(many, points_per_job=400))) == 8  # 6 jobs -> 8
 
@@ -113,7 +114,7 @@ AXES = {"density": ["0.1", "0.4", "0.7"]}
 
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
-    """Three points through run_chunk, and the same through `python -m lga.batch`."""
+    """Three points through run_chunk, and the same through `python -m lga.sweeps.batch`."""
     tmp = tmp_path_factory.mktemp("chunk")
     assert chunk(tmp / "m", points_of(AXES), tmp / "m" / "chunks" / "chunk0.json") == (3, 0)
     args = ["jam", *[a for k, v in FIXED.items() for a in ("--set", f"{k}={v}")],

@@ -1,16 +1,15 @@
-"""Plug and gap analysis of the pipe's waves (lga.plugs), on synthetic data with known answers."""
+"""Plug and gap analysis of the pipe's waves (lga.analysis.plugs), on synthetic data with known answers."""
 
 import numpy as np
 import pytest
 
-from lga.plugs import (
+from lga.analysis.flux import boundary_flux, vertical_flux
+from lga.analysis.plugs import (
     bimodality_coefficient,
-    boundary_flux,
     front_fields,
     otsu_threshold,
     plug_gap_summary,
 )
-from lga.waves import vertical_flux
 
 
 def test_boundary_flux_sums_to_vertical_flux_on_random_grids():
@@ -28,7 +27,7 @@ def test_boundary_flux_sums_to_vertical_flux_on_random_grids():
 
 def _crossings_one_by_one(grid, periodic):
     """Boundary fluxes of one byte grid, particle by particle (the rule of boundary_flux)."""
-    from lga.lattice import neighbour_offset, opposite
+    from lga.model.lattice import neighbour_offset, opposite
 
     H, W = grid.shape
     F = np.zeros(H, dtype=np.int64)

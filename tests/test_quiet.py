@@ -8,8 +8,10 @@ import numba
 import numpy as np
 import pytest
 
-from lga import engine, kernels
-from lga.sim import RunOptions, run_scene
+from lga.engine import kernels
+from lga.engine import simulate as engine
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 CASES = {
     "jam, random fill": ("jam", {"H": 120, "density": 0.3}, 600),
@@ -90,8 +92,8 @@ def _call_flags(rules, S, L, F, w, nw):
 def test_quiet_words_exist_where_expected():
     """The flags mark a settled packing's inside and the empty space above it as quiet, and
     the floor row (grains with a wall below may fall) and the movers as not quiet."""
-    from lga.engine import static_arrays
-    from lga.scenes import build, resolve, settled_cells
+    from lga.engine.simulate import static_arrays
+    from lga.model.scenes import build, resolve, settled_cells
 
     prm = resolve("hopper", {"H": 300, "W": 20, "density": 0.5, "fill_mode": "settled",
                              "funnel_slope": 0, "neck_length": 1, "outlet_width": 4})  # fmt: skip
@@ -115,7 +117,7 @@ def test_quiet_words_exist_where_expected():
 
 
 def test_quiet_words_are_skipped_on_large_grids_without_wrap():
-    from lga.scenes import build, resolve
+    from lga.model.scenes import build, resolve
 
     probs = engine.Probabilities(0.2, 0.1, 0.0, 0.5, landing=0.3)
     silo = build("hopper", resolve("hopper", {"H": 800, "W": 400, "funnel_slope": 0}))

@@ -2,7 +2,7 @@
 
 Each case is refused before any work with one line naming the file or the key and what is
 allowed, or is recovered from (docs/reliability.md lists them). Sweep files are checked by
-lga.sweep (the workflow's parse step calls load_sweeps), `lga run` by lga.cli.
+lga.sweeps.spec (the workflow's parse step calls load_sweeps), `lga run` by lga.cli.
 """
 
 import os
@@ -18,10 +18,14 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+import lga.engine.kernels
+import lga.options
 import lga.sim
-import lga.sweep
+import lga.sweeps.points
+import lga.sweeps.spec
 from lga import cli, io
-from lga.sweep import SweepError, expand, load_sweeps, read_schema, read_yaml
+from lga.errors import SweepError
+from lga.sweeps.spec import expand, load_sweeps, read_schema, read_yaml
 
 from .helpers import TINY_JAM, default_sigint
 from .test_sweep import SCHEMA, cli_door, workflow_door
@@ -89,7 +93,7 @@ def test_alias_bomb_is_refused_before_it_is_built(tmp_path, monkeypatch, text):
     def never(*args, **kwargs):
         raise AssertionError("the schema was checked: the file's data was built")
 
-    monkeypatch.setattr(lga.sweep, "validate", never)
+    monkeypatch.setattr(lga.sweeps.spec, "validate", never)
     folder = sweep_folder(tmp_path, {"bomb.yaml": text})
     message = refused(folder)
     assert str(folder / "bomb.yaml") in message
@@ -111,7 +115,7 @@ def test_deep_nesting_is_refused(tmp_path, levels):
     message = refused(sweep_folder(tmp_path, {"deep.yaml": text}))
     assert "deep.yaml" in message
     if levels < 1000:
-        assert f"nested more than {lga.sweep.MAX_YAML_DEPTH} levels deep" in message
+        assert f"nested more than {lga.sweeps.spec.MAX_YAML_DEPTH} levels deep" in message
 
 
 def test_deep_nesting_is_refused_by_the_pure_python_parser(tmp_path, monkeypatch):
@@ -136,9 +140,9 @@ def test_yaml_values_count_aliases_where_they_are_used(tmp_path):
     # 1 mapping, 2 keys, a: 1 list + 3, b: 1 list + 2 x 4 = 16 values
     import yaml
 
-    assert lga.sweep.yaml_values(yaml.compose(path.read_text())) == 16
+    assert lga.sweeps.spec.yaml_values(yaml.compose(path.read_text())) == 16
     with pytest.raises(SweepError, match="more than 15 values"):
-        lga.sweep.yaml_values(yaml.compose(path.read_text()), limit=15)
+        lga.sweeps.spec.yaml_values(yaml.compose(path.read_text()), limit=15)
 
 
 def test_a_long_value_is_quoted_short(tmp_path):
@@ -178,17 +182,17 @@ def test_one_text_value_among_numbers_is_refused_by_type_not_by_pairs(monkeypatc
 def test_distinct_values_are_checked_in_one_pass(monkeypatch):
     n = 100_000
     texts = []
-    original = lga.sweep.format_value
+    original = lga.sweeps.points.format_value
 
     def counting(value):
         texts.append(value)
         return original(value)
 
-    monkeypatch.setattr(lga.sweep, "format_value", counting)
-    lga.sweep.check_axes({"density": [i / n for i in range(n)]})
+    monkeypatch.setattr(lga.sweeps.spec, "format_value", counting)
+    lga.sweeps.spec.check_axes({"density": [i / n for i in range(n)]})
     assert len(texts) == n
     with pytest.raises(SweepError, match="items 3 and 99999 are the same value 3e-05"):
-        lga.sweep.check_axes({"density": [i / n for i in range(n - 1)] + [3 / n]})
+        lga.sweeps.spec.check_axes({"density": [i / n for i in range(n - 1)] + [3 / n]})
 
 
 @pytest.mark.parametrize(
@@ -213,8 +217,8 @@ def test_a_product_too_large_is_refused_before_it_is_expanded(tmp_path, monkeypa
     def never(*args, **kwargs):
         raise AssertionError("the points were expanded")
 
-    monkeypatch.setattr(lga.sweep, "expand_points", never)
-    monkeypatch.setattr(lga.sweep, "resolve", never)
+    monkeypatch.setattr(lga.sweeps.spec, "expand_points", never)
+    monkeypatch.setattr(lga.sweeps.spec, "resolve", never)
     axes = {
         "density": [round(0.1 + 0.01 * i, 2) for i in range(10)],
         "g": [round(0.1 + 0.01 * i, 2) for i in range(10)],
@@ -229,19 +233,22 @@ def test_a_product_too_large_is_refused_before_it_is_expanded(tmp_path, monkeypa
     folder = sweep_folder(tmp_path, {"huge.yaml": yaml.safe_dump({"scene": "jam", "axes": axes})})
     message = refused(folder)
     assert str(folder / "huge.yaml") in message and "10,000,000 points" in message
-    assert f"{lga.sweep.MAX_POINTS:,}" in message and "density 10 x" in message
+    assert f"{lga.sweeps.spec.MAX_POINTS:,}" in message and "density 10 x" in message
 
 
 def test_the_point_limit():
-    assert lga.sweep.check_size({"density": list(range(100)), "g": list(range(1000))}) == 100_000
     assert (
-        lga.sweep.check_size({"density": list(range(lga.sweep.MAX_POINTS))}) == lga.sweep.MAX_POINTS
+        lga.sweeps.spec.check_size({"density": list(range(100)), "g": list(range(1000))}) == 100_000
+    )
+    assert (
+        lga.sweeps.spec.check_size({"density": list(range(lga.sweeps.spec.MAX_POINTS))})
+        == lga.sweeps.spec.MAX_POINTS
     )
     with pytest.raises(SweepError, match="key 'axes'"):
-        lga.sweep.check_size({"density": list(range(lga.sweep.MAX_POINTS + 1))})
+        lga.sweeps.spec.check_size({"density": list(range(lga.sweeps.spec.MAX_POINTS + 1))})
     # 22 axes of 10 values: counted, never listed
     with pytest.raises(SweepError, match="10,000,000,000,000,000,000"):
-        lga.sweep.check_size({f"a{i}": [0] * 10 for i in range(22)})
+        lga.sweeps.spec.check_size({f"a{i}": [0] * 10 for i in range(22)})
 
 
 # ---------------------------------------------------------------- 8. what only the job checked
@@ -287,7 +294,7 @@ def test_names_that_do_not_fit_a_file_name(monkeypatch):
     assert accepted, message
     accepted, message = workflow_door({**TINY_JAM, "name": "s" * 252})
     assert not accepted and "sweep name" in message and "252 characters" in message
-    monkeypatch.setattr(lga.sweep, "NAME_MAX", len("density=0.1"))
+    monkeypatch.setattr(lga.sweeps.spec, "NAME_MAX", len("density=0.1"))
     assert workflow_door(TINY_JAM)[0]
     accepted, message = workflow_door({**TINY_JAM, "axes": {"density": [0.1, 0.25]}})
     assert not accepted and "point name density=0.25" in message
@@ -325,7 +332,7 @@ def test_integers_beyond_int64_exit_2_before_any_work(tmp_path, monkeypatch, cap
 
 
 def test_largest_int64_is_accepted():
-    assert lga.sim.check_option("steps", str(2**63 - 1)) == 2**63 - 1
+    assert lga.options.check_option("steps", str(2**63 - 1)) == 2**63 - 1
     assert cli.parse_seeds(f"{2**63 - 1}") == [2**63 - 1]
 
 
@@ -498,11 +505,11 @@ SMALL_LOOP = {"H": 60, "W": 16, "outlet_width": 3, "density": 0.3, "recirculate"
 
 @pytest.mark.parametrize("recirculate", [True, False])
 def test_final_particles_is_what_the_container_holds(recirculate):
-    from lga.lattice import occupancy
+    from lga.model.lattice import occupancy
 
     params = {**SMALL_LOOP, "recirculate": recirculate}
     steps = 2000
-    opts = lga.sim.RunOptions(steps=steps, seeds=[0, 1], record_every=1, snapshot_every=steps)
+    opts = lga.options.RunOptions(steps=steps, seeds=[0, 1], record_every=1, snapshot_every=steps)
     res = lga.sim.run_scene("jam", params, opts)
     summary, trace = res.summary(), res.trace()
     o = res.output
@@ -564,7 +571,7 @@ def test_a_damaged_kernel_cache_index_is_rebuilt(tmp_path):
     """An empty or truncated Numba index (lga/__pycache__/*.nbi) made every run die with a
     pickle traceback; now the kernel compiles again and the index is rewritten."""
     (tmp_path / "tiny.py").write_text(
-        "from lga.kernels import kernel\n\n\n"
+        "from lga.engine.kernels import kernel\n\n\n"
         "@kernel(entry=True)\n"
         "def add(a, b):\n"
         "    return a + b\n\n\n"
@@ -590,7 +597,7 @@ def test_a_damaged_kernel_cache_index_is_rebuilt(tmp_path):
 
 # ---------------------------------------------------------------- 7. Ctrl-C between chunks
 def test_long_runs_are_split_into_calls_with_the_same_result(monkeypatch):
-    import lga.engine
+    import lga.engine.simulate
 
     calls = []
     real = lga.engine.kernels.run
@@ -601,10 +608,12 @@ def test_long_runs_are_split_into_calls_with_the_same_result(monkeypatch):
 
     params = {"H": 64, "W": 16}  # the periodic pipe never stops early
     opts = {"steps": 300, "seeds": [0, 1], "record_every": 1}
-    whole = lga.sim.run_scene("pipe", params, lga.sim.RunOptions(**opts))
+    whole = lga.sim.run_scene("pipe", params, lga.options.RunOptions(**opts))
     monkeypatch.setattr(lga.engine.kernels, "run", counting)
-    monkeypatch.setattr(lga.engine, "INTERRUPT_UPDATES", 2 * 64 * 16 * 40)  # 40 steps a call
-    split = lga.sim.run_scene("pipe", params, lga.sim.RunOptions(**opts))
+    monkeypatch.setattr(
+        lga.engine.simulate, "INTERRUPT_UPDATES", 2 * 64 * 16 * 40
+    )  # 40 steps a call
+    split = lga.sim.run_scene("pipe", params, lga.options.RunOptions(**opts))
     assert len(calls) == 8 and calls[:-1] == [40] * 7 and calls[-1] == 20
     for name in ("final", "rec_part", "rec_mov", "stop_step"):
         assert np.array_equal(getattr(whole.output, name), getattr(split.output, name)), name
@@ -616,7 +625,8 @@ def test_ctrl_c_stops_a_run_without_a_progress_bar(tmp_path):
     script = textwrap.dedent(
         """
         import pathlib, sys
-        from lga import cli, kernels
+        from lga import cli
+        from lga.engine import kernels
         real = kernels.run
         def run(*args):
             pathlib.Path(sys.argv[1]).touch()  # the simulation has started

@@ -5,9 +5,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from lga import rules
-from lga.lattice import MOVING, neighbour, neighbour_offset, opposite
-from lga.rules import bits, collision_probabilities, gravity_probabilities, mass, momentum
+from lga.model import rules
+from lga.model.lattice import MOVING, neighbour, neighbour_offset, opposite
+from lga.model.rules import bits, collision_probabilities, gravity_probabilities, mass, momentum
 
 STATES = range(128)
 P_VALUES = [Fraction(0), Fraction(1, 7), Fraction(1, 2), Fraction(1)]
@@ -112,7 +112,7 @@ def test_gravity_probabilities_match_the_spec():
 
 
 def test_lattice_is_hexagonal_and_neighbours_are_mutual():
-    from lga.lattice import E, cell_centre
+    from lga.model.lattice import E, cell_centre
 
     assert np.allclose(E[1] + E[3], E[2])
     assert np.allclose(E[2] + E[4], E[3])
@@ -162,7 +162,7 @@ def test_mirror_deflection_of_flat_walls():
 
 @pytest.mark.parametrize("periodic", [(False, False), (True, False), (True, True)])
 def test_vectorised_neighbours_equal_the_scalar_definition(periodic):
-    from lga.lattice import neighbour_grid
+    from lga.model.lattice import neighbour_grid
 
     H, W = 7, 6
     for d in MOVING:
@@ -178,7 +178,7 @@ def test_vectorised_neighbours_equal_the_scalar_definition(periodic):
 def test_geometry_mirror_map_is_mirror_direction_cell_by_cell():
     """The geometry's table look-up gives, in every blocked direction of every fluid cell,
     mirror_direction of that cell's set of wall neighbours (a random rough-walled grid)."""
-    from lga.geometry import Geometry
+    from lga.model.geometry import Geometry
 
     rng = np.random.default_rng(5)
     solid = rng.random((23, 17)) < 0.3

@@ -10,8 +10,10 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from lga import cli, io, scenes
-from lga.scenes import SCENES, ParameterError, build, initial_cells, narrow_rows, resolve
+from lga import cli, io
+from lga.errors import ParameterError
+from lga.model import scenes
+from lga.model.scenes import SCENES, build, initial_cells, narrow_rows, resolve
 
 
 @pytest.mark.parametrize("name", list(SCENES))
@@ -218,7 +220,8 @@ def test_memory_limit_follows_the_available_memory(run_folder, capsys, monkeypat
 
 
 def test_memory_estimate_scales_with_the_records():
-    from lga.sim import RunOptions, memory_estimate
+    from lga.options import RunOptions
+    from lga.sim import memory_estimate
 
     def need(**kw):
         return memory_estimate(RunOptions(**{"steps": 1000, "seeds": [0], **kw}), 64, 64)
@@ -291,7 +294,7 @@ def test_deprecated_spellings_still_work():
     args = cli._parser().parse_args(["run", "jam", "--every", "7"])
     assert args.snapshot_every == "7"
     assert cli._parser().parse_args(["run", "jam"]).snapshot_every == "100"
-    from lga.sim import RunOptions
+    from lga.options import RunOptions
 
     with pytest.warns(DeprecationWarning):
         opts = RunOptions(steps=5, seeds=[0], bits=8, snap_every=5)

@@ -1,4 +1,4 @@
-"""Tests for lga.stats: confidence intervals, logistic jamming fit, flow peak.
+"""Tests for lga.analysis.stats: confidence intervals, logistic jamming fit, flow peak.
 
 Stochastic checks use fixed seeds, so each test is deterministic; the tolerances are chosen from
 the sampling error of the quantity checked (stated next to each), so a correct implementation
@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 from scipy import optimize, special, stats
 
-from lga.stats import (
+from lga.analysis.stats import (
     CI,
     LogisticFit,
     binomial_ci,
@@ -174,7 +174,7 @@ def test_mean_ci_rejects_bad_input(bad):
 def test_wilson_matches_scipy():
     # The package's vectorised Wilson formula against scipy's, for every k at n = 1..40 (95 %)
     # and at a few n for two other confidence levels.
-    from lga.stats import _wilson
+    from lga.analysis.stats import _wilson
 
     cases = [(0.95, n) for n in range(1, 41)] + [(c, n) for c in (0.9, 0.99) for n in (1, 2, 7, 30)]
     for confidence, n in cases:
@@ -409,7 +409,7 @@ def test_newton_fit_agrees_with_scipy_oracle():
     # an independent scipy.optimize.minimize fit on random data sets, and the two call paths
     # against each other. The oracle stops at gradient ~1e-8 (gtol), Newton at rounding level,
     # so they agree to ~1e-6 relative in rho_c where the slope is small (rho_c ill-determined).
-    from lga.stats import _MIN_SLOPE, _group, _replicate_sets, _standardise
+    from lga.analysis.stats import _MIN_SLOPE, _group, _replicate_sets, _standardise
 
     rng = np.random.default_rng(11)
     checked = {"ok": 0, "no-trend": 0}
@@ -444,7 +444,7 @@ def test_newton_converges_on_every_fittable_replicate():
     # After _classify, every data set passed to the solver has a finite MLE; the damped Newton
     # iteration must converge on all of them (it needs <= 15 of its 100 iterations in practice),
     # including nearly separated data with a very steep slope.
-    from lga.stats import _OK, _classify, _newton_batch, _standardise
+    from lga.analysis.stats import _OK, _classify, _newton_batch, _standardise
 
     rng = np.random.default_rng(3)
     for _ in range(40):
@@ -713,9 +713,9 @@ def test_same_seed_same_numbers():
 
 def test_import_is_light():
     code = (
-        "import sys, lga.stats; "
+        "import sys, lga.analysis.stats; "
         "bad = [m for m in sys.modules if m.split('.')[0] == 'numba' "
-        "or (m.startswith('lga.') and m != 'lga.stats')]; "
+        "or (m.startswith('lga.') and m not in ('lga.analysis', 'lga.analysis.stats'))]; "
         "print(bad); sys.exit(1 if bad else 0)"
     )
     env = {**os.environ, "PYTHONPATH": str(REPO)}

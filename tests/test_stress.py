@@ -7,10 +7,11 @@ import itertools
 import numpy as np
 import pytest
 
-from lga import kernels
-from lga.engine import Probabilities, simulate
-from lga.scenes import build, initial_cells, resolve
-from lga.sim import RunOptions, run_scene
+from lga.engine import kernels
+from lga.engine.simulate import Probabilities, simulate
+from lga.model.scenes import build, initial_cells, resolve
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 
 def check_bookkeeping(out, steps):

@@ -1,8 +1,8 @@
-"""Sweep expansion (lga.sweep) and the two doors: `lga run` and the workflow's sweep files.
+"""Sweep expansion (lga.sweeps.spec) and the two doors: `lga run` and the workflow's sweep files.
 
-The workflow checks a sweep file with lga.sweep.expand (the schema, its scene part generated from
-lga.scenes, then lga.scenes.resolve for every point); `lga run` checks its options with
-lga.scenes.resolve and RunOptions.check. The door tests feed the same values to both and require
+The workflow checks a sweep file with lga.sweeps.spec.expand (the schema, its scene part generated from
+lga.model.scenes, then lga.model.scenes.resolve for every point); `lga run` checks its options with
+lga.model.scenes.resolve and RunOptions.check. The door tests feed the same values to both and require
 the same verdict; the command line gets each value as the workflow writes it (format_value).
 """
 
@@ -15,29 +15,31 @@ import pytest
 
 import lga.sim
 from lga import cli
-from lga.scenes import SCENES, Param
-from lga.sweep import (
-    FAST_AXIS,
-    JOB_SECONDS,
-    MIN_JOBS,
+from lga.errors import SweepError
+from lga.model.scenes import SCENES, Param
+from lga.sweeps.points import (
     OUTPUT_FILES,
     OUTPUT_FLAGS,
     SINGLE_POINT,
-    SweepError,
+    expand_points,
+    format_value,
+    point_name,
+    seed_range,
+)
+from lga.sweeps.spec import (
+    FAST_AXIS,
+    JOB_SECONDS,
+    MIN_JOBS,
     chunk_slices,
     chunks,
     expand,
-    expand_points,
-    format_value,
     load_sweeps,
     main,
     merge,
-    point_name,
     point_seconds,
     points_per_job,
     read_schema,
     read_yaml,
-    seed_range,
     sweep_schema,
     validate,
 )
@@ -500,7 +502,7 @@ def test_doors_agree_on_run_options(monkeypatch, capsys, tmp_path, key, value, o
      ("density", "0.5"), ("outlet_width", 4.5), ("outlet_width", 0), ("outlet_width", False)],
 )  # fmt: skip
 def test_long_axes_get_the_same_verdict_as_item_by_item(key, bad):
-    """A long axis of plain numbers is checked by lga.sweep.plainly_valid, whose every doubt
+    """A long axis of plain numbers is checked by lga.sweeps.spec.plainly_valid, whose every doubt
     goes to jsonschema: one bad value anywhere gives jsonschema's message for that item, and
     a good axis (integers given as 4.0 included) passes."""
     n = FAST_AXIS + 36
@@ -517,7 +519,7 @@ def test_long_axes_get_the_same_verdict_as_item_by_item(key, bad):
 
     full = {**sweep, "axes": {key: values}}
     plain = next(iter(Draft202012Validator(SCHEMA).iter_errors(copy.deepcopy(full))), None)
-    if plain is None:  # NaN: jsonschema's bounds let it through (lga.scenes refuses it later)
+    if plain is None:  # NaN: jsonschema's bounds let it through (lga.model.scenes refuses it later)
         validate(full, SCHEMA)
         return
     with pytest.raises(SweepError, match=rf"key 'axes/{key}/{where}': ") as fast:

@@ -1,4 +1,4 @@
-"""Tests for lga.waves: wave speed, ridge coherence, shock counts, spectra, per-run CIs.
+"""Tests for lga.analysis.waves: wave speed, ridge coherence, shock counts, spectra, per-run CIs.
 
 All inputs are synthetic space-time diagrams with known answers and fixed seeds. Row 0 is the top
 and the row index grows downward, so a pattern moving down has a positive speed. Each tolerance
@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 import pytest
 
-from lga.waves import (
+from lga.analysis.waves import (
     RunCI,
     count_shocks,
     power_spectrum,
@@ -464,7 +464,7 @@ def test_front_position_and_speed_of_a_climbing_packing_edge():
     """A packing (occupancy 1 above its edge, a noisy dilute 0.2 below) whose edge climbs at
     0.2 rows per step: the fitted speed is -0.2 within a tolerance of the one-row
     quantisation over the fitted span (1 row / 400 steps), r2 near 1; a fixed edge gives 0."""
-    from lga.waves import front_position, front_speed
+    from lga.analysis.waves import front_position, front_speed
 
     rng = np.random.default_rng(4)
     T, H, dt = 120, 200, 5
@@ -483,7 +483,8 @@ def test_front_position_and_speed_of_a_climbing_packing_edge():
 
 # ---- flux along the pipe and the flux-density fit ------------------------------------------
 
-from lga.waves import fit_flux, vertical_flux  # noqa: E402
+from lga.analysis.flux import vertical_flux  # noqa: E402
+from lga.analysis.waves import fit_flux  # noqa: E402
 
 
 def pipe_grid(H=6, W=4):
@@ -548,8 +549,9 @@ def test_vertical_flux_open_column_and_bad_input():
 def test_vertical_flux_matches_row_counts_of_a_simulation():
     """Continuity, exactly: the per-boundary crossings of the step ending at each snapshot
     change the row counts by exactly the recorded amount (a 20 x 6 pipe, 40 steps)."""
-    from lga.lattice import neighbour_offset, opposite
-    from lga.sim import RunOptions, run_scene
+    from lga.model.lattice import neighbour_offset, opposite
+    from lga.options import RunOptions
+    from lga.sim import run_scene
 
     res = run_scene("pipe", {"density": 0.5, "H": 20, "W": 6},
                     RunOptions(steps=40, seeds=[0], spacetime=True, snapshot_every=1))  # fmt: skip

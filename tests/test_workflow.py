@@ -83,7 +83,7 @@ def test_good_sweep_dry_run(tmp_path):
     assert "simulate_tiny_jam" in out and "critical" in out and "fig13" in out
 
 
-# Every way a sweep file can be wrong is tested on lga.sweep itself (test_sweep.py: the same
+# Every way a sweep file can be wrong is tested on lga.sweeps.spec itself (test_sweep.py: the same
 # cases, and duplicate names); these cases show that the message reaches the workflow's user,
 # for a schema error and for a check of the scene's geometry, before any job starts.
 @pytest.mark.parametrize(

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from lga import rules
-from lga.paper import fig13_shape
-from lga.sim import RunOptions, run_scene
-from lga.stats import critical_density, peak_flow_density, point_stats
+from lga.analysis.reference import fig13_shape
+from lga.analysis.stats import critical_density, peak_flow_density, point_stats
+from lga.model import rules
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 pytestmark = pytest.mark.slow
 
@@ -79,14 +80,14 @@ def test_hopper_discharge_is_steady_and_independent_of_fill_height():
     discharges at the same rate. Settled fills (as in the workflow's hopper sweep), 30 runs x
     1000 steps each.
 
-    Steady: the data-defined plateau (lga.discharge.plateau_window: the longest stretch where
+    Steady: the data-defined plateau (lga.analysis.discharge.plateau_window: the longest stretch where
     the 20-step running mean of the run-averaged outflow stays within 10 % of its level) of the
     full fill lasts at least 400 steps. (The rate is not flat within that band: it creeps up by
     about 15 % while the packing drains, 5.9 -> 7.0 particles/step over steps 100-650; see
     docs/validation.md.) Fill height: over steps 150-300, after the start-up ramp and before the
     front climbing from the outlet at ~0.2 rows/step reaches the top of the half fill (row
     ~110), the two rates agree within 3 standard errors of the difference of the 30-run means."""
-    from lga.discharge import plateau_window
+    from lga.analysis.discharge import plateau_window
 
     opts = dict(steps=1000, seeds=list(range(30)), record_every=1, threads=2)
     settled = {"fill_mode": "settled"}  # as in the workflow's hopper sweep (Figs. 8-9)
@@ -131,14 +132,14 @@ def test_pipe_without_rest_particle_exclusion_falls_freely():
 def test_pipe_waves_travel_upward_coherently_and_merge():
     """Figs. 10-11 with the default model: 10 runs x 10,000 steps at 85 %.
 
-    Per run (lga.waves.pipe_wave_summary): the speed of the space-time ridge, its coherence
+    Per run (lga.analysis.waves.pipe_wave_summary): the speed of the space-time ridge, its coherence
     after 500 steps, the shock counts early and late. The 95 % bootstrap CI of the mean speed
     over runs must exclude 0 on the upward side; the mean coherence must exceed 0.3, where pure
-    noise gives |R| < 5 / sqrt(samples) ~ 0.01 (lga.waves tests) and a rigidly carried pattern
+    noise gives |R| < 5 / sqrt(samples) ~ 0.01 (lga.analysis.waves tests) and a rigidly carried pattern
     gives 1; shocks merge: the late count is below the early one, by more than 3 standard
     errors of the paired difference over runs."""
+    from lga.analysis.waves import pipe_wave_summary, velocity_ci
     from lga.observables import row_density
-    from lga.waves import pipe_wave_summary, velocity_ci
 
     res = run_scene("pipe", {}, RunOptions(steps=10_000, seeds=list(range(10)), record_every=0,
                                            spacetime=True))  # fmt: skip
@@ -215,8 +216,8 @@ def test_realised_rule_rates_at_scene_scale():
     """Realised gravity rate of rest particles (0 -> 4 needs only a free channel 4): in a pipe at
     low density, one step with g = 0.3 on many isolated rest particles turns a fraction
     0.3 +- 5 binomial standard errors."""
-    from lga.engine import Probabilities, simulate
-    from lga.scenes import build, resolve
+    from lga.engine.simulate import Probabilities, simulate
+    from lga.model.scenes import build, resolve
 
     prm = resolve("pipe", {"density": 0.0, "H": 512})
     geo = build("pipe", prm)

@@ -1,5 +1,5 @@
 # Adaptive sweeps (sweep key `adapt`, docs/adaptive.md). One job per sweep runs its rounds
-# (`python -m lga.adapt drive`): fit every slice, stop or place the next runs, run them on the
+# (`python -m lga.sweeps.adapt drive`): fit every slice, stop or place the next runs, run them on the
 # job's worker processes, repeat. Each round is written to results/sweeps/{sweep}/rounds/ as it
 # completes (plan{r}.json, data{r}.parquet, each run's files), so a killed job rerun continues
 # where it stopped; a changed target or max_runs (params) reruns the job, which continues from
@@ -32,7 +32,7 @@ rule adapt_sweep:
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
     shell:
-        "python -m lga.adapt drive --spec {params.spec} --journal {params.journal}"
+        "python -m lga.sweeps.adapt drive --spec {params.spec} --journal {params.journal}"
         " --summary {output.summary} --critical {output.critical} --rounds {output.rounds}"
         " --threads {threads} --confidence {params.confidence}"
         " --n-resamples {params.n_resamples} --seed {params.seed} > {log} 2>&1"

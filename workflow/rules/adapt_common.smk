@@ -1,9 +1,9 @@
-# Helpers of the adaptive sweeps (rules/adapt.smk, lga.adapt, docs/adaptive.md). ADAPTIVE
+# Helpers of the adaptive sweeps (rules/adapt.smk, lga.sweeps.adapt, docs/adaptive.md). ADAPTIVE
 # (common.smk) holds the checked sweeps with an `adapt` block; their points are the slices.
 
 import json as _json
 
-from lga.adapt import INTERVAL as ADAPT_INTERVAL
+from lga.sweeps.design import INTERVAL as ADAPT_INTERVAL
 
 # Science figures from adaptive sweeps (figure -> sweep); skipped when the sweep is missing.
 ADAPT_FIGURES = {"fig22": "jam_phase", "fig23": "jam_outlet_adapt"}
@@ -24,12 +24,12 @@ def adapt_choice():
 
 
 def adapt_dir(sweep):
-    """The sweep's rounds (lga.adapt.drive's journal)."""
+    """The sweep's rounds (lga.sweeps.adapt.drive's journal)."""
     return f"results/sweeps/{sweep}/rounds"
 
 
 def adapt_spec(wildcards):
-    """`python -m lga.adapt drive --spec`: the sweep and its run options as quoted JSON.
+    """`python -m lga.sweeps.adapt drive --spec`: the sweep and its run options as quoted JSON.
     A change of any of it reruns the job; only a change of `settings` (target, max_runs)
     keeps the rounds already run."""
     sw = ADAPTIVE[wildcards.sweep]

@@ -2,7 +2,7 @@
 # Everything here runs when Snakemake parses the workflow, so a bad config or sweep file stops
 # the run before any job starts, with a message naming the file and the key. Reading, checking
 # and expanding the sweeps (overrides, canonical values, point names, the product of the axes)
-# is done by lga.sweep (unit tests: tests/test_sweep.py); this file adds paths and rule inputs.
+# is done by lga.sweeps.spec (unit tests: tests/test_sweep.py); this file adds paths and rule inputs.
 
 import json
 import shlex
@@ -11,19 +11,16 @@ import jsonschema
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from lga.kernelmode import set_kernel_mode
-from lga.sweep import (
-    NAME_PATTERN,
-    OUTPUT_FILES,
-    OUTPUT_FLAGS,
-    SweepError,
+from lga.engine.mode import set_kernel_mode
+from lga.errors import SweepError
+from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, OUTPUT_FLAGS, seed_range
+from lga.sweeps.spec import (
     chunk_slices,
     job_size,
     load_sweeps,
     manifest_chunks,
     points_per_job,
     read_schema,
-    seed_range,
     wants_manifests,
 )
 
@@ -83,7 +80,7 @@ def schema_problem(err):
 
 def read_sweeps():
     """Every sweep of config `sweeps_dir` with config `sweep_overrides` merged on, expanded
-    and checked by lga.sweep (schema: sweep.schema.yaml plus the scene part from lga.scenes).
+    and checked by lga.sweeps.spec (schema: sweep.schema.yaml plus the scene part from lga.model.scenes).
     """
     schema = read_schema(workflow.source_path("../schemas/sweep.schema.yaml"))
     try:
@@ -218,7 +215,7 @@ def scene_model(scene):
     import json
 
     import lga
-    from lga.scenes import get_scene
+    from lga.model.scenes import get_scene
 
     defaults = json.dumps(get_scene(scene).defaults(), sort_keys=True, default=str)
     return f"lga {lga.__version__}, defaults {hashlib.sha256(defaults.encode()).hexdigest()[:12]}"
@@ -229,7 +226,7 @@ def sim_resource(sweep, key):
 
 
 def sim_chunks(sweep):
-    """(start, stop) in the point order of each chunk job of a sweep (lga.sweep.chunks)."""
+    """(start, stop) in the point order of each chunk job of a sweep (lga.sweeps.spec.chunks)."""
     return chunk_slices(len(SWEEPS[sweep].points), points_per_job(SWEEPS[sweep]))
 
 
@@ -240,9 +237,9 @@ def chunk_outputs(sweep, start, stop):
     return [point_file(sweep, p, kind) for p in points for kind in kinds]
 
 
-# Sweeps with chunk manifests (sweep key `manifests`, lga.sweep.manifest_chunks): one rule with
+# Sweeps with chunk manifests (sweep key `manifests`, lga.sweeps.spec.manifest_chunks): one rule with
 # a `chunk` wildcard per sweep, whose job declares only results/sweeps/NAME/chunks/chunkI.json
-# and writes its points' files and records (lga.batch.run_chunk). Snakemake's cost is per
+# and writes its points' files and records (lga.sweeps.batch.run_chunk). Snakemake's cost is per
 # declared file and job (a 100,000-point sweep: 100,000 files before, 256 manifests now).
 MANIFEST_CHUNKS = {}
 
@@ -262,7 +259,7 @@ def point_readers():
 
 def uses_manifests(sweep):
     """Whether a sweep runs with chunk manifests: the key `manifests` asks for them
-    (lga.sweep.wants_manifests) and no rule reads its per-point files."""
+    (lga.sweeps.spec.wants_manifests) and no rule reads its per-point files."""
     if sweep not in MANIFEST_CHUNKS:
         sw = SWEEPS[sweep]
         chunked = wants_manifests(sw) and sweep not in point_readers()
@@ -301,7 +298,7 @@ MAX_COMMAND = 131072
 
 
 def chunk_args(sweep):
-    """`python -m lga.batch` options of a sweep: fixed parameters, axes (JSON), outputs."""
+    """`python -m lga.sweeps.batch` options of a sweep: fixed parameters, axes (JSON), outputs."""
     sw = SWEEPS[sweep]
     sets = [f"--set {key}={text}" for key, text in sw.fixed.items()]
     axes = shlex.quote(json.dumps(sw.axes, separators=(",", ":")))
@@ -453,11 +450,11 @@ BEYOND_FIGURES = {
 # Largest outlet width the walls of the discharge_width silo do not limit (the wall check,
 # docs/validation.md): the Beverloo fit of record uses D <= this.
 BEVERLOO_MAX_WIDTH = 10
-# Steps between the byte grids the flux is measured on (lga.waves.vertical_flux).
+# Steps between the byte grids the flux is measured on (lga.analysis.flux.vertical_flux).
 FLUX_EVERY = 10
 # A pipe run measured in memory costs about 25 us per step (simulation with row counts and
 # snapshots, flux, waves, plugs; 10 runs x 10,000 steps took 2.5 s, 2026-12-21), so a job
-# of about lga.sweep.JOB_SECONDS carries a few points and their start-up is paid once.
+# of about lga.sweeps.spec.JOB_SECONDS carries a few points and their start-up is paid once.
 KINEMATIC_RUN_STEP_SECONDS = 2.5e-5
 # Ridge coherence at and above which (with a speed CI excluding 0) waves count as present.
 COHERENCE_MIN = 0.3
@@ -481,7 +478,7 @@ def kinematic_chunks(sweep):
 
 
 def kinematic_run(sweep):
-    """The run options of a pipe sweep's points (lga.kinematic.PointRun fields)."""
+    """The run options of a pipe sweep's points (lga.studies.pipe.PointRun fields)."""
     sw = SWEEPS[sweep]
     return {
         "steps": sw.steps,

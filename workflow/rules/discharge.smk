@@ -2,7 +2,7 @@
 # flux-density relation and kinematic waves (Fig. 17), the spectrum exponent map and the
 # conditions for waves (Fig. 18). The hopper sweeps are simulated by simulate.smk (trace); the
 # pipe sweeps are simulated here only, a few points per job, measuring flux and waves in memory
-# (lga.kinematic, workflow/scripts/kinematic_point.py), since their space-time diagrams are too
+# (lga.studies.pipe, workflow/scripts/kinematic_point.py), since their space-time diagrams are too
 # large to keep; the same jobs write the points' run summaries (simulate.smk skips these sweeps).
 
 # Tables, sweeps and helpers of these rules: workflow/rules/common.smk (discharge section).

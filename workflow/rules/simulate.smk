@@ -1,15 +1,15 @@
-# Simulation jobs. A sweep runs its points in chunks (lga.sweep.chunks, sweep key
+# Simulation jobs. A sweep runs its points in chunks (lga.sweeps.spec.chunks, sweep key
 # `points_per_job`): one job per chunk runs every seed of each of its points in one process
-# (`python -m lga.batch`), writing each point's files as `lga run` would. A sweep with one
+# (`python -m lga.sweeps.batch`), writing each point's files as `lga run` would. A sweep with one
 # point per job gets one rule with a `{point}` wildcard that runs `lga run`; a chunked sweep
 # gets one rule per chunk, its outputs the files of the chunk's points (an output list cannot
 # hold a wildcard that differs between its files). A killed chunk job reruns whole.
 # A sweep run with chunk manifests (key `manifests`: large sweeps, common.smk uses_manifests)
 # gets one rule with a `{chunk}` wildcard whose output is the chunk's manifest only; its job
-# (workflow/scripts/simulate_chunk.py, lga.batch.run_chunk) writes the same per-point files
+# (workflow/scripts/simulate_chunk.py, lga.sweeps.batch.run_chunk) writes the same per-point files
 # plus a record of each point, and on a rerun simulates only the points whose files are
 # missing or whose parameters changed. Points are assigned to chunks by a hash of their names.
-# SWEEPS holds the expanded sweeps (lga.sweep.Sweep): points, canonical values, run options.
+# SWEEPS holds the expanded sweeps (lga.sweeps.spec.Sweep): points, canonical values, run options.
 # The pipe sweeps of MEASURED_IN_MEMORY have no jobs here (rules/discharge.smk runs them).
 # `model` (unused by the command) ties each job to the package's scene defaults, so that a
 # changed default (a parameter the sweep does not set) reruns the job.
@@ -127,7 +127,7 @@ for sweep_name, sweep in SWEEPS.items():
                         os.path.dirname(output[0])
                     ),
                 shell:
-                    "python -m lga.batch {params.scene} {params.args} --slice {params.slice}"
+                    "python -m lga.sweeps.batch {params.scene} {params.args} --slice {params.slice}"
                     " --seeds {params.seeds} --steps {params.steps}"
                     " --master-seed {params.master_seed} --record-every {params.record_every}"
                     " --every {params.snapshot_every} --quiet-steps {params.quiet_steps}"

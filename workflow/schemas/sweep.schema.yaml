@@ -8,9 +8,9 @@ description: >
 # This file is the part of the schema that is not about scenes. The scene part (the `scene`
 # names, the `outputs` names, and for each scene which parameters `set` and `axes` take, with
 # their types, ranges and choices) is generated from the package's parameter tables
-# (lga/scenes.py) by lga.sweep.sweep_schema when the workflow starts, so the workflow accepts
+# (lga/scenes.py) by lga.sweeps.spec.sweep_schema when the workflow starts, so the workflow accepts
 # exactly the parameter values `lga run --set` does. The complete schema:
-#   python -m lga.sweep workflow/schemas/sweep.schema.yaml
+#   python -m lga.sweeps.spec workflow/schemas/sweep.schema.yaml
 type: object
 additionalProperties: false
 required: [scene]
@@ -30,7 +30,7 @@ properties:
     type: string
     description: >
       Scene to simulate (`lga scenes` lists them). Required, no default. The allowed names are
-      added from the package (lga.scenes.SCENES) when the schema is built, see the top.
+      added from the package (lga.model.scenes.SCENES) when the schema is built, see the top.
   steps:
     type: integer
     minimum: 1
@@ -43,7 +43,7 @@ properties:
     description: >
       Number of replicates per point; replicate numbers 0 .. seeds-1. At most 1,000,000 (the
       maximum of this and of the other integer run options is added from the package, as
-      `lga run` allows them: lga.sweep.option_maxima).
+      `lga run` allows them: lga.sweeps.spec.option_maxima).
   set:
     type: object
     default: {}
@@ -55,10 +55,10 @@ properties:
     default: {}
     description: >
       Swept scene parameters (parameter -> non-empty list of distinct values). The sweep points
-      are the cartesian product of all lists, at most 200,000 points (lga.sweep.MAX_POINTS).
+      are the cartesian product of all lists, at most 200,000 points (lga.sweeps.spec.MAX_POINTS).
       A parameter may not be both in `set` and in `axes`. Parameters, types and ranges as for
       `set`; values are distinct as canonical text (0.1 and 0.10 are one value), checked by
-      lga.sweep after the types.
+      lga.sweeps.spec after the types.
   outputs:
     type: array
     minItems: 1
@@ -68,7 +68,7 @@ properties:
       Files each point writes: trace (per-step Parquet), summary (one row per seed), snapshots
       (packed npz), entropy (ensemble entropy per step), spacetime (per-row density per step).
       Aggregates (summary/stats/critical tables) need `summary`. The allowed names are added
-      from the package (lga.sweep.OUTPUT_FILES).
+      from the package (lga.sweeps.points.OUTPUT_FILES).
   snapshot_every:
     type: integer
     minimum: 1

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 from workflow_io import log_to
 
-from lga.batch import file_digest, read_manifests
+from lga.analysis.stats import point_stats
 from lga.io import read_many, write_table
-from lga.stats import point_stats
+from lga.sweeps.batch import file_digest, read_manifests
 
 
 def summary_paths(inputs, points, root):

@@ -11,7 +11,12 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
-from lga.clogging import compare_size_laws, fit_avalanche_tail, mean_size, scaled_size_histograms
+from lga.analysis.clogging import (
+    compare_size_laws,
+    fit_avalanche_tail,
+    mean_size,
+    scaled_size_histograms,
+)
 from lga.io import read_frame
 
 

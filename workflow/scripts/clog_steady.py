@@ -1,5 +1,5 @@
 """Avalanches and clog times of a recirculating sweep with the protocol's additions removed
-(issue 24, repairs 3 and 4; lga.avalanches): per avalanche its size and flowing time, the
+(issue 24, repairs 3 and 4; lga.analysis.avalanches): per avalanche its size and flowing time, the
 fresh fill's avalanche and failed pulses left out, the avalanche still flowing at the end of a
 run kept as censored; per outlet width the mean size (all particles / clogs) with its bootstrap
 CI, and the time to clog in the recirculating steady state (exponential MLE with its exact
@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
-from lga.avalanches import avalanche_records, censored_mean_size, fit_size_laws
-from lga.clogging import clog_time, exponential_gof
+from lga.analysis.avalanches import avalanche_records, censored_mean_size, fit_size_laws
+from lga.analysis.clogging import clog_time, exponential_gof
 from lga.io import read_frame
 
 Z95 = 1.959963984540054

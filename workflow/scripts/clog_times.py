@@ -3,14 +3,14 @@
 Outputs (one sweep, `results/sweeps/SWEEP/`):
 
 * `first_clog.parquet`: one row per run: the axis columns, `point`, and the columns of
-  `lga.clogging.first_clog` (`seed`, `time`, `clogged`, `end`, `initial_particles`,
+  `lga.analysis.clogging.first_clog` (`seed`, `time`, `clogged`, `end`, `initial_particles`,
   `exits_before`), plus `jammed` and `last_exit_step` of the run's summary row;
 * `clog_time.parquet`: one row per point: the axis columns, `n_runs`, `n_clogs`, `n_emptied`,
   `n_end` (censored runs by reason), `n_reopened` (runs that clogged, flowed again and so do
   not end jammed, or end jammed after a later clog: first clog != last exit + 1), `tau`,
   `tau_low`, `tau_high`, `tau_status`, `tau_method`, `rate`, `rate_low`, `rate_high`,
-  `exposure` (`lga.clogging.clog_time`), `gof_statistic`, `gof_p_value`, `weibull_shape`,
-  `weibull_scale`, `gof_status`, `gof_method` (`lga.clogging.exponential_gof`),
+  `exposure` (`lga.analysis.clogging.clog_time`), `gof_statistic`, `gof_p_value`, `weibull_shape`,
+  `weibull_scale`, `gof_status`, `gof_method` (`lga.analysis.clogging.exponential_gof`),
   `median_clog` (median of the clogged runs' times, NaN if none), `confidence`;
 * `survival.parquet`: the Kaplan-Meier curve of each point: axis columns, `time`,
   `survival`, `low`, `high`, `at_risk`, `events`, `method`, and `kind`: `start` (time 0,
@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, write_table
 
-from lga.clogging import clog_time, exponential_gof, first_clog, kaplan_meier
+from lga.analysis.clogging import clog_time, exponential_gof, first_clog, kaplan_meier
 from lga.io import read_frame
 
 

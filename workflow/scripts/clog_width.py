@@ -1,10 +1,10 @@
 """Critical outlet width D_c (logistic fit of jam vs outlet width) of a sweep.
 
 One row per combination of the sweep's axes other than `outlet_width` (per density, for the
-clogging sweep). Columns from `lga.clogging.critical_width`, prefixed `d_c_` except `d_c`
+clogging sweep). Columns from `lga.analysis.clogging.critical_width`, prefixed `d_c_` except `d_c`
 itself: d_c, d_c_low, d_c_high, d_c_width, d_c_status, d_c_method, d_c_n_runs, d_c_n_widths,
 d_c_separated_fraction, d_c_upper, d_c_gof_deviance, d_c_gof_p (the logistic's goodness of
-fit, lga.stats.logistic_gof); then confidence and n_resamples. The physical cap of the
+fit, lga.analysis.stats.logistic_gof); then confidence and n_resamples. The physical cap of the
 width (`d_upper`, which closes brackets the data leave open) is the container's inner width
 W - 2.
 """
@@ -14,7 +14,7 @@ import logging
 import pandas as pd
 from workflow_io import fit_job, log_to, write_table
 
-from lga.clogging import critical_width
+from lga.analysis.clogging import critical_width
 from lga.io import read_frame
 
 

@@ -1,8 +1,8 @@
-"""Steady discharge rate of every point of a hopper sweep (lga.discharge), and for the outlet
+"""Steady discharge rate of every point of a hopper sweep (lga.analysis.discharge), and for the outlet
 width sweep the Beverloo fits Q = C (D - k)^beta, beta free and beta = 3/2, on the wall-free
 widths (``params.max_width``) and on all widths, each with its chi-square goodness of fit.
 
-Per point: the plateau window found from the data (``lga.discharge.plateau_window`` on the
+Per point: the plateau window found from the data (``lga.analysis.discharge.plateau_window`` on the
 mean outflow of the point's runs), each run's mean outflow on it, and the mean over runs with
 its bootstrap CI. The fill height is the initial particle count over the fluid cells of a full
 row (rows of a packing settled one grain per cell), also in units of the container width.
@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
-from lga.discharge import discharge_rate, fit_beverloo
+from lga.analysis.discharge import discharge_rate, fit_beverloo
 from lga.io import read_frame
 
 

@@ -10,8 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import plotting
 
+from lga.analysis.reference import FIG13_FLOW, fig13_shape
 from lga.io import SWEEP_KEY, read_frame, read_meta
-from lga.paper import FIG13_FLOW, fig13_shape
 
 FLOW, JAM = "C0", "C3"
 

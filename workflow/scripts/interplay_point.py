@@ -2,7 +2,7 @@
 seed, measure each run in memory, write one row per run and the event-triggered profiles.
 
 The row densities of a 400-row column at every step are too large to keep, so each run goes
-straight through ``lga.interplay`` (docs/validation.md, "Jamming and density waves in one
+straight through ``lga.analysis.interplay`` (docs/validation.md, "Jamming and density waves in one
 container"): the outlet-region density before each clog and at random flowing times, the clog
 hazard with and without a dense outlet, the compaction front of every clog, and the waves in
 bands of rows at several distances from the outlet. Seeds run a few at a time (memory).
@@ -15,9 +15,10 @@ from types import SimpleNamespace
 import numpy as np
 from workflow_io import log_to
 
-from lga import interplay as ip
 from lga import io
-from lga.sim import RunOptions, run_scene
+from lga.analysis import interplay as ip
+from lga.options import RunOptions
+from lga.sim import run_scene
 
 #: seeds simulated together (the row records of one 400 x 30,000 run take about 100 MB)
 CHUNK = 2

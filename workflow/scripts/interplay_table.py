@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to
 
-from lga import interplay as ip
 from lga import io
-from lga.waves import velocity_ci
+from lga.analysis import interplay as ip
+from lga.analysis.waves import velocity_ci
 
 
 def main(snakemake):

@@ -1,5 +1,5 @@
 """Pipe sweep points, several per job: run every seed of each point, then measure flux, waves
-and plugs per run in memory (lga.kinematic.measure), writing one row per run
+and plugs per run in memory (lga.studies.pipe.measure), writing one row per run
 (``kinematic.parquet``) and the point's run summary (``summary.parquet``, the file ``lga run
 --summary`` writes: the sweep's points are simulated here only)."""
 
@@ -10,7 +10,7 @@ import numpy as np
 from workflow_io import log_to
 
 from lga import io
-from lga.kinematic import PointRun, measure, summary_result
+from lga.studies.pipe import PointRun, measure, summary_result
 
 
 def main(snakemake):

@@ -14,12 +14,12 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, write_table
 
+from lga.analysis.waves import fit_flux, velocity_ci
 from lga.io import read_frame
-from lga.waves import fit_flux, velocity_ci
 
 MEASURES = ["J", "q", "velocity", "coherence", "alpha", "shocks_early", "shocks_late",
             "moving_fraction"]  # fmt: skip
-#: plug and gap numbers (lga.plugs.plug_gap_summary), NaN in a run without plugs (left out)
+#: plug and gap numbers (lga.analysis.plugs.plug_gap_summary), NaN in a run without plugs (left out)
 PLUG_MEASURES = ["rho_plug", "rho_gap", "plug_fraction", "bimodality", "q_plug", "q_gap",
                  "c_rh", "c_upper", "c_lower", "plugs"]  # fmt: skip
 #: lower CI bound of the speed above which a pattern counts as free fall (rows per step)

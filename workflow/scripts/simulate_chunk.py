@@ -1,10 +1,10 @@
 """One chunk of a sweep run with manifests (sweep key `manifests`): its points' files, each
-point's record and the chunk's manifest, through lga.batch.run_chunk. The points come in the
+point's record and the chunk's manifest, through lga.sweeps.batch.run_chunk. The points come in the
 job's params (no command line, whatever the chunk's size)."""
 
 import sys
 
-from lga.batch import run_chunk
+from lga.sweeps.batch import run_chunk
 
 if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.

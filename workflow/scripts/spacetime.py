@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import plotting
 
-from lga import waves
+from lga.analysis import waves
 from lga.io import read_frame, read_meta
 
 
@@ -31,7 +31,7 @@ def draw(ax, grid, low, high):
 
 
 def spectrum(ax, grid):
-    """Welch spectrum of the segment density with the fitted power law (lga.waves protocol)."""
+    """Welch spectrum of the segment density with the fitted power law (lga.analysis.waves protocol)."""
     rho = grid.to_numpy().T[waves.PIPE_SKIP :]  # (T, H)
     seg = waves.segment_density(rho, waves.PIPE_SEGMENT)
     freqs, power = waves.power_spectrum(seg, nperseg=min(waves.PIPE_NPERSEG, seg.size))

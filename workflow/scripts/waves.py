@@ -1,5 +1,5 @@
 """Per-run density-wave numbers of a sweep with space-time output (the pipe protocol of
-docs/validation.md, lga.waves.pipe_wave_summary): one row per point and seed."""
+docs/validation.md, lga.analysis.waves.pipe_wave_summary): one row per point and seed."""
 
 import logging
 
@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
+from lga.analysis.waves import pipe_wave_summary
 from lga.io import read_frame
-from lga.waves import pipe_wave_summary
 
 
 def spacetime_grids(path):
@@ -30,7 +30,7 @@ def waves(paths, points, sweep, out):
                                                    "wall_roughness") if k in params}})  # fmt: skip
             logging.info("%s seed %d: %s", point, seed, summary)
     frame = pd.DataFrame(rows)
-    write_table(frame, out, {"sweep": sweep, "protocol": "lga.waves.pipe_wave_summary"})
+    write_table(frame, out, {"sweep": sweep, "protocol": "lga.analysis.waves.pipe_wave_summary"})
     logging.info("%s: %d runs; mean speed %.4f", sweep, len(frame), np.mean(frame["velocity"]))
 
 

@@ -26,8 +26,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
-from .clogging import compare_size_laws
-from .stats import CI
+from lga.analysis.clogging import compare_size_laws
+from lga.analysis.stats import CI
 
 __all__ = ["avalanche_records", "censored_mean_size", "fit_size_laws"]
 
@@ -122,7 +122,7 @@ class SizeLaw(NamedTuple):
     """One law fitted to ``ln <s>`` against ``D`` (:func:`fit_size_laws`).
 
     ``law``: ``"power-n"`` (``a + c D^n``, ``n`` free), ``"power-2"`` (``n = 2``), ``"power-1"``
-    (``n = 1``) or ``"divergence"``; ``params``: name -> :class:`lga.stats.CI` (Wald intervals
+    (``n = 1``) or ``"divergence"``; ``params``: name -> :class:`lga.analysis.stats.CI` (Wald intervals
     of ``a``, ``c``; profile-likelihood interval of ``n``); ``chi2``, ``dof``, ``pvalue``
     (chi-square goodness of fit), ``rejected`` (``pvalue < 1 - confidence``: then the intervals
     describe a wrong model), ``aic``; ``lr_pvalue``: for the fixed-``n`` laws the likelihood-
@@ -153,7 +153,7 @@ def fit_size_laws(width, mean, se, confidence=0.95, n_bounds=(0.05, 8.0)) -> lis
     """Fit ``<s>(D)``: ``exp(a + c D^n)`` with ``n`` free, ``n = 2``, ``n = 1``, and a divergence.
 
     Weighted least squares on ``y = ln <s>`` with ``sigma_y = se / <s>`` (as
-    :func:`lga.clogging.compare_size_laws`, whose divergence fit is reused). For fixed ``n``
+    :func:`lga.analysis.clogging.compare_size_laws`, whose divergence fit is reused). For fixed ``n``
     the model is linear in ``(a, c)``; ``n`` is found by minimising the profile ``chi2(n)``
     over ``n_bounds`` (grid, then a bounded scalar search), with the profile interval
     ``{n : chi2(n) - chi2_min <= chi2_{1, confidence}}`` (an end of ``n_bounds`` where it stays

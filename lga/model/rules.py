@@ -18,7 +18,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .lattice import ANGLE, MOVING, opposite, rotate
+from lga.model.lattice import ANGLE, MOVING, opposite, rotate
 
 THIRD = Fraction(1, 3)
 

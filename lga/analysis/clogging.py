@@ -19,7 +19,7 @@ PRE 71, 051303, 2005; Janda et al., EPL 84, 44002, 2008; Thomas & Durian, PRL 11
 * :func:`compare_size_laws`: ``<s>`` against ``D``, ``ln <s> = a + c D^2`` (no critical width)
   against the divergence ``<s> = A (D_c - D)^(-gamma)``, compared by AIC.
 
-As in :mod:`lga.stats`, results are NamedTuples whose ``status`` / ``method`` fields say how
+As in :mod:`lga.analysis.stats`, results are NamedTuples whose ``status`` / ``method`` fields say how
 each number was made; bootstraps are reproducible from ``seed``; degenerate data give finite,
 labelled bounds (``inf`` only where a bound is genuinely open, and said so), never NaN.
 
@@ -37,8 +37,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
-from lga import stats as _stats
-from lga.stats import CI, critical_density, mean_ci
+from lga.analysis import stats as _stats
+from lga.analysis.stats import CI, critical_density, mean_ci
 
 __all__ = [
     "ClogTime",
@@ -64,7 +64,7 @@ __all__ = [
 # input checking
 
 
-# the same checks as lga.stats (one definition)
+# the same checks as lga.analysis.stats (one definition)
 _finite_1d = _stats._as_finite_1d
 _bool_1d = _stats._as_bool_1d
 _confidence = _stats._check_confidence
@@ -91,12 +91,12 @@ class CriticalWidth(NamedTuple):
         interval (other statuses); always finite, ``low <= d_c <= high``.
     width : float
         Transition width ``w`` of ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))`` for ``"ok"``;
-        otherwise the bracket width, a placeholder scale (as in :func:`lga.stats.fit_logistic`).
+        otherwise the bracket width, a placeholder scale (as in :func:`lga.analysis.stats.fit_logistic`).
     status : str
         ``"ok"``, ``"separated"``, ``"quasi-separated"``, ``"all-jammed"``, ``"never-jammed"``,
         ``"single-width"`` or ``"no-trend"``; see :func:`critical_width`.
     method : str
-        How ``low`` and ``high`` were made (from :func:`lga.stats.critical_density`).
+        How ``low`` and ``high`` were made (from :func:`lga.analysis.stats.critical_density`).
     n_runs, n_widths : int
         Runs and distinct widths.
     separated_fraction : float
@@ -104,7 +104,7 @@ class CriticalWidth(NamedTuple):
     d_upper : float
         The physical upper limit of the width used to close open brackets.
     gof_deviance, gof_p : float
-        Goodness of fit of the logistic in width (:func:`lga.stats.logistic_gof`): its deviance
+        Goodness of fit of the logistic in width (:func:`lga.analysis.stats.logistic_gof`): its deviance
         and parametric-bootstrap p (NaN without a finite fit); a small p rejects the shape.
     """
 
@@ -135,7 +135,7 @@ def critical_width(
 
     Fits ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))``, ``w > 0`` (jamming becomes rarer as the
     outlet widens), by maximum likelihood on the per-run outcomes. The fit is the one of
-    :func:`lga.stats.critical_density` (logistic MLE along density with increasing probability,
+    :func:`lga.analysis.stats.critical_density` (logistic MLE along density with increasing probability,
     stratified bootstrap of runs within each width, labelled brackets), applied to the
     reflected and scaled coordinate ``x = 1 - D / d_upper``: the logistic family is closed
     under affine maps, so the MLE in ``x`` is the MLE in ``D`` (``d_c = d_upper (1 - x_c)``,
@@ -830,7 +830,7 @@ def fit_avalanche_tail(sizes, s_min=1, discrete=True, confidence=0.95) -> TailFi
 
 
 def mean_size(sizes, confidence=0.95, n_resamples=2000, seed=0) -> CI:
-    """Mean avalanche size ``<s>`` with a bootstrap CI (:func:`lga.stats.mean_ci`: BCa)."""
+    """Mean avalanche size ``<s>`` with a bootstrap CI (:func:`lga.analysis.stats.mean_ci`: BCa)."""
     return mean_ci(sizes, confidence=confidence, n_resamples=n_resamples, seed=seed)
 
 

@@ -891,7 +891,7 @@ def velocity_ci(
     """Mean over runs of a per-run number (speed, coherence, exponent...) with a bootstrap CI.
 
     The interval comes from ``scipy.stats.bootstrap`` over the runs (BCa, or percentile where
-    BCa is undefined), through :func:`lga.stats.mean_ci`, so it is the same method as the
+    BCa is undefined), through :func:`lga.analysis.stats.mean_ci`, so it is the same method as the
     project's other intervals.
 
     Parameters
@@ -915,7 +915,7 @@ def velocity_ci(
         zero-width interval labelled ``"single"`` (one value) or ``"degenerate"`` (all equal);
         no values give NaN labelled ``"empty"``. Nothing warns or raises in these cases.
     """
-    from .stats import mean_ci  # pulls in pandas: only when needed
+    from lga.analysis.stats import mean_ci  # pulls in pandas: only when needed
 
     x = np.asarray(values, dtype=float).ravel()
     if nan_policy not in ("raise", "omit"):
@@ -1049,53 +1049,6 @@ def front_speed(position, dt: float = 1.0, window: tuple[int, int] = (0, 10**9))
 
 # --------------------------------------------------------------------------------------------
 # particle flux along the pipe and the kinematic-wave test (c = dJ/drho)
-
-
-def vertical_flux(cells, periodic: bool = True) -> np.ndarray:
-    """Particles crossing a row boundary per step, from byte grids taken right after a step.
-
-    A particle in moving channel ``d`` of cell ``x`` after a step either streamed into ``x``
-    from its source cell (the neighbour of ``x`` in direction ``d + 3``) during that step, or
-    was reflected in ``x`` (bounce-back, or a mirror, which the model allows only when the
-    neighbour behind the new direction is solid). So a particle whose source is fluid moved
-    from the source to ``x``; one whose source is solid (bit 7: wall or locked cell) or off the
-    grid did not move; a rest particle did not move. The step's signed row-boundary crossings
-    are therefore exact: ``sum (r - r_source)`` over the moving particles with a fluid source
-    (``+1`` for a move down into the next row, ``-1`` up, ``0`` for a diagonal move that stays
-    in its row index; on this lattice half of the diagonal moves change the row index).
-
-    Parameters
-    ----------
-    cells : array_like of uint8, shape (..., H, W)
-        Byte grids (bit ``d`` = channel ``d``, bit 7 = solid) as written by ``lga run
-        --snapshots``, each taken right after a step.
-    periodic : bool
-        Rows wrap top to bottom (the pipe): there are ``H`` row boundaries; otherwise ``H - 1``
-        and sources off the grid do not count.
-
-    Returns
-    -------
-    ndarray of float, shape (...)
-        Net downward crossings per row boundary in the step that ended at each grid (positive
-        = along gravity): the mean flux ``J`` through a row, in particles per step. Exact for
-        that step; the mean over grids sampled at steady state is an unbiased estimate of the
-        mean flux.
-    """
-    from .plugs import boundary_flux  # lga.plugs builds on this module
-
-    x = np.asarray(cells)
-    if x.dtype != np.uint8 or x.ndim < 2:
-        raise ValueError(f"cells must be uint8 byte grids (..., H, W); got {x.dtype}, {x.shape}")
-    return crossings_flux(boundary_flux(x, periodic), periodic)
-
-
-def crossings_flux(crossings, periodic: bool = True) -> np.ndarray:
-    """:func:`vertical_flux` from the row-boundary crossings ``lga.plugs.boundary_flux`` gives
-    (shape (..., H)): their sum over the boundaries, per boundary (``H`` on a ring, else
-    ``H - 1``), for a caller that needs the crossings themselves as well."""
-    F = np.asarray(crossings)
-    H = F.shape[-1]
-    return F.sum(axis=-1) / float(H if periodic else H - 1)
 
 
 class FluxFit(NamedTuple):

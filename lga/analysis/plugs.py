@@ -8,14 +8,14 @@ two states moves at the Rankine-Hugoniot speed ``(q_plug - q_gap) / (rho_plug - 
 module measures what that reading needs, per run:
 
 * :func:`boundary_flux`: the exact particle flux through each row boundary at a step (the
-  per-row version of :func:`lga.waves.vertical_flux`);
+  per-row version of :func:`lga.analysis.flux.vertical_flux`);
 * :func:`otsu_threshold`: the density that splits a run's block-averaged row densities into a
   dense (plug) and a dilute (gap) class;
 * :func:`plug_gap_summary`: the plug and gap densities, the flux on each branch, their
   Rankine-Hugoniot speed, how well the two classes separate, and the speeds of the upper and the
   lower front of the plugs, each followed on its own.
 
-Conventions as in :mod:`lga.waves`: ``rho[t, y]`` per record and row, row 0 at the top, speeds in
+Conventions as in :mod:`lga.analysis.waves`: ``rho[t, y]`` per record and row, row 0 at the top, speeds in
 rows per step, positive downward (an upward front is negative).
 """
 
@@ -26,7 +26,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy import ndimage, stats
 
-from .waves import PIPE_BLOCK, PIPE_SKIP, _as_spacetime, _opening, wave_velocity
+from lga.analysis.flux import boundary_flux
+from lga.analysis.waves import PIPE_BLOCK, PIPE_SKIP, _as_spacetime, _opening, wave_velocity
 
 __all__ = [
     "PlugGap",
@@ -42,67 +43,10 @@ PLUG_SMOOTH = 5
 #: shortest plug or gap kept, in rows (shorter runs of one class are noise)
 PLUG_MIN_WIDTH = 3
 #: standard deviation (rows) of the Gaussian that turns front positions into a field whose
-#: ridge speed :func:`lga.waves.wave_velocity` can follow
+#: ridge speed :func:`lga.analysis.waves.wave_velocity` can follow
 FRONT_SIGMA = 1.5
 #: lags (in blocks) over which the front ridges are followed: the pipe protocol's 10 blocks
 FRONT_LAGS = 10
-
-
-def boundary_flux(cells, periodic: bool = True) -> np.ndarray:
-    """Net downward crossings of the boundary above each row, in the step ending at a grid.
-
-    The per-row version of :func:`lga.waves.vertical_flux` (same reasoning: a particle in
-    moving channel ``d`` of cell ``x`` whose source cell ``x - e_d`` is fluid streamed from it in
-    that step). A move from row ``r - 1`` into row ``r`` crosses boundary ``r`` downward (+1); a
-    move from row ``r + 1`` into row ``r`` crosses boundary ``r + 1`` upward (-1).
-
-    Parameters
-    ----------
-    cells : array_like of uint8, shape (..., H, W)
-        Byte grids (bit ``d`` = channel ``d``, bit 7 = solid), each taken right after a step.
-    periodic : bool
-        Rows wrap (the pipe): boundary 0 lies between rows ``H - 1`` and 0. Otherwise boundary
-        0 is the top edge, where nothing crosses.
-
-    Returns
-    -------
-    ndarray of int64, shape (..., H)
-        ``F[..., r]``: particles that crossed from row ``r - 1`` to row ``r`` minus those that
-        crossed back. ``F.sum(-1) / H`` is :func:`lga.waves.vertical_flux` on a ring.
-    """
-    from .lattice import neighbour_offset, opposite
-
-    x = np.asarray(cells)
-    if x.dtype != np.uint8 or x.ndim < 2:
-        raise ValueError(f"cells must be uint8 byte grids (..., H, W); got {x.dtype}, {x.shape}")
-    H, W = x.shape[-2:]
-    fluid = 1 - (x >> 7)
-    out = np.zeros(x.shape[:-1], dtype=np.int64)
-    # one pass per direction and column parity (the source offset is the same for all the
-    # columns of one parity), on every row and grid at once
-    for d in range(1, 7):
-        for parity in (0, 1):
-            dr, dc = neighbour_offset(opposite(d), parity)
-            cols = np.arange(parity, W, 2)
-            cols = cols[(cols + dc >= 0) & (cols + dc < W)]
-            if dr == 0 or cols.size == 0:
-                continue  # stays in its row index, or its source is off the grid (reflected)
-            src = fluid[..., :, cols + dc]  # fluid at (r, source column)
-            if periodic:
-                src = np.roll(src, -dr, axis=-2)  # fluid at (r + dr, source column)
-            else:
-                shifted = np.zeros_like(src)  # a source above the top or below the bottom
-                if dr == -1:
-                    shifted[..., 1:, :] = src[..., :-1, :]
-                else:
-                    shifted[..., :-1, :] = src[..., 1:, :]
-                src = shifted
-            moved = (((x[..., :, cols] >> d) & 1) & src).sum(axis=-1, dtype=np.int64)
-            if dr == -1:  # came from the row above: boundary r, downward
-                out += moved
-            else:  # came from the row below: boundary r + 1, upward
-                out -= np.roll(moved, 1, axis=-1)
-    return out
 
 
 def otsu_threshold(values, bins: int = 256) -> float:
@@ -162,7 +106,7 @@ def front_fields(mask: np.ndarray, sigma: float = FRONT_SIGMA) -> tuple[np.ndarr
     The upper front of a plug is its top row (dense, the row above not), the lower front its
     bottom row (dense, the row below not). Each indicator is convolved along the rows with a
     Gaussian of ``sigma`` rows (wrapping), so that the ridge of its space-time correlation
-    (:func:`lga.waves.wave_velocity`) is the speed of that front.
+    (:func:`lga.analysis.waves.wave_velocity`) is the speed of that front.
 
     Returns
     -------
@@ -204,7 +148,7 @@ class PlugGap(NamedTuple):
         Speeds of the upper and the lower plug fronts (ridge speeds of :func:`front_fields`),
         rows per step; NaN where the front field is flat.
     upper_status, lower_status : str
-        :class:`lga.waves.WaveVelocity` status of each.
+        :class:`lga.analysis.waves.WaveVelocity` status of each.
     plugs : float
         Mean number of plugs per block.
     """
@@ -235,7 +179,7 @@ def plug_gap_summary(
 ) -> PlugGap:
     """Plugs and gaps of one pipe run, from its row densities (and, for the fluxes, its grids).
 
-    Protocol (the pipe's, ``lga.waves.pipe_wave_summary``): records ``skip ..`` of ``rho``
+    Protocol (the pipe's, ``lga.analysis.waves.pipe_wave_summary``): records ``skip ..`` of ``rho``
     averaged over blocks of ``block`` steps; each block profile is smoothed over
     :data:`PLUG_SMOOTH` rows (wrapping) and classified with the run's Otsu threshold
     (:func:`otsu_threshold` over all its blocks and rows), runs shorter than
@@ -258,7 +202,7 @@ def plug_gap_summary(
     block, skip : int
         As in ``pipe_wave_summary``.
     flux : array_like of int, shape (S, H), optional
-        ``boundary_flux(snaps)``, where the caller has it already (``lga.kinematic.measure``).
+        ``boundary_flux(snaps)``, where the caller has it already (``lga.studies.pipe.measure``).
 
     Returns
     -------

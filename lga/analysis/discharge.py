@@ -10,7 +10,7 @@
   width ``D``, with ``beta`` free and with ``beta = 3/2``, bootstrap CIs over seeds, and an AIC
   comparison of the two.
 
-As in :mod:`lga.stats`, results are NamedTuples with ``status`` / ``method`` fields, bootstraps
+As in :mod:`lga.analysis.stats`, results are NamedTuples with ``status`` / ``method`` fields, bootstraps
 are reproducible from ``seed``, and degenerate traces give labelled results rather than NaN.
 
 Only numpy, scipy and pandas are imported.
@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
-from lga.stats import mean_ci
+from lga.analysis.stats import mean_ci
 
 __all__ = [
     "BeverlooFit",
@@ -249,7 +249,7 @@ class DischargeRate(NamedTuple):
     low, high : float
         Bootstrap confidence interval over runs (seeds).
     method : str
-        From :func:`lga.stats.mean_ci`: ``"bootstrap-bca"``, ``"bootstrap-percentile"``,
+        From :func:`lga.analysis.stats.mean_ci`: ``"bootstrap-bca"``, ``"bootstrap-percentile"``,
         ``"degenerate"`` or ``"single"``.
     per_run : numpy.ndarray
         The rate of each run on the window.
@@ -274,7 +274,7 @@ def discharge_rate(
 
     The window is :func:`plateau_window` of all runs together (one window, so that every run is
     measured over the same steps); each run's rate is its mean outflow per step on it, and the
-    interval is :func:`lga.stats.mean_ci` of the per-run rates (runs resampled with
+    interval is :func:`lga.analysis.stats.mean_ci` of the per-run rates (runs resampled with
     replacement).
 
     Parameters
@@ -284,7 +284,7 @@ def discharge_rate(
     smooth, tol : optional
         Passed to :func:`plateau_window`.
     confidence, n_resamples, seed : optional
-        Passed to :func:`lga.stats.mean_ci`.
+        Passed to :func:`lga.analysis.stats.mean_ci`.
 
     Returns
     -------

@@ -68,8 +68,8 @@ try:  # Numba internals: checked by cache_hooks_missing, with a fallback to the 
 except ImportError:  # pragma: no cover - a Numba release that moved it
     FunctionCache = object
 
-from .bitops import ONES, U0, U1, U64, dn, next_word, popcount, take, take6, tsc, up
-from .lattice import neighbour_offset
+from lga.engine.bitops import ONES, U0, U1, U64, dn, next_word, popcount, take, take6, tsc, up
+from lga.model.lattice import neighbour_offset
 
 # kinds of random decisions; in "given decisions" mode (tests) they are read from an array
 K_G2, K_G6, K_G1, K_G0, K_G3, K_G5, K_SIDE, K_H4, K_T4 = range(9)  # gravity: six in a row
@@ -402,7 +402,7 @@ def _cell(plane, r, c, npad):
 
 
 #: (row, column) offset of the neighbour in direction d of a cell in an even (0) or odd (1)
-#: column: lga.lattice.neighbour_offset as a table the compiled code reads
+#: column: lga.model.lattice.neighbour_offset as a table the compiled code reads
 OFFSETS = np.array([[(0, 0)] + [neighbour_offset(d, parity) for d in range(1, 7)]
                     for parity in (0, 1)], dtype=np.int64)  # fmt: skip
 

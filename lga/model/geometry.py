@@ -7,8 +7,8 @@ from functools import cached_property
 
 import numpy as np
 
-from .lattice import MOVING, neighbour_grid
-from .rules import mirror_table
+from lga.model.lattice import MOVING, neighbour_grid
+from lga.model.rules import mirror_table
 
 
 @dataclass(frozen=True, eq=False)

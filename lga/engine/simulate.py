@@ -1,7 +1,7 @@
 """The engine's Python side: packing between bytes and bit planes, and running the kernel.
 
 The engine never imports pandas, pyarrow or matplotlib; it takes and returns NumPy arrays.
-:class:`Geometry` lives in :mod:`lga.geometry` (and is importable from here too).
+:class:`Geometry` lives in :mod:`lga.model.geometry` (and is importable from here too).
 """
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernels
-from .bitops import threshold, thresholds
-from .geometry import Geometry
-from .kernelmode import kernel_mode, resolve
-from .lattice import MOVING, PARTICLES, SOLID_BIT, opposite
+from lga.engine import kernels
+from lga.engine.bitops import threshold, thresholds
+from lga.engine.mode import kernel_mode, resolve
+from lga.model.geometry import Geometry
+from lga.model.lattice import MOVING, PARTICLES, SOLID_BIT, opposite
 
 #: site updates per kernel call at most: Python acts on a signal (Ctrl-C) only between calls,
 #: so a long run is split into calls of about a second or less (0.1-0.3 s at 1-3 G updates/s)
@@ -396,8 +396,8 @@ def simulate(
     max_avalanches : int
         Avalanches recorded per replica (with recirculation); later ones are counted only.
     kernel : {"specialised", "shared", "auto"}, optional
-        The compiled form of the kernel (:mod:`lga.kernelmode`; default ``$LGA_KERNEL``, else
-        "specialised"; "auto" picks by the run's size, :func:`lga.kernelmode.resolve`). The
+        The compiled form of the kernel (:mod:`lga.engine.mode`; default ``$LGA_KERNEL``, else
+        "specialised"; "auto" picks by the run's size, :func:`lga.engine.mode.resolve`). The
         results do not depend on it.
     """
     kernel = kernel_mode(kernel)
@@ -423,7 +423,7 @@ def simulate(
     thr = probs.kernel_thresholds(H)
     nw = words_per_column(H)
     if progress is True:
-        from .progress import ProgressBar
+        from lga.progress import ProgressBar
 
         progress = ProgressBar(steps, R)
     elif progress is False:

@@ -3,7 +3,7 @@
 The container is a tall recirculating silo (``config/sweeps/interplay.yaml``): a flowing column
 carries the upward density waves of the pipe down to an outlet that clogs; every clog is broken
 after ``clog_steps`` steps without an exit and the flow restarts. The functions here take one
-run's row densities ``rho[t, y]`` (every step, row 0 at the top, as in :mod:`lga.waves`) and its
+run's row densities ``rho[t, y]`` (every step, row 0 at the top, as in :mod:`lga.analysis.waves`) and its
 clog records (:meth:`lga.sim.Result.avalanches`); nothing here needs the simulator.
 
 * :func:`flowing_intervals`: the steps in which the outlet flows (restart to last exit);
@@ -17,7 +17,7 @@ clog records (:meth:`lga.sim.Result.avalanches`); nothing here needs the simulat
   and its speed (``scipy.stats.linregress``);
 * :func:`band_waves`: wave speed, amplitude, coherence and spectrum exponent in bands of rows
   at given distances from the outlet, on the flowing stretches of a run;
-* :func:`logistic_gof`: goodness of fit of the logistic jam curve (:func:`lga.stats.fit_logistic`)
+* :func:`logistic_gof`: goodness of fit of the logistic jam curve (:func:`lga.analysis.stats.fit_logistic`)
   to per-run outcomes: deviance and Pearson chi-square, with a parametric-bootstrap p-value.
 """
 
@@ -28,14 +28,9 @@ from typing import NamedTuple
 import numpy as np
 from scipy import ndimage, stats
 
-from .stats import bootstrap_warnings_off
-from .stats import logistic_gof as stats_logistic_gof
-from .waves import (
-    power_spectrum,
-    ridge_coherence,
-    spectrum_exponent,
-    wave_velocity,
-)
+from lga.analysis.stats import bootstrap_warnings_off
+from lga.analysis.stats import logistic_gof as stats_logistic_gof
+from lga.analysis.waves import power_spectrum, ridge_coherence, spectrum_exponent, wave_velocity
 
 __all__ = [
     "Front",
@@ -392,7 +387,7 @@ class LogisticGoF(NamedTuple):
 
 def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
     """Goodness of fit of ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` to per-run
-    outcomes: :func:`lga.stats.logistic_gof` (grouped deviance and Pearson statistic, their
+    outcomes: :func:`lga.analysis.stats.logistic_gof` (grouped deviance and Pearson statistic, their
     asymptotic chi-square tails, and the parametric-bootstrap p to read) as a
     :class:`LogisticGoF`, whose ``n_resamples`` is the number of replicates with a finite refit.
     """

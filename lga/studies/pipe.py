@@ -1,10 +1,10 @@
 """One pipe sweep point measured in memory: flux, waves, plugs and the run summary.
 
 The space-time diagram of a 10-seed x 10,000-step point is about 20 million rows, so it is not
-written: each run's row densities go straight into :func:`lga.waves.pipe_wave_summary` (the pipe
+written: each run's row densities go straight into :func:`lga.analysis.waves.pipe_wave_summary` (the pipe
 protocol of docs/validation.md), the flux is measured from byte grids taken every
-``flux_every`` steps (:func:`lga.waves.vertical_flux`: the exact row-boundary crossings of the
-step ending at each grid), the plugs and gaps (:func:`lga.plugs.plug_gap_summary`: their
+``flux_every`` steps (:func:`lga.analysis.flux.vertical_flux`: the exact row-boundary crossings of the
+step ending at each grid), the plugs and gaps (:func:`lga.analysis.plugs.plug_gap_summary`: their
 densities, the flux on each branch, the speeds of the upper and lower plug fronts) from the
 same data. The same run also gives the point's run summary, so the point is simulated once
 (docs/outputs.md, "summary").
@@ -17,14 +17,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .plugs import boundary_flux, plug_gap_summary
-from .sim import Result, RunOptions, run_scene
-from .waves import PIPE_SKIP, crossings_flux, pipe_wave_summary
+from lga.analysis.flux import boundary_flux, crossings_flux
+from lga.analysis.plugs import plug_gap_summary
+from lga.analysis.waves import PIPE_SKIP, pipe_wave_summary
+from lga.options import RunOptions
+from lga.sim import Result, run_scene
 
 
 @dataclass(frozen=True)
 class PointRun:
-    """How a pipe sweep point is run: the sweep's run options (lga.sweep.Sweep)."""
+    """How a pipe sweep point is run: the sweep's run options (lga.sweeps.spec.Sweep)."""
 
     steps: int
     seeds: int

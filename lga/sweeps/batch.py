@@ -1,18 +1,18 @@
-"""Run several points of a sweep in one process: ``python -m lga.batch``.
+"""Run several points of a sweep in one process: ``python -m lga.sweeps.batch``.
 
 A sweep point run through ``lga run`` costs a process start (Python, NumPy, Numba, the kernel
 loaded from its cache: about a second), which is more than the simulation of a small point. The
-workflow therefore gives one job a *chunk* of consecutive points (``lga.sweep.chunks``) and runs
+workflow therefore gives one job a *chunk* of consecutive points (``lga.sweeps.spec.chunks``) and runs
 them here, one after the other, in one process. Each point gets exactly the files ``lga run``
 would write for it (same columns, values and metadata), each written atomically (under a
 temporary name, renamed when complete), in ``ROOT/POINT/``, and its own log
 ``LOG_DIR/POINT.log`` with the lines ``lga run`` prints::
 
-    python -m lga.batch jam --set g=0.2 --set p=0.1 --axes '{"density": ["0.1", "0.2"]}' \\
+    python -m lga.sweeps.batch jam --set g=0.2 --set p=0.1 --axes '{"density": ["0.1", "0.2"]}' \\
         --slice 0:2 --seeds 0-29 --steps 5000 --outputs summary,trace --record-every 10 \\
         --root results/sweeps/jam_density --log-dir results/logs/simulate/jam_density
 
-The points are the product of ``--axes`` expanded by :func:`lga.sweep.expand_points`, so their
+The points are the product of ``--axes`` expanded by :func:`lga.sweeps.points.expand_points`, so their
 names are the workflow's; ``--slice START:STOP`` picks a chunk of them (default: all).
 ``--skip-complete`` leaves out a point whose every output file already exists (a file with its
 final name is complete, since it was renamed only after it was written): a killed batch, rerun
@@ -22,7 +22,7 @@ it runs the job; there a killed chunk reruns whole.
 
 A large sweep's chunk job (sweep key ``manifests``) declares only its manifest and runs through
 :func:`run_chunk` (``workflow/scripts/simulate_chunk.py``): beside its files each point gets a
-record ``POINT/point.json`` (its parameter key, :func:`lga.sweep.point_key`, and the SHA-256
+record ``POINT/point.json`` (its parameter key, :func:`lga.sweeps.spec.point_key`, and the SHA-256
 of every file), written last and atomically, so a point with a record is complete. A rerun of
 the chunk (its points or their parameters changed, or it was killed) skips every point whose
 record has the same key and whose files still have the recorded checksums, and simulates the
@@ -40,10 +40,12 @@ import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from . import io
-from .cli import parse_seeds, parse_sets
-from .scenes import SCENES, ParameterError
-from .sweep import OUTPUT_FILES, expand_points, point_key
+from lga import io
+from lga.errors import ParameterError
+from lga.model.scenes import SCENES
+from lga.options import parse_seeds, parse_sets
+from lga.sweeps.points import OUTPUT_FILES, expand_points
+from lga.sweeps.spec import point_key
 
 #: a point's record in its folder (chunk jobs with manifests)
 RECORD = "point.json"
@@ -87,7 +89,7 @@ def parse_slice(text: str | None, n: int) -> tuple[int, int]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m lga.batch", description="Run sweep points.")
+    ap = argparse.ArgumentParser(prog="python -m lga.sweeps.batch", description="Run sweep points.")
     ap.add_argument("scene", help=f"one of {', '.join(SCENES)}")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scene parameter held fixed (repeatable)")  # fmt: skip
@@ -110,7 +112,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from .sim import RunOptions, run_scene
+    from lga.options import RunOptions
+    from lga.sim import run_scene
 
     scene = SCENES.get(args.scene)
     if scene is None:
@@ -239,7 +242,8 @@ def run_chunk(
     the point simulated, its files written, then its record. The manifest (sweep, chunk, and
     each point's record, in the order given) is written at ``manifest`` last, atomically.
     """
-    from .sim import RunOptions, run_scene
+    from lga.options import RunOptions
+    from lga.sim import run_scene
 
     out = out or sys.stdout
     root = Path(root)
@@ -309,14 +313,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run(args)
     except (ParameterError, FileNotFoundError) as err:
-        print(f"lga.batch: error: {err}", file=sys.stderr)
+        print(f"lga.sweeps.batch: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         # Ctrl-C: the points written so far are removed (the workflow reruns the chunk whole),
         # unless --skip-complete is to resume from them
         if not args.skip_complete:
             io.remove_written(mark)
-        print("lga.batch: interrupted", file=sys.stderr)
+        print("lga.sweeps.batch: interrupted", file=sys.stderr)
         return 130
 
 

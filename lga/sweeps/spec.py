@@ -9,7 +9,7 @@ are computed in one place:
 * :func:`merge`: overrides (config key ``sweep_overrides``) merged onto a sweep file;
 * :func:`sweep_schema`: the JSON schema of a sweep file; its scene part (the scenes, which
   parameters each has, their types and ranges) is generated from the tables of
-  :mod:`lga.scenes`, so a parameter added there is accepted by the workflow as it is by
+  :mod:`lga.model.scenes`, so a parameter added there is accepted by the workflow as it is by
   ``lga run``;
 * :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`;
 * :func:`points_per_job`, :func:`chunks`: how many points one simulation job runs (the key
@@ -20,7 +20,7 @@ are computed in one place:
 Nothing here simulates. Checking a sweep against its schema needs ``jsonschema`` and reading
 files needs ``pyyaml`` (both come with Snakemake); they are imported only when used.
 
-``python -m lga.sweep [SCHEMA]`` prints the complete sweep schema (scene part included) as JSON,
+``python -m lga.sweeps.spec [SCHEMA]`` prints the complete sweep schema (scene part included) as JSON,
 from the non-scene part in SCHEMA (default ``workflow/schemas/sweep.schema.yaml``).
 """
 
@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import itertools
 import json
 import math
 import re
@@ -38,31 +37,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from .scenes import SCENES, ParameterError, resolve, scene_schemas
-
-SINGLE_POINT = "base"  # point name of a sweep without axes
-NAME_PATTERN = "[A-Za-z][A-Za-z0-9_]*"  # sweep names (results/sweeps/NAME/...)
-
-# File each sweep output kind writes in its point's folder, and the `lga run` option writing it.
-OUTPUT_FILES = {
-    "trace": "trace.parquet",
-    "summary": "summary.parquet",
-    "snapshots": "snapshots.npz",
-    "entropy": "entropy.parquet",
-    "spacetime": "spacetime.parquet",
-    "avalanches": "avalanches.parquet",
-}
-OUTPUT_FLAGS = {
-    "trace": "--out",
-    "summary": "--summary",
-    "snapshots": "--snapshots",
-    "entropy": "--entropy",
-    "spacetime": "--spacetime",
-    "avalanches": "--avalanches",
-}
-
+from lga.errors import ParameterError, SweepError
+from lga.model.scenes import SCENES, resolve, scene_schemas
+from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, expand_points, format_value
 
 # Automatic chunking (sweep key `points_per_job: auto`): a job starts one process (about a
 # second: Python, NumPy, Numba, loading the kernel from its cache), so it should carry at least
@@ -98,56 +75,6 @@ NAME_MAX = 255 - len(".log")
 QUOTE_MAX = 200
 
 
-class SweepError(ValueError):
-    """A sweep (file, override or expansion) is invalid; the message names the key."""
-
-
-# ---------------------------------------------------------------------------- points
-def format_value(value: Any) -> str:
-    """Canonical text of a parameter value, used both in paths and on the command line.
-
-    Numbers that are equal print the same (0.1, 0.10 -> ``0.1``; 1, 1.0 -> ``1``), so a point's
-    path depends only on its values, not on how the YAML spells them. Flags print ``true`` and
-    ``false``; text prints as it is.
-    """
-    if isinstance(value, bool | np.bool_):
-        return "true" if value else "false"
-    if isinstance(value, int | np.integer):
-        return str(int(value))
-    if isinstance(value, float | np.floating):
-        return format(float(value) + 0.0, ".12g")
-    return str(value)
-
-
-def point_name(values: Mapping[str, Any]) -> str:
-    """``key=value`` pairs sorted by key and joined by ``_``; ``base`` for no values."""
-    return "_".join(f"{key}={format_value(values[key])}" for key in sorted(values)) or SINGLE_POINT
-
-
-def expand_points(axes: Mapping[str, Sequence[Any]]) -> dict[str, dict[str, str]]:
-    """Mapping point name -> ``{axis: canonical text}`` over the product of the axes.
-
-    Axes are taken in sorted order, each in its listed value order (the first point is the
-    first value of every axis). A sweep without axes has the single point ``base``. Raises
-    :class:`SweepError` when two values of an axis print the same (``0.1`` and ``0.10``).
-    """
-    keys = sorted(axes)
-    # each value's text and `key=text` once per axis, not once per point (point_name's result)
-    texts = [[(t, f"{key}={t}") for t in map(format_value, axes[key])] for key in keys]
-    points: dict[str, dict[str, str]] = {}
-    for combo in itertools.product(*texts):
-        name = "_".join(pair for _, pair in combo) or SINGLE_POINT
-        if name in points:
-            raise SweepError(f"two axis values give the same point '{name}'")
-        points[name] = {key: text for key, (text, _) in zip(keys, combo, strict=True)}
-    return points
-
-
-def seed_range(seeds: int) -> str:
-    """``lga run --seeds`` text for replicates 0 .. seeds-1."""
-    return "0" if seeds == 1 else f"0-{seeds - 1}"
-
-
 def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
     """``base`` updated by ``override``, neither changed.
 
@@ -168,7 +95,7 @@ def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any
 # ---------------------------------------------------------------------------- schema
 def sweep_schema(base: Mapping[str, Any]) -> dict[str, Any]:
     """The complete sweep schema: ``base`` (the non-scene part, as in
-    ``workflow/schemas/sweep.schema.yaml``) plus the part generated from :mod:`lga.scenes` and
+    ``workflow/schemas/sweep.schema.yaml``) plus the part generated from :mod:`lga.model.scenes` and
     :data:`OUTPUT_FILES`: the ``scene`` names, the ``outputs`` names and, per scene, which
     parameters ``set`` and ``axes`` take with their types, ranges and choices.
     """
@@ -185,7 +112,7 @@ def sweep_schema(base: Mapping[str, Any]) -> dict[str, Any]:
             "type": "object",
             "propertyNames": names,
             "properties": {
-                # distinct values: checked by lga.sweep.check_axes once the types are known
+                # distinct values: checked by lga.sweeps.spec.check_axes once the types are known
                 # (jsonschema's uniqueItems compares every pair when it cannot sort them)
                 key: {"type": "array", "minItems": 1, "items": fragment}
                 for key, fragment in params.items()
@@ -210,8 +137,7 @@ def sweep_schema(base: Mapping[str, Any]) -> dict[str, Any]:
 
 def option_maxima() -> dict[str, int]:
     """Largest value of each integer run option of a sweep file, as ``lga run`` allows it."""
-    from .cli import MAX_SEEDS
-    from .sim import OPTION_RANGES
+    from lga.options import MAX_SEEDS, OPTION_RANGES
 
     keys = ("steps", "record_every", "snapshot_every", "quiet_steps", "precision_bits")
     return {"seeds": MAX_SEEDS, **{key: OPTION_RANGES[key][1] for key in keys}}
@@ -440,7 +366,7 @@ class Sweep:
     cells: int = 0  # cells (H x W) of the sweep's largest grid
     job_points: int | str = "auto"  # key `points_per_job`: a number or "auto"
     manifests: bool | str = "auto"  # key `manifests`: chunk manifests (see manifest_chunks)
-    adapt: Any = None  # key `adapt`: a lga.adapt.Design (points are then the slices)
+    adapt: Any = None  # key `adapt`: a lga.sweeps.adapt.Design (points are then the slices)
 
     def params(self, point: str) -> dict[str, str]:
         """Every parameter the sweep gives at ``point`` (fixed first, then the axes), as text."""
@@ -490,7 +416,8 @@ def check_run(sweep: Mapping[str, Any], shapes: set[tuple[int, int]], recirculat
     ``recirculate``, and the memory of a run (:func:`lga.sim.check_memory` on the largest
     grids, against this machine's available memory or the sweep's ``resources: mem_mb``,
     whichever is larger)."""
-    from .sim import RunOptions, available_memory, check_memory
+    from lga.options import RunOptions
+    from lga.sim import available_memory, check_memory
 
     outputs = sweep["outputs"]
     if "avalanches" in outputs and not recirculates:
@@ -528,7 +455,7 @@ def expand(
 
     ``name`` is the default of the key ``name`` (the file name without ``.yaml``). Besides the
     schema, checks what it cannot: a valid name, no parameter both fixed and swept, distinct
-    points, and every point through :func:`lga.scenes.resolve` (ranges that depend on other
+    points, and every point through :func:`lga.model.scenes.resolve` (ranges that depend on other
     parameters: ``outlet_width`` against ``W``, an even ``W`` with periodic wrap, a fill the
     particles fit in, ...). Raises :class:`SweepError` starting with ``where``.
     """
@@ -536,7 +463,8 @@ def expand(
         raise SweepError(f"{where}: expected a mapping of sweep keys")
     sweep = copy.deepcopy(raw)
     if isinstance(sweep.get("adapt"), dict):
-        from .adapt import AdaptError, check_keys
+        from lga.errors import AdaptError
+        from lga.sweeps.design import check_keys
 
         try:
             check_keys(sweep["adapt"], where)
@@ -569,7 +497,7 @@ def expand(
     cells = 0
     shapes: set[tuple[int, int]] = set()
     recirculates = True
-    cache: dict = {}  # conversions and fill checks shared by the points (lga.scenes.resolve)
+    cache: dict = {}  # conversions and fill checks shared by the points (lga.model.scenes.resolve)
     for point, values in points.items():
         try:
             check_name("point", point)
@@ -613,8 +541,9 @@ def expand(
 
 
 def adapt_design(sweep: dict[str, Any], where: str):
-    """The :class:`lga.adapt.Design` of a schema-checked sweep with an ``adapt`` block."""
-    from .adapt import AdaptError, check_block
+    """The :class:`lga.sweeps.adapt.Design` of a schema-checked sweep with an ``adapt`` block."""
+    from lga.errors import AdaptError
+    from lga.sweeps.design import check_block
 
     try:
         return check_block(sweep, scene_schemas()[sweep["scene"]], where)
@@ -700,7 +629,7 @@ def manifest_chunks(sweep: Sweep) -> dict[str, list[str]]:
 def point_key(spec: Mapping[str, Any]) -> str:
     """Digest (SHA-256, hex) of a point's run as a mapping: scene, parameters as text, seeds,
     steps, master seed, run options of its outputs and the model (package version and scene
-    defaults; :func:`lga.batch.run_chunk` builds it). A chunk job skips a point whose files
+    defaults; :func:`lga.sweeps.batch.run_chunk` builds it). A chunk job skips a point whose files
     were written under the same key."""
     text = json.dumps(spec, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()

@@ -1,6 +1,6 @@
 """Which compiled form of the kernel the runs use, set by ``$LGA_KERNEL`` (docs/performance.md).
 
-``specialised`` (the default) compiles :func:`lga.kernels.run` for each rule set with its flags
+``specialised`` (the default) compiles :func:`lga.engine.kernels.run` for each rule set with its flags
 as constants: faster steps, one compile and one cache entry per rule set. ``shared`` runs every
 rule set on one compiled kernel that tests the flags: one compile serves them all (the test
 suite's choice). ``auto`` takes the specialised kernel for a run of at least

@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .engine import Geometry
+from lga.errors import ParameterError
+from lga.model.geometry import Geometry
 
 #: default rest-particle exclusion of the scenes with gravity, chosen by the calibration in
 #: docs/validation.md (upward pipe waves with the jam curve kept in its bounds)
@@ -27,10 +28,6 @@ LANDING = 0.3
 MU_JAM = 0.0175
 LOAD_REF_JAM = 80.0
 LOAD_EXPONENT_JAM = 3.0
-
-
-class ParameterError(ValueError):
-    """A scene parameter or run option has a bad name or value."""
 
 
 @dataclass(frozen=True)
