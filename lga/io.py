@@ -20,6 +20,7 @@ import glob
 import json
 import os
 import secrets
+import stat
 import zipfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -27,6 +28,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from lga.errors import ParameterError
 
 #: schema key of a run's metadata (``lga run`` files)
 META_KEY = b"lga"
@@ -37,9 +40,7 @@ SNAPSHOT_ARRAYS = ("cells", "locked", "steps", "seeds", "meta")
 
 
 def _bad(message: str) -> Exception:
-    """A :class:`lga.model.scenes.ParameterError` (imported here: lga.model.scenes loads the kernels)."""
-    from lga.errors import ParameterError
-
+    """A :class:`lga.errors.ParameterError`: a bad path names the option and what is allowed."""
     return ParameterError(message)
 
 
@@ -99,7 +100,7 @@ def atomic_path(path: str | os.PathLike):
     ``.NAME.XXXXXXXX.part``; the next successful write of ``path`` removes such leftovers (one
     writer per path, as in the workflow).
     """
-    path = Path(path)
+    path = _final_path(Path(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     prefix = _tmp_prefix(path.name)
     while True:
@@ -110,8 +111,14 @@ def atomic_path(path: str | os.PathLike):
         except FileExistsError:
             continue
     try:
-        yield tmp
-        os.replace(tmp, path)
+        try:
+            yield tmp
+            os.replace(tmp, path)
+        except OSError as err:  # a full disk, a quota: name the file (writers often do not)
+            if os.fspath(path) in str(err):
+                raise
+            detail = " ".join(str(err).split()) or type(err).__name__
+            raise OSError(err.errno, f"{os.fspath(path)}: could not be written ({detail})") from err
         _WRITTEN.append(path)
         # the leftovers: the prefix, 8 random characters, the suffix
         for stale in path.parent.glob(f"{glob.escape(prefix)}{'?' * 8}.part"):
@@ -122,11 +129,39 @@ def atomic_path(path: str | os.PathLike):
         raise
 
 
-def check_output_path(path: str | os.PathLike, option: str) -> Path:
-    """Raise :class:`lga.model.scenes.ParameterError` naming ``option`` unless a file can be written at ``path``.
+def _kind(path: Path) -> str | None:
+    """What ``path`` is if it exists and is neither a regular file nor a folder (``None``
+    otherwise): a FIFO, a socket, a device."""
+    try:
+        mode = path.stat().st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device")):  # fmt: skip
+        if test(mode):
+            return name
+    return None
 
-    Nothing is created: the path must not be a folder, and its nearest existing parent must be
-    a folder this process may write into (missing folders below it are created when writing).
+
+def _final_path(path: Path) -> Path:
+    """Where a file written at ``path`` lands: through a symbolic link to the file it names
+    (the link is kept), never over a FIFO, socket or device (the rename would replace the node:
+    refused, like a folder)."""
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    kind = _kind(path)
+    if kind is not None:
+        raise _bad(f"{os.fspath(path)!r}: is {kind}, not a file; choose a file path")
+    return path
+
+
+def check_output_path(path: str | os.PathLike, option: str) -> Path:
+    """Raise :class:`lga.errors.ParameterError` naming ``option`` unless a file can be written at ``path``.
+
+    Nothing is created: the path must not be a folder, a FIFO, a socket or a device, and its
+    nearest existing parent must be a folder this process may write into (missing folders below
+    it are created when writing). A symbolic link is written through: the file it names is
+    replaced, the link stays.
     """
     text = os.fspath(path)
     if not text or text.endswith(("/", os.sep)):
@@ -140,6 +175,11 @@ def check_output_path(path: str | os.PathLike, option: str) -> Path:
             )
     if path.is_dir():
         raise _bad(f"{option}={text!r}: must be a file path, not a folder")
+    kind = _kind(path)
+    if kind is not None:
+        raise _bad(f"{option}={text!r}: must be a file path, not {kind}")
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))  # written through the link, which stays
     parent = path.parent
     while not parent.exists() and parent != parent.parent:
         parent = parent.parent
@@ -244,9 +284,22 @@ def read_many(paths, key: bytes | str = META_KEY):
     """
     tables = []
     metas = []
+    first = None
     for path in paths:
         with _reading(path):
             tab = pq.ParquetFile(path, page_checksum_verification=True).read()
+        first = path if first is None else first
+        if tables and tab.schema.names != tables[0].schema.names:
+            want, names = tables[0].schema.names, tab.schema.names
+            missing = [c for c in want if c not in names]
+            extra = [c for c in names if c not in want]
+            what = f"no column {missing[0]!r}" if missing else f"an extra column {extra[0]!r}"
+            if not missing and not extra:
+                what = "its columns in another order"
+            raise ValueError(
+                f"{os.fspath(path)}: has {what} (unlike {os.fspath(first)}); the files of "
+                "one table must have the same columns: delete it and rerun the job that wrote it"
+            )
         metas.append(_meta_of(tab.schema, key))
         tables.append(tab.replace_schema_metadata(None))
     if not tables:
@@ -291,7 +344,7 @@ def read_npz(path) -> dict[str, np.ndarray]:
 def read_snapshots(path, option: str = "snapshots") -> dict:
     """A snapshot file of ``lga run --snapshots``: its arrays, ``meta`` parsed from JSON.
 
-    Raises :class:`lga.model.scenes.ParameterError` naming ``option`` if the file is missing or is not a
+    Raises :class:`lga.errors.ParameterError` naming ``option`` if the file is missing or is not a
     snapshot file.
     """
     try:
