@@ -42,9 +42,8 @@ def test_a_device_is_refused():
     with pytest.raises(ParameterError, match="summary='/dev/null': must be a file path, not a "
                                              "character device"):  # fmt: skip
         io.check_output_path("/dev/null", "summary")
-    with pytest.raises(ParameterError, match="character device"):
-        small("/dev/null")
-    assert os.path.exists("/dev/null")
+    # (atomic_path's own refusal is tested on a FIFO above: a regression here, run as root,
+    # would replace the machine's /dev/null)
 
 
 def test_a_symlink_is_written_through_and_kept(tmp_path):
