@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from lga.engine import kernels
+from lga.engine.kernels import compile as kernel_compile
 from lga.engine.simulate import (
     Probabilities,
     pack_cells,
@@ -396,24 +397,44 @@ def test_the_kernels_vectoriser_settings_reach_the_compile():
 
 
 def test_kernel_cache_falls_back_to_numbas_own_when_its_internals_change(monkeypatch):
-    monkeypatch.setattr(kernels, "_CACHE_HOOKS_MISSING", "FunctionCache._index_key is gone")
+    monkeypatch.setattr(kernel_compile, "_CACHE_HOOKS_MISSING", "FunctionCache._index_key is gone")
 
     def twice(x):
         return 2 * x
 
     with pytest.warns(RuntimeWarning, match="plain cache"):
         fn = kernels.kernel(twice, entry=True)
-    assert not isinstance(fn._cache, kernels._SourceCache)
+    assert not isinstance(fn._cache, kernel_compile._SourceCache)
     assert fn(21) == 42
 
 
 def test_kernel_cache_key_includes_the_kernel_sources():
     """Numba checks only the cached function's own file; the kernels' cache key also holds a
-    hash of kernels.py and bitops.py, so an edit of either recompiles. Only the entry point is
-    cached: its machine code holds every function it calls."""
+    hash of every file of lga/engine/kernels and of lga/engine/bitops.py, so an edit of any of
+    them recompiles. Only the entry point is cached: its machine code holds every function it
+    calls."""
     fn = kernels.run
-    assert isinstance(fn._cache, kernels._SourceCache)
+    assert isinstance(fn._cache, kernel_compile._SourceCache)
     key = fn._cache._index_key((), fn.targetctx.codegen())
-    assert key[-1] == kernels._SOURCE_HASH
+    assert key[-1] == kernel_compile._SOURCE_HASH == kernel_compile._source_hash()
     for inner in (kernels.step, kernels.local_rules, kernels.stream):
-        assert not isinstance(inner._cache, kernels._SourceCache)
+        assert not isinstance(inner._cache, kernel_compile._SourceCache)
+
+
+def test_kernel_cache_key_changes_with_an_edit_of_any_kernel_source(monkeypatch):
+    """The files in the key are every module of the kernels package and bitops.py; an edit of
+    any one of them (here a byte appended, as read by the hash) changes the key."""
+    from pathlib import Path
+
+    engine_dir = Path(kernel_compile.__file__).resolve().parents[1]
+    files = kernel_compile.source_files()
+    assert files == sorted([*(engine_dir / "kernels").glob("*.py"), engine_dir / "bitops.py"])
+    assert len(files) >= 6  # bitops.py, __init__.py and the package's modules
+    plain = Path.read_bytes
+    for edited in files:
+        monkeypatch.setattr(
+            Path, "read_bytes", lambda p, e=edited: plain(p) + (b"#" if p == e else b"")
+        )
+        assert kernel_compile._source_hash() != kernel_compile._SOURCE_HASH, edited.name
+    monkeypatch.setattr(Path, "read_bytes", plain)
+    assert kernel_compile._source_hash() == kernel_compile._SOURCE_HASH

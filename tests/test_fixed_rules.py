@@ -8,6 +8,8 @@ but the periodic ones both on and off; the slow suite adds the hopper, the perio
 given decisions.
 """
 
+import importlib
+
 import numpy as np
 import pytest
 
@@ -43,6 +45,8 @@ SLOW_CASES = {
 
 
 _KERNEL_RUN = kernels.run
+#: the submodule lga.engine.kernels.run (the package's attribute ``run`` is the function)
+_RUN_MODULE = importlib.import_module("lga.engine.kernels.run")
 
 
 def _run(scene, over, steps, quiet, kernel, monkeypatch):
@@ -179,7 +183,7 @@ def test_only_the_specialised_kernel_compiles_without_the_loop_vectoriser(monkey
             fixed = isinstance(sig[0], kernels.FixedRulesType)
             seen.append((fixed, config.LOOP_VECTORIZE, config.SLP_VECTORIZE))
 
-    monkeypatch.setattr(kernels, "_RUN", Entry())
+    monkeypatch.setattr(_RUN_MODULE, "_RUN", Entry())
     monkeypatch.setattr(config, "LOOP_VECTORIZE", 1)
     monkeypatch.setattr(config, "SLP_VECTORIZE", 0)
     rules = kernels.Rules(*([True] * 8))
@@ -258,7 +262,7 @@ def test_jobs_started_together_compile_a_kernel_once(tmp_path):
 
 
 def test_a_phase_that_is_off_is_not_typed_in_a_specialised_kernel():
-    """Friction, landing, the jam check and the inlet are called through ``kernels._if_*``:
+    """Friction, landing, the jam check and the inlet are called through ``kernels.run._if_*``:
     for a rule set that has the rule off, the phase is not typed or compiled at all (its
     arguments here are of types it could never take, so typing it would fail); with the rule
     on, or for the shared kernel's run-time flags, it is typed as before."""
@@ -271,10 +275,10 @@ def test_a_phase_that_is_off_is_not_typed_in_a_specialised_kernel():
     @njit
     def phases(rules, rng):
         z = 0  # an int where the phases expect arrays and NamedTuples
-        rng = kernels._if_friction(rules, z, z, z, z, z, rng, z, z, z, z, z, z, z, z)
-        rng = kernels._if_land(rules, z, z, z, z, z, rng, z, z, z, z, z, z)
-        placed, rng = kernels._if_inject(rules, z, z, z, z, rng, z, z)
-        jammed = kernels._if_jam_check(rules, z, z, z, z, z, z, z)
+        rng = _RUN_MODULE._if_friction(rules, z, z, z, z, z, rng, z, z, z, z, z, z, z, z)
+        rng = _RUN_MODULE._if_land(rules, z, z, z, z, z, rng, z, z, z, z, z, z)
+        placed, rng = _RUN_MODULE._if_inject(rules, z, z, z, z, rng, z, z)
+        jammed = _RUN_MODULE._if_jam_check(rules, z, z, z, z, z, z, z)
         return rng, placed, jammed
 
     assert phases(kernels.FixedRules(box), 7) == (7, 0, False)

@@ -15,10 +15,11 @@ from __future__ import annotations
 import os
 
 KERNELS = ("specialised", "shared", "auto")
-#: ``auto``: the smallest run (replicas x steps x cells) that gets the specialised kernel. The
-#: discharge silos (10 runs x 6000 steps of 800 x 240-560 cells, 1.2-2.7e10) step 1.13-1.2x
-#: faster on it, a compile of about 8 s paid once per rule set; a 200 x 26 jam of 4 x 150,000
-#: steps (3e9) or a pipe point (2e8) is as fast on the shared kernel (docs/performance.md).
+#: ``auto``: the smallest run (replicas x steps x cells) that gets the specialised kernel: from
+#: there on its faster steps repay a compile per rule set. The discharge silos (10 runs x 6000
+#: steps of 800 x 240-560 cells, 1.2-2.7e10) are above it; a 200 x 26 jam of 4 x 150,000 steps
+#: (3e9) and a pipe point (2e8) are below it, no slower on the shared kernel. The measurements
+#: behind the choice are in docs/performance.md.
 AUTO_SITE_UPDATES = 10**10
 VARIABLE = "LGA_KERNEL"
 

@@ -22,7 +22,7 @@ from lga.model.geometry import Geometry
 from lga.model.lattice import MOVING, PARTICLES, SOLID_BIT, opposite
 
 #: site updates per kernel call at most: Python acts on a signal (Ctrl-C) only between calls,
-#: so a long run is split into calls of about a second or less (0.1-0.3 s at 1-3 G updates/s)
+#: so a long run is split into calls of about a second or less (rates: docs/performance.md)
 INTERRUPT_UPDATES = 2**28
 
 
@@ -82,7 +82,7 @@ def unpack_cells(planes: np.ndarray, H: int, solid: np.ndarray | None = None) ->
 
     Bit 7 is set where ``solid`` is (walls, and locked cells if the caller includes them).
     Each byte of a plane holds 8 cells of a column; one table look-up spreads them to 8 cell
-    bytes, and the seven channels are or-ed in place (3-4x faster than unpacking plane by plane,
+    bytes, and the seven channels are or-ed in place (faster than unpacking plane by plane,
     which made the snapshots of a pipe point cost as much as its simulation).
     """
     by = np.ascontiguousarray(planes, dtype="<u8").view(np.uint8)  # (..., 7, W, NW * 8)
@@ -177,8 +177,8 @@ class Probabilities:
 
 #: skip quiet words (kernels.flags) on grids of at least this many words per plane: on smaller
 #: grids, which stay in the cache, checking the flags costs more than the skipped words
-#: (benchmarks/speed.py: 0.90-0.98x on the 200 x 20-50 and 100 x 100 scenes, 1.4-2.0x on the
-#: 800 x 400 silo; docs/performance.md). The results are the same either way.
+#: (measured with benchmarks/speed.py: docs/performance.md). The results are the same either
+#: way.
 QUIET_MIN_WORDS = 1024
 
 
