@@ -297,6 +297,10 @@ def stream(rules, thr, geo, S, N, L, F, FN, Q, lcol, rng, pool, dec, step, w, nw
             if FRIC:
                 fz = L[x]
                 if near and k >= lb0 and k < lb1:
+                    # the six words of _nbr6(L, x, xl, xr, even), written out: this block is
+                    # older than _nbr6, and the call changes the machine code of the kernels
+                    # (register allocation; the runs are the same). Not a measured speed-up:
+                    # kept so that the generated code stays as it was.
                     l1 = dn(L[x], L[x - 1])
                     l4 = up(L[x], L[x + 1])
                     if even:
