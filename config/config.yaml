@@ -6,15 +6,38 @@ threads: 1
 bootstrap_resamples: 2000
 # the jobs' compiled kernel (LGA_KERNEL): `auto`, one shared kernel for every rule set, and a
 # kernel of their own for the runs of at least 1e10 site updates (the discharge silos, whose
-# steps are 1.13-1.2x faster on it). A kernel per rule set everywhere has faster steps in the
-# light scenes, but the workflow uses about 15 rule sets in many short jobs: measured, every
-# figure took 804 s cold and 734 s warm that way against 692 and 658 s on the shared kernel
-# (docs/performance.md). null keeps $LGA_KERNEL.
+# steps are faster on it). A kernel per rule set everywhere has faster steps in the light
+# scenes too, but the workflow uses about 15 rule sets in many short jobs, whose compiles cost
+# more than the faster steps save (docs/performance.md). null keeps $LGA_KERNEL.
 kernel: auto
 confidence: 0.95
 sim_resources:
   mem_mb: 2000
   runtime: 60
+
+# How the studies beyond the paper (Figs. 16-24) measure their runs, and the reference numbers
+# they take from other studies; the schema gives each setting's meaning and range.
+studies:
+  discharge:
+    beverloo_max_width: 10
+  kinematic:
+    flux_every: 10
+    coherence_min: 0.3
+    run_step_seconds: 2.5e-5
+  interplay:
+    pipe_wave_speed: -0.133
+    measure:
+      outlet_rows: 16
+      before: 100
+      gap: 10
+      controls: 400
+      rng_seed: 0
+      state_window: 20
+      shock_quantile: 0.75
+      settle: 600
+      front_threshold: 2.0
+      bands: [[0, 40], [40, 100], [100, 200], [200, 320]]
+      permutations: 9999
 
 # Source sweep (or sweep/point) of each paper figure; null skips a figure.
 figures:

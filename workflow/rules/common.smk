@@ -240,7 +240,7 @@ def chunk_outputs(sweep, start, stop):
 # Sweeps with chunk manifests (sweep key `manifests`, lga.sweeps.spec.manifest_chunks): one rule with
 # a `chunk` wildcard per sweep, whose job declares only results/sweeps/NAME/chunks/chunkI.json
 # and writes its points' files and records (lga.sweeps.batch.run_chunk). Snakemake's cost is per
-# declared file and job (a 100,000-point sweep: 100,000 files before, 256 manifests now).
+# declared file and job (a 100,000-point sweep declares 256 manifests, not 100,000 files).
 MANIFEST_CHUNKS = {}
 
 
@@ -447,17 +447,15 @@ BEYOND_FIGURES = {
     "fig18": [KINEMATIC_SWEEPS[key] for key in ("map", "checks")],
     "fig20": [KINEMATIC_SWEEPS[key] for key in ("density", "gp")],
 }
-# Largest outlet width the walls of the discharge_width silo do not limit (the wall check,
-# docs/validation.md): the Beverloo fit of record uses D <= this.
-BEVERLOO_MAX_WIDTH = 10
-# Steps between the byte grids the flux is measured on (lga.analysis.flux.vertical_flux).
-FLUX_EVERY = 10
-# A pipe run measured in memory costs about 25 us per step (simulation with row counts and
-# snapshots, flux, waves, plugs; 10 runs x 10,000 steps took 2.5 s, 2026-12-21), so a job
-# of about lga.sweeps.spec.JOB_SECONDS carries a few points and their start-up is paid once.
-KINEMATIC_RUN_STEP_SECONDS = 2.5e-5
+# The studies' settings (config `studies`; their meaning: workflow/schemas/config.schema.yaml).
+# The wall-free outlet widths of the Beverloo fit of record: D <= this.
+BEVERLOO_MAX_WIDTH = config["studies"]["discharge"]["beverloo_max_width"]
+# Steps between the byte grids the pipe's flux is measured on.
+FLUX_EVERY = config["studies"]["kinematic"]["flux_every"]
+# Seconds per step of a pipe run measured in memory: the size of its jobs (kinematic_chunks).
+KINEMATIC_RUN_STEP_SECONDS = config["studies"]["kinematic"]["run_step_seconds"]
 # Ridge coherence at and above which (with a speed CI excluding 0) waves count as present.
-COHERENCE_MIN = 0.3
+COHERENCE_MIN = config["studies"]["kinematic"]["coherence_min"]
 
 
 def present(names):
@@ -535,7 +533,7 @@ def sweep_points(wildcards):
     return list(SWEEPS[wildcards.sweep].points)
 
 
-# ---- avalanches and clog times in the recirculating steady state (issue 24) ---------------
+# ---- avalanches and clog times in the recirculating steady state ----------------------------
 
 # The flat-bottomed silo's avalanche sweep, beside the funnel's (config `figures/fig19`).
 AVALANCHE_FLAT = "clog_avalanches_flat"
@@ -557,7 +555,7 @@ def steady_targets():
     return tables + ["results/figures/fig21.png", "results/figures/fig21.pdf"]
 
 
-# ---- jamming and density waves in one container (issue 24, parts 1-2) ---------------------
+# ---- jamming and density waves in one container ---------------------------------------------
 
 # the fill-density scan, the scan of landing and g at one fill, the scan of p at one fill
 INTERPLAY_SWEEPS = {
@@ -575,29 +573,12 @@ INTERPLAY = {
 # simulate.smk for their clog records); their runs are pooled per (landing, g, p).
 INTERPLAY_RHOC = "interplay_rhoc"
 INTERPLAY_RHOC_SWEEPS = [INTERPLAY_RHOC, "interplay_rhoc_p"]
-# How each run of the interplay sweep is measured (workflow/scripts/interplay_point.py):
-# the outlet region is the `outlet_rows` full-width rows above the neck; the clog and control
-# windows are the `before` steps ending `gap` steps before the last exit (the arch forming
-# in the last few steps is left out); `controls` random flowing times per run; a dense
-# outlet is a trailing mean over `state_window` steps above the run's `shock_quantile` of its
-# flowing steps; the compaction front is the packing above `front_threshold` particles per
-# cell; wave bands are rows at these distances from the outlet; `settle` steps after each
-# restart are left out of the late (spontaneous) clog measurements.
-INTERPLAY_MEASURE = {
-    "outlet_rows": 16,
-    "before": 100,
-    "gap": 10,
-    "controls": 400,
-    "rng_seed": 0,
-    "state_window": 20,
-    "shock_quantile": 0.75,
-    "settle": 600,
-    "front_threshold": 2.0,
-    "bands": [[0, 40], [40, 100], [100, 200], [200, 320]],
-    # resamples of the permutation test of clog windows against random ones (interplay_point.py;
-    # its smallest p-value is 1 / (permutations + 1))
-    "permutations": 9999,
-}
+# How each run of the interplay sweeps is measured (lga.studies.interplay): config
+# `studies/interplay/measure`, whose schema says what each setting means.
+INTERPLAY_MEASURE = config["studies"]["interplay"]["measure"]
+# The free pipe's measured wave speed at g 0.2, landing 0.3 (Fig. 20): the reference of the
+# compaction front in Fig. 24.
+PIPE_WAVE_SPEED = config["studies"]["interplay"]["pipe_wave_speed"]
 
 
 def interplay_present():
@@ -660,8 +641,3 @@ def interplay_targets():
         "results/figures/fig24.png",
         "results/figures/fig24.pdf",
     ]
-
-
-# The free pipe's wave speed at g 0.2, landing 0.3 (docs/validation.md, Fig. 20), the
-# reference of the compaction front.
-PIPE_WAVE_SPEED = -0.133

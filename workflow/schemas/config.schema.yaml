@@ -45,8 +45,8 @@ properties:
     description: >
       The compiled kernel of the simulation jobs (LGA_KERNEL, docs/performance.md):
       `specialised` compiles one for each rule set, with the rules that are off left out
-      (faster steps, one compile of 8-15 s per rule set on a 2-core machine); `shared`
-      compiles one for every rule set (12-20 s once); `auto`, which config/config.yaml sets,
+      (faster steps, one compile per rule set); `shared` compiles one for every rule set
+      (one compile in all); `auto`, which config/config.yaml sets,
       takes the specialised kernel for a run of at least 1e10 site updates (replicas x steps x
       cells: the discharge silos) and the shared one for the rest. The workflow's many short
       jobs use about 15 rule sets, so a compile for each does not pay: end to end it ran
@@ -81,6 +81,164 @@ properties:
         minimum: 1
         default: 60
         description: Wall time per simulation job in minutes.
+  studies:
+    type: object
+    default: {}
+    additionalProperties: false
+    description: >
+      How the studies beyond the paper (Figs. 16-24) measure their runs, and the reference
+      numbers they take from other studies. Each value is part of the parameters of the jobs
+      that use it, so a change reruns them.
+    properties:
+      discharge:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: The discharge silos (Fig. 16, rules/discharge.smk).
+        properties:
+          beverloo_max_width:
+            type: integer
+            minimum: 1
+            default: 10
+            description: >
+              Largest outlet width that the walls of the discharge_width silo do not limit
+              (the wall check, docs/validation.md): the Beverloo fit of record (range
+              `wall-free` of beverloo.parquet) uses the widths D <= this.
+      kinematic:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: >
+          The pipe sweeps measured in memory (Figs. 17, 18 and 20, lga.studies.pipe,
+          rules/discharge.smk).
+        properties:
+          flux_every:
+            type: integer
+            minimum: 1
+            default: 10
+            description: >
+              Steps between the byte grids the flux of a run is measured on
+              (lga.analysis.flux.vertical_flux).
+          coherence_min:
+            type: number
+            minimum: 0
+            maximum: 1
+            default: 0.3
+            description: >
+              Ridge coherence at and above which waves count as present (with a wave speed
+              whose interval excludes 0): the kinematic tables and Fig. 18.
+          run_step_seconds:
+            type: number
+            exclusiveMinimum: 0
+            default: 2.5e-5
+            description: >
+              Estimated seconds per step of one run (simulation with row counts and
+              snapshots, flux, waves, plugs; docs/performance.md). It sizes the in-memory
+              jobs, so that each carries a few points (about JOB_SECONDS of work, lga.sweeps)
+              and pays its start-up once; it changes the jobs, not the results.
+      interplay:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: >
+          Jamming and density waves in one container (Fig. 24, lga.studies.interplay,
+          rules/interplay.smk).
+        properties:
+          pipe_wave_speed:
+            type: number
+            minimum: -1
+            maximum: 1
+            default: -0.133
+            description: >
+              The free pipe's wave speed at g 0.2, landing 0.3, in rows per step (negative:
+              upstream), as measured by the pipe study (docs/validation.md, Fig. 20): the
+              reference that Fig. 24 draws beside the compaction front. A measured number,
+              not a setting; it changes when that measurement does.
+          measure:
+            type: object
+            default: {}
+            additionalProperties: false
+            description: >
+              How each run of the interplay sweeps is measured (lga.studies.interplay); the
+              events files record these settings in their metadata (`measure`).
+            properties:
+              outlet_rows:
+                type: integer
+                minimum: 1
+                default: 16
+                description: The outlet region, this many full-width rows above the neck.
+              before:
+                type: integer
+                minimum: 1
+                default: 100
+                description: Steps of each clog and control window of the outlet density.
+              gap:
+                type: integer
+                minimum: 0
+                default: 10
+                description: >
+                  Steps between the end of a window and the last exit of its clog (or its
+                  random flowing time): the arch forming in the last few steps is left out.
+              controls:
+                type: integer
+                minimum: 1
+                default: 400
+                description: Random flowing times per run, the controls of the clog windows.
+              rng_seed:
+                type: integer
+                minimum: 0
+                default: 0
+                description: Seed of the random flowing times.
+              state_window:
+                type: integer
+                minimum: 1
+                default: 20
+                description: >
+                  Steps of the trailing mean of the outlet density that tells a dense outlet.
+              shock_quantile:
+                type: number
+                minimum: 0
+                maximum: 1
+                default: 0.75
+                description: >
+                  A dense outlet is a trailing mean above this quantile of the run's flowing
+                  steps.
+              settle:
+                type: integer
+                minimum: 0
+                default: 600
+                description: >
+                  Steps after each restart left out of the late (spontaneous) clog
+                  measurements: by then the packing a broken clog leaves above the outlet has
+                  drained, so what stays is what the flowing column brings.
+              front_threshold:
+                type: number
+                exclusiveMinimum: 0
+                default: 2.0
+                description: >
+                  The compaction front is the top of the packing denser than this (particles
+                  per cell).
+              bands:
+                type: array
+                minItems: 1
+                default: [[0, 40], [40, 100], [100, 200], [200, 320]]
+                description: >
+                  Bands of rows whose waves are measured, each [lo, hi]: distances from the
+                  outlet in rows. Their columns are named `{quantity}_{lo}_{hi}`.
+                items:
+                  type: array
+                  minItems: 2
+                  maxItems: 2
+                  items:
+                    type: integer
+                    minimum: 0
+              permutations:
+                type: integer
+                minimum: 1
+                default: 9999
+                description: >
+                  Resamples of the permutation test of the clog windows against the random
+                  ones; its smallest p-value is 1 / (permutations + 1).
   figures:
     type: object
     default: {}
