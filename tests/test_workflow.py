@@ -8,6 +8,7 @@ config/, so the repository's results/ is never touched.
 """
 
 import importlib.util
+import re
 import shutil
 import subprocess
 import sys
@@ -121,6 +122,47 @@ def test_bad_kernel_is_refused_naming_the_key_and_the_choices(tmp_path):
     assert result.returncode != 0
     out = result.stdout + result.stderr
     assert "key 'kernel'" in out and "specialised" in out and "shared" in out, out[-2000:]
+
+
+def test_bad_study_setting_is_refused_naming_the_key(tmp_path):
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM}, studies={"kinematic": {"coherence_min": 2}})
+    message = dry_run_error(tmp_path)
+    assert "key 'studies/kinematic/coherence_min'" in message and "maximum" in message
+
+
+def rule_blocks():
+    """(file, rule header, body) of every rule of the workflow, from its text."""
+    files = [ROOT / "Snakefile", ROOT / "workflow" / "Snakefile"]
+    files += sorted((ROOT / "workflow" / "rules").glob("*.smk"))
+    blocks = []
+    for path in files:
+        lines = path.read_text().splitlines()
+        for i, line in enumerate(lines):
+            header = re.match(r"^(\s*)rule\b.*:$", line)
+            if not header:
+                continue
+            indent = len(header.group(1))
+            body = []
+            for nxt in lines[i + 1 :]:
+                if nxt.strip() and len(nxt) - len(nxt.lstrip()) <= indent:
+                    break
+                body.append(nxt.strip())
+            blocks.append((path.name, line.strip(), body))
+    return blocks
+
+
+def test_every_rule_without_resources_is_local():
+    """A rule that asks for no resources (aggregation, fits, figures, targets) says
+    `localrule: True`, and a job with resources (simulation, measurement) goes to the
+    scheduler: a cluster run then keeps every short job on the login node."""
+    blocks = rule_blocks()
+    assert len(blocks) > 30
+    wrong = [
+        f"{name}: {header}"
+        for name, header, body in blocks
+        if ("localrule: True" in body) == any(b.startswith("resources:") for b in body)
+    ]
+    assert not wrong, wrong
 
 
 def test_point_paths_are_canonical(tmp_path):

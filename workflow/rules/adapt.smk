@@ -5,7 +5,7 @@
 # where it stopped; a changed target or max_runs (params) reruns the job, which continues from
 # the rounds already run. Measured against one checkpoint per round: docs/adaptive.md. One
 # thread (config `threads`) like a simulation job: the fits between rounds are serial, so a
-# job holding two cores left one idle for most of its time (docs/performance.md, fifth round).
+# job holding two cores left one idle for most of its time (docs/performance.md).
 
 
 rule adapt_sweep:
@@ -55,6 +55,7 @@ rule adapt_figure:
         "results/logs/figures/adapt_{sweep}.log",
     wildcard_constraints:
         sweep=adapt_choice(),
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -78,6 +79,7 @@ rule fig22:
         pdf="results/figures/fig22.pdf",
     log:
         "results/logs/figures/fig22.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     script:
@@ -96,6 +98,7 @@ rule fig23:
         pdf="results/figures/fig23.pdf",
     log:
         "results/logs/figures/fig23.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     script:

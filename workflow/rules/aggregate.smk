@@ -11,6 +11,7 @@ rule aggregate:
         stats="results/sweeps/{sweep}/stats.parquet",
     log:
         "results/logs/aggregate/{sweep}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -32,6 +33,7 @@ rule critical:
         "results/sweeps/{sweep}/critical.parquet",
     log:
         "results/logs/critical/{sweep}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -51,6 +53,7 @@ rule waves:
         "results/sweeps/{sweep}/waves.parquet",
     log:
         "results/logs/waves/{sweep}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:

@@ -29,6 +29,7 @@ rule clog_width:
         "results/sweeps/{sweep}/critical_width.parquet",
     log:
         "results/logs/clog_width/{sweep}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -54,6 +55,7 @@ rule clog_times:
         survival="results/sweeps/{sweep}/survival.parquet",
     log:
         "results/logs/clog_times/{sweep}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -80,6 +82,7 @@ rule fig14:
         pdf="results/figures/fig14.pdf",
     log:
         "results/logs/figures/fig14.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -101,6 +104,7 @@ rule fig15:
         pdf="results/figures/fig15.pdf",
     log:
         "results/logs/figures/fig15.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -121,6 +125,7 @@ rule clog_avalanches:
         laws="results/sweeps/{sweep}/avalanche_laws.parquet",
     log:
         "results/logs/clog_avalanches/{sweep}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -148,13 +153,14 @@ rule fig19:
         pdf="results/figures/fig19.pdf",
     log:
         "results/logs/figures/fig19.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     script:
         "../scripts/clog_fig19.py"
 
 
-# Avalanches and clog times with the protocol's additions removed (issue 24, repairs 3-4):
+# Avalanches and clog times with the protocol's additions removed (Fig. 21):
 # any sweep with `avalanches` output (the funnel of fig19, the flat silo AVALANCHE_FLAT).
 rule clog_steady:
     input:
@@ -166,6 +172,7 @@ rule clog_steady:
         laws="results/sweeps/{sweep}/avalanche_size_laws.parquet",
     log:
         "results/logs/clog_steady/{sweep}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -195,6 +202,7 @@ rule fig21:
         pdf="results/figures/fig21.pdf",
     log:
         "results/logs/figures/fig21.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:

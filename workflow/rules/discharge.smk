@@ -5,7 +5,8 @@
 # (lga.studies.pipe, workflow/scripts/kinematic_point.py), since their space-time diagrams are too
 # large to keep; the same jobs write the points' run summaries (simulate.smk skips these sweeps).
 
-# Tables, sweeps and helpers of these rules: workflow/rules/common.smk (discharge section).
+# Tables, sweeps and helpers of these rules: workflow/rules/common.smk (discharge section);
+# their measurement settings: config `studies/discharge` and `studies/kinematic`.
 
 
 for role, sweep_name in DISCHARGE_SWEEPS.items():
@@ -21,6 +22,7 @@ for role, sweep_name in DISCHARGE_SWEEPS.items():
             **discharge_tables(sweep_name),
         log:
             f"results/logs/discharge/{sweep_name}.log",
+        localrule: True
         conda:
             "../envs/lga.yaml"
         params:
@@ -50,6 +52,7 @@ for role, sweep_name in KINEMATIC_SWEEPS.items():
             **kinematic_tables(sweep_name),
         log:
             f"results/logs/kinematic/{sweep_name}.log",
+        localrule: True
         conda:
             "../envs/lga.yaml"
         params:
@@ -116,6 +119,7 @@ rule fig16:
         pdf="results/figures/fig16.pdf",
     log:
         "results/logs/figures/fig16.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -138,6 +142,7 @@ rule fig17:
         pdf="results/figures/fig17.pdf",
     log:
         "results/logs/figures/fig17.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -159,6 +164,7 @@ rule fig18:
         pdf="results/figures/fig18.pdf",
     log:
         "results/logs/figures/fig18.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -168,7 +174,7 @@ rule fig18:
         "../scripts/kinematic_fig18.py"
 
 
-# Fig. 20 (issue 24, part 3.1): plugs and gaps of the pipe's waves, and c against g and p.
+# Fig. 20: plugs and gaps of the pipe's waves, and c against g and p.
 rule fig20:
     input:
         stats=f"results/sweeps/{KINEMATIC_SWEEPS['density']}/kinematic.parquet",
@@ -183,6 +189,7 @@ rule fig20:
         pdf="results/figures/fig20.pdf",
     log:
         "results/logs/figures/fig20.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:

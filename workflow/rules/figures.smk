@@ -19,6 +19,7 @@ for fig, snapshot_figure in SNAPSHOT_FIGURES.items():
             pdf=f"results/figures/{fig}.pdf",
         log:
             f"results/logs/figures/{fig}.log",
+        localrule: True
         conda:
             "../envs/lga.yaml"
         params:
@@ -41,6 +42,7 @@ rule fig07:
         pdf="results/figures/fig07.pdf",
     log:
         "results/logs/figures/fig07.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     script:
@@ -59,6 +61,7 @@ rule fig09:
         pdf="results/figures/fig09.pdf",
     log:
         "results/logs/figures/fig09.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -80,6 +83,7 @@ rule fig11:
         pdf="results/figures/fig11.pdf",
     log:
         "results/logs/figures/fig11.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -101,6 +105,7 @@ rule fig13:
         pdf="results/figures/fig13.pdf",
     log:
         "results/logs/figures/fig13.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -120,6 +125,7 @@ rule animation:
         ),
     log:
         "results/logs/animations/{name}.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     shell:

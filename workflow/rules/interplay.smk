@@ -1,11 +1,12 @@
-# Jamming and density waves in one container (issue 24, parts 1-2). The tall recirculating
+# Jamming and density waves in one container (Fig. 24). The tall recirculating
 # silo of the sweeps interplay, interplay_params and interplay_p is simulated here only, one
 # job per point, and each run is measured in memory (its row densities at every step are too
 # large to keep); these sweeps are not in SWEEPS, so simulate.smk does not run them. The rho_c
 # sweeps (interplay_rhoc, interplay_rhoc_p) are simulated by simulate.smk for their clog
 # records. The tables of the three sweeps are made by one job.
 
-# Tables, sweep names and measurement settings: workflow/rules/common.smk (interplay section).
+# Tables and sweep names: workflow/rules/common.smk (interplay section); the measurement
+# settings: config `studies/interplay`.
 
 
 rule interplay_point:
@@ -49,6 +50,7 @@ rule interplay_table:
         [path for s in interplay_present() for path in interplay_tables(s).values()],
     log:
         "results/logs/interplay/tables.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -81,6 +83,7 @@ rule interplay_rhoc:
         interplay_rhoc_table(),
     log:
         f"results/logs/interplay/{INTERPLAY_RHOC}_rhoc.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
@@ -108,6 +111,7 @@ rule fig24:
         pdf="results/figures/fig24.pdf",
     log:
         "results/logs/figures/fig24.log",
+    localrule: True
     conda:
         "../envs/lga.yaml"
     params:
