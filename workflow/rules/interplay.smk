@@ -1,9 +1,9 @@
-# Jamming and density waves in one container (Fig. 24). The tall recirculating
-# silo of the sweeps interplay, interplay_params and interplay_p is simulated here only, one
-# job per point, and each run is measured in memory (lga.studies.interplay: its row densities
-# at every step are too large to keep); these sweeps are not in SWEEPS, so simulate.smk does not run them. The rho_c
-# sweeps (interplay_rhoc, interplay_rhoc_p) are simulated by simulate.smk for their clog
-# records. The tables of the three sweeps are made by one job.
+# Jamming and density waves in one container (Fig. 24). The tall recirculating silo of the
+# sweeps interplay, interplay_params and interplay_p is simulated here only, one job per point,
+# and each run is measured in memory (lga.studies.interplay: its row densities at every step
+# are too large to keep); these sweeps are not in SWEEPS, so simulate.smk does not run them.
+# The rho_c sweeps (interplay_rhoc, interplay_rhoc_p) are simulated by simulate.smk for their
+# clog records. The tables of the three sweeps are made by one job.
 
 # Tables and sweep names: workflow/rules/common.smk (interplay section); the measurement
 # settings: config `studies/interplay`.
