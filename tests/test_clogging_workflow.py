@@ -1,24 +1,29 @@
 """The clogging tables of the workflow (workflow/scripts/clog_width.py, clog_times.py) on
 synthetic summaries and traces with known answers, and the clogging sweep files."""
 
+import importlib
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from lga.sweeps.spec import load_sweeps, merge, read_schema, read_yaml
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
-
-import clog_times  # noqa: E402
-import clog_width  # noqa: E402
-
-from lga.sweeps.spec import load_sweeps, merge, read_schema, read_yaml  # noqa: E402
 
 
-def test_width_table_one_row_per_density_with_brackets():
+@pytest.fixture
+def script(monkeypatch):
+    """Import a workflow script as a module (they import their helper workflow_io as Snakemake
+    runs them, from their own folder); the folder leaves sys.path after the test."""
+    monkeypatch.syspath_prepend(str(ROOT / "workflow" / "scripts"))
+    return importlib.import_module
+
+
+def test_width_table_one_row_per_density_with_brackets(script):
+    clog_width = script("clog_width")
     # density 0.1: jams at D <= 3, flows at D >= 5, mixed at 4 (an interior fit); density 0.3:
     # every run jams (D_c at or above the widest outlet: the bracket [12, W - 2 = 24])
     rows = []
@@ -50,7 +55,8 @@ def trace_of(seed, outflow, initial):
     )
 
 
-def test_clog_times_tables(tmp_path):
+def test_clog_times_tables(tmp_path, script):
+    clog_times = script("clog_times")
     # two points, 60 steps, quiet 10. Point a: 4 runs clog at steps 11, 21, 31, 41 (exits
     # every step before); one empties at step 5. Point b: no run clogs (exits to the end).
     steps, quiet = 60, 10

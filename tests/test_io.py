@@ -1,6 +1,8 @@
 """lga.io: the atomic writers leave no file behind when a write fails; one reader per kind."""
 
+import importlib
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -97,15 +99,9 @@ def test_parquet_round_trip_columns_and_frames(tmp_path):
     pd.testing.assert_frame_equal(back, frame.reset_index(drop=True))
 
 
-def test_workflow_scripts_share_the_reader_and_writer():
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
-    try:
-        import workflow_io
-    finally:
-        sys.path.pop(0)
+def test_workflow_scripts_share_the_reader_and_writer(monkeypatch):
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
+    workflow_io = importlib.import_module("workflow_io")
     assert workflow_io.read_meta is io.read_meta and workflow_io.write_table is io.write_table
 
 
