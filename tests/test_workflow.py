@@ -256,7 +256,7 @@ def test_tiny_workflow_end_to_end(tmp_path):
     check = subprocess.run(
         [
             sys.executable,
-            "workflow/scripts/check_results.py",
+            str(ROOT / ".ci" / "check_results.py"),
             "--figures",
             *figures,
             "--animations",

@@ -1,6 +1,6 @@
 """Check a finished workflow run: figures, animations and sane aggregate tables.
 
-Usage: python workflow/scripts/check_results.py [--results results] [--figures fig06 ...]
+Usage: python .ci/check_results.py [--results results] [--figures fig06 ...]
        [--animations box ...] [--report results/report.html]
 
 Every sweep table under RESULTS/sweeps is checked: one summary row per run (the runs listed in
