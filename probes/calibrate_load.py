@@ -1,6 +1,6 @@
 """Calibration of the load-dependent lock of the jam scene (Fig. 13; docs/validation.md).
 
-    python benchmarks/calibrate_load.py [--out results/calibration] [--seeds 30] [--steps 5000]
+    python probes/calibrate_load.py [--out results/calibration] [--seeds 30] [--steps 5000]
         [--candidates NAME ...] [--master-seed 0]
 
 Every candidate (mu, load_ref W0, load_exponent a, load_saturation W_sat, landing) runs the

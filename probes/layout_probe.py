@@ -1,6 +1,6 @@
 """What a row-band layout and counter-based random bits would buy the step (a design probe).
 
-    python benchmarks/layout_probe.py [--out results/benchmarks] [--trials 9]
+    python probes/layout_probe.py [--out results/benchmarks] [--trials 9]
 
 The kernel stores a plane column by column (``[W + 2, NW + 2]`` padded words; a word is 64 rows
 of one column) and deals random bits from per-probability pools of one SplitMix64 stream in
@@ -50,7 +50,7 @@ from numba import njit
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path.insert(0, str(ROOT / "benchmarks"))  # speed.machine: the machine and load of the run
 
 from speed import machine  # noqa: E402
 
