@@ -1,7 +1,7 @@
 # Downsampled run for CI (use with --configfile config/ci.yaml): the sweeps of config/sweeps
 # with fewer seeds, steps and densities. Each entry of `sweep_overrides` is merged onto the
 # sweep file of that name (config/README.md), so a change to a sweep file reaches CI too.
-# Takes well under 3 minutes on 2 cores.
+# The study settings (`studies`) are those of config/config.yaml.
 bootstrap_resamples: 200
 sweep_overrides:
   # 10 runs x 600 steps: plateau within ~0.3 % of its expectation (docs/performance.md)
@@ -17,9 +17,7 @@ sweep_overrides:
       density: [0.05, 0.10, 0.15, 0.18, 0.20, 0.22, 0.24, 0.26, 0.30, 0.40, 0.60, 1.00]
   jam_snapshots: {seeds: 1, steps: 1000}
   pipe: {seeds: 1, steps: 2000, snapshot_every: 250}
-  # Figs. 14-15: 4 widths x 3 densities (each density's D_c inside the widths), 8 runs of
-  # 1000 steps (every run clogs or empties within about 500 steps).
-  # avalanches: 3 widths, 1 run x 20,000 steps (tens of avalanches each)
+  # Fig. 19, avalanches: 4 widths, 1 run x 20,000 steps (tens of avalanches each)
   clog_avalanches: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
   # Fig. 21: the flat-bottomed silo's twin of clog_avalanches, same downsampling
   clog_avalanches_flat: {seeds: 1, steps: 20000, axes: {outlet_width: [2, 3, 4, 5]}}
@@ -37,6 +35,8 @@ sweep_overrides:
     points_per_job: 2
     axes: {landing: [0.1], g: [0.2], density: [0.3, 0.5]}
   interplay_rhoc_p: {seeds: 2, steps: 2000, points_per_job: 2, axes: {p: [0.05], density: [0.3, 0.7]}}
+  # Figs. 14-15: 4 widths x 3 densities (each density's D_c inside the widths), 8 runs of
+  # 1000 steps (every run clogs or empties within about 500 steps).
   clog_width:
     seeds: 8
     steps: 1000
