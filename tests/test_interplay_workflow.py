@@ -1,4 +1,4 @@
-"""The interplay sweeps in the workflow (issue 24): the three measured sweeps are simulated by
+"""The interplay sweeps in the workflow (Fig. 24): the three measured sweeps are simulated by
 interplay_point alone, never a second time by the simulation rules, and the rho_c sweeps
 write only their clog records. A dry run of a copy of the workflow with the project's own
 interplay sweep files and their CI overrides."""

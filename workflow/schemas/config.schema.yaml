@@ -160,7 +160,7 @@ properties:
             additionalProperties: false
             description: >
               How each run of the interplay sweeps is measured (lga.studies.interplay); the
-              events files record these settings in their metadata (`measure`).
+              interplay files record these settings in their metadata (`measure`).
             properties:
               outlet_rows:
                 type: integer
