@@ -50,7 +50,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lga.analysis.stats import binomial_ci  # noqa: E402
-from lga.sweeps.adapt import profile_ci, simulate_slice  # noqa: E402
+from lga.sweeps.adapt.fit import profile_ci, simulate_slice  # noqa: E402
 from lga.sweeps.design import Design  # noqa: E402
 
 #: the twin's transition: the profile fit of 3200 runs (100 per density) on Fig. 13's grid

@@ -98,7 +98,8 @@ def workload(configfile: str, root: Path = ROOT) -> dict:
     sweeps and overrides by lga.sweeps.spec. Every sweep counts (target ``all``)."""
     from snakemake.utils import update_config
 
-    from lga.sweeps.spec import chunks, load_sweeps, read_schema, read_yaml
+    from lga.sweeps.jobs import chunks
+    from lga.sweeps.spec import load_sweeps, read_schema, read_yaml
 
     config = read_yaml(root / "config" / "config.yaml")
     update_config(config, read_yaml(root / configfile))  # an absolute path stays as it is

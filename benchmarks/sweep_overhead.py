@@ -147,7 +147,8 @@ def measure(name: str, per_job, tmp: Path) -> dict:
     folder = tmp / name
     folder.mkdir()
     make_workflow(folder, name, sweep)
-    from lga.sweeps.spec import load_sweeps, points_per_job, read_schema
+    from lga.sweeps.jobs import points_per_job
+    from lga.sweeps.spec import load_sweeps, read_schema
 
     expanded = load_sweeps(folder / "sweeps", read_schema(ROOT / "workflow" / "schemas" /
                                                          "sweep.schema.yaml"))[name]  # fmt: skip

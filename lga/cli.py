@@ -1,6 +1,9 @@
-"""The ``lga`` command line: ``lga scenes``, ``lga run``, ``lga animate``.
+"""The ``lga`` command line: ``lga scenes``, ``lga run``, ``lga animate``, and the workflow's
+``lga batch`` (:mod:`lga.sweeps.batch`) and ``lga adapt drive`` (:mod:`lga.sweeps.adapt.driver`).
 
 Bad input exits with status 2 and one line on stderr naming the key and the allowed range.
+The engine (Numba) and the file writers (PyArrow) are imported by the commands that need them,
+so that ``lga scenes`` and ``lga --help`` start fast.
 """
 
 from __future__ import annotations
@@ -9,18 +12,20 @@ import argparse
 import json
 import os
 import sys
-import time
 
 from lga import __version__
 from lga.errors import ParameterError
-from lga.model.scenes import SCENES
-from lga.options import DEFAULT_BITS, parse_seeds, parse_sets
+from lga.model.scenes import SCENES, get_scene
+from lga.options import DEFAULT_BITS, RunOptions, check_option, parse_seeds, parse_sets
 from lga.progress import ProgressBar
+from lga.render import raster, write_gif
+from lga.sweeps.points import OUTPUT_FLAGS
 
 #: default snapshot interval, as a sweep file's `snapshot_every`
 DEFAULT_SNAPSHOT_EVERY = 100
-#: the output options of `lga run` (``--out`` ... as named in messages)
-RUN_OUTPUTS = ("out", "summary", "snapshots", "entropy", "spacetime", "avalanches")
+#: the output options of `lga run` (``out`` ... as named in messages) -> the output kind each
+#: writes (lga.sweeps.points.OUTPUT_FLAGS: ``--out`` writes the trace)
+RUN_OUTPUTS = {flag.removeprefix("--"): kind for kind, flag in OUTPUT_FLAGS.items()}
 #: a GIF stores each frame's duration as a 16-bit count of 1/100 s (1 to 65,535 of them): up to
 #: 100 frames a second, and down to 100/65,535 = 0.0015; the lower bound is 0.002 (500 s a frame)
 FPS_LOW, FPS_HIGH = 0.002, 100.0
@@ -79,6 +84,12 @@ def _parser() -> argparse.ArgumentParser:
     an.add_argument("--seed", help="replicate to show (default: the first)")
     an.add_argument("--fps", default="10", help=f"frames per second, in {FPS_RANGE}")
     an.add_argument("--scale", default="3", help=f"pixels per cell, int in {SCALE_RANGE}")
+
+    # parsed by their own modules (main hands them the rest of the command line)
+    sub.add_parser("batch", add_help=False,
+                   help="run sweep points in one process (lga batch --help)")  # fmt: skip
+    sub.add_parser("adapt", add_help=False,
+                   help="run an adaptive sweep's rounds (lga adapt drive --help)")  # fmt: skip
     return ap
 
 
@@ -110,7 +121,7 @@ def cmd_scenes(args) -> int:
 
 def check_outputs(paths: dict[str, str | None]) -> None:
     """Every output path (name -> path or None) can be written, and no two are the same file."""
-    from lga.io import check_output_path
+    from lga.io import check_output_path  # PyArrow: see the module docstring
 
     seen: dict[str, str] = {}
     for name, path in paths.items():
@@ -135,11 +146,7 @@ def _recirculates(scene, overrides: dict) -> bool:
 
 
 def cmd_run(args) -> int:
-    from lga.options import RunOptions, check_option
-
-    scene = SCENES.get(args.scene)
-    if scene is None:
-        raise ParameterError(f"scene={args.scene!r}: must be one of {', '.join(SCENES)}")
+    scene = get_scene(args.scene)
     overrides = parse_sets(args.set)
     seeds = parse_seeds(args.seeds)
     # every option is checked, whether or not the output that uses it is asked for
@@ -153,43 +160,32 @@ def cmd_run(args) -> int:
         raise ParameterError(
             "avalanches: needs --set recirculate=true (a parameter of the hopper and jam scenes)"
         )
-    opts = RunOptions(
+    paths = {RUN_OUTPUTS[name]: path for name, path in outputs.items() if path}
+    opts = RunOptions.from_outputs(
+        paths,
         steps=steps,
         seeds=seeds,
         master_seed=number["master_seed"],
         precision_bits=number["precision_bits"],
-        record_every=number["record_every"] if args.out else 0,
-        snapshot_every=number["snapshot_every"] if args.snapshots else 0,
-        entropy=bool(args.entropy),
-        spacetime=bool(args.spacetime),
+        record_every=number["record_every"],
+        snapshot_every=number["snapshot_every"],
         quiet_steps=number["quiet_steps"],
         threads=number["threads"],
     )
     if sys.stderr.isatty() and not args.no_progress:
         opts.progress = ProgressBar(opts.steps, len(seeds))
-    from lga import io
-    from lga.sim import run_scene
+    from lga.sweeps.runner import report_lines, run_point  # the engine: see the module docstring
 
-    t0 = time.perf_counter()
-    res = run_scene(args.scene, overrides, opts)  # checks parameters and memory, then simulates
-    if not any(outputs.values()):
+    # checks parameters and memory, then simulates and writes the files
+    res, wall = run_point(args.scene, overrides, opts, paths)
+    if not paths:
         print("lga: note: no output file given; printing the summary only", file=sys.stderr)
     if res.params["mu"] > 0 and not res.params["friction"]:
         print(f"lga: note: mu={res.params['mu']:g} had no effect: friction is false",
               file=sys.stderr)  # fmt: skip
-    wall = time.perf_counter() - t0
+    for line in report_lines(res, wall)[:-1]:  # one line per seed
+        print(line)
     summary = res.summary()
-    kinds = {"out": "trace", "summary": "summary", "snapshots": "snapshots",
-             "entropy": "entropy", "spacetime": "spacetime", "avalanches": "avalanches"}  # fmt: skip
-    io.write_result(res, {kinds[name]: path for name, path in outputs.items() if path})
-    for j, seed in enumerate(res.seeds):
-        print(
-            f"{args.scene} seed {seed}: {summary['initial_particles'][j]} particles, "
-            f"{summary['exits'][j]} exited, {summary['final_particles'][j]} remain "
-            f"(flow {summary['flow_rate'][j]:.4f}/step), "
-            f"last exit {summary['last_exit_step'][j]}, stopped at {summary['stop_step'][j]}, "
-            f"jammed {bool(summary['jammed'][j])}"
-        )
     H, W = res.params["H"], res.params["W"]
     simulated = int(summary["stop_step"].sum())
     print(f"{len(res.seeds)} runs in {wall:.2f} s ({H * W * simulated / max(wall, 1e-9) / 1e6:.0f} M "
@@ -211,7 +207,7 @@ def _number(name: str, text: str, kind: type, low: float, high: float, allowed: 
 
 
 def cmd_animate(args) -> int:
-    from lga.io import check_output_path, read_snapshots
+    from lga.io import check_output_path, read_snapshots  # PyArrow: see the module docstring
 
     fps = _number("fps", args.fps, float, FPS_LOW, FPS_HIGH, FPS_RANGE)
     scale = _number("scale", args.scale, int, 1, 16, SCALE_RANGE)
@@ -227,8 +223,6 @@ def cmd_animate(args) -> int:
         except ValueError:
             raise ParameterError(f"seed={args.seed!r}: must be one of {seeds}") from None
 
-    from lga.render import raster, write_gif
-
     frames = [
         raster(data["cells"][j, t], data["locked"][j, t]) for t in range(data["cells"].shape[1])
     ]
@@ -236,7 +230,28 @@ def cmd_animate(args) -> int:
     return 0
 
 
+def run_batch(argv: list[str]) -> int:
+    """``lga batch ARGS``: :func:`lga.sweeps.batch.main` (exit status and messages its own)."""
+    from lga.sweeps import batch  # the engine: see the module docstring
+
+    return batch.main(argv)
+
+
+def run_adapt(argv: list[str]) -> int:
+    """``lga adapt ARGS``: :func:`lga.sweeps.adapt.driver.main`."""
+    from lga.sweeps.adapt import driver  # the engine: see the module docstring
+
+    return driver.main(argv)
+
+
+#: commands that parse their own arguments
+DELEGATED = {"batch": run_batch, "adapt": run_adapt}
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in DELEGATED:
+        return DELEGATED[argv[0]](argv[1:])
     io = sys.modules.get("lga.io")
     mark = io.written() if io is not None else 0  # files written before this command
     try:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import InitVar, dataclass
 
 import numpy as np
@@ -119,6 +119,39 @@ class RunOptions:
                 warnings.warn(f"RunOptions({old}=...) is deprecated; use {new}",
                               DeprecationWarning, stacklevel=3)  # fmt: skip
                 setattr(self, new, value)
+
+    @classmethod
+    def from_outputs(
+        cls,
+        outputs: Collection[str],
+        *,
+        steps: int,
+        seeds: list[int],
+        master_seed: int = 0,
+        precision_bits: int = DEFAULT_BITS,
+        record_every: int = 1,
+        snapshot_every: int = 0,
+        quiet_steps: int = 500,
+        threads: int = 1,
+    ) -> RunOptions:
+        """The options of a run that writes the output kinds ``outputs`` (the keys of
+        ``lga.sweeps.points.OUTPUT_FILES``: ``trace``, ``summary``, ``snapshots``, ...): the
+        trace and snapshot intervals only when ``trace`` and ``snapshots`` are asked for (else
+        0, not recorded), the occupancy and row records only for ``entropy`` and ``spacetime``.
+        ``lga run``, ``lga batch``, the adaptive rounds and the sweep check all build theirs
+        here."""
+        return cls(
+            steps=steps,
+            seeds=seeds,
+            master_seed=master_seed,
+            precision_bits=precision_bits,
+            record_every=record_every if "trace" in outputs else 0,
+            snapshot_every=snapshot_every if "snapshots" in outputs else 0,
+            entropy="entropy" in outputs,
+            spacetime="spacetime" in outputs,
+            quiet_steps=quiet_steps,
+            threads=threads,
+        )
 
     def check(self) -> None:
         if isinstance(self.steps, bool) or not isinstance(self.steps, int | np.integer):

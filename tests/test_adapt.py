@@ -18,9 +18,11 @@ from scipy import stats
 
 from lga.analysis.stats import fit_logistic
 from lga.errors import SweepError
-from lga.sweeps import adapt
-from lga.sweeps.adapt import decide, drive, profile_ci, simulate_slice
-from lga.sweeps.design import Design
+from lga.sweeps.adapt import driver
+from lga.sweeps.adapt import fit as adapt_fit
+from lga.sweeps.adapt.driver import drive
+from lga.sweeps.adapt.fit import decide, profile_ci, simulate_slice
+from lga.sweeps.design import Design, axis_text
 from lga.sweeps.spec import expand, read_schema
 
 from .helpers import same_file
@@ -109,10 +111,10 @@ def test_profile_interval_is_the_likelihood_ratio_set():
     assert fit["rho_c"] == pytest.approx(ref.rho_c, abs=1e-5)
     assert fit["width"] == pytest.approx(ref.width, rel=1e-3)
     # at each end the profile deviance is the chi-square quantile
-    xs, n, k = adapt.grouped(x, y)
-    best = adapt._profile_s(np.array([fit["rho_c"]]), xs, n, k, 1000.0)[0][0]
+    xs, n, k = adapt_fit.grouped(x, y)
+    best = adapt_fit._profile_s(np.array([fit["rho_c"]]), xs, n, k, 1000.0)[0][0]
     for end in (fit["low"], fit["high"]):
-        prof = adapt._profile_s(np.array([end]), xs, n, k, 1000.0)[0][0]
+        prof = adapt_fit._profile_s(np.array([end]), xs, n, k, 1000.0)[0][0]
         assert 2 * (best - prof) == pytest.approx(stats.chi2.ppf(0.95, 1), abs=1e-4)
     assert fit["low"] < 0.3 < fit["high"]
 
@@ -143,12 +145,12 @@ def test_stopping_rule_needs_the_target_twice():
 def test_placement_is_deterministic_and_near_the_transition():
     d = Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000)
     x, y = synthetic(0.24, 0.017, d.backbone, 5, seed=3)
-    one = adapt.place(x, y, d, adapt.stream(0, "key", 1), 200)
-    two = adapt.place(x, y, d, adapt.stream(0, "key", 1), 200)
-    other = adapt.place(x, y, d, adapt.stream(0, "key", 2), 200)
+    one = adapt_fit.place(x, y, d, adapt_fit.stream(0, "key", 1), 200)
+    two = adapt_fit.place(x, y, d, adapt_fit.stream(0, "key", 1), 200)
+    other = adapt_fit.place(x, y, d, adapt_fit.stream(0, "key", 2), 200)
     assert one == two and one != other
     v = np.array([float(t) for t in one])
-    assert all(t == adapt.axis_text(float(t), 0.001) for t in one)
+    assert all(t == axis_text(float(t), 0.001) for t in one)
     # the backbone (0.05 steps, 5 runs each) brackets rho_c between 0.2 and 0.3 at worst
     assert np.mean((v > 0.15) & (v < 0.35)) > 0.9
 
@@ -165,16 +167,16 @@ def test_predicted_round_size_is_the_fisher_information_count():
     far = {"rho_c": c, "width": w, "halfwidth": 4 * h}
     need = stats.chi2.ppf(0.97, 1) / h**2
     expected = int(np.ceil((need - info_now) / (q / w**2)))
-    assert adapt.runs_to_target(x, new, far, h, 0.97) in (expected, expected + 1)
+    assert adapt_fit.runs_to_target(x, new, far, h, 0.97) in (expected, expected + 1)
     # near it: the fit's own half-width scaled as information^(-1/2)
     near = {"rho_c": c, "width": w, "halfwidth": 1.5 * h}
     expected = int(np.ceil(info_now * (1.5**2 - 1) / (q / w**2)))
-    assert adapt.runs_to_target(x, new, near, h, 0.97) in (expected, expected + 1)
+    assert adapt_fit.runs_to_target(x, new, near, h, 0.97) in (expected, expected + 1)
     # runs far from rho_c carry almost nothing: the count grows accordingly
-    assert adapt.runs_to_target(x, new + 5 * w, near, h, 0.97) > 10 * expected
+    assert adapt_fit.runs_to_target(x, new + 5 * w, near, h, 0.97) > 10 * expected
     # already there, or an unknown width: no prediction below one run / all candidates
-    assert adapt.runs_to_target(x, new, {**near, "halfwidth": h}, h, 0.97) == 1
-    assert adapt.runs_to_target(x, new, {**near, "width": np.inf}, h, 0.97) == new.size
+    assert adapt_fit.runs_to_target(x, new, {**near, "halfwidth": h}, h, 0.97) == 1
+    assert adapt_fit.runs_to_target(x, new, {**near, "width": np.inf}, h, 0.97) == new.size
 
 
 def test_synthetic_design_reaches_its_target():
@@ -276,7 +278,7 @@ def test_driver_rounds_are_deterministic_resumable_and_continue(tmp_path):
     plan, _ = run_tiny(killed, other)
     first = json.loads((killed / "rounds" / "plan1.json").read_text())
     assert all(len(run["seeds"]) >= 1 for job in first["jobs"] for run in job)
-    assert first["key"] == adapt.journal_key(other) != adapt.journal_key(tight)
+    assert first["key"] == driver.journal_key(other) != driver.journal_key(tight)
 
 
 @pytest.mark.slow
@@ -320,10 +322,11 @@ def test_workflow_runs_an_adaptive_sweep_and_reruns_nothing(tmp_path):
 
 
 def test_the_workflow_start_does_not_import_scipy_stats():
-    """workflow/rules/adapt_common.smk imports lga.sweeps.adapt on every `snakemake` start for its
-    constants; SciPy's stats and optimize (about 1 s) wait until a fit needs them."""
+    """workflow/rules/adapt_common.smk imports lga.sweeps.design on every `snakemake` start for
+    its constants, and the adaptive job's worker processes import lga.sweeps.adapt.driver to run
+    their points; SciPy's stats and optimize (about 1 s) wait until a fit needs them."""
     code = (
-        "import sys, lga.sweeps.adapt; "
+        "import sys, lga.sweeps.design, lga.sweeps.adapt.driver; "
         "bad = [m for m in ('scipy.stats', 'scipy.optimize') if m in sys.modules]; "
         "print(bad); sys.exit(1 if bad else 0)"
     )

@@ -1,4 +1,4 @@
-"""`python -m lga.sweeps.batch`: several sweep points in one process give exactly the files `lga run`
+"""`lga batch`: several sweep points in one process give exactly the files `lga run`
 gives for each point. (That chunks of a sweep in the workflow give the same files as one job per
 point is tested in test_resume.py, next to the other workflow runs.)
 """
@@ -81,13 +81,13 @@ def test_bad_input_exits_2(tmp_path, capsys, extra, message):
         args.remove("--outputs")
     assert batch.main([*args, *extra]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("lga.sweeps.batch: error:") and message in err
+    assert err.startswith("lga batch: error:") and message in err
     assert not (tmp_path / "out").exists() or extra[0] == "--set"
 
 
 def test_module_runs_as_a_program(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "lga.sweeps.batch", *batch_args(tmp_path, "--slice", "0:1", outputs="summary")],
+        [sys.executable, "-m", "lga", "batch", *batch_args(tmp_path, "--slice", "0:1", outputs="summary")],
         capture_output=True, text=True, cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr

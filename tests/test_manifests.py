@@ -1,6 +1,6 @@
 """Large sweeps run with chunk manifests (sweep key `manifests`): which chunk a point is in, the
 parameter key of a point, and :func:`lga.sweeps.batch.run_chunk`, which writes exactly the files
-`python -m lga.sweeps.batch` writes, skips only points that are complete under the same key, and
+`lga batch` writes, skips only points that are complete under the same key, and
 writes its manifest last and atomically. (The workflow runs are in test_resume.py.)
 """
 
@@ -11,17 +11,17 @@ import pytest
 
 from lga.errors import ParameterError
 from lga.model.scenes import resolve
-from lga.sweeps import batch
-from lga.sweeps.points import expand_points
-from lga.sweeps.spec import (
+from lga.sweeps import batch, runner
+from lga.sweeps.jobs import (
     MANIFEST_POINTS,
     chunk_index,
-    expand,
     manifest_chunks,
     point_key,
     points_per_job,
     wants_manifests,
 )
+from lga.sweeps.points import expand_points
+from lga.sweeps.spec import expand
 
 from .helpers import TINY_JAM, same_file
 from .test_sweep import SCHEMA
@@ -61,7 +61,7 @@ def test_chunk_count_is_a_power_of_two():
     many = [round(0.05 + k * 1e-4, 4) for k in range(MANIFEST_POINTS + 1)]
     auto = sweep_of(many)
     jobs = -(-len(many) // points_per_job(auto))
-    assert jobs == 5  # 483 points a job (0.02 s each), see lga.sweeps.spec.points_per_job
+    assert jobs == 5  # 483 points a job (0.02 s each), see lga.sweeps.jobs.points_per_job
     assert len(manifest_chunks(auto)) == 4
     assert len(manifest_chunks(sweep_of(many, points_per_job=400))) == 8  # 6 jobs -> 8
 
@@ -114,7 +114,7 @@ AXES = {"density": ["0.1", "0.4", "0.7"]}
 
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
-    """Three points through run_chunk, and the same through `python -m lga.sweeps.batch`."""
+    """Three points through run_chunk, and the same through `lga batch`."""
     tmp = tmp_path_factory.mktemp("chunk")
     assert chunk(tmp / "m", points_of(AXES), tmp / "m" / "chunks" / "chunk0.json") == (3, 0)
     args = ["jam", *[a for k, v in FIXED.items() for a in ("--set", f"{k}={v}")],
@@ -185,7 +185,7 @@ def test_manifest_is_written_last_and_atomically(first_run, tmp_path, monkeypatc
     points with their records, and no half-written file; the rerun skips those points."""
     root = tmp_path / "m"
     manifest = root / "chunks" / "chunk0.json"
-    real = batch.write_outputs
+    real = runner.write_outputs
     calls = []
 
     def failing(res, paths):
@@ -194,13 +194,13 @@ def test_manifest_is_written_last_and_atomically(first_run, tmp_path, monkeypatc
             raise KeyboardInterrupt
         real(res, paths)
 
-    monkeypatch.setattr(batch, "write_outputs", failing)
+    monkeypatch.setattr(runner, "write_outputs", failing)
     with pytest.raises(KeyboardInterrupt):
         chunk(root, points_of(AXES), manifest)
     assert not manifest.exists() and not (root / "chunks").exists()
     assert (root / "density=0.4" / batch.RECORD).exists()
     assert not (root / "density=0.7").exists()
-    monkeypatch.setattr(batch, "write_outputs", real)
+    monkeypatch.setattr(runner, "write_outputs", real)
     assert chunk(root, points_of(AXES), manifest) == (1, 2)
     for name, _ in points_of(AXES):
         for kind in ("summary.parquet", "trace.parquet", "snapshots.npz"):

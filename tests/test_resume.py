@@ -1,6 +1,6 @@
 """Workflow runs of one small sweep, compared file by file with one reference run:
 
-- chunks of points in one job (``points_per_job: 3``, through ``lga.sweeps.batch``) give the same files
+- chunks of points in one job (``points_per_job: 3``, through ``lga batch``) give the same files
   as one ``lga run`` job per point;
 - an interrupted sweep (a hard kill, no clean-up) resumes with a plain rerun and gives the same
   tables and traces as the uninterrupted run, with one job per point and with chunks (a killed
@@ -27,7 +27,7 @@ import pytest
 import yaml
 
 from lga.sweeps.batch import RECORD
-from lga.sweeps.spec import chunk_index
+from lga.sweeps.jobs import chunk_index
 
 from .helpers import default_sigint, same_file
 from .test_workflow import TINY_JAM, importable, make_workflow
@@ -95,7 +95,7 @@ def reference(tmp_path_factory):
 
 
 def test_chunked_workflow_gives_the_same_files(tmp_path, reference):
-    """points_per_job 3 (chunk jobs through lga.sweeps.batch) and 1 (lga run per point): same files."""
+    """points_per_job 3 (chunk jobs through lga batch) and 1 (lga run per point): same files."""
     make_workflow(tmp_path, {"tiny": {**SWEEP, "points_per_job": 3}})
     dry = start(tmp_path, "-n", "--cores", "1", "--quiet", "rules")
     assert "simulate_tiny_chunk" in finish(dry)
@@ -163,7 +163,7 @@ def test_manifest_workflow_gives_the_same_files_and_reruns_one_point(tmp_path, r
     assert "Nothing to be done" in finish(start(tmp_path, "-n", "--cores", "1"))
 
 
-# one job per point (lga run), chunks of points (lga.sweeps.batch: `auto` gives 2 points a job here),
+# one job per point (lga run), chunks of points (lga batch: `auto` gives 2 points a job here),
 # and chunks with manifests; the fast suite kills the last (it shares the chunk jobs of the
 # second), the slow suite all three
 @pytest.mark.parametrize(

@@ -17,6 +17,14 @@ import lga.sim
 from lga import cli
 from lga.errors import SweepError
 from lga.model.scenes import SCENES, Param
+from lga.sweeps.jobs import (
+    JOB_SECONDS,
+    MIN_JOBS,
+    chunk_slices,
+    chunks,
+    point_seconds,
+    points_per_job,
+)
 from lga.sweeps.points import (
     OUTPUT_FILES,
     OUTPUT_FLAGS,
@@ -28,16 +36,10 @@ from lga.sweeps.points import (
 )
 from lga.sweeps.spec import (
     FAST_AXIS,
-    JOB_SECONDS,
-    MIN_JOBS,
-    chunk_slices,
-    chunks,
     expand,
     load_sweeps,
     main,
     merge,
-    point_seconds,
-    points_per_job,
     read_schema,
     read_yaml,
     sweep_schema,

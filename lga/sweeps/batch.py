@@ -1,19 +1,19 @@
-"""Run several points of a sweep in one process: ``python -m lga.sweeps.batch``.
+"""Run several points of a sweep in one process: ``lga batch``.
 
 A sweep point run through ``lga run`` costs a process start (Python, NumPy, Numba, the kernel
 loaded from its cache: about a second), which is more than the simulation of a small point. The
-workflow therefore gives one job a *chunk* of consecutive points (``lga.sweeps.spec.chunks``) and runs
-them here, one after the other, in one process. Each point gets exactly the files ``lga run``
+workflow therefore gives one job a *chunk* of consecutive points (``lga.sweeps.jobs.chunks``)
+and runs them here, one after the other, in one process (:func:`lga.sweeps.runner.run_point`). Each point gets exactly the files ``lga run``
 would write for it (same columns, values and metadata), each written atomically (under a
 temporary name, renamed when complete), in ``ROOT/POINT/``, and its own log
 ``LOG_DIR/POINT.log`` with the lines ``lga run`` prints::
 
-    python -m lga.sweeps.batch jam --set g=0.2 --set p=0.1 --axes '{"density": ["0.1", "0.2"]}' \\
+    lga batch jam --set g=0.2 --set p=0.1 --axes '{"density": ["0.1", "0.2"]}' \\
         --slice 0:2 --seeds 0-29 --steps 5000 --outputs summary,trace --record-every 10 \\
         --root results/sweeps/jam_density --log-dir results/logs/simulate/jam_density
 
-The points are the product of ``--axes`` expanded by :func:`lga.sweeps.points.expand_points`, so their
-names are the workflow's; ``--slice START:STOP`` picks a chunk of them (default: all).
+The points are the product of ``--axes`` expanded by :func:`lga.sweeps.points.expand_points`, so
+their names are the workflow's; ``--slice START:STOP`` picks a chunk of them (default: all).
 ``--skip-complete`` leaves out a point whose every output file already exists (a file with its
 final name is complete, since it was renamed only after it was written): a killed batch, rerun
 with it, does only the points it had not finished. The workflow does not pass it to the chunk
@@ -22,8 +22,8 @@ it runs the job; there a killed chunk reruns whole.
 
 A large sweep's chunk job (sweep key ``manifests``) declares only its manifest and runs through
 :func:`run_chunk` (``workflow/scripts/simulate_chunk.py``): beside its files each point gets a
-record ``POINT/point.json`` (its parameter key, :func:`lga.sweeps.spec.point_key`, and the SHA-256
-of every file), written last and atomically, so a point with a record is complete. A rerun of
+record ``POINT/point.json`` (its parameter key, :func:`lga.sweeps.jobs.point_key`, and the
+SHA-256 of every file), written last and atomically, so a point with a record is complete. A rerun of
 the chunk (its points or their parameters changed, or it was killed) skips every point whose
 record has the same key and whose files still have the recorded checksums, and simulates the
 others; the manifest ``chunks/chunkI.json`` (every point's record) is written last.
@@ -42,38 +42,14 @@ from pathlib import Path
 
 from lga import io
 from lga.errors import ParameterError
-from lga.model.scenes import SCENES
-from lga.options import parse_seeds, parse_sets
+from lga.model.scenes import SCENES, get_scene
+from lga.options import RunOptions, parse_seeds, parse_sets
+from lga.sweeps.jobs import point_key
 from lga.sweeps.points import OUTPUT_FILES, expand_points
-from lga.sweeps.spec import point_key
+from lga.sweeps.runner import output_paths, report_lines, run_point
 
 #: a point's record in its folder (chunk jobs with manifests)
 RECORD = "point.json"
-
-
-def write_outputs(res, paths: dict[str, Path]) -> None:
-    """Write a :class:`lga.sim.Result` as ``lga run`` does (:func:`lga.io.write_result`)."""
-    io.write_result(res, paths)
-
-
-def report_lines(res, wall: float) -> list[str]:
-    """The lines ``lga run`` prints for a result: one per seed, then the totals."""
-    s = res.summary()
-    lines = [
-        f"{res.scene} seed {seed}: {s['initial_particles'][j]} particles, "
-        f"{s['exits'][j]} exited, {s['final_particles'][j]} remain "
-        f"(flow {s['flow_rate'][j]:.4f}/step), "
-        f"last exit {s['last_exit_step'][j]}, stopped at {s['stop_step'][j]}, "
-        f"jammed {bool(s['jammed'][j])}"
-        for j, seed in enumerate(res.seeds)
-    ]
-    H, W = res.params["H"], res.params["W"]
-    simulated = int(s["stop_step"].sum())
-    lines.append(
-        f"{len(res.seeds)} runs in {wall:.2f} s "
-        f"({H * W * simulated / max(wall, 1e-9) / 1e6:.0f} M site updates/s)"
-    )
-    return lines
 
 
 def parse_slice(text: str | None, n: int) -> tuple[int, int]:
@@ -89,7 +65,7 @@ def parse_slice(text: str | None, n: int) -> tuple[int, int]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m lga.sweeps.batch", description="Run sweep points.")
+    ap = argparse.ArgumentParser(prog="lga batch", description="Run sweep points.")
     ap.add_argument("scene", help=f"one of {', '.join(SCENES)}")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scene parameter held fixed (repeatable)")  # fmt: skip
@@ -112,12 +88,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from lga.options import RunOptions
-    from lga.sim import run_scene
-
-    scene = SCENES.get(args.scene)
-    if scene is None:
-        raise ParameterError(f"scene={args.scene!r}: must be one of {', '.join(SCENES)}")
+    scene = get_scene(args.scene)
     fixed = parse_sets(args.set)
     try:
         axes = json.loads(args.axes)
@@ -142,30 +113,22 @@ def run(args) -> int:
     t_all = time.perf_counter()
     done = skipped = 0
     for name, values in points[start:stop]:
-        paths = {kind: root / name / OUTPUT_FILES[kind] for kind in outputs}
+        paths = output_paths(root / name, outputs)
         if args.skip_complete and all(path.exists() for path in paths.values()):
             skipped += 1
             continue
-        # steps, seeds, master seed, precision bits, trace and snapshot intervals (0 = off)
-        opts = RunOptions(
-            args.steps if args.steps is not None else scene.steps,
-            list(seeds),
-            args.master_seed,
-            args.precision_bits,
-            args.record_every if "trace" in outputs else 0,
-            args.every if "snapshots" in outputs else 0,
-            entropy="entropy" in outputs,
-            spacetime="spacetime" in outputs,
+        opts = RunOptions.from_outputs(
+            outputs,
+            steps=args.steps if args.steps is not None else scene.steps,
+            seeds=list(seeds),
+            master_seed=args.master_seed,
+            precision_bits=args.precision_bits,
+            record_every=args.record_every,
+            snapshot_every=args.every,
             quiet_steps=args.quiet_steps,
             threads=args.threads,
         )
-        t0 = time.perf_counter()
-        try:
-            res = run_scene(args.scene, {**fixed, **values}, opts)
-        except ParameterError as err:
-            raise ParameterError(f"point {name}: {err}") from None
-        wall = time.perf_counter() - t0
-        write_outputs(res, paths)
+        res, wall = run_point(args.scene, {**fixed, **values}, opts, paths, point=name)
         text = "\n".join(report_lines(res, wall)) + "\n"
         if log_dir is not None:
             log_dir.mkdir(parents=True, exist_ok=True)
@@ -242,9 +205,6 @@ def run_chunk(
     the point simulated, its files written, then its record. The manifest (sweep, chunk, and
     each point's record, in the order given) is written at ``manifest`` last, atomically.
     """
-    from lga.options import RunOptions
-    from lga.sim import run_scene
-
     out = out or sys.stdout
     root = Path(root)
     files = [OUTPUT_FILES[kind] for kind in outputs]
@@ -268,18 +228,13 @@ def run_chunk(
             skipped += 1
             continue
         (folder / RECORD).unlink(missing_ok=True)
-        opts = RunOptions(
-            int(steps), list(range(int(seeds))), int(master_seed), int(precision_bits),
-            record_every, snapshot_every, entropy="entropy" in outputs,
-            spacetime="spacetime" in outputs, quiet_steps=int(quiet_steps), threads=threads,
+        opts = RunOptions.from_outputs(
+            outputs, steps=int(steps), seeds=list(range(int(seeds))),
+            master_seed=int(master_seed), precision_bits=int(precision_bits),
+            record_every=record_every, snapshot_every=snapshot_every,
+            quiet_steps=int(quiet_steps), threads=threads,
         )  # fmt: skip
-        t0 = time.perf_counter()
-        try:
-            res = run_scene(scene, params, opts)
-        except ParameterError as err:
-            raise ParameterError(f"point {name}: {err}") from None
-        wall = time.perf_counter() - t0
-        write_outputs(res, {kind: folder / OUTPUT_FILES[kind] for kind in outputs})
+        res, wall = run_point(scene, params, opts, output_paths(folder, outputs), point=name)
         record = {"key": key, "files": {f: file_digest(folder / f) for f in files}}
         write_json(folder / RECORD, record)
         records[name] = record
@@ -313,16 +268,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run(args)
     except (ParameterError, FileNotFoundError) as err:
-        print(f"lga.sweeps.batch: error: {err}", file=sys.stderr)
+        print(f"lga batch: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         # Ctrl-C: the points written so far are removed (the workflow reruns the chunk whole),
         # unless --skip-complete is to resume from them
         if not args.skip_complete:
             io.remove_written(mark)
-        print("lga.sweeps.batch: interrupted", file=sys.stderr)
+        print("lga batch: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

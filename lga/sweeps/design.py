@@ -26,18 +26,8 @@ ADAPT_KEYS = (
     "confirm",
     "compare",
 )
-#: the summary column that is the outcome (True = jammed)
-OUTCOME = "jammed"
 #: the parameter a scene must have for a jam outcome to mean something: an outlet
 OUTLET_PARAM = "outlet_width"
-#: a round's simulation is split into tasks of about this many seconds for the worker
-#: processes of the sweep's job (estimated from runs x steps x cells, as lga.sweeps.spec does)
-TASK_SECONDS = 1.0
-#: candidate runs drawn for a predicted round (it takes the first ones it needs, at most the
-#: runs left); a fixed number, so the candidates do not depend on max_runs
-POOL = 3000
-#: a round estimated to take at least this long gets at least two tasks (two cores)
-SPLIT_SECONDS = 0.5
 
 
 #: The interval of an adaptive design: the profile-likelihood set {c : 2 (l_max - l_c) <= q}

@@ -4,30 +4,28 @@ The workflow (``workflow/rules/common.smk``) and the benchmarks expand sweeps th
 module, so a point's name, its parameter values and their text on the ``lga run`` command line
 are computed in one place:
 
-* :func:`format_value`: the canonical text of a value, in paths and on the command line;
-* :func:`point_name`, :func:`expand_points`: point names and the product of the axes;
 * :func:`merge`: overrides (config key ``sweep_overrides``) merged onto a sweep file;
 * :func:`sweep_schema`: the JSON schema of a sweep file; its scene part (the scenes, which
   parameters each has, their types and ranges) is generated from the tables of
   :mod:`lga.model.scenes`, so a parameter added there is accepted by the workflow as it is by
   ``lga run``;
-* :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`;
-* :func:`points_per_job`, :func:`chunks`: how many points one simulation job runs (the key
-  ``points_per_job``, or chosen from the work of a point) and the points of each job;
-  :func:`manifest_chunks`, :func:`point_key`: the chunks of a sweep run with manifests (key
-  ``manifests``: large sweeps), points assigned by a hash of their names.
+* :func:`expand`, :func:`load_sweeps`: a checked, expanded :class:`Sweep`.
 
-Nothing here simulates. Checking a sweep against its schema needs ``jsonschema`` and reading
-files needs ``pyyaml`` (both come with Snakemake); they are imported only when used.
+Point names and the canonical text of values are :mod:`lga.sweeps.points`; how a sweep's points
+are split into simulation jobs is :mod:`lga.sweeps.jobs`.
 
-``python -m lga.sweeps.spec [SCHEMA]`` prints the complete sweep schema (scene part included) as JSON,
-from the non-scene part in SCHEMA (default ``workflow/schemas/sweep.schema.yaml``).
+Nothing here simulates; the engine (Numba) is imported only by the memory check of
+:func:`check_run`, so that importing this module (the workflow's parse does) stays light.
+Checking a sweep against its schema needs ``jsonschema`` and reading files needs ``pyyaml``
+(both come with Snakemake); they are imported only when used.
+
+``python -m lga.sweeps.spec [SCHEMA]`` prints the complete sweep schema (scene part included)
+as JSON, from the non-scene part in SCHEMA (default ``workflow/schemas/sweep.schema.yaml``).
 """
 
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 import math
 import re
@@ -37,28 +35,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from lga.errors import ParameterError, SweepError
+from lga.errors import AdaptError, ParameterError, SweepError
 from lga.model.scenes import SCENES, resolve, scene_schemas
+from lga.options import MAX_SEEDS, OPTION_RANGES, RunOptions
+from lga.sweeps.design import Design, check_block, check_keys
+from lga.sweeps.jobs import chunks, points_per_job, wants_manifests
 from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, expand_points, format_value
-
-# Automatic chunking (sweep key `points_per_job: auto`): a job starts one process (about a
-# second: Python, NumPy, Numba, loading the kernel from its cache), so it should carry at least
-# JOB_SECONDS of simulation, estimated from steps x seeds x cells at SITE_RATE site updates per
-# second (one core, the jam scene with every rule, docs/performance.md; early stops make the
-# estimate an upper bound) plus POINT_SECONDS per point (building the scene, writing its files).
-# A sweep is split into at least MIN_JOBS jobs when it has that many points, so that small
-# sweeps still use every core.
-JOB_SECONDS = 10.0
-SITE_RATE = 1.0e9
-POINT_SECONDS = 0.02
-MIN_JOBS = 4
-
 
 # Limits of a sweep file, checked before anything is expanded (docs/reliability.md). A YAML
 # file can name a value once and use it many times (anchors and aliases): MAX_YAML_VALUES
 # counts every use, so a few hundred bytes cannot stand for billions of values. MAX_POINTS:
 # a dry run that declares every point's files costs about 1 ms and 10 kB per point (a
-# 100,000-point sweep: 92 s and 1 GB), with chunk manifests (MANIFEST_POINTS) 12 s and 265 MB;
+# 100,000-point sweep: 92 s and 1 GB), with chunk manifests (lga.sweeps.jobs.MANIFEST_POINTS) 12 s and 265 MB;
 # 200,000 points keeps the first under about 2 GB.
 MAX_FILE_BYTES = 16 * 2**20
 MAX_YAML_VALUES = 1_000_000
@@ -66,9 +54,6 @@ MAX_YAML_VALUES = 1_000_000
 # is copied and checked by recursive code, which a few thousand levels overflow.
 MAX_YAML_DEPTH = 64
 MAX_POINTS = 200_000
-# Sweeps of more points than this declare one manifest per chunk job instead of every point's
-# files (key `manifests: auto`, manifest_chunks): Snakemake's cost is per declared file.
-MANIFEST_POINTS = 2000
 # A sweep or point name is a folder name and, with ".log", a log's file name.
 NAME_MAX = 255 - len(".log")
 # Characters of a value quoted in a message.
@@ -137,8 +122,6 @@ def sweep_schema(base: Mapping[str, Any]) -> dict[str, Any]:
 
 def option_maxima() -> dict[str, int]:
     """Largest value of each integer run option of a sweep file, as ``lga run`` allows it."""
-    from lga.options import MAX_SEEDS, OPTION_RANGES
-
     keys = ("steps", "record_every", "snapshot_every", "quiet_steps", "precision_bits")
     return {"seeds": MAX_SEEDS, **{key: OPTION_RANGES[key][1] for key in keys}}
 
@@ -366,7 +349,7 @@ class Sweep:
     cells: int = 0  # cells (H x W) of the sweep's largest grid
     job_points: int | str = "auto"  # key `points_per_job`: a number or "auto"
     manifests: bool | str = "auto"  # key `manifests`: chunk manifests (see manifest_chunks)
-    adapt: Any = None  # key `adapt`: a lga.sweeps.adapt.Design (points are then the slices)
+    adapt: Design | None = None  # key `adapt` (points are then the slices)
 
     def params(self, point: str) -> dict[str, str]:
         """Every parameter the sweep gives at ``point`` (fixed first, then the axes), as text."""
@@ -416,7 +399,8 @@ def check_run(sweep: Mapping[str, Any], shapes: set[tuple[int, int]], recirculat
     ``recirculate``, and the memory of a run (:func:`lga.sim.check_memory` on the largest
     grids, against this machine's available memory or the sweep's ``resources: mem_mb``,
     whichever is larger)."""
-    from lga.options import RunOptions
+    # lga.sim loads the engine (Numba), which `import lga.sweeps.spec` (the workflow's parse)
+    # must not (tests/test_layers.py); the memory check is its only use here
     from lga.sim import available_memory, check_memory
 
     outputs = sweep["outputs"]
@@ -425,13 +409,12 @@ def check_run(sweep: Mapping[str, Any], shapes: set[tuple[int, int]], recirculat
             "key 'outputs': avalanches needs 'set/recirculate: true' at every point "
             "(a parameter of the hopper and jam scenes)"
         )
-    options = RunOptions(
+    options = RunOptions.from_outputs(
+        outputs,
         steps=int(sweep["steps"]),
         seeds=list(range(int(sweep["seeds"]))),
-        record_every=int(sweep["record_every"]) if "trace" in outputs else 0,
-        snapshot_every=int(sweep["snapshot_every"]) if "snapshots" in outputs else 0,
-        entropy="entropy" in outputs,
-        spacetime="spacetime" in outputs,
+        record_every=int(sweep["record_every"]),
+        snapshot_every=int(sweep["snapshot_every"]),
     )
     available = available_memory()
     if "mem_mb" in sweep["resources"] and available is not None:
@@ -463,9 +446,6 @@ def expand(
         raise SweepError(f"{where}: expected a mapping of sweep keys")
     sweep = copy.deepcopy(raw)
     if isinstance(sweep.get("adapt"), dict):
-        from lga.errors import AdaptError
-        from lga.sweeps.design import check_keys
-
         try:
             check_keys(sweep["adapt"], where)
         except AdaptError as err:
@@ -540,99 +520,12 @@ def expand(
     )
 
 
-def adapt_design(sweep: dict[str, Any], where: str):
-    """The :class:`lga.sweeps.adapt.Design` of a schema-checked sweep with an ``adapt`` block."""
-    from lga.errors import AdaptError
-    from lga.sweeps.design import check_block
-
+def adapt_design(sweep: dict[str, Any], where: str) -> Design:
+    """The :class:`lga.sweeps.design.Design` of a schema-checked sweep with an ``adapt`` block."""
     try:
         return check_block(sweep, scene_schemas()[sweep["scene"]], where)
     except AdaptError as err:
         raise SweepError(str(err)) from None
-
-
-def point_seconds(sweep: Sweep) -> float:
-    """Estimated wall time of one point of ``sweep`` in a running process (seconds)."""
-    return sweep.steps * sweep.seeds * sweep.cells / SITE_RATE + POINT_SECONDS
-
-
-def points_per_job(sweep: Sweep) -> int:
-    """Points one simulation job of ``sweep`` runs: the key ``points_per_job`` (at most the
-    number of points), or for ``auto`` enough points for about :data:`JOB_SECONDS` of
-    simulation, with at least :data:`MIN_JOBS` jobs when the sweep has that many points."""
-    n = len(sweep.points)
-    if sweep.job_points != "auto":
-        return max(1, min(int(sweep.job_points), n))
-    return job_size(n, point_seconds(sweep))
-
-
-def job_size(n_points: int, seconds_per_point: float) -> int:
-    """Points per job for about :data:`JOB_SECONDS` of work a job, with at least
-    :data:`MIN_JOBS` jobs when there are that many points."""
-    size = max(1, int(JOB_SECONDS // seconds_per_point))
-    return max(1, min(size, -(-n_points // MIN_JOBS)))
-
-
-def chunk_slices(n_points: int, size: int) -> list[tuple[int, int]]:
-    """``(start, stop)`` of each job's points in the expansion order: consecutive blocks of
-    ``size`` points, the last one possibly shorter."""
-    return [(start, min(start + size, n_points)) for start in range(0, n_points, size)]
-
-
-def chunks(sweep: Sweep) -> list[list[str]]:
-    """The point names of each simulation job of ``sweep``, in point order (one list per job).
-
-    Blocks of :func:`points_per_job` consecutive points of :attr:`Sweep.points`, so the same
-    sweep always gives the same jobs. Adding values to an axis can change which points share a
-    job; only the jobs whose points changed run again.
-    """
-    names = list(sweep.points)
-    return [names[a:b] for a, b in chunk_slices(len(names), points_per_job(sweep))]
-
-
-def wants_manifests(sweep: Sweep) -> bool:
-    """Whether the key ``manifests`` asks for chunk manifests: ``true``, or ``auto`` with more
-    than :data:`MANIFEST_POINTS` points (the workflow also needs that no rule reads the
-    sweep's per-point files, workflow/rules/common.smk)."""
-    if sweep.manifests == "auto":
-        return len(sweep.points) > MANIFEST_POINTS
-    return bool(sweep.manifests)
-
-
-def chunk_index(point: str, count: int) -> int:
-    """The chunk (0 .. count-1) of a point: a hash of its name, so a point stays in its chunk
-    whatever other points the sweep gains or loses (while the number of chunks stays)."""
-    digest = hashlib.blake2b(point.encode(), digest_size=8).digest()
-    return int.from_bytes(digest, "big") % count
-
-
-def manifest_chunks(sweep: Sweep) -> dict[str, list[str]]:
-    """Chunk name (``chunkI``) -> point names, in point order, of a sweep run with manifests.
-
-    Each point goes to chunk :func:`chunk_index` of ``count`` chunks, ``count`` a power of
-    two, so that it changes only when the sweep about doubles or halves: with a number
-    ``points_per_job`` the one at or above points / ``points_per_job`` (a chunk holds about
-    half to all of that many points), with ``auto`` the one at or below (about one to two
-    times the points of :data:`JOB_SECONDS` of simulation, at least :data:`MIN_JOBS` chunks).
-    A changed or added point changes only its own chunk. Empty chunks are left out.
-    """
-    names = list(sweep.points)
-    jobs = -(-len(names) // points_per_job(sweep))
-    ceiling = 1 << (jobs - 1).bit_length()
-    count = ceiling if sweep.job_points != "auto" or ceiling == jobs else ceiling // 2
-    out: dict[int, list[str]] = {}
-    for name in names:
-        out.setdefault(chunk_index(name, count), []).append(name)
-    return {f"chunk{i}": out[i] for i in sorted(out)}
-
-
-def point_key(spec: Mapping[str, Any]) -> str:
-    """Digest (SHA-256, hex) of a point's run as a mapping: scene, parameters as text, seeds,
-    steps, master seed, run options of its outputs and the model (package version and scene
-    defaults; :func:`lga.sweeps.batch.run_chunk` builds it). A chunk job skips a point whose files
-    were written under the same key."""
-    text = json.dumps(spec, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def rule_names(sweep: Sweep) -> list[str]:

@@ -32,9 +32,9 @@ rule adapt_sweep:
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
     shell:
-        "python -m lga.sweeps.adapt drive --spec {params.spec} --journal {params.journal}"
+        "lga adapt drive --spec {params.spec} --journal {params.journal}"
         " --summary {output.summary} --critical {output.critical} --rounds {output.rounds}"
-        " --threads {threads} --confidence {params.confidence}"
+        " --workers {threads} --confidence {params.confidence}"
         " --n-resamples {params.n_resamples} --seed {params.seed} > {log} 2>&1"
 
 

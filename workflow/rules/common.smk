@@ -13,16 +13,15 @@ from snakemake.utils import validate
 
 from lga.engine.mode import set_kernel_mode
 from lga.errors import SweepError
-from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, OUTPUT_FLAGS, seed_range
-from lga.sweeps.spec import (
+from lga.sweeps.jobs import (
     chunk_slices,
     job_size,
-    load_sweeps,
     manifest_chunks,
     points_per_job,
-    read_schema,
     wants_manifests,
 )
+from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, OUTPUT_FLAGS, seed_range
+from lga.sweeps.spec import load_sweeps, read_schema
 
 # The sweep output each figure reads.
 FIGURE_NEEDS = {

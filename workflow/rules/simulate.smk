@@ -127,7 +127,7 @@ for sweep_name, sweep in SWEEPS.items():
                         os.path.dirname(output[0])
                     ),
                 shell:
-                    "python -m lga.sweeps.batch {params.scene} {params.args} --slice {params.slice}"
+                    "lga batch {params.scene} {params.args} --slice {params.slice}"
                     " --seeds {params.seeds} --steps {params.steps}"
                     " --master-seed {params.master_seed} --record-every {params.record_every}"
                     " --every {params.snapshot_every} --quiet-steps {params.quiet_steps}"
