@@ -348,7 +348,7 @@ class Sweep:
     description: str = ""
     cells: int = 0  # cells (H x W) of the sweep's largest grid
     job_points: int | str = "auto"  # key `points_per_job`: a number or "auto"
-    manifests: bool | str = "auto"  # key `manifests`: chunk manifests (see manifest_chunks)
+    manifests: bool | str = "auto"  # key `manifests`: chunk manifests (jobs.manifest_chunks)
     adapt: Design | None = None  # key `adapt` (points are then the slices)
 
     def params(self, point: str) -> dict[str, str]:
