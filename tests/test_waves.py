@@ -14,6 +14,8 @@ import pytest
 from lga.analysis.waves import (
     RunCI,
     count_shocks,
+    front_position,
+    front_speed,
     power_spectrum,
     ridge_coherence,
     segment_density,
@@ -464,8 +466,6 @@ def test_front_position_and_speed_of_a_climbing_packing_edge():
     """A packing (occupancy 1 above its edge, a noisy dilute 0.2 below) whose edge climbs at
     0.2 rows per step: the fitted speed is -0.2 within a tolerance of the one-row
     quantisation over the fitted span (1 row / 400 steps), r2 near 1; a fixed edge gives 0."""
-    from lga.analysis.waves import front_position, front_speed
-
     rng = np.random.default_rng(4)
     T, H, dt = 120, 200, 5
     t = np.arange(T) * dt
@@ -481,10 +481,9 @@ def test_front_position_and_speed_of_a_climbing_packing_edge():
     assert front_speed(pos[:3], dt=dt).status == "too-few"
 
 
-# ---- flux along the pipe and the flux-density fit ------------------------------------------
+# ---- flux along the pipe (lga.analysis.flux) ------------------------------------------------
 
 from lga.analysis.flux import vertical_flux  # noqa: E402
-from lga.analysis.waves import fit_flux  # noqa: E402
 
 
 def pipe_grid(H=6, W=4):
@@ -574,40 +573,3 @@ def test_vertical_flux_matches_row_counts_of_a_simulation():
         np.testing.assert_array_equal(out.rows[0, t] - out.rows[0, t - 1],
                                       into - np.roll(into, -1))  # fmt: skip
         assert vertical_flux(x) == pytest.approx(into.sum() / H)
-
-
-def test_fit_flux_recovers_a_known_relation_and_its_slope():
-    """q = rho (1 - rho) + noise (s.d. 0.01, 10 seeds): the AIC picks a low degree, the fit and
-    its slope are within a few band widths of the truth, and the band covers the truth at
-    most densities (95 % pointwise bands; the grid points are strongly correlated)."""
-    rng = np.random.default_rng(1)
-    rho = np.linspace(0.1, 1.0, 10)
-    per = [r * (1 - r) + rng.normal(0, 0.01, 10) for r in rho]
-    fit = fit_flux(rho, per, n_resamples=400, seed=0)
-    assert fit.degree in (2, 3)
-    assert 0.2 < fit.chi2 / fit.dof < 3
-    truth = 1 - 2 * fit.grid
-    inside = (fit.slope_low <= truth) & (truth <= fit.slope_high)
-    assert inside.mean() > 0.7
-    half = 0.5 * (fit.slope_high - fit.slope_low)
-    assert np.all(np.abs(fit.slope - truth) < 4 * half + 1e-3)
-    vt = fit.grid * (1 - fit.grid)
-    assert np.max(np.abs(fit.value - vt)) < 0.01
-    assert np.all(fit.value_low <= fit.value + 1e-12) and np.all(
-        fit.value <= fit.value_high + 1e-12
-    )
-
-
-def test_fit_flux_band_shrinks_with_more_seeds_and_checks_input():
-    rng = np.random.default_rng(2)
-    rho = np.linspace(0.1, 1.0, 8)
-    few = fit_flux(rho, [r * (1 - r) + rng.normal(0, 0.01, 4) for r in rho], n_resamples=300)
-    many = fit_flux(rho, [r * (1 - r) + rng.normal(0, 0.01, 64) for r in rho], n_resamples=300)
-    width = lambda f: np.mean(f.slope_high - f.slope_low)  # noqa: E731
-    assert width(many) < 0.5 * width(few)
-    with pytest.raises(ValueError, match="2 seeds"):
-        fit_flux([0.1, 0.2, 0.3], [[1.0], [1.0, 2.0], [1.0, 2.0]])
-    with pytest.raises(ValueError, match="distinct"):
-        fit_flux([0.1, 0.1, 0.3], [[1.0, 2.0]] * 3)
-    with pytest.raises(ValueError, match="residual"):
-        fit_flux([0.1, 0.2], [[1.0, 2.0]] * 2)

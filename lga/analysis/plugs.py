@@ -7,16 +7,16 @@ Lübeck, Roters and Usadel 1998, Daganzo): the jam and the gap then each sit at 
 two states moves at the Rankine-Hugoniot speed ``(q_plug - q_gap) / (rho_plug - rho_gap)``. This
 module measures what that reading needs, per run:
 
-* :func:`boundary_flux`: the exact particle flux through each row boundary at a step (the
-  per-row version of :func:`lga.analysis.flux.vertical_flux`);
 * :func:`otsu_threshold`: the density that splits a run's block-averaged row densities into a
   dense (plug) and a dilute (gap) class;
 * :func:`plug_gap_summary`: the plug and gap densities, the flux on each branch, their
   Rankine-Hugoniot speed, how well the two classes separate, and the speeds of the upper and the
-  lower front of the plugs, each followed on its own.
+  lower front of the plugs, each followed on its own (the fluxes from the exact row-boundary
+  crossings of :func:`lga.analysis.flux.boundary_flux`).
 
-Conventions as in :mod:`lga.analysis.waves`: ``rho[t, y]`` per record and row, row 0 at the top, speeds in
-rows per step, positive downward (an upward front is negative).
+Conventions as in :mod:`lga.analysis.waves`: ``rho[t, y]`` per record and row, row 0 at the top,
+speeds in rows per step, positive downward (an upward front is negative). Blocks and skipped
+records are the pipe protocol's (:mod:`lga.analysis.protocol`).
 """
 
 from __future__ import annotations
@@ -27,12 +27,13 @@ import numpy as np
 from scipy import ndimage, stats
 
 from lga.analysis.flux import boundary_flux
-from lga.analysis.waves import PIPE_BLOCK, PIPE_SKIP, _as_spacetime, _opening, wave_velocity
+from lga.analysis.protocol import PIPE_BLOCK, PIPE_SKIP
+from lga.analysis.spacetime import as_spacetime, opening
+from lga.analysis.waves import wave_velocity
 
 __all__ = [
     "PlugGap",
     "bimodality_coefficient",
-    "boundary_flux",
     "front_fields",
     "otsu_threshold",
     "plug_gap_summary",
@@ -93,11 +94,11 @@ def bimodality_coefficient(values) -> float:
     return float((g**2 + 1) / (k + 3 * (n - 1) ** 2 / ((n - 2) * (n - 3))))
 
 
-def _classify(xs: np.ndarray, threshold: float) -> np.ndarray:
+def _plug_mask(xs: np.ndarray, threshold: float) -> np.ndarray:
     """Plug mask per block: above the threshold, runs of either class shorter than
     :data:`PLUG_MIN_WIDTH` rows removed (a short plug becomes gap, then a short gap plug)."""
-    dense = _opening(xs > threshold, PLUG_MIN_WIDTH, True, outside=False)
-    return ~_opening(~dense, PLUG_MIN_WIDTH, True, outside=False)
+    dense = opening(xs > threshold, PLUG_MIN_WIDTH, True, outside=False)
+    return ~opening(~dense, PLUG_MIN_WIDTH, True, outside=False)
 
 
 def front_fields(mask: np.ndarray, sigma: float = FRONT_SIGMA) -> tuple[np.ndarray, np.ndarray]:
@@ -179,14 +180,14 @@ def plug_gap_summary(
 ) -> PlugGap:
     """Plugs and gaps of one pipe run, from its row densities (and, for the fluxes, its grids).
 
-    Protocol (the pipe's, ``lga.analysis.waves.pipe_wave_summary``): records ``skip ..`` of ``rho``
-    averaged over blocks of ``block`` steps; each block profile is smoothed over
+    Protocol (the pipe's, :func:`lga.studies.pipe.pipe_wave_summary`): records ``skip ..`` of
+    ``rho`` averaged over blocks of ``block`` steps; each block profile is smoothed over
     :data:`PLUG_SMOOTH` rows (wrapping) and classified with the run's Otsu threshold
     (:func:`otsu_threshold` over all its blocks and rows), runs shorter than
     :data:`PLUG_MIN_WIDTH` rows being merged into their surroundings. The densities are the
     unsmoothed block means over each class. A grid taken at step ``s`` belongs to the block
-    holding record ``s``; its boundary fluxes (:func:`boundary_flux`) count for plugs where both
-    adjacent rows are plug in that block, for gaps where both are gap.
+    holding record ``s``; its boundary fluxes (:func:`lga.analysis.flux.boundary_flux`) count
+    for plugs where both adjacent rows are plug in that block, for gaps where both are gap.
 
     Parameters
     ----------
@@ -208,7 +209,7 @@ def plug_gap_summary(
     -------
     PlugGap
     """
-    x = _as_spacetime(rho)[skip:]
+    x = as_spacetime(rho)[skip:]
     T, H = x.shape
     nb = T // block
     if nb < 2 * FRONT_LAGS:
@@ -216,7 +217,7 @@ def plug_gap_summary(
     xb = x[: nb * block].reshape(nb, block, H).mean(axis=1)
     xs = ndimage.uniform_filter1d(xb, PLUG_SMOOTH, axis=1, mode="wrap")
     thr = otsu_threshold(xs)
-    mask = _classify(xs, thr)
+    mask = _plug_mask(xs, thr)
     nan = float("nan")
     if mask.all() or not mask.any():
         return PlugGap(thr, nan, nan, float(mask.mean()), nan, nan, nan, nan, nan, nan,

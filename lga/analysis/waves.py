@@ -1,23 +1,30 @@
-"""Density waves in space-time diagrams: speed, coherence, shocks and spectra.
+"""Density waves in space-time diagrams: speed, coherence, shocks, spectra and packing fronts.
 
-Every function takes the space-time density of **one run** as a float array ``rho`` of shape
+The wave functions take the space-time density of **one run** as a float array ``rho`` of shape
 ``(T, H)``: ``rho[t, y]`` is the density of row ``y`` (particles / fluid cells of the row) at
-record ``t``. Row 0 is the top and the row index grows downward, along gravity; consecutive
-records are ``dt`` steps apart (``dt = 1`` when every step is recorded). Velocities are in **rows
-per step** and positive **downward**: a pattern falling freely moves at ``+1``, a shock
-travelling up the pipe has a negative velocity. ``periodic=True`` treats the rows as a ring
-(the pipe, wrapped top to bottom); ``periodic=False`` treats them as an open column (a band of a
-hopper), where shifted copies overlap only partly.
+record ``t`` (checked by :func:`lga.analysis.spacetime.as_spacetime`). Row 0 is the top and the
+row index grows downward, along gravity; consecutive records are ``dt`` steps apart (``dt = 1``
+when every step is recorded). Velocities are in **rows per step** and positive **downward**: a
+pattern falling freely moves at ``+1``, a shock travelling up the pipe has a negative velocity.
+``periodic=True`` treats the rows as a ring (the pipe, wrapped top to bottom);
+``periodic=False`` treats them as an open column (a band of a hopper), where shifted copies
+overlap only partly.
 
 * :func:`spacetime_correlation` and :func:`wave_velocity`: the normalised space-time
   cross-correlation of the density fluctuations and the speed of its ridge;
 * :func:`ridge_coherence`: how much of a travelling pattern survives a long time lag;
 * :func:`count_shocks` and :func:`shock_trend`: high-density segments per step (merging shocks);
-* :func:`segment_density`, :func:`power_spectrum` and :func:`spectrum_exponent`: the spectrum of
-  the density in a block of rows and its power-law exponent;
-* :func:`velocity_ci`: a bootstrap confidence interval over runs (seeds) for any per-run number.
+* :func:`segment_density`, :func:`power_spectrum` and :func:`spectrum_exponent`: the density
+  of a block of rows as a time series, its spectrum (from that series, not from ``rho``) and
+  the spectrum's power-law exponent;
+* :func:`velocity_ci`: a bootstrap confidence interval over runs (seeds) for any per-run number;
+* :func:`front_position` and :func:`front_speed`: the lower edge of a packing, from a row
+  *occupancy* of shape ``(T, H)``, and the speed of that edge from its position series.
 
-Only numpy and scipy are used; nothing here needs the simulator.
+The pipe's measurement protocol built on these is :func:`lga.studies.pipe.pipe_wave_summary`
+(settings in :mod:`lga.analysis.protocol`). At import only numpy and scipy are loaded;
+:func:`velocity_ci` loads :mod:`lga.analysis.stats` (and with it pandas) when first called.
+Nothing here needs the simulator.
 """
 
 from __future__ import annotations
@@ -28,13 +35,18 @@ import numpy as np
 from scipy import fft as sfft
 from scipy import ndimage, signal
 
+from lga.analysis.spacetime import as_spacetime, opening, shift_mask
+
 __all__ = [
+    "Front",
     "RunCI",
     "ShockTrend",
     "SpaceTimeCorrelation",
     "SpectrumFit",
     "WaveVelocity",
     "count_shocks",
+    "front_position",
+    "front_speed",
     "power_spectrum",
     "ridge_coherence",
     "segment_density",
@@ -185,17 +197,6 @@ class RunCI(NamedTuple):
 # input checking and fluctuations
 
 
-def _as_spacetime(rho, min_steps: int = 2) -> np.ndarray:
-    x = np.asarray(rho, dtype=float)
-    if x.ndim != 2:
-        raise ValueError(f"rho must be 2-D (steps, rows); got shape {x.shape}")
-    if x.shape[0] < min_steps or x.shape[1] < 3:
-        raise ValueError(f"rho needs at least {min_steps} steps and 3 rows; got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("rho contains NaN or infinite values")
-    return x
-
-
 def _fluctuations(x: np.ndarray, center: str) -> np.ndarray:
     """Density fluctuation ``d`` of a (T, H) array (see :func:`spacetime_correlation`)."""
     if center not in _CENTER:
@@ -317,7 +318,7 @@ def spacetime_correlation(
     Computed with FFTs along rows (circular, or zero-padded on an open column) and time
     (zero-padded), in O(T H log T) operations and memory for ``T * H`` complex numbers.
     """
-    x = _as_spacetime(rho)
+    x = as_spacetime(rho)
     T, H = x.shape
     max_lag = min(_DEFAULT_MAX_LAG, T - 1) if max_lag is None else int(max_lag)
     if not 0 <= max_lag < T:
@@ -426,7 +427,7 @@ def wave_velocity(
     a peak a few rows wide); the bias alternates in sign along the ridge and largely cancels in
     the fit over many lags.
     """
-    x = _as_spacetime(rho)
+    x = as_spacetime(rho)
     T, H = x.shape
     dt = _check_dt(dt)
     lag_arr = _lags(lags, T)
@@ -557,7 +558,7 @@ def ridge_coherence(
     float
         ``R`` as defined above; 0.0 when either sum of squares is zero (nothing to correlate).
     """
-    x = _as_spacetime(rho)
+    x = as_spacetime(rho)
     T, H = x.shape
     dt = _check_dt(dt)
     lag = int(lag)
@@ -592,45 +593,6 @@ def ridge_coherence(
 
 # --------------------------------------------------------------------------------------------
 # shocks
-
-
-def _shift(mask: np.ndarray, k: int, periodic: bool, fill: bool) -> np.ndarray:
-    """``out[:, y] = mask[:, y + k]`` (rolled on a ring, ``fill`` outside an open column)."""
-    if periodic:
-        return np.roll(mask, -k, axis=1)
-    out = np.full_like(mask, fill)
-    H = mask.shape[1]
-    if k >= 0:
-        out[:, : H - k] = mask[:, k:]
-    else:
-        out[:, -k:] = mask[:, : H + k]
-    return out
-
-
-def _opening(mask: np.ndarray, w: int, periodic: bool, outside: bool) -> np.ndarray:
-    """Remove the runs of True shorter than ``w`` (1-D morphological opening along rows).
-
-    ``outside`` is the value assumed beyond the ends of an open column.
-    """
-    if w <= 1:
-        return mask
-    ero = mask.copy()
-    for j in range(1, w):
-        ero &= _shift(mask, j, periodic, outside)
-    out = ero.copy()
-    for j in range(1, w):
-        out |= _shift(ero, -j, periodic, False)
-    if not periodic and outside:
-        # a run touching an end continues outside: keep it whatever its length inside
-        out |= mask & _touching_ends(mask)
-    return out
-
-
-def _touching_ends(mask: np.ndarray) -> np.ndarray:
-    """True on the runs of True that touch row 0 or row H - 1."""
-    top = np.cumprod(mask, axis=1).astype(bool)
-    bottom = np.cumprod(mask[:, ::-1], axis=1)[:, ::-1].astype(bool)
-    return top | bottom
 
 
 def count_shocks(
@@ -680,7 +642,7 @@ def count_shocks(
     ndarray of int64, shape (T,)
         Segment count per record.
     """
-    x = _as_spacetime(rho, min_steps=1)
+    x = as_spacetime(rho, min_steps=1)
     min_width, max_gap, smooth = int(min_width), int(max_gap), int(smooth)
     if min_width < 1 or max_gap < 0:
         raise ValueError(f"need min_width >= 1 and max_gap >= 0; got {min_width}, {max_gap}")
@@ -690,12 +652,12 @@ def count_shocks(
         x = ndimage.uniform_filter1d(x, smooth, axis=1, mode="wrap" if periodic else "nearest")
     if threshold is None:
         threshold = float(x.mean() + 0.5 * x.std())
-    dense = _opening(x > float(threshold), min_width, periodic, outside=False)
+    dense = opening(x > float(threshold), min_width, periodic, outside=False)
     if max_gap > 0:
         # closing = complement of the opening of the complement; beyond the ends of an open
         # column the complement is True (an infinitely long gap), so end gaps are never bridged
-        dense = ~_opening(~dense, max_gap + 1, periodic, outside=True)
-    starts = dense & ~_shift(dense, -1, periodic, False)
+        dense = ~opening(~dense, max_gap + 1, periodic, outside=True)
+    starts = dense & ~shift_mask(dense, -1, periodic, False)
     counts = starts.sum(axis=1).astype(np.int64)
     if periodic:
         counts[dense.all(axis=1)] = 1
@@ -749,7 +711,7 @@ def segment_density(rho, rows) -> np.ndarray:
         Unweighted mean of the selected rows' densities: the density of the block when its
         rows have equal numbers of fluid cells (as in the pipe).
     """
-    x = _as_spacetime(rho, min_steps=1)
+    x = as_spacetime(rho, min_steps=1)
     if isinstance(rows, slice):
         sel = x[:, rows]
     else:
@@ -915,7 +877,9 @@ def velocity_ci(
         zero-width interval labelled ``"single"`` (one value) or ``"degenerate"`` (all equal);
         no values give NaN labelled ``"empty"``. Nothing warns or raises in these cases.
     """
-    from lga.analysis.stats import mean_ci  # pulls in pandas: only when needed
+    # imported here, not at the top: lga.analysis.stats loads pandas, which nothing else in
+    # this module needs (lga.analysis.plugs and the pipe study import waves without it)
+    from lga.analysis.stats import mean_ci
 
     x = np.asarray(values, dtype=float).ravel()
     if nan_policy not in ("raise", "omit"):
@@ -933,67 +897,7 @@ def velocity_ci(
 
 
 # --------------------------------------------------------------------------------------------
-# the pipe's measurement protocol (docs/validation.md), shared by the workflow and the tests
-
-#: steps of each block mean: removes the free-falling movers (1 row per step, so they cross a
-#: block's 20 rows) and keeps the slow shocks (about 0.1 rows per step)
-PIPE_BLOCK = 20
-#: initial steps left out (the fill relaxes from its random start)
-PIPE_SKIP = 500
-#: lag of the coherence (steps)
-PIPE_COHERENCE_LAG = 500
-#: spectrum of the density of rows 95-104, Welch segments of 2048 steps, fitted over
-#: 5 / 2048 <= f <= 0.05 cycles per step: above the leakage-biased lowest bins, below the
-#: frequencies where a 10-row segment averages a shock's passage out
-PIPE_SEGMENT = slice(95, 105)
-PIPE_NPERSEG = 2048
-PIPE_FIT = (5 / 2048, 0.05)
-
-
-def pipe_wave_summary(rho, block: int = PIPE_BLOCK, skip: int = PIPE_SKIP) -> dict:
-    """The pipe's wave numbers for one run: speed, coherence, shock counts, spectrum exponent.
-
-    Parameters
-    ----------
-    rho : array_like, shape (T, H)
-        Row density of one run at every step (``T`` records, ``dt = 1``), periodic rows.
-    block : int
-        The space-time diagram is averaged over blocks of ``block`` steps before the speed,
-        coherence and shocks are measured (see :data:`PIPE_BLOCK`).
-    skip : int
-        Records left out at the start.
-
-    Returns
-    -------
-    dict
-        ``velocity`` (rows per step, negative = upward; :func:`wave_velocity` on the block
-        means with lags of 1..10 blocks), ``coherence`` (:func:`ridge_coherence` at
-        :data:`PIPE_COHERENCE_LAG` steps), ``shocks_early`` / ``shocks_late`` (mean shock count
-        in the first and last 10 % of the blocks, :func:`count_shocks` with ``smooth=5``),
-        ``alpha`` and ``alpha_se`` (spectrum exponent of the segment density, unblocked, fitted
-        over :data:`PIPE_FIT`) and ``status`` of the speed estimate.
-    """
-    x = _as_spacetime(rho)[skip:]
-    T, H = x.shape
-    n = (T // block) * block
-    if n < 12 * block:
-        raise ValueError(f"need at least {skip + 12 * block} records, got {T + skip}")
-    xb = x[:n].reshape(-1, block, H).mean(axis=1)
-    v = wave_velocity(xb, lags=10, dt=block)
-    coh = ridge_coherence(xb, lag=max(1, PIPE_COHERENCE_LAG // block), velocity=v.velocity,
-                          dt=block)  # fmt: skip
-    trend = shock_trend(count_shocks(xb, smooth=5))
-    freqs, power = power_spectrum(segment_density(x, PIPE_SEGMENT), nperseg=min(PIPE_NPERSEG, T))
-    fit = spectrum_exponent(freqs, power, fmin=PIPE_FIT[0], fmax=PIPE_FIT[1])
-    return {
-        "velocity": float(v.velocity),
-        "coherence": float(coh),
-        "shocks_early": float(trend.early),
-        "shocks_late": float(trend.late),
-        "alpha": float(fit.alpha),
-        "alpha_se": float(fit.stderr),
-        "status": v.status,
-    }
+# packing fronts
 
 
 class Front(NamedTuple):
@@ -1020,11 +924,9 @@ def front_position(occupancy, threshold: float = 0.6, smooth: int = 5, below: in
     below : int, optional
         Only rows ``< below`` are searched (leave out a funnel that stays crowded).
     """
-    from scipy.ndimage import uniform_filter1d
-
-    x = _as_spacetime(occupancy, min_steps=1)
+    x = as_spacetime(occupancy, min_steps=1)
     if smooth > 1:
-        x = uniform_filter1d(x, smooth, axis=1, mode="nearest")
+        x = ndimage.uniform_filter1d(x, smooth, axis=1, mode="nearest")
     if below is not None:
         x = x[:, :below]
     dense = x > threshold
@@ -1045,141 +947,3 @@ def front_speed(position, dt: float = 1.0, window: tuple[int, int] = (0, 10**9))
     tot = ((pos[sel] - pos[sel].mean()) ** 2).sum()
     r2 = 1.0 - (resid**2).sum() / tot if tot > 0 else 0.0
     return Front(float(slope), float(r2), int(sel.sum()), "ok")
-
-
-# --------------------------------------------------------------------------------------------
-# particle flux along the pipe and the kinematic-wave test (c = dJ/drho)
-
-
-class FluxFit(NamedTuple):
-    """Smoothing fit of a flux-density relation (:func:`fit_flux`).
-
-    Attributes
-    ----------
-    degree : int
-        Polynomial degree chosen by AIC.
-    coef : ndarray
-        Coefficients, highest power first (``numpy.polyval``).
-    chi2, dof, aic : float, int, float
-        Weighted residual sum of squares, degrees of freedom, ``chi2 + 2 (degree + 1)``.
-    grid : ndarray
-        Densities at which ``value`` and ``slope`` are tabulated.
-    value, value_low, value_high : ndarray
-        Fitted flux and its bootstrap percentile band.
-    slope, slope_low, slope_high : ndarray
-        ``dJ/drho`` of the fit and its bootstrap percentile band.
-    n_resamples : int
-    """
-
-    degree: int
-    coef: np.ndarray
-    chi2: float
-    dof: int
-    aic: float
-    grid: np.ndarray
-    value: np.ndarray
-    value_low: np.ndarray
-    value_high: np.ndarray
-    slope: np.ndarray
-    slope_low: np.ndarray
-    slope_high: np.ndarray
-    n_resamples: int
-
-
-def _wpoly(x, m, se, degree):
-    coef = np.polyfit(x, m, degree, w=1.0 / se)
-    chi2 = float(np.sum(((m - np.polyval(coef, x)) / se) ** 2))
-    return coef, chi2
-
-
-def _means_se(per_point):
-    m = np.array([v.mean() for v in per_point])
-    se = np.array([v.std(ddof=1) / np.sqrt(v.size) for v in per_point])
-    floor = se[se > 0].min() if np.any(se > 0) else 1.0
-    return m, np.where(se > 0, se, floor)
-
-
-def fit_flux(
-    rho,
-    J_per_seed,
-    degrees=(2, 3, 4, 5, 6),
-    grid=None,
-    n_resamples: int = 1000,
-    confidence: float = 0.95,
-    seed=0,
-) -> FluxFit:
-    """Weighted polynomial fit of ``J(rho)`` and its slope, with bootstrap bands over seeds.
-
-    The per-density mean flux is fitted by least squares with weights ``1 / se`` (``se`` =
-    standard error over the seeds of that density); the degree is the one of ``degrees`` with
-    the smallest ``AIC = chi2 + 2 (degree + 1)`` (degrees with no residual degree of freedom are
-    skipped). The band: resample the seeds with replacement within each density, refit with
-    the chosen degree, take percentiles of the fitted value and slope at each grid point. The
-    smoothing bias of a polynomial that is too stiff is not in the band; the AIC choice is what
-    guards against it (check ``chi2 / dof`` near 1).
-
-    Parameters
-    ----------
-    rho : array_like, shape (n,)
-        Distinct densities.
-    J_per_seed : sequence of array_like
-        Per density, the flux of each seed (at least 2 each).
-    degrees : sequence of int
-        Candidate degrees.
-    grid : array_like, optional
-        Where to tabulate; default 200 points over ``[min(rho), max(rho)]``.
-    n_resamples, confidence, seed : optional
-        Bootstrap settings.
-
-    Returns
-    -------
-    FluxFit
-    """
-    x = np.asarray(rho, dtype=float).ravel()
-    per = [np.asarray(v, dtype=float).ravel() for v in J_per_seed]
-    if len(per) != x.size:
-        raise ValueError(f"J_per_seed has {len(per)} densities, rho has {x.size}")
-    if np.unique(x).size != x.size:
-        raise ValueError("rho must hold distinct densities")
-    if any(v.size < 2 for v in per):
-        raise ValueError("fit_flux needs at least 2 seeds per density")
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence must be in (0, 1); got {confidence!r}")
-    cands = [int(d) for d in degrees if int(d) + 1 < x.size]
-    if not cands:
-        raise ValueError(
-            f"no degree in {tuple(degrees)} leaves a residual dof with {x.size} points"
-        )
-    g = np.linspace(x.min(), x.max(), 200) if grid is None else np.asarray(grid, dtype=float)
-    m, se = _means_se(per)
-    best = None
-    for d in cands:
-        coef, chi2 = _wpoly(x, m, se, d)
-        aic = chi2 + 2 * (d + 1)
-        if best is None or aic < best[3]:
-            best = (d, coef, chi2, aic)
-    deg, coef, chi2, aic = best
-    rng = np.random.default_rng(seed)
-    vals, slopes = [], []
-    for _ in range(int(n_resamples)):
-        mb, seb = _means_se([v[rng.integers(0, v.size, v.size)] for v in per])
-        cb, _ = _wpoly(x, mb, seb, deg)
-        vals.append(np.polyval(cb, g))
-        slopes.append(np.polyval(np.polyder(cb), g))
-    a = (1.0 - confidence) / 2
-    vals, slopes = np.array(vals), np.array(slopes)
-    return FluxFit(
-        deg,
-        coef,
-        float(chi2),
-        int(x.size - deg - 1),
-        float(aic),
-        g,
-        np.polyval(coef, g),
-        np.quantile(vals, a, axis=0),
-        np.quantile(vals, 1 - a, axis=0),
-        np.polyval(np.polyder(coef), g),
-        np.quantile(slopes, a, axis=0),
-        np.quantile(slopes, 1 - a, axis=0),
-        int(n_resamples),
-    )

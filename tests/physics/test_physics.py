@@ -138,8 +138,9 @@ def test_pipe_waves_travel_upward_coherently_and_merge():
     noise gives |R| < 5 / sqrt(samples) ~ 0.01 (lga.analysis.waves tests) and a rigidly carried pattern
     gives 1; shocks merge: the late count is below the early one, by more than 3 standard
     errors of the paired difference over runs."""
-    from lga.analysis.waves import pipe_wave_summary, velocity_ci
+    from lga.analysis.waves import velocity_ci
     from lga.observables import row_density
+    from lga.studies.pipe import pipe_wave_summary
 
     res = run_scene("pipe", {}, RunOptions(steps=10_000, seeds=list(range(10)), record_every=0,
                                            spacetime=True))  # fmt: skip

@@ -14,8 +14,9 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, write_table
 
-from lga.analysis.waves import fit_flux, velocity_ci
+from lga.analysis.waves import velocity_ci
 from lga.io import read_frame
+from lga.studies.pipe import fit_flux
 
 MEASURES = ["J", "q", "velocity", "coherence", "alpha", "shocks_early", "shocks_late",
             "moving_fraction"]  # fmt: skip

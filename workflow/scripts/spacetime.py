@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import plotting
 
-from lga.analysis import waves
+from lga.analysis import protocol, waves
 from lga.io import read_frame, read_meta
 
 
@@ -32,17 +32,17 @@ def draw(ax, grid, low, high):
 
 def spectrum(ax, grid):
     """Welch spectrum of the segment density with the fitted power law (lga.analysis.waves protocol)."""
-    rho = grid.to_numpy().T[waves.PIPE_SKIP :]  # (T, H)
-    seg = waves.segment_density(rho, waves.PIPE_SEGMENT)
-    freqs, power = waves.power_spectrum(seg, nperseg=min(waves.PIPE_NPERSEG, seg.size))
-    fit = waves.spectrum_exponent(freqs, power, *waves.PIPE_FIT)
+    rho = grid.to_numpy().T[protocol.PIPE_SKIP :]  # (T, H)
+    seg = waves.segment_density(rho, protocol.PIPE_SEGMENT)
+    freqs, power = waves.power_spectrum(seg, nperseg=min(protocol.PIPE_NPERSEG, seg.size))
+    fit = waves.spectrum_exponent(freqs, power, *protocol.PIPE_FIT)
     ax.loglog(freqs[1:], power[1:], lw=0.8, color="0.3", label="segment density, this run")
-    f = np.geomspace(*waves.PIPE_FIT, 20)
+    f = np.geomspace(*protocol.PIPE_FIT, 20)
     ax.loglog(f, fit.amplitude * f ** (-fit.alpha), "r-", lw=2,
               label=f"fit: f^-{fit.alpha:.2f} (s.e. {fit.stderr:.2f})")  # fmt: skip
     ax.loglog(f, fit.amplitude * f ** (-4 / 3) * (f[0] ** (4 / 3 - fit.alpha)), "b--", lw=1,
               label="f^-4/3 (Peng and Herrmann)")  # fmt: skip
-    ax.axvspan(*waves.PIPE_FIT, color="r", alpha=0.07)
+    ax.axvspan(*protocol.PIPE_FIT, color="r", alpha=0.07)
     ax.set_xlabel("frequency (1 / step)")
     ax.set_ylabel("power")
     ax.legend(fontsize=7, loc="lower left")
@@ -69,7 +69,7 @@ def plot(path, waves_path, zoom, png, pdf):
     v = waves.velocity_ci(table["velocity"].to_numpy())
     a = waves.velocity_ci(table["alpha"].to_numpy())
     spec.set_title(
-        f"segment rows {waves.PIPE_SEGMENT.start}-{waves.PIPE_SEGMENT.stop - 1}, seed {seed}; "
+        f"segment rows {protocol.PIPE_SEGMENT.start}-{protocol.PIPE_SEGMENT.stop - 1}, seed {seed}; "
         f"over the point's {v.n} runs: wave speed {v.estimate:.3f} [{v.low:.3f}, {v.high:.3f}] "
         f"rows/step, exponent {a.estimate:.2f} [{a.low:.2f}, {a.high:.2f}] (95 % CI, {v.method})",
         fontsize=8,

@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
-from lga.analysis.waves import pipe_wave_summary
 from lga.io import read_frame
+from lga.studies.pipe import pipe_wave_summary
 
 
 def spacetime_grids(path):
