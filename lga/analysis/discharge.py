@@ -10,8 +10,9 @@
   width ``D``, with ``beta`` free and with ``beta = 3/2``, bootstrap CIs over seeds, and an AIC
   comparison of the two.
 
-As in :mod:`lga.analysis.stats`, results are NamedTuples with ``status`` / ``method`` fields, bootstraps
-are reproducible from ``seed``, and degenerate traces give labelled results rather than NaN.
+Results are NamedTuples with ``status`` / ``method`` fields (as :class:`lga.analysis.stats.CI`
+is), bootstraps are reproducible from ``seed``, and degenerate traces give labelled results
+rather than NaN. Inputs are checked with :mod:`lga.analysis.stats`' validators.
 
 Only numpy, scipy and pandas are imported.
 """
@@ -27,7 +28,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
-from lga.analysis.stats import mean_ci
+from lga.analysis.stats import check_confidence, check_resamples, mean_ci
 
 __all__ = [
     "BeverlooFit",
@@ -39,19 +40,6 @@ __all__ = [
     "fit_beverloo",
     "plateau_window",
 ]
-
-
-def _confidence(confidence: float) -> float:
-    c = float(confidence)
-    if not 0.0 < c < 1.0:
-        raise ValueError(f"confidence must be in (0, 1); got {confidence!r}")
-    return c
-
-
-def _resamples(n_resamples) -> int:
-    if int(n_resamples) != n_resamples or n_resamples < 1:
-        raise ValueError(f"n_resamples must be a positive integer; got {n_resamples!r}")
-    return int(n_resamples)
 
 
 # --------------------------------------------------------------------------------------------
@@ -574,8 +562,8 @@ def fit_beverloo(
             )
         if not np.all(np.isfinite(v)):
             raise ValueError(f"Q_per_seed at width {d} contains NaN or infinite values")
-    conf = _confidence(confidence)
-    B = _resamples(n_resamples)
+    conf = check_confidence(confidence)
+    B = check_resamples(n_resamples)
     beta_fixed = float(beta_fixed)
     if not 0 < beta_fixed <= 10:
         raise ValueError(f"beta_fixed must be in (0, 10]; got {beta_fixed!r}")

@@ -1,10 +1,11 @@
-"""Jamming and density waves in one container (issue 24, parts 1-2): the analysis.
+"""Jamming and density waves in one container: the analysis.
 
 The container is a tall recirculating silo (``config/sweeps/interplay.yaml``): a flowing column
 carries the upward density waves of the pipe down to an outlet that clogs; every clog is broken
 after ``clog_steps`` steps without an exit and the flow restarts. The functions here take one
-run's row densities ``rho[t, y]`` (every step, row 0 at the top, as in :mod:`lga.analysis.waves`) and its
-clog records (:meth:`lga.sim.Result.avalanches`); nothing here needs the simulator.
+run's row densities ``rho[t, y]`` (every step, row 0 at the top, as in
+:mod:`lga.analysis.waves`) and its clog records (:meth:`lga.sim.Result.avalanches`); nothing
+here needs the simulator.
 
 * :func:`flowing_intervals`: the steps in which the outlet flows (restart to last exit);
 * :func:`trailing_mean`: the outlet-region density averaged over the preceding steps;
@@ -17,8 +18,10 @@ clog records (:meth:`lga.sim.Result.avalanches`); nothing here needs the simulat
   and its speed (``scipy.stats.linregress``);
 * :func:`band_waves`: wave speed, amplitude, coherence and spectrum exponent in bands of rows
   at given distances from the outlet, on the flowing stretches of a run;
-* :func:`logistic_gof`: goodness of fit of the logistic jam curve (:func:`lga.analysis.stats.fit_logistic`)
-  to per-run outcomes: deviance and Pearson chi-square, with a parametric-bootstrap p-value.
+* :func:`logistic_gof`: goodness of fit of the logistic jam curve
+  (:func:`lga.analysis.stats.fit_logistic`) to per-run outcomes: deviance and Pearson
+  chi-square, with a parametric-bootstrap p-value (:func:`lga.analysis.stats.logistic_gof`'s
+  numbers as a NamedTuple with the interplay tables' names).
 """
 
 from __future__ import annotations
@@ -387,9 +390,15 @@ class LogisticGoF(NamedTuple):
 
 def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
     """Goodness of fit of ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` to per-run
-    outcomes: :func:`lga.analysis.stats.logistic_gof` (grouped deviance and Pearson statistic, their
-    asymptotic chi-square tails, and the parametric-bootstrap p to read) as a
+    outcomes: :func:`lga.analysis.stats.logistic_gof` (grouped deviance and Pearson statistic,
+    their asymptotic chi-square tails, and the parametric-bootstrap p to read) as a
     :class:`LogisticGoF`, whose ``n_resamples`` is the number of replicates with a finite refit.
+
+    The numbers are those of ``lga.analysis.stats.logistic_gof``, which returns a dict (as
+    ``critical_density``, whose tables use its keys); only the names change, to the ones of
+    the interplay tables: ``df`` -> ``dof``, ``p`` -> ``p_value``, ``n_replicates`` ->
+    ``n_resamples`` (``status``, ``deviance``, ``pearson``, ``p_deviance_chi2`` and
+    ``p_pearson_chi2`` keep theirs).
     """
     g = stats_logistic_gof(density, jammed, n_resamples, seed)
     return LogisticGoF(g["status"], g["deviance"], g["pearson"], g["df"], g["p_deviance_chi2"],

@@ -9,7 +9,14 @@ row of a summary table with at least the columns ``density``, ``seed``, ``flow_r
 * :func:`point_stats` for every density (or any grouping) at once;
 * :func:`fit_logistic` and :func:`critical_density` for the jamming transition
   ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))``;
-* :func:`peak_flow_density` for the density of maximum mean flow.
+* :func:`peak_flow_density` for the density of maximum mean flow;
+* :func:`as_finite_1d`, :func:`as_bool_1d`, :func:`check_same_length`,
+  :func:`check_confidence` and :func:`check_resamples`: the input checks, shared by the other
+  analysis modules.
+
+:class:`CI` and :class:`LogisticFit` are NamedTuples; :func:`critical_density`,
+:func:`peak_flow_density` and :func:`logistic_gof` return dicts, whose keys the workflow's
+tables use.
 
 Every proportion (the jam probability) gets the Wilson score interval, not a bootstrap: a
 percentile bootstrap of a 0/1 mean under-covers when few runs jam (or few do not), e.g. 1 jam
@@ -35,7 +42,12 @@ from scipy import special, stats
 __all__ = [
     "CI",
     "LogisticFit",
+    "as_bool_1d",
+    "as_finite_1d",
     "binomial_ci",
+    "check_confidence",
+    "check_resamples",
+    "check_same_length",
     "critical_density",
     "fit_logistic",
     "logistic_gof",
@@ -110,11 +122,24 @@ class LogisticFit(NamedTuple):
 
 
 # --------------------------------------------------------------------------------------------
-# input checking
+# input checking (public: the other analysis modules check their inputs with these)
 
 
-def _as_finite_1d(values, name: str) -> np.ndarray:
-    """Return ``values`` as a 1-D float array, raising ValueError if empty or not finite."""
+def as_finite_1d(values, name: str) -> np.ndarray:
+    """``values`` as a 1-D float array, checked: the input check of every sample here.
+
+    Parameters
+    ----------
+    values : array_like
+        Numbers of any shape (flattened).
+    name : str
+        What they are, for the error message.
+
+    Raises
+    ------
+    ValueError
+        If ``values`` is not numeric, empty, or holds NaN or infinite values.
+    """
     try:
         x = np.asarray(values, dtype=float).ravel()
     except (TypeError, ValueError) as err:
@@ -126,8 +151,14 @@ def _as_finite_1d(values, name: str) -> np.ndarray:
     return x
 
 
-def _as_bool_1d(values, name: str) -> np.ndarray:
-    """Return ``values`` as a 1-D bool array; accepts bools or 0/1 numbers."""
+def as_bool_1d(values, name: str) -> np.ndarray:
+    """``values`` as a 1-D bool array, checked: accepts bools or the numbers 0 and 1.
+
+    Raises
+    ------
+    ValueError
+        If ``values`` is empty or holds anything but booleans, 0 and 1 (NaN included).
+    """
     a = np.asarray(values).ravel()
     if a.size == 0:
         raise ValueError(f"{name} is empty: need at least one outcome")
@@ -142,14 +173,23 @@ def _as_bool_1d(values, name: str) -> np.ndarray:
     return f == 1.0
 
 
-def _check_confidence(confidence: float) -> float:
+def check_same_length(a: np.ndarray, b: np.ndarray, name_a: str, name_b: str) -> None:
+    """Raise ValueError unless the 1-D arrays ``a`` and ``b`` (named ``name_a`` and ``name_b``
+    in the message) hold as many values each."""
+    if a.size != b.size:
+        raise ValueError(f"{name_a} and {name_b} differ in length ({a.size} vs {b.size})")
+
+
+def check_confidence(confidence: float) -> float:
+    """``confidence`` as a float, checked to lie strictly between 0 and 1 (else ValueError)."""
     c = float(confidence)
     if not 0.0 < c < 1.0:
         raise ValueError(f"confidence must be in (0, 1); got {confidence!r}")
     return c
 
 
-def _check_resamples(n_resamples: int) -> int:
+def check_resamples(n_resamples: int) -> int:
+    """``n_resamples`` as an int, checked to be a positive whole number (else ValueError)."""
     if int(n_resamples) != n_resamples or n_resamples < 1:
         raise ValueError(f"n_resamples must be a positive integer; got {n_resamples!r}")
     return int(n_resamples)
@@ -218,9 +258,9 @@ def mean_ci(values, confidence=0.95, n_resamples=2000, seed=0) -> CI:
     ValueError
         If ``values`` is empty or contains NaN/inf, or the parameters are out of range.
     """
-    x = _as_finite_1d(values, "values")
-    confidence = _check_confidence(confidence)
-    n_resamples = _check_resamples(n_resamples)
+    x = as_finite_1d(values, "values")
+    confidence = check_confidence(confidence)
+    n_resamples = check_resamples(n_resamples)
     if x.size == 1:
         v = float(x[0])
         return CI(v, v, v, "single")
@@ -298,7 +338,7 @@ def binomial_ci(k, n, confidence=0.95) -> CI:
     ValueError
         If ``k`` or ``n`` is not a whole number, ``n < 0`` or ``k`` is outside ``[0, n]``.
     """
-    confidence = _check_confidence(confidence)
+    confidence = check_confidence(confidence)
     try:
         whole = int(k) == k and int(n) == n
     except (TypeError, ValueError, OverflowError):
@@ -338,7 +378,7 @@ def proportion_ci(outcomes, confidence=0.95) -> CI:
     ValueError
         If ``outcomes`` is empty or not boolean.
     """
-    y = _as_bool_1d(outcomes, "outcomes")
+    y = as_bool_1d(outcomes, "outcomes")
     return binomial_ci(int(np.count_nonzero(y)), int(y.size), confidence)
 
 
@@ -571,10 +611,9 @@ def fit_logistic(density, jammed) -> LogisticFit:
     ValueError
         If the inputs are empty, of different lengths, non-finite or not boolean.
     """
-    d = _as_finite_1d(density, "density")
-    y = _as_bool_1d(jammed, "jammed")
-    if d.size != y.size:
-        raise ValueError(f"density and jammed differ in length ({d.size} vs {y.size})")
+    d = as_finite_1d(density, "density")
+    y = as_bool_1d(jammed, "jammed")
+    check_same_length(d, y, "density", "jammed")
     dens, _, n, k = _group(d, y)
     return _fit_grouped(dens, n, k)
 
@@ -636,8 +675,8 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> dict:
         (densities - 2), ``p_deviance_chi2`` and ``p_pearson_chi2`` (the asymptotic tails),
         ``p`` (the bootstrap's) and ``n_replicates`` (``B``).
     """
-    d = _as_finite_1d(density, "density")
-    y = _as_bool_1d(jammed, "jammed")
+    d = as_finite_1d(density, "density")
+    y = as_bool_1d(jammed, "jammed")
     dens, _, n, k = _group(d, y)
     df = int(dens.size) - 2
     nan = float("nan")
@@ -661,7 +700,7 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> dict:
     out.update(deviance=dev, pearson=pearson, p_deviance_chi2=float(stats.chi2.sf(dev, df)),
                p_pearson_chi2=float(stats.chi2.sf(pearson, df)))  # fmt: skip
     rng = np.random.default_rng(seed)
-    kb = rng.binomial(n, p_fit, size=(_check_resamples(n_resamples), dens.size))
+    kb = rng.binomial(n, p_fit, size=(check_resamples(n_resamples), dens.size))
     nb = np.broadcast_to(n, kb.shape)
     st, *_ = _classify(dens, nb, kb)
     fit = np.flatnonzero(st == _OK)
@@ -753,10 +792,10 @@ def critical_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dict
     ValueError
         If the table is empty or holds invalid values.
     """
-    confidence = _check_confidence(confidence)
-    n_resamples = _check_resamples(n_resamples)
-    d = _as_finite_1d(_column(summary, "density"), "density")
-    y = _as_bool_1d(_column(summary, "jammed"), "jammed")
+    confidence = check_confidence(confidence)
+    n_resamples = check_resamples(n_resamples)
+    d = as_finite_1d(_column(summary, "density"), "density")
+    y = as_bool_1d(_column(summary, "jammed"), "jammed")
     dens, inv, n, k = _group(d, y)
     fit = _fit_grouped(dens, n, k)
 
@@ -836,10 +875,10 @@ def peak_flow_density(summary, n_resamples=1000, confidence=0.95, seed=0) -> dic
     ValueError
         If the table is empty or holds invalid values.
     """
-    confidence = _check_confidence(confidence)
-    n_resamples = _check_resamples(n_resamples)
-    d = _as_finite_1d(_column(summary, "density"), "density")
-    f = _as_finite_1d(_column(summary, "flow_rate"), "flow_rate")
+    confidence = check_confidence(confidence)
+    n_resamples = check_resamples(n_resamples)
+    d = as_finite_1d(_column(summary, "density"), "density")
+    f = as_finite_1d(_column(summary, "flow_rate"), "flow_rate")
     if d.size != f.size:  # pragma: no cover - columns of one table
         raise ValueError("density and flow_rate differ in length")
     dens, inv = np.unique(d, return_inverse=True)
@@ -933,8 +972,8 @@ def point_stats(
     ValueError
         If a group holds invalid values (NaN flow rates, non-boolean ``jammed``).
     """
-    confidence = _check_confidence(confidence)
-    n_resamples = _check_resamples(n_resamples)
+    confidence = check_confidence(confidence)
+    n_resamples = check_resamples(n_resamples)
     by = [by] if isinstance(by, str) else list(by)
     missing = [c for c in by if c not in summary.columns]
     if missing:
@@ -951,8 +990,9 @@ def point_stats(
     streams = np.random.SeedSequence(seed).spawn(groups.ngroups)
     rows = []
     for (key, g), stream in zip(groups, streams, strict=True):
-        # two streams per group as before, so the flow intervals do not depend on how the jam
-        # interval is made; the second (formerly the jam bootstrap's) is now unused
+        # two streams per group, the flow interval's from the first: the second is unused (the
+        # jam interval is Wilson's, not a bootstrap), and splitting two keeps the flow
+        # intervals of every existing table
         flow_seed, _ = stream.spawn(2)
         row = dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True))
         row["n_runs"] = len(g)

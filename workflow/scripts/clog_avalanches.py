@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from workflow_io import log_to, read_meta, write_table
 
-from lga.analysis.clogging import (
+from lga.analysis.avalanches import (
     compare_size_laws,
     fit_avalanche_tail,
     mean_size,
