@@ -31,9 +31,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy import ndimage, stats
 
+from lga.analysis.spectra import power_spectrum, spectrum_exponent
 from lga.analysis.stats import bootstrap_warnings_off
 from lga.analysis.stats import logistic_gof as stats_logistic_gof
-from lga.analysis.waves import power_spectrum, ridge_coherence, spectrum_exponent, wave_velocity
+from lga.analysis.waves import ridge_coherence, wave_velocity
 
 __all__ = [
     "Front",

@@ -1,5 +1,5 @@
-"""Space-time arrays of one run: the input check and the row-wise mask operations that
-:mod:`lga.analysis.waves` and :mod:`lga.analysis.plugs` share.
+"""Space-time arrays of one run: the input checks and the row-wise mask operations that
+:mod:`lga.analysis.waves`, :mod:`lga.analysis.spectra` and :mod:`lga.analysis.plugs` share.
 
 A space-time array ``x[t, y]`` holds one number per record ``t`` and row ``y`` (row 0 at the
 top, the row index growing downward). On a ring (``periodic=True``, the pipe) row ``H - 1`` is
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["as_spacetime", "opening", "shift_mask"]
+__all__ = ["as_spacetime", "check_dt", "opening", "shift_mask"]
 
 
 def as_spacetime(rho, min_steps: int = 2) -> np.ndarray:
@@ -42,6 +42,15 @@ def as_spacetime(rho, min_steps: int = 2) -> np.ndarray:
     if not np.all(np.isfinite(x)):
         raise ValueError("rho contains NaN or infinite values")
     return x
+
+
+def check_dt(dt: float) -> float:
+    """``dt``, the steps between consecutive records, as a float, checked to be positive and
+    finite (else ValueError)."""
+    dt = float(dt)
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a positive number of steps; got {dt!r}")
+    return dt
 
 
 def shift_mask(mask: np.ndarray, k: int, periodic: bool, fill: bool) -> np.ndarray:

@@ -31,15 +31,8 @@ from lga.analysis.protocol import (
     PIPE_SKIP,
 )
 from lga.analysis.spacetime import as_spacetime
-from lga.analysis.waves import (
-    count_shocks,
-    power_spectrum,
-    ridge_coherence,
-    segment_density,
-    shock_trend,
-    spectrum_exponent,
-    wave_velocity,
-)
+from lga.analysis.spectra import power_spectrum, segment_density, spectrum_exponent
+from lga.analysis.waves import count_shocks, ridge_coherence, shock_trend, wave_velocity
 from lga.options import RunOptions
 from lga.sim import Result, run_scene
 
@@ -68,8 +61,8 @@ def pipe_wave_summary(rho, block: int = PIPE_BLOCK, skip: int = PIPE_SKIP) -> di
         :data:`~lga.analysis.protocol.PIPE_COHERENCE_LAG` steps), ``shocks_early`` /
         ``shocks_late`` (mean shock count in the first and last 10 % of the blocks,
         :func:`~lga.analysis.waves.count_shocks` with ``smooth=5``), ``alpha`` and ``alpha_se``
-        (spectrum exponent of the segment density, unblocked, fitted over
-        :data:`~lga.analysis.protocol.PIPE_FIT`) and ``status`` of the speed estimate.
+        (:func:`~lga.analysis.spectra.spectrum_exponent` of the segment density, unblocked,
+        fitted over :data:`~lga.analysis.protocol.PIPE_FIT`) and ``status`` of the speed estimate.
     """
     x = as_spacetime(rho)[skip:]
     T, H = x.shape

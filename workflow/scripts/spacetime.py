@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import plotting
 
-from lga.analysis import protocol, waves
+from lga.analysis import protocol, spectra, waves
 from lga.io import read_frame, read_meta
 
 
@@ -33,9 +33,9 @@ def draw(ax, grid, low, high):
 def spectrum(ax, grid):
     """Welch spectrum of the segment density with the fitted power law (lga.analysis.waves protocol)."""
     rho = grid.to_numpy().T[protocol.PIPE_SKIP :]  # (T, H)
-    seg = waves.segment_density(rho, protocol.PIPE_SEGMENT)
-    freqs, power = waves.power_spectrum(seg, nperseg=min(protocol.PIPE_NPERSEG, seg.size))
-    fit = waves.spectrum_exponent(freqs, power, *protocol.PIPE_FIT)
+    seg = spectra.segment_density(rho, protocol.PIPE_SEGMENT)
+    freqs, power = spectra.power_spectrum(seg, nperseg=min(protocol.PIPE_NPERSEG, seg.size))
+    fit = spectra.spectrum_exponent(freqs, power, *protocol.PIPE_FIT)
     ax.loglog(freqs[1:], power[1:], lw=0.8, color="0.3", label="segment density, this run")
     f = np.geomspace(*protocol.PIPE_FIT, 20)
     ax.loglog(f, fit.amplitude * f ** (-fit.alpha), "r-", lw=2,
