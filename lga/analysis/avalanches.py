@@ -600,8 +600,8 @@ class SizeLaw(NamedTuple):
     """One law fitted to ``ln <s>`` against ``D`` (:func:`fit_size_laws`).
 
     ``law``: ``"power-n"`` (``a + c D^n``, ``n`` free), ``"power-2"`` (``n = 2``), ``"power-1"``
-    (``n = 1``) or ``"divergence"``; ``params``: name -> :class:`lga.analysis.stats.CI` (Wald intervals
-    of ``a``, ``c``; profile-likelihood interval of ``n``); ``chi2``, ``dof``, ``pvalue``
+    (``n = 1``) or ``"divergence"``; ``params``: name -> :class:`lga.analysis.stats.CI` (Wald
+    intervals of ``a``, ``c``; profile-likelihood interval of ``n``); ``chi2``, ``dof``, ``pvalue``
     (chi-square goodness of fit), ``rejected`` (``pvalue < 1 - confidence``: then the intervals
     describe a wrong model), ``aic``; ``lr_pvalue``: for the fixed-``n`` laws the likelihood-
     ratio test against ``n`` free (``chi2(1)``), else NaN; ``status``.
@@ -631,8 +631,8 @@ def fit_size_laws(width, mean, se, confidence=0.95, n_bounds=(0.05, 8.0)) -> lis
     """Fit ``<s>(D)``: ``exp(a + c D^n)`` with ``n`` free, ``n = 2``, ``n = 1``, and a divergence.
 
     Weighted least squares on ``y = ln <s>`` with ``sigma_y = se / <s>`` (as
-    :func:`lga.analysis.clogging.compare_size_laws`, whose divergence fit is reused). For fixed ``n``
-    the model is linear in ``(a, c)``; ``n`` is found by minimising the profile ``chi2(n)``
+    :func:`compare_size_laws`, whose divergence fit is reused). For fixed ``n`` the model is
+    linear in ``(a, c)``; ``n`` is found by minimising the profile ``chi2(n)``
     over ``n_bounds`` (grid, then a bounded scalar search), with the profile interval
     ``{n : chi2(n) - chi2_min <= chi2_{1, confidence}}`` (an end of ``n_bounds`` where it stays
     open). Goodness of fit of each law: ``chi2`` on ``n_widths - n_params`` degrees of freedom.
@@ -670,8 +670,9 @@ def fit_size_laws(width, mean, se, confidence=0.95, n_bounds=(0.05, 8.0)) -> lis
     n_hat, j = pi.estimate, pi.index
     chi_min = chi(n_hat)
     status = "ok" if 0 < j < grid.size - 1 else "n-at-bound"
-    n_ci = CI(n_hat, n_bounds[0] if pi.low_open else pi.low, n_bounds[1] if pi.high_open else pi.high,
-              "profile-open" if pi.low_open or pi.high_open else "profile")  # fmt: skip
+    n_lo = n_bounds[0] if pi.low_open else pi.low
+    n_hi = n_bounds[1] if pi.high_open else pi.high
+    n_ci = CI(n_hat, n_lo, n_hi, "profile-open" if pi.low_open or pi.high_open else "profile")
 
     def law(name, n, k_par, extra):
         beta, c2, cov = _power_fit(D, y, w, n)

@@ -73,7 +73,8 @@ class CriticalWidth(NamedTuple):
         interval (other statuses); always finite, ``low <= d_c <= high``.
     width : float
         Transition width ``w`` of ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))`` for ``"ok"``;
-        otherwise the bracket width, a placeholder scale (as in :func:`lga.analysis.stats.fit_logistic`).
+        otherwise the bracket width, a placeholder scale (as in
+        :func:`lga.analysis.stats.fit_logistic`).
     status : str
         ``"ok"``, ``"separated"``, ``"quasi-separated"``, ``"all-jammed"``, ``"never-jammed"``,
         ``"single-width"`` or ``"no-trend"``; see :func:`critical_width`.
@@ -86,8 +87,9 @@ class CriticalWidth(NamedTuple):
     d_upper : float
         The physical upper limit of the width used to close open brackets.
     gof_deviance, gof_p : float
-        Goodness of fit of the logistic in width (:func:`lga.analysis.stats.logistic_gof`): its deviance
-        and parametric-bootstrap p (NaN without a finite fit); a small p rejects the shape.
+        Goodness of fit of the logistic in width (:func:`lga.analysis.stats.logistic_gof`): its
+        deviance and parametric-bootstrap p (NaN without a finite fit); a small p rejects the
+        shape.
     """
 
     d_c: float
@@ -117,8 +119,8 @@ def critical_width(
 
     Fits ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))``, ``w > 0`` (jamming becomes rarer as the
     outlet widens), by maximum likelihood on the per-run outcomes. The fit is the one of
-    :func:`lga.analysis.stats.critical_density` (logistic MLE along density with increasing probability,
-    stratified bootstrap of runs within each width, labelled brackets), applied to the
+    :func:`lga.analysis.stats.critical_density` (logistic MLE along density with increasing
+    probability, stratified bootstrap of runs within each width, labelled brackets), applied to the
     reflected and scaled coordinate ``x = 1 - D / d_upper``: the logistic family is closed
     under affine maps, so the MLE in ``x`` is the MLE in ``D`` (``d_c = d_upper (1 - x_c)``,
     ``w = d_upper w_x``), and the physical range ``0 <= x <= 1`` of the density fit is the
