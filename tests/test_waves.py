@@ -1,4 +1,4 @@
-"""Tests for lga.analysis.waves: wave speed, ridge coherence, shock counts, spectra, per-run CIs.
+"""Tests for lga.analysis.waves: wave speed, ridge coherence, shock counts, per-run CIs, fronts.
 
 All inputs are synthetic space-time diagrams with known answers and fixed seeds. Row 0 is the top
 and the row index grows downward, so a pattern moving down has a positive speed. Each tolerance
@@ -14,12 +14,11 @@ import pytest
 from lga.analysis.waves import (
     RunCI,
     count_shocks,
-    power_spectrum,
+    front_position,
+    front_speed,
     ridge_coherence,
-    segment_density,
     shock_trend,
     spacetime_correlation,
-    spectrum_exponent,
     velocity_ci,
     wave_velocity,
 )
@@ -362,71 +361,6 @@ def test_count_shocks_with_binomial_noise():
 
 
 # --------------------------------------------------------------------------------------------
-# spectra
-
-
-def powerlaw_noise(alpha, n, rng):
-    """Gaussian noise with P(f) ~ f^-alpha: white noise shaped by f^(-alpha / 2) in Fourier
-    space (mean removed)."""
-    w = np.fft.rfft(rng.standard_normal(n))
-    f = np.fft.rfftfreq(n)
-    g = np.zeros_like(f)
-    g[1:] = f[1:] ** (-alpha / 2)
-    return np.fft.irfft(w * g, n=n)
-
-
-@pytest.mark.parametrize("alpha", [4 / 3, 2.0])
-def test_spectrum_exponent_recovers_power_law(alpha):
-    """One series of 2^15 steps, Welch segments of 1024, fit over [0.005, 0.2] cycles per step
-    (lowest 5 bins left out: leakage). The exponent must lie within 4 standard errors."""
-    rng = np.random.default_rng(6)
-    f, p = power_spectrum(powerlaw_noise(alpha, 2**15, rng), nperseg=1024)
-    fit = spectrum_exponent(f, p, fmin=0.005, fmax=0.2)
-    assert fit.n == 199
-    assert 0.005 < fit.stderr < 0.05
-    assert abs(fit.alpha - alpha) < 4 * fit.stderr
-
-
-def test_spectrum_exponent_error_is_calibrated():
-    """Over 60 independent series (30 per exponent), z = (alpha_hat - alpha) / stderr must have
-    mean square 1. For 60 values of chi^2_1 the mean has standard deviation sqrt(2 / 60) = 0.18,
-    so [0.5, 1.55] is a 3-sigma window. The plain least-squares error ignores the correlation of
-    neighbouring Hann-window bins and would give about 1.39^2 = 1.9: outside."""
-    rng = np.random.default_rng(7)
-    z = []
-    for alpha in (4 / 3, 2.0):
-        for _ in range(30):
-            f, p = power_spectrum(powerlaw_noise(alpha, 2**14, rng), nperseg=512)
-            fit = spectrum_exponent(f, p, fmin=0.01, fmax=0.2)
-            z.append((fit.alpha - alpha) / fit.stderr)
-    assert 0.5 < np.mean(np.square(z)) < 1.55
-
-
-def test_power_spectrum_of_white_noise():
-    """White noise of variance 4: flat spectrum (alpha = 0 within 4 standard errors) at the
-    one-sided level 2 var dt = 8 per (cycle per step); its integral is the variance (Welch
-    averages ~60 segments of 512: relative error ~ 1 / sqrt(60 * 256) < 1 %; 3 % allowed)."""
-    x = 2.0 * np.random.default_rng(8).standard_normal(2**14)
-    f, p = power_spectrum(x, nperseg=512)
-    assert f[0] == 0 and f[-1] == pytest.approx(0.5)
-    fit = spectrum_exponent(f, p)
-    assert abs(fit.alpha) < 4 * fit.stderr
-    assert np.mean(p[1:-1]) == pytest.approx(8.0, rel=0.03)
-    assert np.sum(p) * (f[1] - f[0]) == pytest.approx(4.0, rel=0.03)
-    f2, p2 = power_spectrum(x[::2], dt=2, nperseg=256)
-    assert f2[-1] == pytest.approx(0.25)  # Nyquist of records 2 steps apart
-
-
-def test_segment_density():
-    rho = np.arange(12.0).reshape(3, 4)  # 3 steps, 4 rows
-    assert segment_density(rho, slice(1, 3)).tolist() == [1.5, 5.5, 9.5]
-    assert segment_density(rho, np.array([3, 0])).tolist() == [1.5, 5.5, 9.5]  # across the seam
-    assert segment_density(rho, [True, False, False, True]).tolist() == [1.5, 5.5, 9.5]
-    with pytest.raises(ValueError):
-        segment_density(rho, slice(2, 2))
-
-
-# --------------------------------------------------------------------------------------------
 # per-run confidence intervals
 
 
@@ -464,8 +398,6 @@ def test_front_position_and_speed_of_a_climbing_packing_edge():
     """A packing (occupancy 1 above its edge, a noisy dilute 0.2 below) whose edge climbs at
     0.2 rows per step: the fitted speed is -0.2 within a tolerance of the one-row
     quantisation over the fitted span (1 row / 400 steps), r2 near 1; a fixed edge gives 0."""
-    from lga.analysis.waves import front_position, front_speed
-
     rng = np.random.default_rng(4)
     T, H, dt = 120, 200, 5
     t = np.arange(T) * dt
@@ -481,10 +413,9 @@ def test_front_position_and_speed_of_a_climbing_packing_edge():
     assert front_speed(pos[:3], dt=dt).status == "too-few"
 
 
-# ---- flux along the pipe and the flux-density fit ------------------------------------------
+# ---- flux along the pipe (lga.analysis.flux) ------------------------------------------------
 
 from lga.analysis.flux import vertical_flux  # noqa: E402
-from lga.analysis.waves import fit_flux  # noqa: E402
 
 
 def pipe_grid(H=6, W=4):
@@ -574,40 +505,3 @@ def test_vertical_flux_matches_row_counts_of_a_simulation():
         np.testing.assert_array_equal(out.rows[0, t] - out.rows[0, t - 1],
                                       into - np.roll(into, -1))  # fmt: skip
         assert vertical_flux(x) == pytest.approx(into.sum() / H)
-
-
-def test_fit_flux_recovers_a_known_relation_and_its_slope():
-    """q = rho (1 - rho) + noise (s.d. 0.01, 10 seeds): the AIC picks a low degree, the fit and
-    its slope are within a few band widths of the truth, and the band covers the truth at
-    most densities (95 % pointwise bands; the grid points are strongly correlated)."""
-    rng = np.random.default_rng(1)
-    rho = np.linspace(0.1, 1.0, 10)
-    per = [r * (1 - r) + rng.normal(0, 0.01, 10) for r in rho]
-    fit = fit_flux(rho, per, n_resamples=400, seed=0)
-    assert fit.degree in (2, 3)
-    assert 0.2 < fit.chi2 / fit.dof < 3
-    truth = 1 - 2 * fit.grid
-    inside = (fit.slope_low <= truth) & (truth <= fit.slope_high)
-    assert inside.mean() > 0.7
-    half = 0.5 * (fit.slope_high - fit.slope_low)
-    assert np.all(np.abs(fit.slope - truth) < 4 * half + 1e-3)
-    vt = fit.grid * (1 - fit.grid)
-    assert np.max(np.abs(fit.value - vt)) < 0.01
-    assert np.all(fit.value_low <= fit.value + 1e-12) and np.all(
-        fit.value <= fit.value_high + 1e-12
-    )
-
-
-def test_fit_flux_band_shrinks_with_more_seeds_and_checks_input():
-    rng = np.random.default_rng(2)
-    rho = np.linspace(0.1, 1.0, 8)
-    few = fit_flux(rho, [r * (1 - r) + rng.normal(0, 0.01, 4) for r in rho], n_resamples=300)
-    many = fit_flux(rho, [r * (1 - r) + rng.normal(0, 0.01, 64) for r in rho], n_resamples=300)
-    width = lambda f: np.mean(f.slope_high - f.slope_low)  # noqa: E731
-    assert width(many) < 0.5 * width(few)
-    with pytest.raises(ValueError, match="2 seeds"):
-        fit_flux([0.1, 0.2, 0.3], [[1.0], [1.0, 2.0], [1.0, 2.0]])
-    with pytest.raises(ValueError, match="distinct"):
-        fit_flux([0.1, 0.1, 0.3], [[1.0, 2.0]] * 3)
-    with pytest.raises(ValueError, match="residual"):
-        fit_flux([0.1, 0.2], [[1.0, 2.0]] * 2)
