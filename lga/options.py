@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import warnings
 from collections.abc import Callable, Collection
 from dataclasses import InitVar, dataclass
@@ -213,3 +214,103 @@ def parse_sets(items: list[str]) -> dict[str, str]:
         key, value = item.split("=", 1)
         out[key.strip()] = value.strip()
     return out
+
+
+# ----------------------------------------------------------------------------- memory
+#: fraction of the available memory a run may plan to use (see :func:`check_memory`)
+MEMORY_FRACTION = 0.8
+
+
+def memory_estimate(options: RunOptions, H: int, W: int) -> dict[str, int]:
+    """Bytes a run needs at its peak, by part: the arrays :func:`lga.engine.simulate` allocates
+    for ``options`` on an H x W grid, what it unpacks them into, and the tables made from them.
+
+    Parts: ``grids`` (state, packing), ``trace`` (seeds x steps / record_every), ``snapshots``
+    (seeds x steps / snapshot_every x H x W), ``entropy`` (occupancy planes, seeds x steps x
+    H x W), ``spacetime`` (row counts, seeds x steps x H). An estimate within a small factor.
+    """
+    R, steps = len(options.seeds), int(options.steps)
+    Hp = 64 * ((H + 63) // 64)  # rows as the bit planes hold them
+    cells = R * Hp * W
+
+    def records(every: int) -> int:
+        return steps // every + 1 if every > 0 else 1
+
+    return {
+        # packed state, locks, the byte grids and their unpacking/packing temporaries
+        "grids": 24 * cells,
+        # engine records (4 int64), the trace columns (5 int64) with copies, the Arrow table
+        "trace": 160 * R * records(options.record_every),
+        # packed 8 planes (1 byte per cell), unpacked cells and locks, unpacking temporaries
+        "snapshots": 8 * cells * records(options.snapshot_every) if options.snapshot_every else 0,
+        # packed and unpacked occupancy, float64 probability planes over the seeds
+        "entropy": (2 * cells + 48 * Hp * W) * records(1) if options.entropy else 0,
+        # int32 counts, float64 densities and the four int64/float64 columns with copies
+        "spacetime": 140 * R * H * records(1) if options.spacetime else 0,
+    }
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to this process now: MemAvailable of /proc/meminfo (or the
+    free physical pages), and no more than a cgroup (container, batch job) limit leaves free;
+    None if unknown."""
+    avail = None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    avail = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    if avail is None:
+        try:
+            avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (ValueError, OSError, AttributeError):
+            pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as fh:
+            limit = fh.read().strip()
+        with open("/sys/fs/cgroup/memory.current") as fh:
+            used = int(fh.read().strip())
+        if limit != "max":
+            room = max(int(limit) - used, 0)
+            avail = room if avail is None else min(avail, room)
+    except (OSError, ValueError):
+        pass
+    return avail
+
+
+#: the options to change for each part of the memory estimate
+_MEMORY_OPTIONS = {
+    "grids": "fewer --seeds or a smaller H x W",
+    "trace": "fewer --seeds or --steps, or a larger --record-every",
+    "snapshots": "fewer --seeds or --steps, a larger --snapshot-every, or a smaller H x W",
+    "entropy": "fewer --seeds or --steps, or a smaller H x W",
+    "spacetime": "fewer --seeds or --steps, or a smaller H",
+}
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:,.1f} GiB" if n >= 2**30 else f"{n / 2**20:,.1f} MiB"
+
+
+def check_memory(options: RunOptions, H: int, W: int, available: int | None = None) -> int:
+    """Refuse (ParameterError) a run whose arrays would need more than :data:`MEMORY_FRACTION`
+    of the available memory; the message gives the estimate, the limit and what to change.
+    Returns the estimate in bytes."""
+    parts = memory_estimate(options, H, W)
+    need = sum(parts.values())
+    if available is None:
+        available = available_memory()
+    if available is None:
+        return need
+    limit = MEMORY_FRACTION * available
+    if need > limit:
+        part = max(parts, key=parts.get)
+        raise ParameterError(
+            f"memory: the run needs about {_gib(need)} ({part} {_gib(parts[part])}), above the "
+            f"limit of {_gib(limit)} ({100 * MEMORY_FRACTION:.0f} % of the {_gib(available)} "
+            f"available); use {_MEMORY_OPTIONS[part]}"
+        )
+    return need

@@ -154,6 +154,26 @@ def test_the_workflow_parse_loads_no_numba():
     assert "lga.engine.simulate" not in loaded and "lga.sim" not in loaded
 
 
+def test_expanding_every_sweep_loads_no_numba():
+    """The parse does more than import: it reads, checks and expands every sweep file of the
+    default config and of the CI config (each point checked as ``lga run`` would, memory
+    included); none of that may load the engine."""
+    code = (
+        "import sys, yaml\n"
+        "from lga.sweeps.spec import load_sweeps, read_schema\n"
+        "schema = read_schema('workflow/schemas/sweep.schema.yaml')\n"
+        "for config in ('config/config.yaml', 'config/ci.yaml'):\n"
+        "    overrides = yaml.safe_load(open(config)).get('sweep_overrides') or {}\n"
+        "    sweeps = load_sweeps('config/sweeps', schema, overrides)\n"
+        "    assert sweeps, config\n"
+        "print(sorted(m for m in ('numba', 'lga.sim', 'lga.engine.simulate', 'pandas')\n"
+        "             if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]", f"expanding the sweeps loads {out.stdout.strip()}"
+
+
 @pytest.mark.parametrize("module", ["lga.sweeps", "lga.sweeps.spec", "lga.sweeps.points",
                                     "lga.sweeps.design", "lga.options", "lga.model.scenes"])  # fmt: skip
 def test_light_modules_load_no_numba(module):

@@ -280,7 +280,7 @@ def test_avalanche_output_needs_recirculation_at_every_point():
 
 
 def test_memory_is_checked_by_the_dry_run(monkeypatch):
-    monkeypatch.setattr(lga.sim, "available_memory", lambda: 200 * 2**20)
+    monkeypatch.setattr(lga.sweeps.spec, "available_memory", lambda: 200 * 2**20)
     sweep = {**TINY_JAM, "set": {**TINY_JAM["set"], "H": 2000, "W": 2000}, "seeds": 50}
     accepted, message = workflow_door(sweep)
     assert not accepted and "memory" in message and "H=2000, W=2000" in message

@@ -210,9 +210,9 @@ def test_bad_run_exits_2_before_any_work(run_folder, capsys, args, option, allow
 
 
 def test_memory_limit_follows_the_available_memory(run_folder, capsys, monkeypatch):
-    import lga.sim
+    import lga.options
 
-    monkeypatch.setattr(lga.sim, "available_memory", lambda: 2**20)  # 1 MiB
+    monkeypatch.setattr(lga.options, "available_memory", lambda: 2**20)  # 1 MiB
     argv = ["run", "jam", "--seeds", "0-99", "--summary", str(run_folder / "s.parquet")]
     assert cli.main(argv) == 2
     err = capsys.readouterr().err.strip()
@@ -220,8 +220,7 @@ def test_memory_limit_follows_the_available_memory(run_folder, capsys, monkeypat
 
 
 def test_memory_estimate_scales_with_the_records():
-    from lga.options import RunOptions
-    from lga.sim import memory_estimate
+    from lga.options import RunOptions, memory_estimate
 
     def need(**kw):
         return memory_estimate(RunOptions(**{"steps": 1000, "seeds": [0], **kw}), 64, 64)

@@ -37,7 +37,7 @@ from typing import Any
 
 from lga.errors import AdaptError, ParameterError, SweepError
 from lga.model.scenes import SCENES, resolve, scene_schemas
-from lga.options import MAX_SEEDS, OPTION_RANGES, RunOptions
+from lga.options import MAX_SEEDS, OPTION_RANGES, RunOptions, available_memory, check_memory
 from lga.sweeps.design import Design, check_block, check_keys
 from lga.sweeps.jobs import chunks, points_per_job, wants_manifests
 from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, expand_points, format_value
@@ -396,13 +396,9 @@ def check_name(kind: str, name: str) -> None:
 
 def check_run(sweep: Mapping[str, Any], shapes: set[tuple[int, int]], recirculates: bool) -> None:
     """What ``lga run`` checks of a point besides its parameters: avalanche output needs
-    ``recirculate``, and the memory of a run (:func:`lga.sim.check_memory` on the largest
+    ``recirculate``, and the memory of a run (:func:`lga.options.check_memory` on the largest
     grids, against this machine's available memory or the sweep's ``resources: mem_mb``,
     whichever is larger)."""
-    # lga.sim loads the engine (Numba), which `import lga.sweeps.spec` (the workflow's parse)
-    # must not (tests/test_layers.py); the memory check is its only use here
-    from lga.sim import available_memory, check_memory
-
     outputs = sweep["outputs"]
     if "avalanches" in outputs and not recirculates:
         raise SweepError(
