@@ -90,7 +90,9 @@ def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001, scale=1.0) -> d
     ``status`` (``"ok"``, ``"range"``: a bound at the end of the search range, or
     ``"no-trend"``: the profile is flat), ``n_runs``, ``n_values``.
     """
-    from scipy import optimize, stats
+    from scipy import stats  # imported here: a worker that only plans loads no SciPy
+
+    from lga.analysis.profile import profile_interval  # (it loads scipy.optimize)
 
     xs, n, k = grouped(x, y)
     s_max = 1.0 / w_min
@@ -98,35 +100,18 @@ def profile_ci(x, y, low, high, *, confidence=0.95, w_min=0.001, scale=1.0) -> d
     grid = np.unique(np.concatenate([[low, high], xs, 0.5 * (xs[1:] + xs[:-1])]))
     grid = grid[(grid >= low) & (grid <= high)]
     prof, s_grid = _profile_s(grid, xs, n, k, s_max)
-    i = int(np.argmax(prof))
-    s_start = max(float(s_grid[i]), s_max * 1e-9)
+    s_start = max(float(s_grid[int(np.argmax(prof))]), s_max * 1e-9)
 
-    def neg(c):
+    def neg(c):  # -ln L maximised over the slope, so the threshold is q / 2
         return -_profile_s(np.array([c]), xs, n, k, s_max, s0=s_start)[0][0]
 
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    best = optimize.minimize_scalar(neg, bounds=(a, b), method="bounded",
-                                    options={"xatol": 1e-6})  # fmt: skip
-    c_hat, l_max = (best.x, -best.fun) if -best.fun >= prof[i] else (grid[i], prof[i])
+    fit = profile_interval(neg, grid, q / 2, values=-prof, xatol=1e-6, xtol=1e-7, edges="nearest")
+    c_hat = fit.estimate
     s_hat = _profile_s(np.array([c_hat]), xs, n, k, s_max)[1][0]  # the slope 1/w at the maximum
-
-    def excess(c):
-        return 2.0 * (l_max + neg(c)) - q
-
-    status = "ok"
-    ends = []
-    for side in (-1, 1):
-        order = np.arange(i - 1, -1, -1) if side < 0 else np.arange(i + 1, grid.size)
-        far = [j for j in order if 2.0 * (l_max - prof[j]) > q]
-        if not far:
-            ends.append(low if side < 0 else high)
-            status = "range"
-            continue
-        j = far[0]
-        a, b = sorted((c_hat, grid[j]))
-        ends.append(optimize.brentq(excess, a, b, xtol=1e-7))
-    if not np.any(2.0 * (l_max - prof) > q):
+    status = "range" if fit.low_open or fit.high_open else "ok"
+    if not np.any(fit.values - fit.minimum > q / 2):
         status = "no-trend"
+    ends = (fit.low, fit.high)
     lo_ci, hi_ci = min(ends[0], c_hat), max(ends[1], c_hat)
     return {
         "rho_c": float(c_hat),
