@@ -1,5 +1,6 @@
-"""The clogging tables of the workflow (workflow/scripts/clog_width.py, clog_times.py) on
-synthetic summaries and traces with known answers, and the clogging sweep files."""
+"""The clogging tables of the workflow (lga.analysis.clogging.critical_width_table and
+workflow/scripts/clog_times.py) on synthetic summaries and traces with known answers, and the
+clogging sweep files."""
 
 import importlib
 import math
@@ -9,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from lga.analysis.clogging import critical_width_table
 from lga.sweeps.spec import load_sweeps, merge, read_schema, read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,8 +24,7 @@ def script(monkeypatch):
     return importlib.import_module
 
 
-def test_width_table_one_row_per_density_with_brackets(script):
-    clog_width = script("clog_width")
+def test_width_table_one_row_per_density_with_brackets():
     # density 0.1: jams at D <= 3, flows at D >= 5, mixed at 4 (an interior fit); density 0.3:
     # every run jams (D_c at or above the widest outlet: the bracket [12, W - 2 = 24])
     rows = []
@@ -32,7 +33,7 @@ def test_width_table_one_row_per_density_with_brackets(script):
             for seed in range(10):
                 jam = rho == 0.3 or d <= 3 or (d == 4 and seed < 5)
                 rows.append({"density": rho, "outlet_width": d, "W": 26, "jammed": jam})
-    table = clog_width.width_table(pd.DataFrame(rows), ["density"], 0.95, 200, 0)
+    table = critical_width_table(pd.DataFrame(rows), ["density"], 0.95, 200, 0)
     assert table["density"].tolist() == [0.1, 0.3]
     low, mid = table.iloc[0], table.iloc[1]
     assert low["d_c_status"] == "quasi-separated" and low["d_c"] == pytest.approx(4.0)

@@ -45,6 +45,7 @@ from lga.analysis.stats import (
 )
 
 __all__ = [
+    "critical_width_table",
     "ClogTime",
     "CriticalWidth",
     "ExponentialGoF",
@@ -219,6 +220,36 @@ def critical_width(
 
 # --------------------------------------------------------------------------------------------
 # 2. time to clog
+
+
+def critical_width_table(summary, by, confidence: float, n_resamples: int, seed) -> pd.DataFrame:
+    """:func:`critical_width` of each group of a sweep's runs, as the workflow's table.
+
+    ``summary`` holds one row per run with ``outlet_width``, ``jammed`` and ``W``; ``by`` names
+    the other axes (one row per combination, in sorted order; all runs in one row when empty).
+    The physical cap of the width (``d_upper``, which closes brackets the data leave open) is
+    the container's inner width ``W - 2``. Columns: the ``by`` columns, then the fields of
+    :class:`CriticalWidth` prefixed ``d_c_`` except ``d_c`` itself (``d_upper`` is
+    ``d_c_upper``), then ``confidence`` and ``n_resamples``.
+    """
+    groups = summary.groupby(by, sort=True) if by else [((), summary)]
+    rows = []
+    for key, group in groups:
+        key = key if isinstance(key, tuple) else (key,)
+        res = critical_width(
+            group["outlet_width"],
+            group["jammed"],
+            d_upper=float((group["W"] - 2).max()),
+            n_resamples=n_resamples,
+            confidence=confidence,
+            seed=seed,
+        )
+        row = dict(zip(by, key, strict=True))
+        for name, value in res._asdict().items():
+            row["d_c" if name == "d_c" else f"d_c_{name.removeprefix('d_')}"] = value
+        row.update(confidence=confidence, n_resamples=n_resamples)
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def first_clog(trace, steps, quiet_steps=500) -> pd.DataFrame:

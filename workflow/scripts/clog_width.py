@@ -11,38 +11,17 @@ W - 2.
 
 import logging
 
-import pandas as pd
 from workflow_io import fit_job, log_to, write_table
 
-from lga.analysis.clogging import critical_width
+from lga.analysis.clogging import critical_width_table
 from lga.io import read_frame
-
-
-def width_table(summary, by, confidence, n_resamples, seed):
-    groups = summary.groupby(by, sort=True) if by else [((), summary)]
-    rows = []
-    for key, group in groups:
-        key = key if isinstance(key, tuple) else (key,)
-        res = critical_width(
-            group["outlet_width"],
-            group["jammed"],
-            d_upper=float((group["W"] - 2).max()),
-            n_resamples=n_resamples,
-            confidence=confidence,
-            seed=seed,
-        )
-        row = dict(zip(by, key, strict=True))
-        for name, value in res._asdict().items():
-            row["d_c" if name == "d_c" else f"d_c_{name.removeprefix('d_')}"] = value
-        row.update(confidence=confidence, n_resamples=n_resamples)
-        rows.append(row)
-        logging.info("%s", row)
-    return pd.DataFrame(rows)
 
 
 def main(path, sweep, by, confidence, n_resamples, seed, out):
     summary = read_frame(path)
-    table = width_table(summary, by, confidence, n_resamples, seed)
+    table = critical_width_table(summary, by, confidence, n_resamples, seed)
+    for row in table.to_dict("records"):
+        logging.info("%s", row)
     table.insert(0, "sweep", sweep)
     meta = {"sweep": sweep, "by": by, "confidence": confidence, "n_resamples": n_resamples}
     write_table(table, out, meta)
