@@ -22,7 +22,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lga.analysis.stats import critical_density, peak_flow_density, point_stats  # noqa: E402
+from lga.analysis.stats import peak_flow_density, point_stats  # noqa: E402
+from lga.analysis.transition import critical_density  # noqa: E402
 from lga.options import RunOptions  # noqa: E402
 from lga.sim import run_scene  # noqa: E402
 from lga.sweeps.spec import expand, read_schema  # noqa: E402

@@ -28,7 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lga.analysis.reference import fig13_shape  # noqa: E402
-from lga.analysis.stats import critical_density, peak_flow_density  # noqa: E402
+from lga.analysis.stats import peak_flow_density  # noqa: E402
+from lga.analysis.transition import critical_density  # noqa: E402
 from lga.options import RunOptions  # noqa: E402
 from lga.sim import run_scene  # noqa: E402
 

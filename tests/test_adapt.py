@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from lga.analysis.stats import fit_logistic
+from lga.analysis.transition import fit_logistic
 from lga.errors import SweepError
 from lga.sweeps.adapt import driver
 from lga.sweeps.adapt import fit as adapt_fit

@@ -186,7 +186,7 @@ def _logistic_runs(rng, dens, runs, prob):
 def test_logistic_gof_statistics_by_hand():
     from scipy import special
 
-    from lga.analysis.stats import fit_logistic
+    from lga.analysis.transition import fit_logistic
 
     dens = np.array([0.2, 0.3, 0.4, 0.5, 0.6])
     k = np.array([0, 1, 3, 4, 6])

@@ -19,16 +19,13 @@ from scipy import optimize, special, stats
 
 from lga.analysis.stats import (
     CI,
-    LogisticFit,
     binomial_ci,
-    critical_density,
-    fit_logistic,
-    logistic_gof,
     mean_ci,
     peak_flow_density,
     point_stats,
     proportion_ci,
 )
+from lga.analysis.transition import LogisticFit, critical_density, fit_logistic, logistic_gof
 
 REPO = Path(__file__).resolve().parents[1]
 GRID = np.round(np.linspace(0.05, 1.0, 20), 10)  # 20 densities 0.05, 0.10, ..., 1.00
@@ -409,7 +406,7 @@ def test_newton_fit_agrees_with_scipy_oracle():
     # an independent scipy.optimize.minimize fit on random data sets, and the two call paths
     # against each other. The oracle stops at gradient ~1e-8 (gtol), Newton at rounding level,
     # so they agree to ~1e-6 relative in rho_c where the slope is small (rho_c ill-determined).
-    from lga.analysis.stats import _MIN_SLOPE, _group, _replicate_sets, _standardise
+    from lga.analysis.transition import _MIN_SLOPE, _group, _replicate_sets, _standardise
 
     rng = np.random.default_rng(11)
     checked = {"ok": 0, "no-trend": 0}
@@ -444,7 +441,7 @@ def test_newton_converges_on_every_fittable_replicate():
     # After _classify, every data set passed to the solver has a finite MLE; the damped Newton
     # iteration must converge on all of them (it needs <= 15 of its 100 iterations in practice),
     # including nearly separated data with a very steep slope.
-    from lga.analysis.stats import _OK, _classify, _newton_batch, _standardise
+    from lga.analysis.transition import _OK, _classify, _newton_batch, _standardise
 
     rng = np.random.default_rng(3)
     for _ in range(40):

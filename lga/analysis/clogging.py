@@ -19,7 +19,7 @@ The avalanches between clogs (their sizes, tail, mean and its law in ``D``) are 
 
 Results are NamedTuples (and :func:`first_clog` a DataFrame) whose ``status`` / ``method``
 fields say how each number was made, as are :class:`lga.analysis.stats.CI` and
-:class:`~lga.analysis.stats.LogisticFit`; :func:`lga.analysis.stats.critical_density`, which
+:class:`~lga.analysis.transition.LogisticFit`; :func:`lga.analysis.transition.critical_density`, which
 :func:`critical_width` builds on, returns a dict. Bootstraps are reproducible from ``seed``;
 degenerate data give finite, labelled bounds (``inf`` only where a bound is genuinely open, and
 said so), never NaN.
@@ -36,13 +36,8 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
-from lga.analysis.stats import (
-    as_bool_1d,
-    as_finite_1d,
-    check_confidence,
-    check_same_length,
-    critical_density,
-)
+from lga.analysis.stats import as_bool_1d, as_finite_1d, check_confidence, check_same_length
+from lga.analysis.transition import critical_density
 
 __all__ = [
     "critical_width_table",
@@ -75,12 +70,12 @@ class CriticalWidth(NamedTuple):
     width : float
         Transition width ``w`` of ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))`` for ``"ok"``;
         otherwise the bracket width, a placeholder scale (as in
-        :func:`lga.analysis.stats.fit_logistic`).
+        :func:`lga.analysis.transition.fit_logistic`).
     status : str
         ``"ok"``, ``"separated"``, ``"quasi-separated"``, ``"all-jammed"``, ``"never-jammed"``,
         ``"single-width"`` or ``"no-trend"``; see :func:`critical_width`.
     method : str
-        How ``low`` and ``high`` were made (from :func:`lga.analysis.stats.critical_density`).
+        How ``low`` and ``high`` were made (from :func:`lga.analysis.transition.critical_density`).
     n_runs, n_widths : int
         Runs and distinct widths.
     separated_fraction : float
@@ -88,7 +83,7 @@ class CriticalWidth(NamedTuple):
     d_upper : float
         The physical upper limit of the width used to close open brackets.
     gof_deviance, gof_p : float
-        Goodness of fit of the logistic in width (:func:`lga.analysis.stats.logistic_gof`): its
+        Goodness of fit of the logistic in width (:func:`lga.analysis.transition.logistic_gof`): its
         deviance and parametric-bootstrap p (NaN without a finite fit); a small p rejects the
         shape.
     """
@@ -120,7 +115,7 @@ def critical_width(
 
     Fits ``P(jam | D) = 1 / (1 + exp((D - d_c) / w))``, ``w > 0`` (jamming becomes rarer as the
     outlet widens), by maximum likelihood on the per-run outcomes. The fit is the one of
-    :func:`lga.analysis.stats.critical_density` (logistic MLE along density with increasing
+    :func:`lga.analysis.transition.critical_density` (logistic MLE along density with increasing
     probability, stratified bootstrap of runs within each width, labelled brackets), applied to the
     reflected and scaled coordinate ``x = 1 - D / d_upper``: the logistic family is closed
     under affine maps, so the MLE in ``x`` is the MLE in ``D`` (``d_c = d_upper (1 - x_c)``,

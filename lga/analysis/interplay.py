@@ -19,8 +19,8 @@ here needs the simulator.
 * :func:`band_waves`: wave speed, amplitude, coherence and spectrum exponent in bands of rows
   at given distances from the outlet, on the flowing stretches of a run;
 * :func:`logistic_gof`: goodness of fit of the logistic jam curve
-  (:func:`lga.analysis.stats.fit_logistic`) to per-run outcomes: deviance and Pearson
-  chi-square, with a parametric-bootstrap p-value (:func:`lga.analysis.stats.logistic_gof`'s
+  (:func:`lga.analysis.transition.fit_logistic`) to per-run outcomes: deviance and Pearson
+  chi-square, with a parametric-bootstrap p-value (:func:`lga.analysis.transition.logistic_gof`'s
   numbers as a NamedTuple with the interplay tables' names).
 """
 
@@ -33,7 +33,7 @@ from scipy import ndimage, stats
 
 from lga.analysis.spectra import power_spectrum, spectrum_exponent
 from lga.analysis.stats import bootstrap_warnings_off
-from lga.analysis.stats import logistic_gof as stats_logistic_gof
+from lga.analysis.transition import logistic_gof as stats_logistic_gof
 from lga.analysis.waves import ridge_coherence, wave_velocity
 
 __all__ = [
@@ -391,11 +391,11 @@ class LogisticGoF(NamedTuple):
 
 def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
     """Goodness of fit of ``P(jam | rho) = 1 / (1 + exp(-(rho - rho_c) / w))`` to per-run
-    outcomes: :func:`lga.analysis.stats.logistic_gof` (grouped deviance and Pearson statistic,
+    outcomes: :func:`lga.analysis.transition.logistic_gof` (grouped deviance and Pearson statistic,
     their asymptotic chi-square tails, and the parametric-bootstrap p to read) as a
     :class:`LogisticGoF`, whose ``n_resamples`` is the number of replicates with a finite refit.
 
-    The numbers are those of ``lga.analysis.stats.logistic_gof``, which returns a dict (as
+    The numbers are those of ``lga.analysis.transition.logistic_gof``, which returns a dict (as
     ``critical_density``, whose tables use its keys); only the names change, to the ones of
     the interplay tables: ``df`` -> ``dof``, ``p`` -> ``p_value``, ``n_replicates`` ->
     ``n_resamples`` (``status``, ``deviance``, ``pearson``, ``p_deviance_chi2`` and

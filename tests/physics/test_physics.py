@@ -9,7 +9,8 @@ import pytest
 from scipy import stats
 
 from lga.analysis.reference import fig13_shape
-from lga.analysis.stats import critical_density, peak_flow_density, point_stats
+from lga.analysis.stats import peak_flow_density, point_stats
+from lga.analysis.transition import critical_density
 from lga.model import rules
 from lga.options import RunOptions
 from lga.sim import run_scene

@@ -4,7 +4,7 @@ One row per combination of the sweep's axes other than `outlet_width` (per densi
 clogging sweep). Columns from `lga.analysis.clogging.critical_width`, prefixed `d_c_` except `d_c`
 itself: d_c, d_c_low, d_c_high, d_c_width, d_c_status, d_c_method, d_c_n_runs, d_c_n_widths,
 d_c_separated_fraction, d_c_upper, d_c_gof_deviance, d_c_gof_p (the logistic's goodness of
-fit, lga.analysis.stats.logistic_gof); then confidence and n_resamples. The physical cap of the
+fit, lga.analysis.transition.logistic_gof); then confidence and n_resamples. The physical cap of the
 width (`d_upper`, which closes brackets the data leave open) is the container's inner width
 W - 2.
 """

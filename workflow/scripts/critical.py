@@ -1,7 +1,7 @@
 """Critical density (logistic fit of jam vs density) and peak-flow density of a sweep.
 
 One row per combination of the sweep's non-density axes (one row if density is the only axis).
-Columns from `lga.analysis.stats.critical_density` are prefixed `rho_c_` (rho_c, rho_c_low, ...), those
+Columns from `lga.analysis.transition.critical_density` are prefixed `rho_c_` (rho_c, rho_c_low, ...), those
 from `lga.analysis.stats.peak_flow_density` `rho_peak_` (rho_peak, rho_peak_low, ...) except the peak
 flow itself: flow_peak, flow_peak_low, flow_peak_high.
 """
@@ -11,7 +11,8 @@ import logging
 import pandas as pd
 from workflow_io import fit_job, log_to
 
-from lga.analysis.stats import critical_density, peak_flow_density
+from lga.analysis.stats import peak_flow_density
+from lga.analysis.transition import critical_density
 from lga.io import read_frame, write_table
 
 CRITICAL_NAMES = {"rho_c": "rho_c"}

@@ -1,7 +1,7 @@
 """rho_c of the interplay silo against landing, g and p (issue 24, part 2d): per run, whether it
 clogged at least once in its steps from the fresh fill and when it first did; the runs of the
 rho_c sweeps pooled per (landing, g, p); per group the logistic critical density with its
-bootstrap interval (``lga.analysis.stats.critical_density``), the fit's goodness of fit
+bootstrap interval (``lga.analysis.transition.critical_density``), the fit's goodness of fit
 (``lga.analysis.interplay.logistic_gof``: deviance, Pearson chi-square, parametric-bootstrap p) and
 whether the logistic is rejected at the configured confidence, and the jam fraction and the
 median first-clog step at each fill."""
@@ -14,7 +14,7 @@ from workflow_io import log_to
 
 from lga import io
 from lga.analysis.interplay import logistic_gof
-from lga.analysis.stats import critical_density
+from lga.analysis.transition import critical_density
 
 #: the parameters a group of runs shares (the fill density is the scan)
 GROUP = ["landing", "g", "p"]
