@@ -266,7 +266,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"lga: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:  # a file that went away or could not be written after the checks
-        print(f"lga: error: {err}", file=sys.stderr)
+        # the outputs of this command written before the failure go too: a run's files are
+        # all there or none is (a full disk after the trace must not leave the trace behind)
+        removed = sys.modules["lga.io"].remove_written(mark) if "lga.io" in sys.modules else []
+        note = f" (removed the outputs written before: {', '.join(map(str, removed))})"
+        print(f"lga: error: {err}{note if removed else ''}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # Ctrl-C (SIGINT): outputs already written are removed
         if "lga.io" in sys.modules:

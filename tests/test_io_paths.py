@@ -100,3 +100,28 @@ def test_a_file_with_a_column_missing_is_named(tmp_path):
     small(paths[1])
     frame, metas, rows = io.read_many(paths)
     assert list(frame.columns) == ["a", "b"] and rows == [2, 2, 2] and len(metas) == 3
+
+
+def test_lga_run_on_a_full_disk_leaves_no_output(tmp_path, monkeypatch, capsys):
+    """The second of two outputs fails to write: exit 2, one line naming the file, and the
+    first output (already renamed to its final path) is removed and named."""
+    from lga import cli
+
+    real = pq.write_table
+    calls = []
+
+    def full_on_second(table, where, **kwargs):
+        calls.append(where)
+        if len(calls) == 2:
+            raise OSError(errno.ENOSPC, "Error writing bytes to file. Detail: [errno 28]")
+        return real(table, where, **kwargs)
+
+    monkeypatch.setattr(pq, "write_table", full_on_second)
+    trace, summary = tmp_path / "t.parquet", tmp_path / "s.parquet"
+    argv = ["run", "box", "--set", "H=30", "--set", "W=30", "--steps", "5", "--no-progress",
+            "--out", str(trace), "--summary", str(summary)]  # fmt: skip
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "could not be written" in err[0] and "removed" in err[0], err
+    assert len(calls) == 2
+    assert not trace.exists() and not summary.exists() and not list(tmp_path.glob(".*"))
