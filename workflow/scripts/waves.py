@@ -30,7 +30,7 @@ def waves(paths, points, sweep, out):
                                                    "wall_roughness") if k in params}})  # fmt: skip
             logging.info("%s seed %d: %s", point, seed, summary)
     frame = pd.DataFrame(rows)
-    write_table(frame, out, {"sweep": sweep, "protocol": "lga.analysis.waves.pipe_wave_summary"})
+    write_table(frame, out, {"sweep": sweep, "protocol": "lga.studies.pipe.pipe_wave_summary"})
     logging.info("%s: %d runs; mean speed %.4f", sweep, len(frame), np.mean(frame["velocity"]))
 
 
