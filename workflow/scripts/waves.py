@@ -1,5 +1,5 @@
 """Per-run density-wave numbers of a sweep with space-time output (the pipe protocol of
-docs/validation.md, lga.analysis.waves.pipe_wave_summary): one row per point and seed."""
+docs/validation.md, lga.studies.pipe.pipe_wave_summary): one row per point and seed."""
 
 import logging
 
