@@ -4,9 +4,9 @@
     python benchmarks/adaptive.py efficiency [--targets 0.01 0.005 0.0025] [--out ...]
     python benchmarks/adaptive.py pair --targets 0.005 --seeds 45 [--repeats 3]
 
-``coverage``: the adaptive design (lga.sweeps.adapt.simulate_slice: the workflow's placement, round
-sizing, fit and stopping rule) against a synthetic logistic truth at the twin's measured
-transition (rho_c = 0.253, w = 0.025), ``--reps`` repetitions for each rule of ``RULES`` (some
+``coverage``: the adaptive design (lga.sweeps.adapt.fit.simulate_slice: the workflow's
+placement, round sizing, fit and stopping rule) against a synthetic logistic truth at the
+twin's measured transition (rho_c = 0.253, w = 0.025), ``--reps`` repetitions for each rule of ``RULES`` (some
 rules take a share of them; ``--rules`` picks some by index): the default at +-0.005 and +-0.01,
 the same without the small-sample factor, the default at the first study's truth, and the
 first design (batches of 30). Writes ``adapt_coverage[_RULES].json`` and ``.md``: coverage with

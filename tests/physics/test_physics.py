@@ -132,7 +132,7 @@ def test_pipe_without_rest_particle_exclusion_falls_freely():
 def test_pipe_waves_travel_upward_coherently_and_merge():
     """Figs. 10-11 with the default model: 10 runs x 10,000 steps at 85 %.
 
-    Per run (lga.analysis.waves.pipe_wave_summary): the speed of the space-time ridge, its coherence
+    Per run (lga.studies.pipe.pipe_wave_summary): the speed of the space-time ridge, its coherence
     after 500 steps, the shock counts early and late. The 95 % bootstrap CI of the mean speed
     over runs must exclude 0 on the upward side; the mean coherence must exceed 0.3, where pure
     noise gives |R| < 5 / sqrt(samples) ~ 0.01 (lga.analysis.waves tests) and a rigidly carried pattern
