@@ -10,7 +10,8 @@ twin's measured transition (rho_c = 0.253, w = 0.025), ``--reps`` repetitions fo
 ``RULES`` (some rules take a share of them; ``--rules`` picks some by index): the default at
 +-0.005 and +-0.01, the same without the small-sample factor, the default at the first study's
 truth, and the first design (batches of 30). Writes ``adapt_coverage[_RULES].json`` and
-``.md``: coverage with its Wilson interval, mean and 90th-percentile runs, rounds and the mean final half-width.
+``.md``: coverage with its Wilson interval, mean and 90th-percentile runs, rounds and the mean
+final half-width.
 
 ``pair``: the wall time of the twin and of the hand-refined grid with ``--seeds`` seeds per
 density, alternately, ``--repeats`` times each (run it under the machine's benchmark lock).
