@@ -1,5 +1,5 @@
 # Adaptive sweeps (sweep key `adapt`, docs/adaptive.md). One job per sweep runs its rounds
-# (`python -m lga.sweeps.adapt drive`): fit every slice, stop or place the next runs, run them on the
+# (`lga adapt drive`): fit every slice, stop or place the next runs, run them on the
 # job's worker processes, repeat. Each round is written to results/sweeps/{sweep}/rounds/ as it
 # completes (plan{r}.json, data{r}.parquet, each run's files), so a killed job rerun continues
 # where it stopped; a changed target or max_runs (params) reruns the job, which continues from

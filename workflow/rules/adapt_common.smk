@@ -24,12 +24,12 @@ def adapt_choice():
 
 
 def adapt_dir(sweep):
-    """The sweep's rounds (lga.sweeps.adapt.drive's journal)."""
+    """The sweep's rounds (lga.sweeps.adapt.driver.drive's journal)."""
     return f"results/sweeps/{sweep}/rounds"
 
 
 def adapt_spec(wildcards):
-    """`python -m lga.sweeps.adapt drive --spec`: the sweep and its run options as quoted JSON.
+    """`lga adapt drive --spec`: the sweep and its run options as quoted JSON.
     A change of any of it reruns the job; only a change of `settings` (target, max_runs)
     keeps the rounds already run."""
     sw = ADAPTIVE[wildcards.sweep]

@@ -225,7 +225,7 @@ def sim_resource(sweep, key):
 
 
 def sim_chunks(sweep):
-    """(start, stop) in the point order of each chunk job of a sweep (lga.sweeps.spec.chunks)."""
+    """(start, stop) in the point order of each chunk job of a sweep (lga.sweeps.jobs.chunks)."""
     return chunk_slices(len(SWEEPS[sweep].points), points_per_job(SWEEPS[sweep]))
 
 
@@ -236,8 +236,8 @@ def chunk_outputs(sweep, start, stop):
     return [point_file(sweep, p, kind) for p in points for kind in kinds]
 
 
-# Sweeps with chunk manifests (sweep key `manifests`, lga.sweeps.spec.manifest_chunks): one rule with
-# a `chunk` wildcard per sweep, whose job declares only results/sweeps/NAME/chunks/chunkI.json
+# Sweeps with chunk manifests (sweep key `manifests`, lga.sweeps.jobs.manifest_chunks): one rule
+# with a `chunk` wildcard per sweep, whose job declares only results/sweeps/NAME/chunks/chunkI.json
 # and writes its points' files and records (lga.sweeps.batch.run_chunk). Snakemake's cost is per
 # declared file and job (a 100,000-point sweep declares 256 manifests, not 100,000 files).
 MANIFEST_CHUNKS = {}
@@ -258,7 +258,7 @@ def point_readers():
 
 def uses_manifests(sweep):
     """Whether a sweep runs with chunk manifests: the key `manifests` asks for them
-    (lga.sweeps.spec.wants_manifests) and no rule reads its per-point files."""
+    (lga.sweeps.jobs.wants_manifests) and no rule reads its per-point files."""
     if sweep not in MANIFEST_CHUNKS:
         sw = SWEEPS[sweep]
         chunked = wants_manifests(sw) and sweep not in point_readers()
@@ -297,7 +297,7 @@ MAX_COMMAND = 131072
 
 
 def chunk_args(sweep):
-    """`python -m lga.sweeps.batch` options of a sweep: fixed parameters, axes (JSON), outputs."""
+    """`lga batch` options of a sweep: fixed parameters, axes (JSON), outputs."""
     sw = SWEEPS[sweep]
     sets = [f"--set {key}={text}" for key, text in sw.fixed.items()]
     axes = shlex.quote(json.dumps(sw.axes, separators=(",", ":")))

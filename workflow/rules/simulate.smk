@@ -1,6 +1,6 @@
-# Simulation jobs. A sweep runs its points in chunks (lga.sweeps.spec.chunks, sweep key
+# Simulation jobs. A sweep runs its points in chunks (lga.sweeps.jobs.chunks, sweep key
 # `points_per_job`): one job per chunk runs every seed of each of its points in one process
-# (`python -m lga.sweeps.batch`), writing each point's files as `lga run` would. A sweep with one
+# (`lga batch`), writing each point's files as `lga run` would. A sweep with one
 # point per job gets one rule with a `{point}` wildcard that runs `lga run`; a chunked sweep
 # gets one rule per chunk, its outputs the files of the chunk's points (an output list cannot
 # hold a wildcard that differs between its files). A killed chunk job reruns whole.
