@@ -1,5 +1,5 @@
 description: >
-  Fig. 21 (issue 24). The avalanches of clog_avalanches in a flat-bottomed silo: the same
+  Fig. 21. The avalanches of clog_avalanches in a flat-bottomed silo: the same
   200 x 26 container at a fill of 30 % with the recirculating inlet and the air pulse, but a
   floor 4 rows thick with the outlet through it (funnel_slope 0; the neck is the friction
   region); outlet widths 2-10.

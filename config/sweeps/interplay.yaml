@@ -1,5 +1,5 @@
 description: >
-  Fig. 24 (issue 24, parts 1-2). Jamming and density waves in one container: a tall, narrow
+  Fig. 24. Jamming and density waves in one container: a tall, narrow
   flat-bottomed silo, 400 x 16, outlet 8 through a floor 4 rows thick (the neck, where cells
   may lock), the plain lock of mu 0.008 (load_ref 0: under the load rule every cell of a
   400-row column locks at once), the recirculating inlet and clogs broken after 200 steps

@@ -1,5 +1,5 @@
 description: >
-  Fig. 24 (issue 24, part 2d). The interplay silo (interplay.yaml) at a fill of 0.7, landing
+  Fig. 24. The interplay silo (interplay.yaml) at a fill of 0.7, landing
   0.3 and g 0.2 with the dissipation p varied (the probability that a collision stops a
   particle): time to clog, clog hazard, wave speed and amplitude per point. p = 0.1 is the
   point landing 0.3, g 0.2 of interplay_params (the same runs). Simulated and measured only in

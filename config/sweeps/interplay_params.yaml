@@ -1,5 +1,5 @@
 description: >
-  Fig. 24 (issue 24, part 2d). The interplay silo (interplay.yaml) at a fill of 0.7 with the
+  Fig. 24. The interplay silo (interplay.yaml) at a fill of 0.7 with the
   rates that make the waves varied: landing (the probability that a mover stops on a resting
   grain) and g; time to clog, clog hazard and wave speed per point. Simulated and measured
   only in workflow/rules/interplay.smk (interplay_point), like interplay.yaml.

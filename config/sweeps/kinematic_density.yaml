@@ -1,8 +1,9 @@
 description: >
   Fig. 17. Kinematic waves in the periodic pipe (Lee and Leibig's test): 200 x 10, g 0.2,
   p 0.1, landing 0.3 (the default), densities 0.1-1.0; per run the flux J and the wave speed c
-  (lga.waves.pipe_wave_summary), measured in workflow/rules/discharge.smk right after the
-  simulation. This file's own simulation jobs write only the run summaries.
+  (lga.studies.pipe.pipe_wave_summary), measured in memory by the pipe jobs of
+  workflow/rules/discharge.smk, which simulate each point once and write its run summaries
+  too.
 scene: pipe
 steps: 10000
 seeds: 10
