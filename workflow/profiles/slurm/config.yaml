@@ -2,7 +2,7 @@
 #     snakemake --profile workflow/profiles/slurm [--configfile ...] [targets]
 # Needs `pip install snakemake-executor-plugin-slurm` (or `pip install -e .[slurm]`).
 # Snakemake itself runs on the login node and submits every job (or group of jobs) with
-# sbatch; `localrules:` of the workflow (aggregation, figures) run on the login node.
+# sbatch; the rules that say `localrule: True` (aggregation, figures) run on the login node.
 # The rules are not changed: only the resources below are added. See docs/cluster.md.
 # CI checks this file unchanged on a single-node localhost cluster (.ci/slurm.sh).
 
