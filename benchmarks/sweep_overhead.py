@@ -22,7 +22,7 @@ and animations off) and measures there
 Writes ``sweep_overhead.json`` and ``sweep_overhead.md`` to ``--out``.
 
 ``--chunk-cost N`` runs the first N points of ``jam400`` in this process, alternately as a chunk
-job without manifests runs them (``python -m lga.sweeps.batch``'s loop) and as one with manifests
+job without manifests runs them (``lga batch``'s loop) and as one with manifests
 (``lga.sweeps.batch.run_chunk``: the same files plus a record per point and the manifest), twice
 each, and writes the seconds per point to ``sweep_chunk_cost.json`` and ``.md``.
 
@@ -95,7 +95,8 @@ LAST_JOBS = [-1]  # jobs of the last run, from its job counts ("total N"), -1 if
 def snakemake(folder: Path, *args: str, code: Path | None = None) -> tuple[float, float]:
     """Wall seconds and peak memory (MB) of one snakemake run in ``folder`` (with the package
     of the tree ``code`` first on the path, if given)."""
-    env = dict(os.environ)  # the kernel's usual cache (lga/__pycache__), warm after the first run
+    # the kernel's usual cache (lga/engine/kernels/__pycache__), warm after the first run
+    env = dict(os.environ)
     if code is not None:
         env["PYTHONPATH"] = str(code)
     cmd = [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args]
