@@ -4,11 +4,11 @@
                                   [--sweeps-of REV] [--out results/benchmarks]
 
 ``--target paper`` (the default) makes the paper's figures (Figs. 6-13 and the animations),
-``all`` every figure (Figs. 6-19: the paper's and the clogging, discharge and kinematic-wave
-studies, whose sweeps are most of the work). ``--sweeps-of REV`` keeps only the sweep files
-that commit REV had (``git ls-tree``), as they are today: the workflow of an earlier round's
-sweeps with today's code (e.g. ``--target all --sweeps-of 4e137e9``, the measure of "Speed,
-part 3", target 5: Figs. 6-19).
+``all`` every figure (Figs. 6-24: the paper's and the studies beyond it, whose sweeps are most
+of the work). ``--sweeps-of REV`` keeps only the sweep files that commit REV had (``git
+ls-tree``), in their current form: an earlier set of sweeps with the current code (e.g.
+``--target all --sweeps-of 4e137e9``: the sweeps of Figs. 6-19;
+docs/history/performance-rounds.md).
 
 Copies the workflow into a temporary folder (so results/ is not touched), runs
 ``snakemake -j2`` there with an empty Numba cache (cold: every kernel compiles), deletes the

@@ -281,7 +281,7 @@ def interleaved(rev: str, rounds: int, quick: bool) -> list[dict]:
     round is a fresh process that runs every case once and reports thread CPU time, which the
     load of other jobs on a shared machine changes least. Processes, not one process with both
     packages: two copies of the kernel in one process differed by 4-8 % with identical code
-    (an A/A run, 2026-12-15), the second-loaded copy being the slower. Also checks that both
+    (an A/A run), the second-loaded copy being the slower. Also checks that both
     trees give the same final states and traces.
     """
     with tempfile.TemporaryDirectory() as tmp:
