@@ -278,9 +278,9 @@ def read_many(paths, key: bytes | str = META_KEY):
     Returns ``(frame, metas, rows)``: the rows of every file in order (a fresh index), as
     ``pandas.concat([pandas.read_parquet(p) for p in paths], ignore_index=True)`` gives them,
     the list of :func:`read_meta` of each file and the number of rows of each file. Each file
-    is opened once and the tables are joined before the one conversion to pandas: about
-    1.4 ms a file instead of 3.5 ms plus 0.2 ms for its metadata (a 12,000-point sweep has
-    12,000 summaries).
+    is opened once and the tables are joined before the one conversion to pandas, which
+    is what keeps a sweep of many thousand summaries quick to aggregate
+    (docs/performance.md).
     """
     tables = []
     metas = []
@@ -371,7 +371,7 @@ def write_result(res, paths: dict) -> None:
 
     ``paths`` maps output kinds (``trace``, ``summary``, ``snapshots``, ``entropy``,
     ``spacetime``, ``avalanches``: lga.sweeps.points.OUTPUT_FILES) to paths; the one writer that
-    ``lga run`` and ``python -m lga.sweeps.batch`` share.
+    ``lga run`` and ``lga batch`` share.
     """
     meta = res.meta
     writers = {

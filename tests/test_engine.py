@@ -343,7 +343,7 @@ def test_geometry_moved_but_importable_from_the_engine():
 
 
 def test_numba_cache_internals_are_the_ones_the_kernel_cache_relies_on():
-    """lga.engine.kernels._SourceCache overrides and calls private parts of Numba's cache; a Numba
+    """lga.engine.kernels.compile._SourceCache overrides and calls private parts of Numba's cache; a Numba
     release that changes them makes the kernels fall back to the plain cache (with a warning).
     This test names the change, so that the fallback is never silent in CI."""
     import numba

@@ -134,7 +134,7 @@ KIND_TYPES = {int: "integer", float: "number", bool: "boolean", str: "string"}
 
 
 def test_schema_file_defines_no_scene_part():
-    """Scene names, parameters, types and ranges are only in lga/scenes.py."""
+    """Scene names, parameters, types and ranges are only in lga/model/scenes.py."""
     base = read_yaml(BASE_SCHEMA)
     assert "$defs" not in base and "allOf" not in base
     assert "enum" not in base["properties"]["scene"]

@@ -239,8 +239,8 @@ def pad_planes(planes: np.ndarray) -> np.ndarray:
 
 
 # The static planes of the last few geometries, by their content: a sweep builds a new, equal
-# Geometry for every point (an adaptive round hundreds of them), and the planes took about
-# 1 ms a point to build.
+# Geometry for every point (an adaptive round hundreds of them), and building the planes
+# again for each would cost more than many of its short runs.
 _STATIC: OrderedDict[bytes, kernels.Static] = OrderedDict()
 STATIC_CACHE = 16
 

@@ -45,9 +45,9 @@ from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, expand_points, format_
 # Limits of a sweep file, checked before anything is expanded (docs/reliability.md). A YAML
 # file can name a value once and use it many times (anchors and aliases): MAX_YAML_VALUES
 # counts every use, so a few hundred bytes cannot stand for billions of values. MAX_POINTS:
-# a dry run that declares every point's files costs about 1 ms and 10 kB per point (a
-# 100,000-point sweep: 92 s and 1 GB), with chunk manifests (lga.sweeps.jobs.MANIFEST_POINTS) 12 s and 265 MB;
-# 200,000 points keeps the first under about 2 GB.
+# a dry run's time and memory grow with the files it declares, per point (or per chunk with
+# manifests, lga.sweeps.jobs.MANIFEST_POINTS); the limit keeps a dry run within a few GB
+# (docs/performance.md, "Sweeps of many points").
 MAX_FILE_BYTES = 16 * 2**20
 MAX_YAML_VALUES = 1_000_000
 # Nesting of values (a list in a list ...): a sweep file needs about 4 levels; the loaded data
@@ -217,8 +217,8 @@ def read_yaml(path: str | Path, what: str = "YAML file") -> Any:
         raise SweepError(
             f"{where}: not UTF-8 text (byte {err.start} is 0x{data[err.start]:02x})"
         ) from None
-    # libyaml's parser when PyYAML has it (about 10x faster on long axes; same nodes, same
-    # errors with their line and column), else the pure-Python one
+    # libyaml's parser when PyYAML has it (much faster on long axes; same nodes, same errors
+    # with their line and column), else the pure-Python one
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)(text)
     try:
         node = loader.get_single_node()
@@ -263,7 +263,7 @@ def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
 
     filling = validators.extend(Draft202012Validator, {"properties": properties_with_defaults})
     # A long axis of plain numbers that are all certainly valid is checked here, and only its
-    # first value by jsonschema (about 30 us a value there); any doubt: the whole axis there.
+    # first value by jsonschema (slow per value); any doubt: the whole axis there.
     axes = sweep.get("axes")
     if isinstance(axes, dict):
         sweep["axes"] = {

@@ -134,7 +134,7 @@ properties:
             description: >
               Estimated seconds per step of one run (simulation with row counts and
               snapshots, flux, waves, plugs; docs/performance.md). It sizes the in-memory
-              jobs, so that each carries a few points (about JOB_SECONDS of work, lga.sweeps)
+              jobs, so that each carries a few points (about lga.sweeps.jobs.JOB_SECONDS of work)
               and pays its start-up once; it changes the jobs, not the results.
       interplay:
         type: object

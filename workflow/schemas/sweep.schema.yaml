@@ -8,7 +8,7 @@ description: >
 # This file is the part of the schema that is not about scenes. The scene part (the `scene`
 # names, the `outputs` names, and for each scene which parameters `set` and `axes` take, with
 # their types, ranges and choices) is generated from the package's parameter tables
-# (lga/scenes.py) by lga.sweeps.spec.sweep_schema when the workflow starts, so the workflow accepts
+# (lga/model/scenes.py) by lga.sweeps.spec.sweep_schema when the workflow starts, so the workflow accepts
 # exactly the parameter values `lga run --set` does. The complete schema:
 #   python -m lga.sweeps.spec workflow/schemas/sweep.schema.yaml
 type: object

@@ -1,4 +1,4 @@
-"""Fig. 21: avalanches and clog times with the protocol's additions removed (issue 24): the
+"""Fig. 21: avalanches and clog times with the protocol's additions removed: the
 mean avalanche size against the outlet width in the funnel and the flat-bottomed silo with the
 laws ln <s> = a + c D^n (n free and n = 2), and the time to clog in the recirculating steady
 state against the fresh fill (mean and Weibull shape)."""

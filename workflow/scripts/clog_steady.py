@@ -1,5 +1,5 @@
 """Avalanches and clog times of a recirculating sweep with the protocol's additions removed
-(issue 24, repairs 3 and 4; lga.analysis.avalanches): per avalanche its size and flowing time, the
+(lga.analysis.avalanches): per avalanche its size and flowing time, the
 fresh fill's avalanche and failed pulses left out, the avalanche still flowing at the end of a
 run kept as censored; per outlet width the mean size (all particles / clogs) with its bootstrap
 CI, and the time to clog in the recirculating steady state (exponential MLE with its exact

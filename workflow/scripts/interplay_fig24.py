@@ -1,4 +1,4 @@
-"""Fig. 24: jamming and density waves in one container (issue 24, parts 1-2). (a) The outlet
+"""Fig. 24: jamming and density waves in one container. (a) The outlet
 density before each clog against random flowing times (event-triggered average); (b) the clog
 rate with and without a dense outlet; (c) the wave speed in bands of rows against the distance
 from the outlet, with the compaction front and the free pipe's speed; (d) the wave amplitude

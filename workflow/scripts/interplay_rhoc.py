@@ -1,4 +1,4 @@
-"""rho_c of the interplay silo against landing, g and p (issue 24, part 2d): per run, whether it
+"""rho_c of the interplay silo against landing, g and p (Fig. 24's rho_c study): per run, whether it
 clogged at least once in its steps from the fresh fill and when it first did; the runs of the
 rho_c sweeps pooled per (landing, g, p); per group the logistic critical density with its
 bootstrap interval (``lga.analysis.transition.critical_density``), the fit's goodness of fit
