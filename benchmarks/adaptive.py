@@ -98,8 +98,17 @@ def resolution_for(resolution: float, halfwidth: float) -> float:
 def twin(halfwidth: float, **changes) -> Design:
     """The design of config/sweeps/jam_adapt.yaml at ``halfwidth`` (``changes``: other fields)."""
     fields = {"seeds": 1, "batch": 30, "resolution": resolution_for(0.005, halfwidth), **changes}
-    return Design("density", 0.05, 1.0, halfwidth, 0.05, fields.pop("seeds"),
-                  fields.pop("batch"), 3000, **fields)  # fmt: skip
+    return Design(
+        "density",
+        0.05,
+        1.0,
+        halfwidth,
+        0.05,
+        fields.pop("seeds"),
+        fields.pop("batch"),
+        3000,
+        **fields,
+    )
 
 
 #: rules of the coverage study: (label, design, truth, share of --reps)
@@ -132,8 +141,10 @@ def coverage(reps: int, out: Path, only: list[int] | None = None) -> dict:
 
     rules = [r for i, r in enumerate(RULES) if only is None or i in only]
     with ProcessPoolExecutor(2) as pool:
-        jobs = [pool.submit(coverage_rule, label, d, max(1, round(share * reps)), truth)
-                for label, d, truth, share in rules]  # fmt: skip
+        jobs = [
+            pool.submit(coverage_rule, label, d, max(1, round(share * reps)), truth)
+            for label, d, truth, share in rules
+        ]
         rows = [job.result() for job in jobs]
     result = {"rows": rows, **machine()}
     tag = "" if only is None else "_" + "_".join(map(str, only))
@@ -211,14 +222,17 @@ def workflow_run(sweep_name: str, sweep: dict) -> tuple[float, dict]:
     with tempfile.TemporaryDirectory(prefix="lga-adapt-bench-") as tmp:
         folder = Path(tmp)
         shutil.copy(ROOT / "Snakefile", folder / "Snakefile")
-        shutil.copytree(ROOT / "workflow", folder / "workflow",
-                        ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+        shutil.copytree(
+            ROOT / "workflow", folder / "workflow", ignore=shutil.ignore_patterns("__pycache__")
+        )
         (folder / "config" / "sweeps").mkdir(parents=True)
         (folder / "config" / "sweeps" / f"{sweep_name}.yaml").write_text(yaml.safe_dump(sweep))
         config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-        config.update(figures=dict.fromkeys(config["figures"]),
-                      animations=dict.fromkeys(config["animations"]),
-                      bootstrap_resamples=200)  # fmt: skip
+        config.update(
+            figures=dict.fromkeys(config["figures"]),
+            animations=dict.fromkeys(config["animations"]),
+            bootstrap_resamples=200,
+        )
         (folder / "config" / "config.yaml").write_text(yaml.safe_dump(config))
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         target = f"results/sweeps/{sweep_name}/critical.parquet"
@@ -234,10 +248,12 @@ def workflow_run(sweep_name: str, sweep: dict) -> tuple[float, dict]:
         crit = pd.read_parquet(folder / target).iloc[0].to_dict()
         summary = pd.read_parquet(folder / f"results/sweeps/{sweep_name}/summary.parquet")
         if "rho_c_halfwidth" not in crit:  # a fixed grid: its profile interval, as above
-            fit = profile_ci(summary["density"].to_numpy(), summary["jammed"].to_numpy(),
-                             0.05, 1.0, w_min=0.001)  # fmt: skip
-            crit.update(rho_c_halfwidth=fit["halfwidth"], profile_low=fit["low"],
-                        profile_high=fit["high"])  # fmt: skip
+            fit = profile_ci(
+                summary["density"].to_numpy(), summary["jammed"].to_numpy(), 0.05, 1.0, w_min=0.001
+            )
+            crit.update(
+                rho_c_halfwidth=fit["halfwidth"], profile_low=fit["low"], profile_high=fit["high"]
+            )
         crit["runs"] = len(summary)
         return wall, {k: (v.item() if hasattr(v, "item") else v) for k, v in crit.items()}
 
@@ -259,9 +275,17 @@ def efficiency(targets: list[float], out: Path, grids_from: str | None = None) -
     rows = []
     for t in targets:
         wall, crit = workflow_run("twin", twin_sweep(t))
-        rows.append({"design": "adaptive", "target": t, "runs": crit["runs"], "wall": wall,
-                     "halfwidth": crit["rho_c_halfwidth"], "rho_c": crit["rho_c"],
-                     "rounds": crit["rounds"]})  # fmt: skip
+        rows.append(
+            {
+                "design": "adaptive",
+                "target": t,
+                "runs": crit["runs"],
+                "wall": wall,
+                "halfwidth": crit["rho_c_halfwidth"],
+                "rho_c": crit["rho_c"],
+                "rounds": crit["rounds"],
+            }
+        )
         print(rows[-1], flush=True)
     if grids_from:
         old = json.loads(Path(grids_from).read_text())
@@ -271,15 +295,31 @@ def efficiency(targets: list[float], out: Path, grids_from: str | None = None) -
         need, search = seeds_needed(values, targets, k_max=k_max)
         for t in targets:
             if t not in need:
-                rows.append({"design": label, "target": t, "runs": None, "wall": None,
-                             "more_than_runs": k_max * len(values)})  # fmt: skip
+                rows.append(
+                    {
+                        "design": label,
+                        "target": t,
+                        "runs": None,
+                        "wall": None,
+                        "more_than_runs": k_max * len(values),
+                    }
+                )
                 continue
             sweep = {**jam_sweep(), "seeds": need[t], "axes": {"density": values},
                      "outputs": ["summary"]}  # fmt: skip
             wall, crit = workflow_run("grid", sweep)
-            rows.append({"design": label, "target": t, "seeds": need[t], "runs": crit["runs"],
-                         "wall": wall, "halfwidth": crit["rho_c_halfwidth"],
-                         "rho_c": crit["rho_c"], "search_seconds": search})  # fmt: skip
+            rows.append(
+                {
+                    "design": label,
+                    "target": t,
+                    "seeds": need[t],
+                    "runs": crit["runs"],
+                    "wall": wall,
+                    "halfwidth": crit["rho_c_halfwidth"],
+                    "rho_c": crit["rho_c"],
+                    "search_seconds": search,
+                }
+            )
             print(rows[-1], flush=True)
     result = {"rows": rows, **machine()}
     (out / "adapt_efficiency.json").write_text(json.dumps(result, indent=1))
@@ -303,8 +343,11 @@ def efficiency(targets: list[float], out: Path, grids_from: str | None = None) -
 
         u_runs = u.get("runs") or u.get("more_than_runs")
         bound = "" if u.get("runs") else "< "
-        ratio = (f"{a['runs'] / h['runs']:.2f} / {bound}{a['runs'] / u_runs:.2f}"
-                 if h.get("runs") and u_runs else "")  # fmt: skip
+        ratio = (
+            f"{a['runs'] / h['runs']:.2f} / {bound}{a['runs'] / u_runs:.2f}"
+            if h.get("runs") and u_runs
+            else ""
+        )
         time_ratio = f"{a['wall'] / h['wall']:.2f}" if h.get("wall") else ""
         lines.append(f"| {t} | {cell(a)} | {cell(h)} | {cell(u)} | {ratio} | {time_ratio} |")
     (out / "adapt_efficiency.md").write_text("\n".join(lines) + "\n")
@@ -324,8 +367,16 @@ def pair(target: float, seeds: int, repeats: int, out: Path) -> dict:
         for label, name, sweep in (("adaptive", "twin", twin), ("hand-refined", "grid", grid)):
             load = os.getloadavg()[0]
             wall, crit = workflow_run(name, sweep)
-            rows.append({"design": label, "repeat": i, "wall": wall, "runs": crit["runs"],
-                         "halfwidth": crit["rho_c_halfwidth"], "load_before": load})  # fmt: skip
+            rows.append(
+                {
+                    "design": label,
+                    "repeat": i,
+                    "wall": wall,
+                    "runs": crit["runs"],
+                    "halfwidth": crit["rho_c_halfwidth"],
+                    "load_before": load,
+                }
+            )
             print(rows[-1], flush=True)
     walls = {d: [r["wall"] for r in rows if r["design"] == d] for d in ("adaptive", "hand-refined")}
     ratios = [a / h for a, h in zip(walls["adaptive"], walls["hand-refined"], strict=True)]

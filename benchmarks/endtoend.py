@@ -74,8 +74,10 @@ def job_times(folder: Path) -> dict:
             base64.b64decode(record.name, validate=True)
         except ValueError:
             continue
-        job = jobs.setdefault(meta["job_hash"], {"rule": meta["rule"], "start": meta["starttime"],
-                                                 "end": meta["endtime"]})  # fmt: skip
+        job = jobs.setdefault(
+            meta["job_hash"],
+            {"rule": meta["rule"], "start": meta["starttime"], "end": meta["endtime"]},
+        )
         job["end"] = max(job["end"], meta["endtime"])
     out: dict = {}
     rules: dict = {}
@@ -116,8 +118,13 @@ def workload(configfile: str, root: Path = ROOT) -> dict:
 
 def keep_sweeps_of(rev: str, folder: Path) -> None:
     """Remove from the copy ``folder`` every sweep file that commit ``rev`` did not have."""
-    listing = subprocess.run(["git", "ls-tree", "--name-only", rev, "config/sweeps/"], cwd=ROOT,
-                             capture_output=True, text=True, check=True).stdout  # fmt: skip
+    listing = subprocess.run(
+        ["git", "ls-tree", "--name-only", rev, "config/sweeps/"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     then = {Path(name).name for name in listing.split()}
     if not then:
         raise SystemExit(f"--sweeps-of {rev}: that commit has no sweep files")
@@ -143,8 +150,9 @@ def main(argv=None) -> int:
         folder = Path(tmp) / "wf"
         folder.mkdir()
         shutil.copy(ROOT / "Snakefile", folder)
-        shutil.copytree(ROOT / "workflow", folder / "workflow",
-                        ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+        shutil.copytree(
+            ROOT / "workflow", folder / "workflow", ignore=shutil.ignore_patterns("__pycache__")
+        )
         shutil.copytree(ROOT / "config", folder / "config")
         if args.sweeps_of:
             keep_sweeps_of(args.sweeps_of, folder)
@@ -178,10 +186,17 @@ def main(argv=None) -> int:
         for name, row in sorted(times.items())
         if name != "per_rule"
     )
-    per_rule = "\n".join(f"| {rule} | {len(t)} | {sum(t):.1f} |"
-                         for rule, t in times["per_rule"].items())  # fmt: skip
-    size = (f"{work['simulation_jobs']} simulation jobs ({work['points']} sweep points), "
-            f"{work['runs']} runs, {work['run_steps']} run steps; ") if work else ""  # fmt: skip
+    per_rule = "\n".join(
+        f"| {rule} | {len(t)} | {sum(t):.1f} |" for rule, t in times["per_rule"].items()
+    )
+    size = (
+        (
+            f"{work['simulation_jobs']} simulation jobs ({work['points']} sweep points), "
+            f"{work['runs']} runs, {work['run_steps']} run steps; "
+        )
+        if work
+        else ""
+    )
     sweeps_of = f" with the sweep files of {args.sweeps_of}" if args.sweeps_of else ""
     (out / f"{stem}.md").write_text(
         f"`snakemake -j2 --configfile {args.configfile} {args.target}`{sweeps_of}: cold Numba cache "

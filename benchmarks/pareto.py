@@ -30,8 +30,9 @@ from lga.sweeps.spec import expand, read_schema  # noqa: E402
 
 SWEEP_SCHEMA = ROOT / "workflow" / "schemas" / "sweep.schema.yaml"
 
-FINE = np.round(np.r_[np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01),
-                      np.arange(0.30, 1.001, 0.05)], 2)  # fmt: skip
+FINE = np.round(
+    np.r_[np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01), np.arange(0.30, 1.001, 0.05)], 2
+)
 
 
 def sweep(grid, seeds, steps, bits=16, over=None, threads=2):
@@ -48,13 +49,26 @@ def sweep(grid, seeds, steps, bits=16, over=None, threads=2):
     frames = []
     t = time.perf_counter()
     for point in spec.points:
-        options = RunOptions(steps=spec.steps, seeds=list(range(spec.seeds)),
-                             bits=spec.precision_bits, record_every=0,
-                             quiet_steps=spec.quiet_steps, threads=threads)  # fmt: skip
+        options = RunOptions(
+            steps=spec.steps,
+            seeds=list(range(spec.seeds)),
+            bits=spec.precision_bits,
+            record_every=0,
+            quiet_steps=spec.quiet_steps,
+            threads=threads,
+        )
         res = run_scene(spec.scene, spec.params(point), options)
         s = res.summary()
-        frames.append(pd.DataFrame({"density": res.params["density"], "seed": s["seed"],
-                                    "flow_rate": s["flow_rate"], "jammed": s["jammed"]}))  # fmt: skip
+        frames.append(
+            pd.DataFrame(
+                {
+                    "density": res.params["density"],
+                    "seed": s["seed"],
+                    "flow_rate": s["flow_rate"],
+                    "jammed": s["jammed"],
+                }
+            )
+        )
     return pd.concat(frames, ignore_index=True), time.perf_counter() - t
 
 
@@ -88,26 +102,53 @@ def main(argv=None) -> int:
     settings = []
     for seeds in (3, 5, 10, 30):
         for steps in (1000, 2000, 5000):
-            settings.append({"seeds": seeds, "steps": steps, "grid": "fine", "bits": 16,
-                             "resamples": 1000, "H": 200})  # fmt: skip
+            settings.append(
+                {
+                    "seeds": seeds,
+                    "steps": steps,
+                    "grid": "fine",
+                    "bits": 16,
+                    "resamples": 1000,
+                    "H": 200,
+                }
+            )
     for grid in ("0.05", "0.1"):
         for seeds in (5, 30):
-            settings.append({"seeds": seeds, "steps": 5000, "grid": grid, "bits": 16,
-                             "resamples": 1000, "H": 200})  # fmt: skip
+            settings.append(
+                {
+                    "seeds": seeds,
+                    "steps": 5000,
+                    "grid": grid,
+                    "bits": 16,
+                    "resamples": 1000,
+                    "H": 200,
+                }
+            )
     for bits in (4, 8, 12):
-        settings.append({"seeds": 30, "steps": 5000, "grid": "fine", "bits": bits,
-                         "resamples": 1000, "H": 200})  # fmt: skip
+        settings.append(
+            {"seeds": 30, "steps": 5000, "grid": "fine", "bits": bits, "resamples": 1000, "H": 200}
+        )
     for resamples in (100, 300):
-        settings.append({"seeds": 30, "steps": 5000, "grid": "fine", "bits": 16,
-                         "resamples": resamples, "H": 200})  # fmt: skip
+        settings.append(
+            {
+                "seeds": 30,
+                "steps": 5000,
+                "grid": "fine",
+                "bits": 16,
+                "resamples": resamples,
+                "H": 200,
+            }
+        )
     for H in (100, 50):
-        settings.append({"seeds": 30, "steps": 5000, "grid": "fine", "bits": 16,
-                         "resamples": 1000, "H": H})  # fmt: skip
+        settings.append(
+            {"seeds": 30, "steps": 5000, "grid": "fine", "bits": 16, "resamples": 1000, "H": H}
+        )
     grids = {"fine": FINE, "0.05": coarse5, "0.1": coarse10}
     rows = []
     for st in settings:
-        summary, t_sim = sweep(grids[st["grid"]], st["seeds"], st["steps"], st["bits"],
-                               {"H": st["H"]})  # fmt: skip
+        summary, t_sim = sweep(
+            grids[st["grid"]], st["seeds"], st["steps"], st["bits"], {"H": st["H"]}
+        )
         crit, peak, pts, t_stat = evaluate(summary, st["resamples"])
         flow = pts.set_index("density")["flow_mean"]
         common = flow.index.intersection(ref_flow.index)
@@ -119,23 +160,37 @@ def main(argv=None) -> int:
                "rho_peak_error": abs(peak["rho_peak"] - ref_peak["rho_peak"]),
                "flow_rmse": flow_err}  # fmt: skip
         rows.append(row)
-        print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()}),
-              flush=True)  # fmt: skip
+        print(
+            json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()}),
+            flush=True,
+        )
 
     entropy_rows = []
     ref_e = None
     for runs in (100, 50, 20, 10):
         for steps in (1000, 600, 300):
             t = time.perf_counter()
-            res = run_scene("box", {}, RunOptions(steps=steps, seeds=list(range(runs)),
-                                                  record_every=0, entropy=True, threads=2))  # fmt: skip
+            res = run_scene(
+                "box",
+                {},
+                RunOptions(
+                    steps=steps, seeds=list(range(runs)), record_every=0, entropy=True, threads=2
+                ),
+            )
             e = res.entropy()
             dt = time.perf_counter() - t
             plateau = float(e["entropy"][-100:].mean())
             expected = float(e["expected_entropy"][0])
-            entropy_rows.append({"runs": runs, "steps": steps, "seconds": dt, "plateau": plateau,
-                                 "expected": expected,
-                                 "relative_error": abs(plateau / expected - 1)})  # fmt: skip
+            entropy_rows.append(
+                {
+                    "runs": runs,
+                    "steps": steps,
+                    "seconds": dt,
+                    "plateau": plateau,
+                    "expected": expected,
+                    "relative_error": abs(plateau / expected - 1),
+                }
+            )
             if ref_e is None:
                 ref_e = plateau
     result = {"reference": {"seeds": args.reference_seeds, "steps": 5000, "grid": FINE.tolist(),
@@ -155,14 +210,21 @@ def write_markdown(result, path):
              "| seeds | steps | grid | bits | resamples | H | time (s) | rho_c error | rho_c CI width "
              "| peak error | flow RMSE |", "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in result["jam"]:
-        lines.append(f"| {r['seeds']} | {r['steps']} | {r['grid']} | {r['bits']} | {r['resamples']}"
-                     f" | {r['H']} | {r['seconds']:.1f} | {r['rho_c_error']:.4f} | "
-                     f"{r['rho_c_ci_width']:.4f} | {r['rho_peak_error']:.3f} | {r['flow_rmse']:.4f} |")  # fmt: skip
-    lines += ["", "| runs | steps | time (s) | entropy plateau | expected | relative error |",
-              "|---|---|---|---|---|---|"]  # fmt: skip
+        lines.append(
+            f"| {r['seeds']} | {r['steps']} | {r['grid']} | {r['bits']} | {r['resamples']}"
+            f" | {r['H']} | {r['seconds']:.1f} | {r['rho_c_error']:.4f} | "
+            f"{r['rho_c_ci_width']:.4f} | {r['rho_peak_error']:.3f} | {r['flow_rmse']:.4f} |"
+        )
+    lines += [
+        "",
+        "| runs | steps | time (s) | entropy plateau | expected | relative error |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in result["entropy"]:
-        lines.append(f"| {r['runs']} | {r['steps']} | {r['seconds']:.1f} | {r['plateau']:.1f} | "
-                     f"{r['expected']:.1f} | {r['relative_error']:.4f} |")  # fmt: skip
+        lines.append(
+            f"| {r['runs']} | {r['steps']} | {r['seconds']:.1f} | {r['plateau']:.1f} | "
+            f"{r['expected']:.1f} | {r['relative_error']:.4f} |"
+        )
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -174,8 +236,12 @@ def plot(result, path):
 
     rows = pd.DataFrame(result["jam"])
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    for ax, col, label in zip(axes[:2], ("rho_c_error", "flow_rmse"),
-                              ("|rho_c - reference|", "flow-curve RMSE"), strict=True):  # fmt: skip
+    for ax, col, label in zip(
+        axes[:2],
+        ("rho_c_error", "flow_rmse"),
+        ("|rho_c - reference|", "flow-curve RMSE"),
+        strict=True,
+    ):
         for grid, grp in rows.groupby("grid"):
             ax.scatter(grp["seconds"], grp[col] + 1e-5, label=f"grid {grid}")
         # Pareto front
@@ -190,8 +256,9 @@ def plot(result, path):
     ent = pd.DataFrame(result["entropy"])
     axes[2].scatter(ent["seconds"], ent["relative_error"] + 1e-6)
     for _, r in ent.iterrows():
-        axes[2].annotate(f"{r['runs']}x{r['steps']}", (r["seconds"], r["relative_error"] + 1e-6),
-                         fontsize=7)  # fmt: skip
+        axes[2].annotate(
+            f"{r['runs']}x{r['steps']}", (r["seconds"], r["relative_error"] + 1e-6), fontsize=7
+        )
     axes[2].set_xscale("log")
     axes[2].set_yscale("log")
     axes[2].set_xlabel("run time (s)")

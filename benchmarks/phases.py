@@ -47,8 +47,16 @@ def timed_run(geo, cells, probs, friction, steps, ticks):
     rules = rules_for(geo, probs, friction)
     n = 0
     for rep in range(len(cells)):
-        out = simulate(geo, cells[rep : rep + 1], np.array([rep + 1], np.uint64), steps, probs,
-                       friction=friction, rules=rules, ticks=ticks)  # fmt: skip
+        out = simulate(
+            geo,
+            cells[rep : rep + 1],
+            np.array([rep + 1], np.uint64),
+            steps,
+            probs,
+            friction=friction,
+            rules=rules,
+            ticks=ticks,
+        )
         n += int(out.stop_step[0])
     return n
 
@@ -63,8 +71,9 @@ def measure(name, density, close, steps, trials, landing, rules_off=False, load=
     extra = {}
     if load:
         extra = {k: prm[k] for k in ("load_ref", "load_exponent", "load_saturation")}
-    probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16, landing,
-                          **extra)  # fmt: skip
+    probs = Probabilities(
+        prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], 16, landing, **extra
+    )
     friction = prm["friction"] and not rules_off
     hz = nominal_hz()
     best = None
@@ -90,19 +99,39 @@ def main(argv=None) -> int:
     rows = []
     for landing in (0.0, 0.3, 0.5):  # off, the default, the largest calibrated
         tag = f", landing={landing:g}"
-        rows.append(measure("jam 200x20, all rules, rho=0.2" + tag, 0.2, False, 5000,
-                            args.trials, landing))  # fmt: skip
-        rows.append(measure("jam 200x20, all rules, closed" + tag, 0.3, True, 3000, args.trials,
-                            landing))  # fmt: skip
+        rows.append(
+            measure("jam 200x20, all rules, rho=0.2" + tag, 0.2, False, 5000, args.trials, landing)
+        )
+        rows.append(
+            measure("jam 200x20, all rules, closed" + tag, 0.3, True, 3000, args.trials, landing)
+        )
     for density, close, steps in ((0.2, False, 5000), (0.3, True, 3000), (0.6, True, 3000)):
         where = "closed" if close else "rho=0.2"
         for load in (False, True):
             tag = f", {where}" + (f", rho={density:g}" if close else "") + ", landing=0.3, "
             tag += "load (defaults)" if load else "no load (load_ref=0)"
-            rows.append(measure("jam 200x20, all rules" + tag, density, close, steps,
-                                args.trials, 0.3, load=load))  # fmt: skip
-    rows.append(measure("jam 200x20, closed, collisions and streaming only (floor)", 0.3, True,
-                        3000, args.trials, 0.0, rules_off=True))  # fmt: skip
+            rows.append(
+                measure(
+                    "jam 200x20, all rules" + tag,
+                    density,
+                    close,
+                    steps,
+                    args.trials,
+                    0.3,
+                    load=load,
+                )
+            )
+    rows.append(
+        measure(
+            "jam 200x20, closed, collisions and streaming only (floor)",
+            0.3,
+            True,
+            3000,
+            args.trials,
+            0.0,
+            rules_off=True,
+        )
+    )
     result = {"machine": machine(), "cases": rows, "seconds": time.perf_counter() - t0}
     (out / "phases.json").write_text(json.dumps(result, indent=2))
     lines = ["| case | " + " | ".join(PHASES) + " | total (us/step) | M SUPS |",

@@ -119,14 +119,14 @@ CASES = {
             False,
         )
         for fill in (0.95, 0.5, 0.1)
-    },  # fmt: skip
+    },
     "box 2000x2000, g=0.2 p=0.1": (
         "box",
         {"H": 2000, "W": 2000, "g": 0.2, "p": 0.1, "density": 0.3, "fill_h": 1998, "fill_w": 1998},
         100,  # long enough that the per-call set-up (packing 4 M cells) is a small part
         2,
         False,
-    ),  # fmt: skip
+    ),
     # the same scene on a grid whose state stays in L2: the ratio to 2000 x 2000 is what memory
     # traffic costs the step (docs/performance.md, "Speed, part 3, third round")
     "box 200x200, g=0.2 p=0.1": (
@@ -135,7 +135,7 @@ CASES = {
         3000,
         2,
         False,
-    ),  # fmt: skip
+    ),
 }
 
 
@@ -153,8 +153,9 @@ def setup(scene, over, replicas, close):
     if close:
         solid = geo.solid.copy()
         solid[-1] = True
-        geo = Geometry(solid=solid, fill=geo.fill & ~solid, friction_region=geo.friction_region
-                       & ~solid)  # fmt: skip
+        geo = Geometry(
+            solid=solid, fill=geo.fill & ~solid, friction_region=geo.friction_region & ~solid
+        )
     rng = np.random.default_rng(0)
     place = scenes.settled_cells if prm.get("fill_mode") == "settled" else scenes.initial_cells
     cells = np.stack([place(geo, prm["density"], rng) for _ in range(replicas)])
@@ -182,8 +183,16 @@ def sups(prm, geo, cells, steps, threads, bits=16, repeats=5):
     rates = []
     for _ in range(repeats):
         t = time.perf_counter()
-        out = simulate(geo, cells, seeds, steps, probs, friction=prm["friction"], threads=threads,
-                       record_every=1)  # fmt: skip
+        out = simulate(
+            geo,
+            cells,
+            seeds,
+            steps,
+            probs,
+            friction=prm["friction"],
+            threads=threads,
+            record_every=1,
+        )
         dt = time.perf_counter() - t
         rates.append(geo.solid.size * int(out.stop_step.sum()) / dt)
     return statistics.median(rates), rates
@@ -196,10 +205,12 @@ def reference_sups(prm, geo, cells, steps=20):
     locked = np.zeros(geo.shape, bool)
     t = time.perf_counter()
     for _ in range(steps):
-        dec = reference.decisions_from_rng(rng, geo.shape, prm["g"], prm["p"], prm["mu"],
-                                           prm["wall_roughness"])  # fmt: skip
-        c, locked, _ = reference.step(c, locked, geo, dec, maps, gravity=prm["g"] > 0,
-                                      friction=prm["friction"])  # fmt: skip
+        dec = reference.decisions_from_rng(
+            rng, geo.shape, prm["g"], prm["p"], prm["mu"], prm["wall_roughness"]
+        )
+        c, locked, _ = reference.step(
+            c, locked, geo, dec, maps, gravity=prm["g"] > 0, friction=prm["friction"]
+        )
     return geo.solid.size * steps / (time.perf_counter() - t)
 
 
@@ -237,8 +248,12 @@ def measure_baseline(rev: str, quick: bool) -> dict:
     """This script's cases on a git worktree of ``rev``, in a subprocess."""
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp) / "baseline"
-        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], cwd=ROOT,
-                       check=True, capture_output=True)  # fmt: skip
+        subprocess.run(
+            ["git", "worktree", "add", "--detach", str(tree), rev],
+            cwd=ROOT,
+            check=True,
+            capture_output=True,
+        )
         try:
             cmd = [sys.executable, __file__, "--tree", str(tree), "--out", tmp]
             subprocess.run(cmd + (["--quick"] if quick else []), check=True, cwd=tree)
@@ -286,8 +301,12 @@ def interleaved(rev: str, rounds: int, quick: bool) -> list[dict]:
     """
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp) / "baseline"
-        subprocess.run(["git", "worktree", "add", "--detach", str(base), rev], cwd=ROOT,
-                       check=True, capture_output=True)  # fmt: skip
+        subprocess.run(
+            ["git", "worktree", "add", "--detach", str(base), rev],
+            cwd=ROOT,
+            check=True,
+            capture_output=True,
+        )
         try:
             trees = {"before": base, "after": ROOT}
             rates: dict = {tag: {} for tag in trees}
@@ -297,8 +316,9 @@ def interleaved(rev: str, rounds: int, quick: bool) -> list[dict]:
                     f = Path(tmp) / f"{tag}_{r}.json"
                     cmd = [sys.executable, __file__, "--tree", str(tree), "--round", str(f)]
                     env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / f"cache_{tag}"))
-                    subprocess.run(cmd + (["--quick"] if quick else []), cwd=tree, env=env,
-                                   check=True)  # fmt: skip
+                    subprocess.run(
+                        cmd + (["--quick"] if quick else []), cwd=tree, env=env, check=True
+                    )
                     for case, v in json.loads(f.read_text()).items():
                         digests[tag, case] = v["digest"]
                         if r > 0:
@@ -312,9 +332,11 @@ def interleaved(rev: str, rounds: int, quick: bool) -> list[dict]:
                        "after": statistics.median(a), "after_best": max(a),
                        "identical": digests["before", case] == digests["after", case]}  # fmt: skip
                 rows.append(row)
-                print(f"interleaved {case}: before {row['before'] / 1e6:.0f}, after "
-                      f"{row['after'] / 1e6:.0f} M/s (CPU time), identical {row['identical']}",
-                      flush=True)  # fmt: skip
+                print(
+                    f"interleaved {case}: before {row['before'] / 1e6:.0f}, after "
+                    f"{row['after'] / 1e6:.0f} M/s (CPU time), identical {row['identical']}",
+                    flush=True,
+                )
             return rows
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=ROOT)
@@ -350,10 +372,12 @@ def measure(quick: bool) -> dict:
             row["sups_numpy_reference"] = reference_sups(prm, geo, cells)
             row["speedup_vs_reference"] = row["sups_1t"] / row["sups_numpy_reference"]
         rows.append(row)
-        print(f"{name}: {row['sups_1t'] / 1e6:.0f} (best {row['sups_1t_best'] / 1e6:.0f}) M/s "
-              f"(1 thread), {row['sups_2t'] / 1e6:.0f} M/s (2), reference "
-              f"{row.get('sups_numpy_reference', float('nan')) / 1e6:.2f} M/s",
-              flush=True)  # fmt: skip
+        print(
+            f"{name}: {row['sups_1t'] / 1e6:.0f} (best {row['sups_1t_best'] / 1e6:.0f}) M/s "
+            f"(1 thread), {row['sups_2t'] / 1e6:.0f} M/s (2), reference "
+            f"{row.get('sups_numpy_reference', float('nan')) / 1e6:.2f} M/s",
+            flush=True,
+        )
     # random-bit precision on the jam scene (closed: every rule on all the time)
     prm, geo, cells = setup("jam", {"density": 0.3, "landing": 0.0, "mu": 0.02}, 8, True)
     precision = []
@@ -362,8 +386,9 @@ def measure(quick: bool) -> dict:
         probs = Probabilities(prm["g"], prm["p"], prm["mu"], prm["wall_roughness"], bits)
         real = probs.realised()
         err = max(abs(real[k] - prm[k]) for k in ("g", "p", "mu", "wall_roughness"))
-        precision.append({"bits": bits, "sups_1t": med, "max_probability_error": err,
-                          "realised": real})  # fmt: skip
+        precision.append(
+            {"bits": bits, "sups_1t": med, "max_probability_error": err, "realised": real}
+        )
         print(
             f"bits={bits}: {med / 1e6:.0f} M/s, max |realised - requested| = {err:.2e}", flush=True
         )
@@ -379,8 +404,12 @@ def write_markdown(result, path):
     for r in result["cases"]:
         ref = r.get("sups_numpy_reference")
         b = before.get(r["case"])
-        old = (f"{b['sups_1t'] / 1e6:.0f} ({b['sups_1t_best'] / 1e6:.0f}) | "
-               f"{r['sups_1t_best'] / b['sups_1t_best']:.2f} |" if b else "- | - |")  # fmt: skip
+        old = (
+            f"{b['sups_1t'] / 1e6:.0f} ({b['sups_1t_best'] / 1e6:.0f}) | "
+            f"{r['sups_1t_best'] / b['sups_1t_best']:.2f} |"
+            if b
+            else "- | - |"
+        )
         lines.append(
             f"| {r['case']} | {r['cells']} | {r['sups_1t'] / 1e6:.0f} ({r['sups_1t_best'] / 1e6:.0f})"
             f" | {r['sups_2t'] / 1e6:.0f} ({r['sups_2t_best'] / 1e6:.0f}) | {old} "
@@ -392,20 +421,29 @@ def write_markdown(result, path):
             f"| {p['bits']} | {p['sups_1t'] / 1e6:.0f} | {p['max_probability_error']:.1e} |"
         )
     if result.get("interleaved"):
-        lines += ["", "Before and after in alternating processes (one per tree and round), thread "
-                  "CPU time (M SUPS, 1 thread; the comparison the machine's load disturbs least):",
-                  "",
-                  "| case | before, median (best) | after, median (best) | after / before "
-                  "(medians) | same result |", "|---|---|---|---|---|"]  # fmt: skip
+        lines += [
+            "",
+            "Before and after in alternating processes (one per tree and round), thread "
+            "CPU time (M SUPS, 1 thread; the comparison the machine's load disturbs least):",
+            "",
+            "| case | before, median (best) | after, median (best) | after / before "
+            "(medians) | same result |",
+            "|---|---|---|---|---|",
+        ]
         for r in result["interleaved"]:
-            lines.append(f"| {r['case']} | {r['before'] / 1e6:.0f} ({r['before_best'] / 1e6:.0f}) | "
-                         f"{r['after'] / 1e6:.0f} ({r['after_best'] / 1e6:.0f}) | "
-                         f"{r['after'] / r['before']:.2f} | {r['identical']} |")  # fmt: skip
+            lines.append(
+                f"| {r['case']} | {r['before'] / 1e6:.0f} ({r['before_best'] / 1e6:.0f}) | "
+                f"{r['after'] / 1e6:.0f} ({r['after_best'] / 1e6:.0f}) | "
+                f"{r['after'] / r['before']:.2f} | {r['identical']} |"
+            )
     m = result["machine"]
     if before:
         lines += ["", f"Before: revision {result['baseline']}, measured in the same run."]
-    lines += ["", f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average']}, "
-              f"numba {m['numba']}, {m['date']}."]  # fmt: skip
+    lines += [
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average']}, "
+        f"numba {m['numba']}, {m['date']}.",
+    ]
     path.write_text("\n".join(lines) + "\n")
 
 

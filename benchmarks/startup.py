@@ -77,8 +77,10 @@ def measure(tree: Path, suite: bool) -> dict:
             imp, first, second, cimp, cfirst = map(float, r["stdout"].split())
             out["compile"][scene] = {"first_run": first, "first_run_cpu": cfirst,
                                      "second_run": second, "import": imp}  # fmt: skip
-            print(f"  {tree.name}: cold first run of {scene}: {first:.1f} s "
-                  f"(CPU {cfirst:.1f} s)", flush=True)  # fmt: skip
+            print(
+                f"  {tree.name}: cold first run of {scene}: {first:.1f} s (CPU {cfirst:.1f} s)",
+                flush=True,
+            )
         cmd = [py, "-m", "lga", "run", "jam", "--steps", "10", "--seeds", "0"]
         cold = timed(cmd, tree, env("jam"))
         warm = [timed(cmd, tree, env("jam")) for _ in range(3)]
@@ -90,8 +92,11 @@ def measure(tree: Path, suite: bool) -> dict:
             "warm_split": {"import lga.sim": imp, "first call (load cached kernel)": first,
                            "second call": second},
         }  # fmt: skip
-        print(f"  {tree.name}: lga run jam cold {cold['wall']:.1f} s, warm "
-              f"{out['lga_run_jam']['warm']['wall']:.2f} s", flush=True)  # fmt: skip
+        print(
+            f"  {tree.name}: lga run jam cold {cold['wall']:.1f} s, warm "
+            f"{out['lga_run_jam']['warm']['wall']:.2f} s",
+            flush=True,
+        )
         out["import"] = {}
         for mod in ("lga.sim", "lga.cli"):
             r = [timed([py, "-c", f"import {mod}"], tree, env("jam")) for _ in range(3)]
@@ -100,8 +105,10 @@ def measure(tree: Path, suite: bool) -> dict:
             r = timed([py, "-m", "pytest", "-q", "-p", "no:cacheprovider"], tree, env("suite"))
             tail = r["stdout"].strip().splitlines()[-1:] or [""]
             out["suite"] = {"wall": r["wall"], "cpu": r["cpu"], "rc": r["rc"], "summary": tail[0]}
-            print(f"  {tree.name}: fast suite {r['wall']:.0f} s (CPU {r['cpu']:.0f} s): "
-                  f"{tail[0]}", flush=True)  # fmt: skip
+            print(
+                f"  {tree.name}: fast suite {r['wall']:.0f} s (CPU {r['cpu']:.0f} s): {tail[0]}",
+                flush=True,
+            )
     return out
 
 
@@ -122,12 +129,18 @@ def write_markdown(result: dict, path: Path) -> None:
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
 
     for scene in SCENES:
-        row(f"cold first run, {scene} (compile)",
-            lambda r, s=scene: (r["compile"][s]["first_run"], r["compile"][s]["first_run_cpu"]))  # fmt: skip
-    row("`lga run jam`, cold cache",
-        lambda r: (r["lga_run_jam"]["cold"]["wall"], r["lga_run_jam"]["cold"]["cpu"]))  # fmt: skip
-    row("`lga run jam`, warm cache",
-        lambda r: (r["lga_run_jam"]["warm"]["wall"], r["lga_run_jam"]["warm"]["cpu"]))  # fmt: skip
+        row(
+            f"cold first run, {scene} (compile)",
+            lambda r, s=scene: (r["compile"][s]["first_run"], r["compile"][s]["first_run_cpu"]),
+        )
+    row(
+        "`lga run jam`, cold cache",
+        lambda r: (r["lga_run_jam"]["cold"]["wall"], r["lga_run_jam"]["cold"]["cpu"]),
+    )
+    row(
+        "`lga run jam`, warm cache",
+        lambda r: (r["lga_run_jam"]["warm"]["wall"], r["lga_run_jam"]["warm"]["cpu"]),
+    )
     for k in ("import lga.sim", "first call (load cached kernel)", "second call"):
         row(f"warm process: {k}", lambda r, k=k: (r["lga_run_jam"]["warm_split"][k], None))
     for mod in ("lga.sim", "lga.cli"):
@@ -137,8 +150,11 @@ def write_markdown(result: dict, path: Path) -> None:
         if "suite" in runs[n]:
             lines.append(f"\n{n}: suite `{runs[n]['suite']['summary']}`")
     m = result["machine"]
-    lines += ["", f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average']}, "
-              f"numba {m['numba']}, {m['date']}."]  # fmt: skip
+    lines += [
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average']}, "
+        f"numba {m['numba']}, {m['date']}.",
+    ]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -155,8 +171,12 @@ def main(argv=None) -> int:
     try:
         if args.baseline:
             tmp = Path(tempfile.mkdtemp()) / "baseline"
-            subprocess.run(["git", "worktree", "add", "--detach", str(tmp), args.baseline],
-                           cwd=ROOT, check=True, capture_output=True)  # fmt: skip
+            subprocess.run(
+                ["git", "worktree", "add", "--detach", str(tmp), args.baseline],
+                cwd=ROOT,
+                check=True,
+                capture_output=True,
+            )
             runs[f"before ({args.baseline})"] = measure(tmp, not args.no_suite)
         runs["after (working tree)"] = measure(ROOT, not args.no_suite)
     finally:

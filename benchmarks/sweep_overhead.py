@@ -112,8 +112,9 @@ def snakemake(folder: Path, *args: str, code: Path | None = None) -> tuple[float
 
 def make_workflow(folder: Path, name: str, sweep: dict, code: Path = ROOT) -> None:
     shutil.copy(code / "Snakefile", folder)
-    shutil.copytree(code / "workflow", folder / "workflow",
-                    ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+    shutil.copytree(
+        code / "workflow", folder / "workflow", ignore=shutil.ignore_patterns("__pycache__")
+    )
     (folder / "sweeps").mkdir()
     (folder / "sweeps" / f"{name}.yaml").write_text(yaml.safe_dump(sweep))
     defaults = yaml.safe_load((code / "config" / "config.yaml").read_text())
@@ -151,8 +152,9 @@ def measure(name: str, per_job, tmp: Path) -> dict:
     from lga.sweeps.jobs import points_per_job
     from lga.sweeps.spec import load_sweeps, read_schema
 
-    expanded = load_sweeps(folder / "sweeps", read_schema(ROOT / "workflow" / "schemas" /
-                                                         "sweep.schema.yaml"))[name]  # fmt: skip
+    expanded = load_sweeps(
+        folder / "sweeps", read_schema(ROOT / "workflow" / "schemas" / "sweep.schema.yaml")
+    )[name]
     n = len(expanded.points)
     size = points_per_job(expanded)
     dag, dag_mb = snakemake(folder, "-n", "--quiet", "--cores", "2")
@@ -255,24 +257,44 @@ def chunk_cost(n: int, out: Path, tmp: Path) -> None:
                         sys.stdout = stdout
             else:
                 with open(os.devnull, "w") as sink:
-                    batch.run_chunk(scene=sweep["scene"], fixed=fixed, points=points,
-                                    outputs=["summary"], seeds=1, steps=sweep["steps"],
-                                    master_seed=0, precision_bits=16, record_every=1,
-                                    snapshot_every=100, quiet_steps=500, model="m", root=root,
-                                    manifest=root / "chunks" / "chunk0.json",
-                                    out=sink)  # fmt: skip
+                    batch.run_chunk(
+                        scene=sweep["scene"],
+                        fixed=fixed,
+                        points=points,
+                        outputs=["summary"],
+                        seeds=1,
+                        steps=sweep["steps"],
+                        master_seed=0,
+                        precision_bits=16,
+                        record_every=1,
+                        snapshot_every=100,
+                        quiet_steps=500,
+                        model="m",
+                        root=root,
+                        manifest=root / "chunks" / "chunk0.json",
+                        out=sink,
+                    )
             wall = time.perf_counter() - t
-            rows.append({"way": way, "repeat": rep, "points": len(points),
-                         "seconds_per_point": wall / len(points),
-                         "load_average": os.getloadavg()[0]})  # fmt: skip
+            rows.append(
+                {
+                    "way": way,
+                    "repeat": rep,
+                    "points": len(points),
+                    "seconds_per_point": wall / len(points),
+                    "load_average": os.getloadavg()[0],
+                }
+            )
             print(json.dumps(rows[-1]), flush=True)
     (out / "sweep_chunk_cost.json").write_text(json.dumps(rows, indent=2))
     lines = [
         "| chunk job | repeat | points | ms per point | load average |",
         "|---|---|---|---|---|",
     ]
-    lines += [f"| {r['way']} | {r['repeat']} | {r['points']} | {1e3 * r['seconds_per_point']:.1f} "
-              f"| {r['load_average']:.1f} |" for r in rows]  # fmt: skip
+    lines += [
+        f"| {r['way']} | {r['repeat']} | {r['points']} | {1e3 * r['seconds_per_point']:.1f} "
+        f"| {r['load_average']:.1f} |"
+        for r in rows
+    ]
     (out / "sweep_chunk_cost.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
@@ -321,8 +343,9 @@ def main(argv=None) -> int:
             f"{r['aggregate_seconds']:.1f} | {r['pure_simulation_seconds']:.1f} | "
             f"{r['ratio_to_pure_plus_dag']:.2f} |"
         )
-    lines.append(f"\nLoad average {result['load_average']} on {result['cores']} cores, "
-                 f"{result['date']}.")  # fmt: skip
+    lines.append(
+        f"\nLoad average {result['load_average']} on {result['cores']} cores, {result['date']}."
+    )
     (out / "sweep_overhead.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

@@ -52,25 +52,40 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run replicas of one scene point")
     run.add_argument("scene", help=f"one of {', '.join(SCENES)}")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a scene parameter (repeatable)")  # fmt: skip
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene parameter (repeatable)",
+    )
     run.add_argument("--seeds", default="0", help="replicates, e.g. 0-29 or 0,3,7")
     # integers are read as text and checked by name and range in cmd_run (lga.options.OPTION_RANGES)
     run.add_argument("--steps", help="steps per run (default: the scene's)")
     run.add_argument("--master-seed", default="0")
-    run.add_argument("--precision-bits", default=str(DEFAULT_BITS),
-                     help="random bits per probability (realised as t / 2**bits)")  # fmt: skip
+    run.add_argument(
+        "--precision-bits",
+        default=str(DEFAULT_BITS),
+        help="random bits per probability (realised as t / 2**bits)",
+    )
     run.add_argument("--record-every", default="1", help="trace interval (default 1)")
-    run.add_argument("--quiet-steps", default="500",
-                     help="a run is jammed when no particle left in its last N steps")  # fmt: skip
+    run.add_argument(
+        "--quiet-steps",
+        default="500",
+        help="a run is jammed when no particle left in its last N steps",
+    )
     run.add_argument("--threads", default="1")
     run.add_argument("--out", help="trace Parquet file")
     run.add_argument("--summary", help="per-seed summary Parquet file")
     run.add_argument("--snapshots", help="snapshot .npz file")
-    run.add_argument("--snapshot-every", "--every", dest="snapshot_every",
-                     default=str(DEFAULT_SNAPSHOT_EVERY),
-                     help=f"snapshot interval (default {DEFAULT_SNAPSHOT_EVERY}; "
-                          "--every is a deprecated spelling)")  # fmt: skip
+    run.add_argument(
+        "--snapshot-every",
+        "--every",
+        dest="snapshot_every",
+        default=str(DEFAULT_SNAPSHOT_EVERY),
+        help=f"snapshot interval (default {DEFAULT_SNAPSHOT_EVERY}; "
+        "--every is a deprecated spelling)",
+    )
     run.add_argument("--entropy", help="ensemble entropy Parquet file (Fig. 7)")
     run.add_argument("--spacetime", help="row density per step Parquet file (Fig. 11)")
     run.add_argument(
@@ -86,10 +101,12 @@ def _parser() -> argparse.ArgumentParser:
     an.add_argument("--scale", default="3", help=f"pixels per cell, int in {SCALE_RANGE}")
 
     # parsed by their own modules (main hands them the rest of the command line)
-    sub.add_parser("batch", add_help=False,
-                   help="run sweep points in one process (lga batch --help)")  # fmt: skip
-    sub.add_parser("adapt", add_help=False,
-                   help="run an adaptive sweep's rounds (lga adapt drive --help)")  # fmt: skip
+    sub.add_parser(
+        "batch", add_help=False, help="run sweep points in one process (lga batch --help)"
+    )
+    sub.add_parser(
+        "adapt", add_help=False, help="run an adaptive sweep's rounds (lga adapt drive --help)"
+    )
     return ap
 
 
@@ -105,7 +122,7 @@ def cmd_scenes(args) -> int:
                     "default": p.default,
                     "allowed": p.allowed(),
                     "help": p.help,
-                }  # fmt: skip
+                }
                 for p in scene.params
             },
         }
@@ -141,8 +158,9 @@ def _recirculates(scene, overrides: dict) -> bool:
     if "recirculate" not in names:
         return False
     spec = scene.param("recirculate")
-    return bool(spec.convert(overrides["recirculate"]) if "recirculate" in overrides
-                else spec.default)  # fmt: skip
+    return bool(
+        spec.convert(overrides["recirculate"]) if "recirculate" in overrides else spec.default
+    )
 
 
 def cmd_run(args) -> int:
@@ -150,9 +168,17 @@ def cmd_run(args) -> int:
     overrides = parse_sets(args.set)
     seeds = parse_seeds(args.seeds)
     # every option is checked, whether or not the output that uses it is asked for
-    number = {name: check_option(name, getattr(args, name))
-              for name in ("master_seed", "precision_bits", "record_every", "snapshot_every",
-                           "quiet_steps", "threads")}  # fmt: skip
+    number = {
+        name: check_option(name, getattr(args, name))
+        for name in (
+            "master_seed",
+            "precision_bits",
+            "record_every",
+            "snapshot_every",
+            "quiet_steps",
+            "threads",
+        )
+    }
     steps = check_option("steps", args.steps) if args.steps is not None else scene.steps
     outputs = {name: getattr(args, name) for name in RUN_OUTPUTS}
     check_outputs(outputs)
@@ -181,20 +207,25 @@ def cmd_run(args) -> int:
     if not paths:
         print("lga: note: no output file given; printing the summary only", file=sys.stderr)
     if res.params["mu"] > 0 and not res.params["friction"]:
-        print(f"lga: note: mu={res.params['mu']:g} had no effect: friction is false",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"lga: note: mu={res.params['mu']:g} had no effect: friction is false", file=sys.stderr
+        )
     for line in report_lines(res, wall)[:-1]:  # one line per seed
         print(line)
     summary = res.summary()
     H, W = res.params["H"], res.params["W"]
     simulated = int(summary["stop_step"].sum())
-    print(f"{len(res.seeds)} runs in {wall:.2f} s ({H * W * simulated / max(wall, 1e-9) / 1e6:.0f} M "
-          "site updates/s including start-up)", file=sys.stderr)  # fmt: skip
+    print(
+        f"{len(res.seeds)} runs in {wall:.2f} s ({H * W * simulated / max(wall, 1e-9) / 1e6:.0f} M "
+        "site updates/s including start-up)",
+        file=sys.stderr,
+    )
     return 0
 
 
-def _number(name: str, text: str, kind: type, low: float, high: float, allowed: str,
-            open_low: bool = False):  # fmt: skip
+def _number(
+    name: str, text: str, kind: type, low: float, high: float, allowed: str, open_low: bool = False
+):
     """``text`` as ``kind`` in [low, high] (or (low, high] with ``open_low``), else ParameterError."""
     bad = ParameterError(f"{name}={text!r}: must be {kind.__name__} in {allowed}")
     try:

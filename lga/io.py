@@ -136,8 +136,12 @@ def _kind(path: Path) -> str | None:
         mode = path.stat().st_mode
     except (FileNotFoundError, NotADirectoryError):
         return None
-    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
-                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device")):  # fmt: skip
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+    ):
         if test(mode):
             return name
     return None
@@ -378,7 +382,7 @@ def write_result(res, paths: dict) -> None:
         "trace": lambda p: write_parquet(res.trace(), p, meta),
         "summary": lambda p: write_parquet(
             with_params(res.summary(), res.scene, res.params), p, meta
-        ),  # fmt: skip
+        ),
         "entropy": lambda p: write_parquet(res.entropy(), p, meta),
         "spacetime": lambda p: write_parquet(res.spacetime(), p, meta),
         "avalanches": lambda p: write_parquet(res.avalanches(), p, meta),
@@ -389,7 +393,7 @@ def write_result(res, paths: dict) -> None:
             steps=res.output.snap_steps,
             seeds=res.seeds,
             meta=json.dumps(meta, sort_keys=True),
-        ),  # fmt: skip
+        ),
     }
     for kind, path in paths.items():
         writers[kind](path)

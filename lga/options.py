@@ -114,11 +114,16 @@ class RunOptions:
     snap_every: InitVar[int | None] = None
 
     def __post_init__(self, bits, snap_every):
-        for old, new, value in (("bits", "precision_bits", bits),
-                                ("snap_every", "snapshot_every", snap_every)):  # fmt: skip
+        for old, new, value in (
+            ("bits", "precision_bits", bits),
+            ("snap_every", "snapshot_every", snap_every),
+        ):
             if value is not None:
-                warnings.warn(f"RunOptions({old}=...) is deprecated; use {new}",
-                              DeprecationWarning, stacklevel=3)  # fmt: skip
+                warnings.warn(
+                    f"RunOptions({old}=...) is deprecated; use {new}",
+                    DeprecationWarning,
+                    stacklevel=3,
+                )
                 setattr(self, new, value)
 
     @classmethod
@@ -160,8 +165,9 @@ class RunOptions:
         check_option("steps", self.steps)
         if not self.seeds:
             raise ParameterError("seeds: must name at least one replicate")
-        if (any(s < 0 or s > INT64_MAX for s in self.seeds)
-                or len(set(self.seeds)) != len(self.seeds)):  # fmt: skip
+        if any(s < 0 or s > INT64_MAX for s in self.seeds) or len(set(self.seeds)) != len(
+            self.seeds
+        ):
             raise ParameterError(f"seeds={self.seeds!r}: must be distinct ints in [0, 2**63 - 1]")
         for name in ("master_seed", "precision_bits", "quiet_steps", "threads"):
             check_option(name, getattr(self, name))

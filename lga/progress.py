@@ -22,6 +22,8 @@ class ProgressBar:
         n = int(self.width * done / max(self.steps, 1))
         bar = "#" * n + "-" * (self.width - n)
         end = "\n" if done >= self.steps or stopped >= self.replicas else ""
-        self.stream.write(f"\r[{bar}] {done}/{self.steps} steps, {self.replicas} runs, "
-                          f"{stopped} stopped early{end}")  # fmt: skip
+        self.stream.write(
+            f"\r[{bar}] {done}/{self.steps} steps, {self.replicas} runs, "
+            f"{stopped} stopped early{end}"
+        )
         self.stream.flush()

@@ -100,14 +100,19 @@ class Result:
         o = self.output
         if o.avalanches is None:
             raise ValueError("run without recirculation (recirculate=true)")
-        cols = {k: [] for k in ("seed", "index", "size", "last_exit_step", "break_step",
-                                "restart_step")}  # fmt: skip
+        cols = {
+            k: [] for k in ("seed", "index", "size", "last_exit_step", "break_step", "restart_step")
+        }
         for j, seed in enumerate(self.seeds):
             n = int(min(o.n_aval[j], o.avalanches.shape[2]))
             cols["seed"].append(np.full(n, seed, dtype=np.int64))
             cols["index"].append(np.arange(n, dtype=np.int64))
-            for name, row in (("size", 0), ("last_exit_step", 1), ("break_step", 2),
-                              ("restart_step", 3)):  # fmt: skip
+            for name, row in (
+                ("size", 0),
+                ("last_exit_step", 1),
+                ("break_step", 2),
+                ("restart_step", 3),
+            ):
                 cols[name].append(o.avalanches[j, row, :n])
         return {k: np.concatenate(v).astype(np.int64) for k, v in cols.items()}
 
@@ -130,8 +135,9 @@ def grid_shape(scene: str, overrides: dict | None) -> tuple[int, int]:
     """(H, W) of a scene point, from the defaults and ``overrides`` (checked as resolve does)."""
     spec = get_scene(scene)
     given = overrides or {}
-    return tuple(spec.param(k).convert(given[k]) if k in given else spec.param(k).default
-                 for k in ("H", "W"))  # fmt: skip
+    return tuple(
+        spec.param(k).convert(given[k]) if k in given else spec.param(k).default for k in ("H", "W")
+    )
 
 
 def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result:
@@ -155,9 +161,17 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         states.append(kernel_seed.generate_state(1, np.uint64)[0])
         place = settled_cells if params.get("fill_mode") == "settled" else initial_cells
         cells.append(place(geometry, params["density"], np.random.default_rng(placement_seed)))
-    probs = Probabilities(params["g"], params["p"], params["mu"], params["wall_roughness"],
-                          options.precision_bits, params["landing"], params["load_ref"],
-                          params["load_exponent"], params["load_saturation"])  # fmt: skip
+    probs = Probabilities(
+        params["g"],
+        params["p"],
+        params["mu"],
+        params["wall_roughness"],
+        options.precision_bits,
+        params["landing"],
+        params["load_ref"],
+        params["load_exponent"],
+        params["load_saturation"],
+    )
     out = simulate(
         geometry,
         np.stack(cells),
@@ -187,5 +201,4 @@ def run_scene(scene: str, overrides: dict | None, options: RunOptions) -> Result
         "version": __version__,
         "description": get_scene(scene).description,
     }
-    return Result(scene, params, options, out, geometry.n_fluid,
-                  geometry.fluid.sum(axis=1), meta)  # fmt: skip
+    return Result(scene, params, options, out, geometry.n_fluid, geometry.fluid.sum(axis=1), meta)

@@ -75,9 +75,17 @@ def run_candidate(name, values, base, grid, seeds, steps, master_seed, threads):
     for rho in grid:
         over = {**base, "density": rho, "mu": mu, "load_ref": w0, "load_exponent": a,
                 "load_saturation": wsat, "landing": land}  # fmt: skip
-        res = run_scene("jam", over, RunOptions(steps=steps, seeds=list(range(seeds)),
-                                                master_seed=master_seed, record_every=0,
-                                                threads=threads))  # fmt: skip
+        res = run_scene(
+            "jam",
+            over,
+            RunOptions(
+                steps=steps,
+                seeds=list(range(seeds)),
+                master_seed=master_seed,
+                record_every=0,
+                threads=threads,
+            ),
+        )
         s = pd.DataFrame(res.summary())
         s["density"] = rho
         rows.append(s)
@@ -126,8 +134,9 @@ def main(argv=None) -> int:
     table, all_runs = [], []
     for name in args.candidates:
         t0 = time.perf_counter()
-        runs = run_candidate(name, known[name], base, grid, args.seeds, steps,
-                             args.master_seed, args.threads)  # fmt: skip
+        runs = run_candidate(
+            name, known[name], base, grid, args.seeds, steps, args.master_seed, args.threads
+        )
         mu, w0, a, wsat, land = known[name]
         row = {"candidate": name, "mu": mu, "load_ref": w0, "load_exponent": a,
                "load_saturation": wsat, "landing": land, "seeds": args.seeds, "steps": steps,
@@ -135,10 +144,13 @@ def main(argv=None) -> int:
                "seconds": time.perf_counter() - t0}  # fmt: skip
         table.append(row)
         all_runs.append(runs)
-        print(f"{name:24s} rmse {row['rmse']:.3f} tail {row['tail']:.3f} "
-              f"peak {row['rho_peak']:.2f} rho_c {row['rho_c']:.3f} "
-              f"[{row['rho_c_low']:.3f}, {row['rho_c_high']:.3f}] jam<=.1 {row['jam_low']:.2f} "
-              f"jam>=.35 {row['jam_high']:.2f} ({row['seconds']:.0f} s)", flush=True)  # fmt: skip
+        print(
+            f"{name:24s} rmse {row['rmse']:.3f} tail {row['tail']:.3f} "
+            f"peak {row['rho_peak']:.2f} rho_c {row['rho_c']:.3f} "
+            f"[{row['rho_c_low']:.3f}, {row['rho_c_high']:.3f}] jam<=.1 {row['jam_low']:.2f} "
+            f"jam>=.35 {row['jam_high']:.2f} ({row['seconds']:.0f} s)",
+            flush=True,
+        )
     df = pd.DataFrame(table)
     tag = args.tag
     df.to_parquet(args.out / f"{tag}.parquet")

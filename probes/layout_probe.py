@@ -424,10 +424,14 @@ def measure(h, w, steps, trials, density=0.2):
             dt = time.thread_time() - t
             best[name] = min(best.get(name, dt), dt)
     for name, _ in variants:
-        rows.append({"variant": name, "sups": h * w * steps / best[name],
-                     "conserved": conserved[name]})  # fmt: skip
-        print(f"{h}x{w} {name}: {h * w * steps / best[name] / 1e6:.0f} M SUPS, conserved "
-              f"{conserved[name]}", flush=True)  # fmt: skip
+        rows.append(
+            {"variant": name, "sups": h * w * steps / best[name], "conserved": conserved[name]}
+        )
+        print(
+            f"{h}x{w} {name}: {h * w * steps / best[name] / 1e6:.0f} M SUPS, conserved "
+            f"{conserved[name]}",
+            flush=True,
+        )
     return rows
 
 
@@ -477,15 +481,20 @@ def main(argv=None) -> int:
     for grid, rows in result["grids"].items():
         base = rows[0]["sups"]
         for r in rows:
-            lines.append(f"| {grid} | {r['variant']} | {r['sups'] / 1e6:.0f} | "
-                         f"{r['sups'] / base:.2f} | {r['conserved']} |")  # fmt: skip
+            lines.append(
+                f"| {grid} | {r['variant']} | {r['sups'] / 1e6:.0f} | "
+                f"{r['sups'] / base:.2f} | {r['conserved']} |"
+            )
     lines.append("")
-    lines.append("Vector instructions in the compiled loops: " + ", ".join(
-        f"{k}: {'yes' if v else 'no'}" for k, v in result["vectorised"].items()))  # fmt: skip
+    lines.append(
+        "Vector instructions in the compiled loops: "
+        + ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in result["vectorised"].items())
+    )
     lines.append("Checks: " + ", ".join(f"{k}: {v}" for k, v in result["checks"].items()) + ".")
     m = result["machine"]
-    lines.append(f"\nMachine: {m['cpu']}, {m['cores']} cores, load {m['load_average']}, "
-                 f"numba {m['numba']}.")  # fmt: skip
+    lines.append(
+        f"\nMachine: {m['cpu']}, {m['cores']} cores, load {m['load_average']}, numba {m['numba']}."
+    )
     (out / "layout_probe.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

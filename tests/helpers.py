@@ -21,8 +21,16 @@ def default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def walled_geometry(H, W, outlet=(), region_rows=None, periodic_y=False, periodic_x=False,
-                    walls=True, extra_solid=()):  # fmt: skip
+def walled_geometry(
+    H,
+    W,
+    outlet=(),
+    region_rows=None,
+    periodic_y=False,
+    periodic_x=False,
+    walls=True,
+    extra_solid=(),
+):
     """A box with walls on all sides (unless periodic), optional bottom outlet columns."""
     solid = np.zeros((H, W), bool)
     if walls:
@@ -38,8 +46,13 @@ def walled_geometry(H, W, outlet=(), region_rows=None, periodic_y=False, periodi
     if region_rows is not None:
         region[region_rows[0] : region_rows[1]] = True
     region &= ~solid
-    return Geometry(solid=solid, fill=~solid, friction_region=region,
-                    periodic_y=periodic_y, periodic_x=periodic_x)  # fmt: skip
+    return Geometry(
+        solid=solid,
+        fill=~solid,
+        friction_region=region,
+        periodic_y=periodic_y,
+        periodic_x=periodic_x,
+    )
 
 
 def random_cells(rng, geometry, n, density=0.4):
@@ -55,8 +68,10 @@ def random_cells(rng, geometry, n, density=0.4):
 def random_decisions(rng, steps, geometry, g=0.3, p=0.3, mu=0.3, roughness=0.5, landing=0.0):
     """Per-step decision dicts for the reference and the same decisions packed for the kernel."""
     H, W = geometry.shape
-    per_step = [reference.decisions_from_rng(rng, (H, W), g, p, mu, roughness, landing)
-                for _ in range(steps)]  # fmt: skip
+    per_step = [
+        reference.decisions_from_rng(rng, (H, W), g, p, mu, roughness, landing)
+        for _ in range(steps)
+    ]
     packed = np.zeros((steps, kernels.N_KINDS, W, words_per_column(H)), np.uint64)
     for s, dec in enumerate(per_step):
         for name, kind in reference.KINDS.items():

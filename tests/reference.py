@@ -199,8 +199,9 @@ def step(
     s = sum(n[d].astype(np.uint8) << d for d in range(7)).astype(np.uint8)
 
     # collisions (locked cells are frozen)
-    collided = COLLIDE[s, dec["diss"].astype(int), dec["axis_first"].astype(int),
-                       dec["axis_coin"].astype(int)]  # fmt: skip
+    collided = COLLIDE[
+        s, dec["diss"].astype(int), dec["axis_first"].astype(int), dec["axis_coin"].astype(int)
+    ]
     s = np.where(mob, collided, s).astype(np.uint8)
 
     # friction: L/R sweeps over columns (each column at once)
@@ -263,14 +264,16 @@ def step(
     return cells, locked, outflow
 
 
-def run(cells, geometry, decisions_per_step, gravity=True, friction=True, landing=False,
-        load_from=None):  # fmt: skip
+def run(
+    cells, geometry, decisions_per_step, gravity=True, friction=True, landing=False, load_from=None
+):
     """Apply :func:`step` for each decisions dict; returns final cells, locked, total outflow."""
     maps = neighbour_maps(geometry)
     locked = np.zeros(geometry.shape, dtype=bool)
     total = 0
     for dec in decisions_per_step:
-        cells, locked, out = step(cells, locked, geometry, dec, maps, gravity, friction, landing,
-                                  load_from)  # fmt: skip
+        cells, locked, out = step(
+            cells, locked, geometry, dec, maps, gravity, friction, landing, load_from
+        )
         total += out
     return cells, locked, total

@@ -237,8 +237,15 @@ def test_driver_rounds_are_deterministic_resumable_and_continue(tmp_path):
     fresh, out_fresh = run_tiny(tmp_path / "fresh", tight)
     crit = pd.read_parquet(out_fresh["critical"])
     assert list(crit["slice"]) == ["g=0.2", "g=0.3"]
-    assert set(crit.columns) >= {"rho_c", "rho_c_low", "rho_c_high", "rho_c_n_runs",
-                                 "target_halfwidth", "target_met", "rounds"}  # fmt: skip
+    assert set(crit.columns) >= {
+        "rho_c",
+        "rho_c_low",
+        "rho_c_high",
+        "rho_c_n_runs",
+        "target_halfwidth",
+        "target_met",
+        "rounds",
+    }
     summary = pd.read_parquet(out_fresh["summary"])
     assert summary.groupby("slice").size().max() <= 40
     # each slice's replicate numbers are distinct: every run has a fresh seed

@@ -25,8 +25,9 @@ def test_recirculation_conserves_particles_and_records_every_clog():
     assert len(av["size"]) > 20  # the protocol ran: many clogs in 20,000 steps
     for j, seed in enumerate(res.seeds):
         sel = av["seed"] == seed
-        size, last, brk, restart = (av[k][sel] for k in ("size", "last_exit_step",
-                                                          "break_step", "restart_step"))  # fmt: skip
+        size, last, brk, restart = (
+            av[k][sel] for k in ("size", "last_exit_step", "break_step", "restart_step")
+        )
         assert (np.diff(brk) > 0).all()
         flowing = size > 0
         assert (brk[flowing] - last[flowing] == 50).all()
@@ -44,8 +45,9 @@ def test_without_recirculation_nothing_changes():
     """recirculate = false is the earlier scene: same streams, same results."""
     base = {k: v for k, v in SMALL.items() if k not in ("recirculate", "clog_steps")}
     a = run_scene("jam", base, RunOptions(steps=500, seeds=[0], record_every=1))
-    b = run_scene("jam", {**base, "recirculate": False},
-                  RunOptions(steps=500, seeds=[0], record_every=1))  # fmt: skip
+    b = run_scene(
+        "jam", {**base, "recirculate": False}, RunOptions(steps=500, seeds=[0], record_every=1)
+    )
     assert np.array_equal(a.output.final, b.output.final)
     assert a.output.avalanches is None
 

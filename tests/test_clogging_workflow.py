@@ -80,7 +80,7 @@ def test_clog_times_tables(tmp_path, script):
                     "seed": int(run["seed"].iloc[0]),
                     "last_exit_step": last,
                     "jammed": left > 0 and steps - last >= quiet,
-                }  # fmt: skip
+                }
             )
     pd.DataFrame(summary).to_parquet(tmp_path / "summary.parquet")
     out = {key: tmp_path / f"{key}.parquet" for key in ("runs", "fits", "survival")}

@@ -62,10 +62,23 @@ def test_kernel_matches_reference_bit_for_bit(name):
     steps = 25
     per_step, packed = helpers.random_decisions(rng, steps, geo)
     fric = bool(geo.friction_region.any())
-    rls = kernels.Rules(**RULES_ALL, friction=fric, outlets=bool(geo.exit_directions().any()),
-                        periodic_y=geo.periodic_y, periodic_x=geo.periodic_x)  # fmt: skip
-    out = simulate(geo, cells, np.ones(1, np.uint64), steps, Probabilities(0.3, 0.3, 0.3, 0.5),
-                   friction=fric, rules=rls, decisions=packed)  # fmt: skip
+    rls = kernels.Rules(
+        **RULES_ALL,
+        friction=fric,
+        outlets=bool(geo.exit_directions().any()),
+        periodic_y=geo.periodic_y,
+        periodic_x=geo.periodic_x,
+    )
+    out = simulate(
+        geo,
+        cells,
+        np.ones(1, np.uint64),
+        steps,
+        Probabilities(0.3, 0.3, 0.3, 0.5),
+        friction=fric,
+        rules=rls,
+        decisions=packed,
+    )
     ref, locked, exits = reference.run(cells[0], geo, per_step, friction=fric)
     assert np.array_equal(out.final[0] & 0x7F, ref & 0x7F)
     assert np.array_equal(out.locked[0], locked)
@@ -107,8 +120,14 @@ def test_closed_and_periodic_scenes_conserve_particles_every_step():
     geo = helpers.walled_geometry(40, 16, region_rows=(20, 40))
     rng = np.random.default_rng(5)
     cells = helpers.random_cells(rng, geo, 2, 0.2)
-    out = simulate(geo, cells, np.array([3, 4], np.uint64), 10_000,
-                   Probabilities(0.2, 0.1, 0.05, 0.5), friction=True)  # fmt: skip
+    out = simulate(
+        geo,
+        cells,
+        np.array([3, 4], np.uint64),
+        10_000,
+        Probabilities(0.2, 0.1, 0.05, 0.5),
+        friction=True,
+    )
     assert (out.n_rec == 10_000).all()
     assert (out.rec_part[:, :10_000] == out.initial[:, None]).all()
     assert out.locked.any()
@@ -155,9 +174,16 @@ def test_row_counts_are_the_particles_of_each_row(H, W, periodic_x):
     full = np.where(geo.fluid, 0x7F, 0).astype(np.uint8)[None]
     rng = np.random.default_rng(H * W)
     cells = np.concatenate([full, helpers.random_cells(rng, geo, 1, 0.4)])
-    out = simulate(geo, cells, np.array([1, 2], np.uint64), 30,
-                   Probabilities(0.2, 0.1, 0.05, 0.5), friction=True, snap_every=1,
-                   rows_every=1)  # fmt: skip
+    out = simulate(
+        geo,
+        cells,
+        np.array([1, 2], np.uint64),
+        30,
+        Probabilities(0.2, 0.1, 0.05, 0.5),
+        friction=True,
+        snap_every=1,
+        rows_every=1,
+    )
     assert out.rows[0, 0].max() == 7 * geo.fluid.sum(axis=1).max()
     np.testing.assert_array_equal(out.rows, _cell_particles(out.snaps))
 
@@ -179,8 +205,9 @@ def test_momentum_conserved_in_periodic_box_without_gravity_and_dissipation():
     p0 = _momentum(geo_cells[0])
     cells = geo_cells
     for k in range(5):
-        out = simulate(geo, cells & 0x7F, np.array([k + 1], np.uint64), 200,
-                       Probabilities(0, 0, 0, 0.5))  # fmt: skip
+        out = simulate(
+            geo, cells & 0x7F, np.array([k + 1], np.uint64), 200, Probabilities(0, 0, 0, 0.5)
+        )
         cells = out.final
         assert (_momentum(cells[0]) == p0).all()
         assert (out.rec_part[0, :200] == out.initial[0]).all()
@@ -204,8 +231,9 @@ def _rate_check(kind, state, prob, geo, run_rules, seed):
     H, W = geo.shape
     cells = np.full((4, H, W), state, np.uint8)
     probs = Probabilities(prob, prob, 0, 0.5)
-    out = simulate(geo, cells, np.arange(seed, seed + 4, dtype=np.uint64), 1, probs,
-                   rules=run_rules)  # fmt: skip
+    out = simulate(
+        geo, cells, np.arange(seed, seed + 4, dtype=np.uint64), 1, probs, rules=run_rules
+    )
     counts = {}
     maps = reference.neighbour_maps(geo)
     for j in range(4):
@@ -228,8 +256,16 @@ def _rate_check(kind, state, prob, geo, run_rules, seed):
 
 def test_realised_collision_rates_match_the_rule_table_for_all_states():
     geo = _periodic()
-    rls = kernels.Rules(gravity=False, collisions=True, dissipation=True, friction=False,
-                        walls_random=False, outlets=False, periodic_y=True, periodic_x=True)  # fmt: skip
+    rls = kernels.Rules(
+        gravity=False,
+        collisions=True,
+        dissipation=True,
+        friction=False,
+        walls_random=False,
+        outlets=False,
+        periodic_y=True,
+        periodic_x=True,
+    )
     for state in range(128):
         if len(rules.collision_probabilities(state, Fraction(1, 3))) > 1:
             _rate_check("collision", state, 0.3, geo, rls, seed=10 + state)
@@ -237,8 +273,16 @@ def test_realised_collision_rates_match_the_rule_table_for_all_states():
 
 def test_realised_gravity_rates_match_the_rule_table_for_all_states():
     geo = _periodic()
-    rls = kernels.Rules(gravity=True, collisions=False, dissipation=False, friction=False,
-                        walls_random=False, outlets=False, periodic_y=True, periodic_x=True)  # fmt: skip
+    rls = kernels.Rules(
+        gravity=True,
+        collisions=False,
+        dissipation=False,
+        friction=False,
+        walls_random=False,
+        outlets=False,
+        periodic_y=True,
+        periodic_x=True,
+    )
     for state in range(128):
         _rate_check("gravity", state, 0.2, geo, rls, seed=1000 + state)
 
@@ -253,8 +297,16 @@ def test_switched_off_rules_equal_rules_at_probability_zero():
     seeds = np.array([9, 10], np.uint64)
     special = rules_for(geo, probs, friction=True)
     assert not (special.gravity or special.dissipation or special.friction)
-    generic = kernels.Rules(gravity=True, collisions=True, dissipation=True, friction=True,
-                            walls_random=True, outlets=True, periodic_y=False, periodic_x=False)  # fmt: skip
+    generic = kernels.Rules(
+        gravity=True,
+        collisions=True,
+        dissipation=True,
+        friction=True,
+        walls_random=True,
+        outlets=True,
+        periodic_y=False,
+        periodic_x=False,
+    )
     a = simulate(geo, cells, seeds, 300, probs, friction=True)
     b = simulate(geo, cells, seeds, 300, probs, friction=True, rules=generic)
     assert np.array_equal(a.final, b.final)
@@ -293,9 +345,15 @@ def test_early_stop_when_empty_and_when_permanently_jammed():
     from lga.model.scenes import build
 
     geo = build("jam", res.params)
-    out = simulate(geo, res.output.final & 0x7F, np.array([99], np.uint64), 3000,
-                   Probabilities(0.2, 0.1, 0.02, 0.5), friction=True,
-                   locked=res.output.locked)  # fmt: skip
+    out = simulate(
+        geo,
+        res.output.final & 0x7F,
+        np.array([99], np.uint64),
+        3000,
+        Probabilities(0.2, 0.1, 0.02, 0.5),
+        friction=True,
+        locked=res.output.locked,
+    )
     assert out.exits[0] == 0 and out.rec_part[0, 0] == s["final_particles"][0]
 
 

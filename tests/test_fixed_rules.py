@@ -121,9 +121,16 @@ def test_specialised_and_shared_kernels_agree_on_given_decisions(periodic):
     cells = helpers.random_cells(rng, geo, 1, 0.35)
     _, packed = helpers.random_decisions(rng, 25, geo)
     fric = bool(geo.friction_region.any())
-    rules = kernels.Rules(gravity=True, collisions=True, dissipation=True, walls_random=True,
-                          friction=fric, outlets=bool(geo.exit_directions().any()),
-                          periodic_y=geo.periodic_y, periodic_x=geo.periodic_x)  # fmt: skip
+    rules = kernels.Rules(
+        gravity=True,
+        collisions=True,
+        dissipation=True,
+        walls_random=True,
+        friction=fric,
+        outlets=bool(geo.exit_directions().any()),
+        periodic_y=geo.periodic_y,
+        periodic_x=geo.periodic_x,
+    )
     runs = [
         engine.simulate(
             geo,
@@ -135,7 +142,7 @@ def test_specialised_and_shared_kernels_agree_on_given_decisions(periodic):
             rules=rules,
             decisions=packed,
             kernel=kernel,
-        )  # fmt: skip
+        )
         for kernel in ("specialised", "shared")
     ]
     for name in ("final", "locked", "exits", "rec_mov"):
@@ -269,8 +276,16 @@ def test_a_phase_that_is_off_is_not_typed_in_a_specialised_kernel():
     import numba
     from numba import njit
 
-    box = kernels.Rules(gravity=False, collisions=True, dissipation=False, friction=False,
-                        walls_random=True, outlets=False, periodic_y=False, periodic_x=False)  # fmt: skip
+    box = kernels.Rules(
+        gravity=False,
+        collisions=True,
+        dissipation=False,
+        friction=False,
+        walls_random=True,
+        outlets=False,
+        periodic_y=False,
+        periodic_x=False,
+    )
 
     @njit
     def phases(rules, rng):

@@ -19,7 +19,10 @@ def test_flowing_intervals_from_clog_records():
     assert ip.flowing_intervals([99], [-1], 1000) == [(0, 100, True)]
     # a failed pulse: the second record has the same last exit and no flow; flow resumes at 900
     assert ip.flowing_intervals([99, 99, 950], [-1, 900, 980], 1000) == [
-        (0, 100, True), (900, 951, True), (980, 1000, False)]  # fmt: skip
+        (0, 100, True),
+        (900, 951, True),
+        (980, 1000, False),
+    ]
     assert ip.flowing_intervals([], [], 50) == [(0, 50, False)]
     with pytest.raises(ValueError):
         ip.flowing_intervals([1, 2], [3], 10)
@@ -54,10 +57,13 @@ def test_triggered_test_in_batches_is_the_test_of_all_resamples_at_once():
     for n_a, n_b in ((16, 800), (300, 4800)):
         a, b = rng.normal(0.1, 1, n_a), rng.normal(0, 1, n_b)
         whole = stats.permutation_test(
-            (a, b), lambda u, v, axis: np.mean(u, axis=axis) - np.mean(v, axis=axis),
-            vectorized=True, n_resamples=9999, alternative="two-sided",
+            (a, b),
+            lambda u, v, axis: np.mean(u, axis=axis) - np.mean(v, axis=axis),
+            vectorized=True,
+            n_resamples=9999,
+            alternative="two-sided",
             random_state=np.random.default_rng(7),
-        )  # fmt: skip
+        )
         res = ip.triggered_test(a, b, n_resamples=9999, seed=7)
         assert ip.PERMUTATION_BATCH < 9999
         assert res.pvalue == whole.pvalue and res.difference == whole.statistic

@@ -107,9 +107,14 @@ def test_workflow_scripts_share_the_reader_and_writer(monkeypatch):
 
 def test_snapshot_reader(tmp_path):
     meta = {"scene": "pipe", "seeds": [2]}
-    io.write_npz(tmp_path / "s.npz", cells=np.ones((1, 2, 3, 4), np.uint8),
-                 locked=np.zeros((1, 2, 3, 4), bool), steps=np.array([0, 5]),
-                 seeds=np.array([2]), meta=json.dumps(meta))  # fmt: skip
+    io.write_npz(
+        tmp_path / "s.npz",
+        cells=np.ones((1, 2, 3, 4), np.uint8),
+        locked=np.zeros((1, 2, 3, 4), bool),
+        steps=np.array([0, 5]),
+        seeds=np.array([2]),
+        meta=json.dumps(meta),
+    )
     snaps = io.read_snapshots(tmp_path / "s.npz")
     assert snaps["meta"] == meta and snaps["cells"].shape == (1, 2, 3, 4)
     assert list(snaps["steps"]) == [0, 5] and list(snaps["seeds"]) == [2]

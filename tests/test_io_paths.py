@@ -39,8 +39,9 @@ def test_a_socket_is_refused(tmp_path):
 
 
 def test_a_device_is_refused():
-    with pytest.raises(ParameterError, match="summary='/dev/null': must be a file path, not a "
-                                             "character device"):  # fmt: skip
+    with pytest.raises(
+        ParameterError, match="summary='/dev/null': must be a file path, not a character device"
+    ):
         io.check_output_path("/dev/null", "summary")
     # (atomic_path's own refusal is tested on a FIFO above: a regression here, run as root,
     # would replace the machine's /dev/null)

@@ -22,10 +22,28 @@ def test_measured_point_writes_the_summary_of_lga_run(tmp_path):
     theirs = tmp_path / "theirs.parquet"
     sets = [arg for key, value in VALUES.items() for arg in ("--set", f"{key}={value}")]
     subprocess.run(
-        [sys.executable, "-m", "lga", "run", "pipe", *sets, "--seeds", "0-2", "--steps", "2000",
-         "--master-seed", "7", "--quiet-steps", "50", "--no-progress", "--summary", str(theirs)],
-        check=True, capture_output=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "lga",
+            "run",
+            "pipe",
+            *sets,
+            "--seeds",
+            "0-2",
+            "--steps",
+            "2000",
+            "--master-seed",
+            "7",
+            "--quiet-steps",
+            "50",
+            "--no-progress",
+            "--summary",
+            str(theirs),
+        ],
+        check=True,
+        capture_output=True,
+    )
     pd.testing.assert_frame_equal(io.read_frame(ours), io.read_frame(theirs))
     assert io.read_meta(ours) == io.read_meta(theirs)
     # and the measurement itself: one row per run, the flux sampled after the first steps

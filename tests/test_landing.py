@@ -38,11 +38,18 @@ def test_landing_kernel_matches_reference_bit_for_bit(name):
     steps = 25
     per_step, packed = helpers.random_decisions(rng, steps, geo, landing=0.5)
     fric = bool(geo.friction_region.any())
-    rls = kernels.Rules(**RULES_ALL, friction=fric, outlets=bool(geo.exit_directions().any()),
-                        periodic_y=geo.periodic_y, periodic_x=geo.periodic_x, landing=True)  # fmt: skip
+    rls = kernels.Rules(
+        **RULES_ALL,
+        friction=fric,
+        outlets=bool(geo.exit_directions().any()),
+        periodic_y=geo.periodic_y,
+        periodic_x=geo.periodic_x,
+        landing=True,
+    )
     probs = Probabilities(0.3, 0.3, 0.3, 0.5, landing=0.5)
-    out = simulate(geo, cells, np.ones(1, np.uint64), steps, probs, friction=fric, rules=rls,
-                   decisions=packed)  # fmt: skip
+    out = simulate(
+        geo, cells, np.ones(1, np.uint64), steps, probs, friction=fric, rules=rls, decisions=packed
+    )
     ref, locked, exits = reference.run(cells[0], geo, per_step, friction=fric, landing=True)
     assert np.array_equal(out.final[0] & 0x7F, ref & 0x7F)
     assert np.array_equal(out.locked[0], locked)
@@ -79,8 +86,9 @@ def test_landing_only_fills_a_cells_own_empty_rest_channel_and_makes_no_mover():
     rls = rules_for(geo, Probabilities(0, 0, 0, 0.5, landing=1.0), friction=False)
     assert rls.landing and not rls.gravity
     cells = helpers.random_cells(rng, geo, 2, 0.4)
-    out = simulate(geo, cells, np.array([1, 2], np.uint64), 500,
-                   Probabilities(0, 0, 0, 0.5, landing=1.0))  # fmt: skip
+    out = simulate(
+        geo, cells, np.array([1, 2], np.uint64), 500, Probabilities(0, 0, 0, 0.5, landing=1.0)
+    )
     assert (out.rec_part[:, :500] == out.initial[:, None]).all()
     # g = p = 0: collisions keep the movers, landing only removes them
     mov = out.rec_mov[:, :500]
@@ -146,8 +154,9 @@ def test_the_landing_particle_is_chosen_uniformly():
     geo, cells, (r, c) = _star()
     n = 1200
     probs = Probabilities(0, 0, 0, 0.0, landing=1.0)
-    out = simulate(geo, np.repeat(cells[None], n, axis=0),
-                   np.arange(1, n + 1, dtype=np.uint64), 1, probs)  # fmt: skip
+    out = simulate(
+        geo, np.repeat(cells[None], n, axis=0), np.arange(1, n + 1, dtype=np.uint64), 1, probs
+    )
     counts = np.zeros(7, int)
     H, W = geo.shape
     for j in range(n):
@@ -170,15 +179,25 @@ def test_realised_landing_rate_with_one_candidate():
     cells[5, 4] = 1  # a rest particle below
     n = 4000
     lam = 0.3
-    out = simulate(geo, np.repeat(cells[None], n, axis=0), np.arange(n, dtype=np.uint64) + 7, 1,
-                   Probabilities(0, 0, 0, 0.0, landing=lam))  # fmt: skip
+    out = simulate(
+        geo,
+        np.repeat(cells[None], n, axis=0),
+        np.arange(n, dtype=np.uint64) + 7,
+        1,
+        Probabilities(0, 0, 0, 0.0, landing=lam),
+    )
     stopped = int(((out.final[:, 4, 4] & 0x7F) == 1).sum())
     sd = np.sqrt(n * lam * (1 - lam))
     assert abs(stopped - n * lam) < 5 * sd
     # a mover heading into a wall or an empty cell never lands
     cells[5, 4] = 0
-    out = simulate(geo, np.repeat(cells[None], 50, axis=0), np.arange(50, dtype=np.uint64), 1,
-                   Probabilities(0, 0, 0, 0.0, landing=1.0))  # fmt: skip
+    out = simulate(
+        geo,
+        np.repeat(cells[None], 50, axis=0),
+        np.arange(50, dtype=np.uint64),
+        1,
+        Probabilities(0, 0, 0, 0.0, landing=1.0),
+    )
     assert ((out.final[:, 5, 4] & 0x7F) == 1 << 4).all()
 
 

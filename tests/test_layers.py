@@ -120,8 +120,12 @@ def test_no_circles():
 def test_the_layer_test_sees_a_bad_import(tmp_path):
     """The checks above can fail: an upward import and a circle in a copy are reported."""
     fake = {"lga.model.scenes": {"lga.sweeps.spec"}, "lga.sweeps.spec": {"lga.model.scenes"}}
-    up = [f"{m} -> {t}" for m, ts in fake.items() for t in ts
-          if part(t) != part(m) and LAYERS[part(t)] >= LAYERS[part(m)]]  # fmt: skip
+    up = [
+        f"{m} -> {t}"
+        for m, ts in fake.items()
+        for t in ts
+        if part(t) != part(m) and LAYERS[part(t)] >= LAYERS[part(m)]
+    ]
     assert up == ["lga.model.scenes -> lga.sweeps.spec"]
     source = "from lga.sweeps import spec\nfrom ..engine import kernels\n"
     path = tmp_path / "lga" / "model" / "x.py"
@@ -136,8 +140,9 @@ def workflow_imports() -> list[str]:
     lines = []
     for rule_file in sorted((ROOT / "workflow").rglob("*.smk")) + [ROOT / "workflow" / "Snakefile"]:
         text = rule_file.read_text()
-        for match in re.finditer(r"^(from lga[\w.]* import \([^)]*\)|(from|import) lga[^\n]*)$",
-                                 text, re.M):  # fmt: skip
+        for match in re.finditer(
+            r"^(from lga[\w.]* import \([^)]*\)|(from|import) lga[^\n]*)$", text, re.M
+        ):
             lines.append(match.group(1))
     return lines
 
@@ -148,8 +153,9 @@ def test_the_workflow_parse_loads_no_numba():
     code = "\n".join([*statements, "import sys", "print(sorted(m for m in sys.modules))"])
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     loaded = set(ast.literal_eval(out.stdout.strip().splitlines()[-1]))
-    heavy = sorted(m for m in ("numba", "llvmlite", "pandas", "pyarrow", "scipy", "matplotlib")
-                   if m in loaded)  # fmt: skip
+    heavy = sorted(
+        m for m in ("numba", "llvmlite", "pandas", "pyarrow", "scipy", "matplotlib") if m in loaded
+    )
     assert not heavy, f"the workflow's parse imports {heavy}"
     assert "lga.engine.simulate" not in loaded and "lga.sim" not in loaded
 

@@ -76,12 +76,20 @@ def test_load_kernel_matches_reference_bit_for_bit(name):
     counts = reference.PARTICLES[cells[0] & 0x7F].astype(int)
     load = np.cumsum(counts, axis=0) - counts
     load_from = int(np.median(load[geo.friction_region]))  # about half the region is loaded
-    rls = kernels.Rules(**RULES_ALL, friction=True, outlets=bool(geo.exit_directions().any()),
-                        periodic_y=False, periodic_x=False, landing=True, load=True)  # fmt: skip
+    rls = kernels.Rules(
+        **RULES_ALL,
+        friction=True,
+        outlets=bool(geo.exit_directions().any()),
+        periodic_y=False,
+        periodic_x=False,
+        landing=True,
+        load=True,
+    )
     probs = Probabilities(0.3, 0.3, 0.3, 0.5, landing=0.5, load_ref=load_from - 1)
     assert probs.load_table(geo.shape[0])[0] == load_from
-    out = simulate(geo, cells, np.ones(1, np.uint64), steps, probs, friction=True, rules=rls,
-                   decisions=packed)  # fmt: skip
+    out = simulate(
+        geo, cells, np.ones(1, np.uint64), steps, probs, friction=True, rules=rls, decisions=packed
+    )
     ref, locked, exits = reference.run(cells[0], geo, per_step, landing=True, load_from=load_from)
     assert np.array_equal(out.final[0] & 0x7F, ref & 0x7F)
     assert np.array_equal(out.locked[0], locked)

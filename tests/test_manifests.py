@@ -33,9 +33,17 @@ OUTPUTS = ["summary", "trace", "snapshots"]
 
 
 def chunk(root, points, manifest, **change):
-    return batch.run_chunk(scene="jam", fixed=FIXED, points=points, outputs=OUTPUTS,
-                           root=root, manifest=manifest, sweep="s", out=open(os.devnull, "w"),
-                           **{**RUN, **change})  # fmt: skip
+    return batch.run_chunk(
+        scene="jam",
+        fixed=FIXED,
+        points=points,
+        outputs=OUTPUTS,
+        root=root,
+        manifest=manifest,
+        sweep="s",
+        out=open(os.devnull, "w"),
+        **{**RUN, **change},
+    )
 
 
 def points_of(axes):

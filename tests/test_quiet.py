@@ -28,7 +28,7 @@ CASES = {
             "clog_steps": 20,
         },
         1500,
-    ),  # fmt: skip
+    ),
     "silo, settled packing": (
         "hopper",
         {
@@ -41,7 +41,7 @@ CASES = {
             "outlet_width": 5,
         },
         500,
-    ),  # fmt: skip
+    ),
     "hopper, settled, friction everywhere": (
         "hopper",
         {
@@ -54,7 +54,7 @@ CASES = {
             "load_ref": 10.0,
         },
         300,
-    ),  # fmt: skip
+    ),
     "box, corner fill, no gravity": ("box", {"H": 70, "W": 70, "fill_h": 10, "fill_w": 10}, 300),
 }
 

@@ -426,8 +426,11 @@ def test_a_truncated_file_is_named_with_the_way_out(tmp_path):
     good = summary_like(tmp_path / "a" / "summary.parquet")
     bad = summary_like(tmp_path / "b" / "summary.parquet", seed=1)
     bad.write_bytes(bad.read_bytes()[: bad.stat().st_size // 2])
-    for read in (lambda: io.read_many([good, bad]), lambda: io.read_frame(bad),
-                 lambda: io.read_meta(bad)):  # fmt: skip
+    for read in (
+        lambda: io.read_many([good, bad]),
+        lambda: io.read_frame(bad),
+        lambda: io.read_meta(bad),
+    ):
         with pytest.raises(io.CorruptFileError) as err:
             read()
         message = one_line(err.value)
@@ -443,8 +446,17 @@ def test_the_aggregate_job_names_the_damaged_point(tmp_path, monkeypatch):
     paths = [summary_like(tmp_path / f"p{i}" / "summary.parquet", seed=i) for i in range(3)]
     paths[1].write_bytes(paths[1].read_bytes()[:100])
     with pytest.raises(io.CorruptFileError, match=f"^{paths[1]}: damaged"):
-        aggregate(paths, ["p0", "p1", "p2"], "s", ["density"], 0.95, 50, 0,
-                  tmp_path / "summary.parquet", tmp_path / "stats.parquet")  # fmt: skip
+        aggregate(
+            paths,
+            ["p0", "p1", "p2"],
+            "s",
+            ["density"],
+            0.95,
+            50,
+            0,
+            tmp_path / "summary.parquet",
+            tmp_path / "stats.parquet",
+        )
     assert not (tmp_path / "summary.parquet").exists()
 
 
@@ -580,8 +592,14 @@ def test_a_damaged_kernel_cache_index_is_rebuilt(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
 
     def run():
-        done = subprocess.run([sys.executable, "tiny.py"], cwd=tmp_path, env=env,
-                              capture_output=True, text=True, timeout=300)  # fmt: skip
+        done = subprocess.run(
+            [sys.executable, "tiny.py"],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert done.returncode == 0 and done.stdout == "3\n", done.stderr
         return done.stderr
 

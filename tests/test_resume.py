@@ -42,10 +42,13 @@ SWEEP = {**TINY_JAM, "steps": 2000, "seeds": 3, "axes": {"density": [0.1, 0.2, 0
 
 def start(folder, *args):
     return subprocess.Popen(
-        [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args], cwd=folder,
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
+        [sys.executable, "-m", "snakemake", "--workflow-profile", "none", *args],
+        cwd=folder,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
         preexec_fn=default_sigint,
-    )  # fmt: skip
+    )
 
 
 def finish(proc, timeout=600):
@@ -117,9 +120,11 @@ def simulated(folder):
     """Points simulated by the chunk jobs of a sweep with manifests, from their logs."""
     logs = folder / "results" / "logs" / "simulate" / "tiny"
     return sorted(
-        line for log in logs.glob("chunk*.log") for line in log.read_text().splitlines()
+        line
+        for log in logs.glob("chunk*.log")
+        for line in log.read_text().splitlines()
         if line.startswith("density=")
-    )  # fmt: skip
+    )
 
 
 def test_manifest_workflow_gives_the_same_files_and_reruns_one_point(tmp_path, reference):
@@ -153,8 +158,12 @@ def test_manifest_workflow_gives_the_same_files_and_reruns_one_point(tmp_path, r
     assert re.search(rf"^simulate_tiny\s+{len(rerun)}$", plan, re.M), plan
     finish(start(tmp_path, "-j2"))
     logs = tmp_path / "results" / "logs" / "simulate" / "tiny"
-    ran = [line for i in sorted(rerun) for line in (logs / f"chunk{i}.log").read_text().split("\n")
-           if line.startswith("density=")]  # fmt: skip
+    ran = [
+        line
+        for i in sorted(rerun)
+        for line in (logs / f"chunk{i}.log").read_text().split("\n")
+        if line.startswith("density=")
+    ]
     assert ran == ["density=0.6"]
     for path, stamp in stamps.items():
         assert path.stat().st_mtime_ns == stamp, path  # untouched (0.7's too: no longer used)

@@ -54,8 +54,12 @@ def test_collision_probabilities_match_the_spec():
     assert collision_probabilities(bits(0, 1, 3), p) == {bits(0, 1, 3): 1}
     # symmetric triple: rotate with 1 - p, else rest + a head-on pair (Fig. 4)
     dist = collision_probabilities(bits(1, 3, 5), p)
-    assert dist == {bits(2, 4, 6): 1 - p, bits(0, 1, 4): p / 3, bits(0, 2, 5): p / 3,
-                    bits(0, 3, 6): p / 3}  # fmt: skip
+    assert dist == {
+        bits(2, 4, 6): 1 - p,
+        bits(0, 1, 4): p / 3,
+        bits(0, 2, 5): p / 3,
+        bits(0, 3, 6): p / 3,
+    }
     dist = collision_probabilities(bits(0, 2, 4, 6), p)
     assert dist == {bits(0, 1, 3, 5): 1 - p, bits(0, 2, 4, 6): p}
     # everything else unchanged, e.g. a pair at 60 degrees or four particles
@@ -107,8 +111,11 @@ def test_gravity_probabilities_match_the_spec():
     assert d[bits(4, 5)] == d[bits(3, 4)] == g * (1 - g) + g * g / 2
     # 3 wanting particles: each wins with probability 1/3
     d = gravity_probabilities(bits(0, 3, 5), Fraction(1))
-    assert d == {bits(3, 4, 5): Fraction(1, 3), bits(0, 4, 5): Fraction(1, 3),
-                 bits(0, 3, 4): Fraction(1, 3)}  # fmt: skip
+    assert d == {
+        bits(3, 4, 5): Fraction(1, 3),
+        bits(0, 4, 5): Fraction(1, 3),
+        bits(0, 3, 4): Fraction(1, 3),
+    }
 
 
 def test_lattice_is_hexagonal_and_neighbours_are_mutual():

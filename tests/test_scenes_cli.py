@@ -121,17 +121,17 @@ BAD_RUNS = {
         ["--record-every", "-1", "--out", "{tmp}/t.parquet"],
         "record_every",
         "int in [1, 2**63 - 1]",
-    ),  # fmt: skip
+    ),
     "snapshot-every-without-snapshots": (
         ["--snapshot-every", "0"],
         "snapshot_every",
         "int in [1, 2**63 - 1]",
-    ),  # fmt: skip
+    ),
     "every-alias": (
         ["--every", "0", "--snapshots", "{tmp}/s.npz"],
         "snapshot_every",
         "int in [1, 2**63 - 1]",
-    ),  # fmt: skip
+    ),
     "quiet-steps": (["--quiet-steps", "-1"], "quiet_steps", "int in [0, 2**63 - 1]"),
     "threads": (["--threads", "0"], "threads", "int in [1, 2**63 - 1]"),
     "too-many-seeds": (["--seeds", "0-99999999999"], "seeds", "at most 1000000"),
@@ -147,18 +147,18 @@ BAD_RUNS = {
         ["--summary", "{tmp}/locked/new/s.parquet"],
         "summary",
         "must be in a writable folder",
-    ),  # fmt: skip
+    ),
     "two-outputs-one-file": (
         ["--out", "{tmp}/a.parquet", "--summary", "{tmp}/a.parquet"],
         "summary",
         "must differ from out",
-    ),  # fmt: skip
+    ),
     # memory: refused up front with the estimate, the limit and the options to change
     "memory-snapshots": (
         HUGE + ["--snapshots", "{tmp}/s.npz", "--snapshot-every", "1"],
         "memory",
         "--snapshot-every",
-    ),  # fmt: skip
+    ),
     "memory-trace": (HUGE + ["--out", "{tmp}/t.parquet"], "memory", "--record-every"),
     "memory-entropy": (HUGE + ["--entropy", "{tmp}/e.parquet"], "memory", "--steps"),
     "memory-spacetime": (HUGE + ["--spacetime", "{tmp}/st.parquet"], "memory", "--steps"),
@@ -166,7 +166,7 @@ BAD_RUNS = {
         ["--set", "H=100000", "--set", "W=100000", "--summary", "{tmp}/s.parquet"],
         "memory",
         "H x W",
-    ),  # fmt: skip
+    ),
 }
 
 
@@ -239,9 +239,14 @@ def test_memory_estimate_scales_with_the_records():
 
 def fake_snapshots(path, seeds=(3, 4)):
     n = len(seeds)
-    io.write_npz(path, cells=np.zeros((n, 2, 5, 4), np.uint8), locked=np.zeros((n, 2, 5, 4), bool),
-                 steps=np.array([0, 10]), seeds=np.array(seeds),
-                 meta=json.dumps({"scene": "box"}))  # fmt: skip
+    io.write_npz(
+        path,
+        cells=np.zeros((n, 2, 5, 4), np.uint8),
+        locked=np.zeros((n, 2, 5, 4), bool),
+        steps=np.array([0, 10]),
+        seeds=np.array(seeds),
+        meta=json.dumps({"scene": "box"}),
+    )
 
 
 BAD_ANIMATIONS = {
@@ -284,8 +289,23 @@ def test_bad_animation_exits_2_writing_nothing(tmp_path, capsys, args, option, a
 def test_animation_of_a_snapshot_file(tmp_path):
     fake_snapshots(tmp_path / "s.npz")
     gif = tmp_path / "new" / "a.gif"
-    assert cli.main(["animate", str(tmp_path / "s.npz"), "--out", str(gif), "--seed", "4",
-                     "--fps", "100", "--scale", "1"]) == 0  # fmt: skip
+    assert (
+        cli.main(
+            [
+                "animate",
+                str(tmp_path / "s.npz"),
+                "--out",
+                str(gif),
+                "--seed",
+                "4",
+                "--fps",
+                "100",
+                "--scale",
+                "1",
+            ]
+        )
+        == 0
+    )
     assert gif.stat().st_size > 0
 
 
@@ -324,9 +344,24 @@ def test_run_writes_tables_that_round_trip_with_metadata(tmp_path):
     df = trace.to_pandas()
     s = pq.read_table(summ).to_pandas()
     assert len(s) == 3 and list(s["seed"]) == [0, 1, 2]
-    for col in ("scene", "steps", "stop_step", "initial_particles", "final_particles", "exits",
-                "flow_rate", "last_exit_step", "jammed", "g", "p", "mu", "density", "H", "W",
-                "outlet_width"):  # fmt: skip
+    for col in (
+        "scene",
+        "steps",
+        "stop_step",
+        "initial_particles",
+        "final_particles",
+        "exits",
+        "flow_rate",
+        "last_exit_step",
+        "jammed",
+        "g",
+        "p",
+        "mu",
+        "density",
+        "H",
+        "W",
+        "outlet_width",
+    ):
         assert col in s.columns, col
     # bookkeeping: particles left + exited = initial, per seed and per step
     for seed, grp in df.groupby("seed"):
@@ -352,16 +387,51 @@ def test_run_writes_tables_that_round_trip_with_metadata(tmp_path):
 
 def test_entropy_and_spacetime_outputs(tmp_path):
     ent = tmp_path / "e.parquet"
-    assert cli.main(["run", "box", "--set", "H=30", "--set", "W=30", "--set", "fill_h=10",
-                     "--set", "fill_w=10", "--seeds", "0-4", "--steps", "50",
-                     "--entropy", str(ent)]) == 0  # fmt: skip
+    assert (
+        cli.main(
+            [
+                "run",
+                "box",
+                "--set",
+                "H=30",
+                "--set",
+                "W=30",
+                "--set",
+                "fill_h=10",
+                "--set",
+                "fill_w=10",
+                "--seeds",
+                "0-4",
+                "--steps",
+                "50",
+                "--entropy",
+                str(ent),
+            ]
+        )
+        == 0
+    )
     e = pq.read_table(ent).to_pandas()
     assert list(e["step"]) == list(range(51)) and (e["runs"] == 5).all()
     assert e["entropy"].iloc[-1] > e["entropy"].iloc[0] > 0
     assert (e["binary_entropy"] >= e["entropy"]).all()
     st = tmp_path / "st.parquet"
-    assert cli.main(["run", "pipe", "--set", "H=40", "--steps", "20", "--seeds", "0",
-                     "--spacetime", str(st)]) == 0  # fmt: skip
+    assert (
+        cli.main(
+            [
+                "run",
+                "pipe",
+                "--set",
+                "H=40",
+                "--steps",
+                "20",
+                "--seeds",
+                "0",
+                "--spacetime",
+                str(st),
+            ]
+        )
+        == 0
+    )
     d = pq.read_table(st).to_pandas()
     assert len(d) == 21 * 40 and d["density"].between(0, 7).all()
     assert abs(d[d.step == 0]["density"].mean() - 0.85) < 0.01

@@ -38,11 +38,14 @@ def test_opening_keeps_runs_of_at_least_w_rows():
     row = [1, 1, 0, 1, 1, 1, 0, 1, 0, 0, 1, 1]
     m = np.array([row], dtype=bool)
     # on a ring the runs at the two ends join into one run of 3 rows
-    np.testing.assert_array_equal(opening(m, 3, True, False)[0],
-                                  np.array([1, 1, 0, 1, 1, 1, 0, 0, 0, 0, 1, 1], dtype=bool))  # fmt: skip
+    np.testing.assert_array_equal(
+        opening(m, 3, True, False)[0], np.array([1, 1, 0, 1, 1, 1, 0, 0, 0, 0, 1, 1], dtype=bool)
+    )
     # on an open column they are two short runs, unless the rows beyond the ends count as True
-    np.testing.assert_array_equal(opening(m, 3, False, False)[0],
-                                  np.array([0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0], dtype=bool))  # fmt: skip
-    np.testing.assert_array_equal(opening(m, 3, False, True)[0],
-                                  np.array([1, 1, 0, 1, 1, 1, 0, 0, 0, 0, 1, 1], dtype=bool))  # fmt: skip
+    np.testing.assert_array_equal(
+        opening(m, 3, False, False)[0], np.array([0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0], dtype=bool)
+    )
+    np.testing.assert_array_equal(
+        opening(m, 3, False, True)[0], np.array([1, 1, 0, 1, 1, 1, 0, 0, 0, 0, 1, 1], dtype=bool)
+    )
     assert opening(m, 1, True, False) is m

@@ -34,13 +34,28 @@ EXTREMES = list(itertools.product((0.0, 1.0), (0.0, 1.0), (0.0, 1.0), (0.0, 1.0)
 def test_extreme_probabilities_on_the_generic_kernel(density):
     prm = resolve("jam", {"H": 40, "W": 12, "outlet_width": 4, "neck_length": 3})
     geo = build("jam", prm)
-    generic = kernels.Rules(gravity=True, collisions=True, dissipation=True, friction=True,
-                            walls_random=True, outlets=True, periodic_y=False, periodic_x=False)  # fmt: skip
+    generic = kernels.Rules(
+        gravity=True,
+        collisions=True,
+        dissipation=True,
+        friction=True,
+        walls_random=True,
+        outlets=True,
+        periodic_y=False,
+        periodic_x=False,
+    )
     rng = np.random.default_rng(0)
     cells = np.stack([initial_cells(geo, density, rng) for _ in range(2)])
     for g, p, mu, rough in EXTREMES:
-        out = simulate(geo, cells, np.array([1, 2], np.uint64), 300,
-                       Probabilities(g, p, mu, rough), friction=True, rules=generic)  # fmt: skip
+        out = simulate(
+            geo,
+            cells,
+            np.array([1, 2], np.uint64),
+            300,
+            Probabilities(g, p, mu, rough),
+            friction=True,
+            rules=generic,
+        )
         check_bookkeeping(out, 300)
         if density == 0:
             assert out.stop_step.max() == 1 and out.exits.sum() == 0
@@ -68,10 +83,12 @@ def test_jam_scene_at_density_zero_and_one():
 @pytest.mark.slow
 @pytest.mark.parametrize("scene", ["box", "hopper", "pipe", "jam"])
 def test_full_matrix_with_specialised_kernels(scene):
-    small = {"box": {"H": 12, "W": 12, "fill_h": 5, "fill_w": 5},
-             "hopper": {"H": 30, "W": 12, "outlet_width": 4},
-             "pipe": {"H": 30, "W": 6},
-             "jam": {"H": 30, "W": 12, "outlet_width": 4}}[scene]  # fmt: skip
+    small = {
+        "box": {"H": 12, "W": 12, "fill_h": 5, "fill_w": 5},
+        "hopper": {"H": 30, "W": 12, "outlet_width": 4},
+        "pipe": {"H": 30, "W": 6},
+        "jam": {"H": 30, "W": 12, "outlet_width": 4},
+    }[scene]
     for (g, p, mu, rough), density in itertools.product(EXTREMES, (0.0, 0.5)):
         over = {**small, "g": g, "p": p, "mu": mu, "wall_roughness": rough, "density": density,
                 "friction": mu > 0 and scene == "jam"}  # fmt: skip
@@ -81,8 +98,9 @@ def test_full_matrix_with_specialised_kernels(scene):
 
 @pytest.mark.slow
 def test_a_million_steps():
-    res = run_scene("pipe", {"H": 16, "W": 6}, RunOptions(steps=1_000_000, seeds=[0],
-                                                          record_every=1000))  # fmt: skip
+    res = run_scene(
+        "pipe", {"H": 16, "W": 6}, RunOptions(steps=1_000_000, seeds=[0], record_every=1000)
+    )
     o = res.output
     assert o.n_rec[0] == 1000 and (o.rec_part[0, :1000] == o.initial[0]).all()
 

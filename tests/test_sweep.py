@@ -198,8 +198,14 @@ def test_expand_tiny_sweep():
     sweep = expand(TINY_JAM, SCHEMA, name="tiny_jam", file="tiny_jam.yaml")
     assert sweep.name == "tiny_jam" and sweep.scene == "jam" and sweep.file == "tiny_jam.yaml"
     assert list(sweep.points) == ["density=0.1", "density=0.4"]
-    assert sweep.fixed == {"g": "0.2", "p": "0.1", "mu": "0.02", "friction": "true",
-                           "H": "60", "W": "20"}  # fmt: skip
+    assert sweep.fixed == {
+        "g": "0.2",
+        "p": "0.1",
+        "mu": "0.02",
+        "friction": "true",
+        "H": "60",
+        "W": "20",
+    }
     assert sweep.params("density=0.4") == {**sweep.fixed, "density": "0.4"}
     # schema defaults
     assert (sweep.record_every, sweep.quiet_steps, sweep.precision_bits) == (1, 500, 16)
@@ -442,8 +448,9 @@ def parameter_cases():
                 if param.kind is int:
                     values += [((param.low or 0) + 1.5, True)]
             for value, must_fail in values:
-                yield pytest.param(scene, param.name, value, must_fail,
-                                   id=f"{scene}-{param.name}={value}")  # fmt: skip
+                yield pytest.param(
+                    scene, param.name, value, must_fail, id=f"{scene}-{param.name}={value}"
+                )
 
 
 @pytest.mark.parametrize(("scene", "name", "value", "must_fail"), list(parameter_cases()))

@@ -484,8 +484,11 @@ def test_vertical_flux_matches_row_counts_of_a_simulation():
     from lga.options import RunOptions
     from lga.sim import run_scene
 
-    res = run_scene("pipe", {"density": 0.5, "H": 20, "W": 6},
-                    RunOptions(steps=40, seeds=[0], spacetime=True, snapshot_every=1))  # fmt: skip
+    res = run_scene(
+        "pipe",
+        {"density": 0.5, "H": 20, "W": 6},
+        RunOptions(steps=40, seeds=[0], spacetime=True, snapshot_every=1),
+    )
     out = res.output
     H, W = 20, 6
     for t in range(1, 41):
@@ -502,6 +505,5 @@ def test_vertical_flux_matches_row_counts_of_a_simulation():
                             into[r] += 1
                         elif dr == 1:
                             into[(r + 1) % H] -= 1
-        np.testing.assert_array_equal(out.rows[0, t] - out.rows[0, t - 1],
-                                      into - np.roll(into, -1))  # fmt: skip
+        np.testing.assert_array_equal(out.rows[0, t] - out.rows[0, t - 1], into - np.roll(into, -1))
         assert vertical_flux(x) == pytest.approx(into.sum() / H)

@@ -138,8 +138,16 @@ def censored_mean_size(size, clogged, confidence=0.95, n_resamples=2000, seed=0)
 
     for method in ("BCa", "percentile"):
         try:
-            r = stats.bootstrap((s, e), stat, paired=True, vectorized=True, confidence_level=confidence,
-                                n_resamples=int(n_resamples), method=method, random_state=seed)  # fmt: skip
+            r = stats.bootstrap(
+                (s, e),
+                stat,
+                paired=True,
+                vectorized=True,
+                confidence_level=confidence,
+                n_resamples=int(n_resamples),
+                method=method,
+                random_state=seed,
+            )
         except Exception:  # pragma: no cover - BCa undefined on degenerate samples
             continue
         lo, hi = float(r.confidence_interval.low), float(r.confidence_interval.high)
@@ -683,8 +691,17 @@ def fit_size_laws(width, mean, se, confidence=0.95, n_bounds=(0.05, 8.0)) -> lis
                   "c": CI(float(beta[1]), float(beta[1] - z * se_b[1]), float(beta[1] + z * se_b[1]), "wald"),
                   **extra}  # fmt: skip
         lr = math.nan if k_par == 3 else float(stats.chi2.sf(max(c2 - chi_min, 0.0), 1))
-        return SizeLaw(name, params, c2, dof, p, bool(dof > 0 and p < alpha), c2 + 2 * k_par, lr,
-                       status if k_par == 3 else "ok")  # fmt: skip
+        return SizeLaw(
+            name,
+            params,
+            c2,
+            dof,
+            p,
+            bool(dof > 0 and p < alpha),
+            c2 + 2 * k_par,
+            lr,
+            status if k_par == 3 else "ok",
+        )
 
     out = [
         law("power-n", n_hat, 3, {"n": n_ci}),
@@ -693,6 +710,17 @@ def fit_size_laws(width, mean, se, confidence=0.95, n_bounds=(0.05, 8.0)) -> lis
     ]
     div = compare_size_laws(D, m, s, confidence).divergence
     p = float(stats.chi2.sf(div.chi2, div.dof)) if div.dof > 0 else math.nan
-    out.append(SizeLaw("divergence", div.params, div.chi2, div.dof, p, bool(div.dof > 0 and p < alpha),
-                       div.aic, math.nan, div.status))  # fmt: skip
+    out.append(
+        SizeLaw(
+            "divergence",
+            div.params,
+            div.chi2,
+            div.dof,
+            p,
+            bool(div.dof > 0 and p < alpha),
+            div.aic,
+            math.nan,
+            div.status,
+        )
+    )
     return out

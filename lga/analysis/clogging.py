@@ -330,8 +330,9 @@ def first_clog(trace, steps, quiet_steps=500) -> pd.DataFrame:
         nxt = np.concatenate((exits, [np.iinfo(np.int64).max]))
         row = {"seed": int(seed), "initial_particles": initial}
         if initial == 0:
-            rows.append({**row, "time": 0, "clogged": False, "end": "empty-start",
-                         "exits_before": 0})  # fmt: skip
+            rows.append(
+                {**row, "time": 0, "clogged": False, "end": "empty-start", "exits_before": 0}
+            )
             continue
         fits = starts + quiet <= steps
         quiet_after = (nxt - starts > quiet) & (after > 0) & fits
@@ -342,18 +343,40 @@ def first_clog(trace, steps, quiet_steps=500) -> pd.DataFrame:
         if first_q is not None and (first_e is None or first_q < first_e):
             t = int(starts[first_q]) + 1
             before = int(out[: t - 1].sum())
-            rows.append({**row, "time": t, "clogged": True, "end": "clogged",
-                         "exits_before": before})  # fmt: skip
+            rows.append(
+                {**row, "time": t, "clogged": True, "end": "clogged", "exits_before": before}
+            )
         elif first_e is not None:
-            rows.append({**row, "time": int(starts[first_e]), "clogged": False,
-                         "end": "emptied", "exits_before": total})  # fmt: skip
+            rows.append(
+                {
+                    **row,
+                    "time": int(starts[first_e]),
+                    "clogged": False,
+                    "end": "emptied",
+                    "exits_before": total,
+                }
+            )
         else:
-            rows.append({**row, "time": steps - quiet + 1, "clogged": False, "end": "end",
-                         "exits_before": total})  # fmt: skip
+            rows.append(
+                {
+                    **row,
+                    "time": steps - quiet + 1,
+                    "clogged": False,
+                    "end": "end",
+                    "exits_before": total,
+                }
+            )
     columns = ["seed", "time", "clogged", "end", "initial_particles", "exits_before"]
     table = pd.DataFrame(rows, columns=columns)
-    return table.astype({"seed": np.int64, "time": np.int64, "clogged": bool,
-                         "initial_particles": np.int64, "exits_before": np.int64})  # fmt: skip
+    return table.astype(
+        {
+            "seed": np.int64,
+            "time": np.int64,
+            "clogged": bool,
+            "initial_particles": np.int64,
+            "exits_before": np.int64,
+        }
+    )
 
 
 class Survival(NamedTuple):

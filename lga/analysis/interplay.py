@@ -245,9 +245,16 @@ def hazard_ratio(k_on, t_on, k_off, t_off, confidence=0.95, n_resamples=2000, se
         for method in ("BCa", "percentile"):
             try:
                 with bootstrap_warnings_off():  # a BCa that fails is NaN: the percentile next
-                    res = stats.bootstrap(arrs, share, paired=True, vectorized=True,
-                                          method=method, confidence_level=confidence,
-                                          n_resamples=n_resamples, random_state=rng)  # fmt: skip
+                    res = stats.bootstrap(
+                        arrs,
+                        share,
+                        paired=True,
+                        vectorized=True,
+                        method=method,
+                        confidence_level=confidence,
+                        n_resamples=n_resamples,
+                        random_state=rng,
+                    )
             except Exception:  # noqa: BLE001 - BCa is undefined for some samples
                 continue
             f_lo, f_hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
@@ -259,10 +266,13 @@ def hazard_ratio(k_on, t_on, k_off, t_off, confidence=0.95, n_resamples=2000, se
                 alpha = (1 - confidence) / 2
                 f_lo = float(np.quantile(np.where(none, 0.0, dist), alpha))
                 f_hi = float(np.quantile(np.where(none, 1.0, dist), 1 - alpha))
-        lo, hi = (np.nan if not np.isfinite(f) else np.inf if f >= 1 else f / (1 - f)
-                  for f in (f_lo, f_hi))  # fmt: skip
-    return HazardRatio(float(ratio), lo, hi, lo_e, hi_e, float(r_on), float(r_off),
-                       int(k1), int(k2), len(arrs[0]))  # fmt: skip
+        lo, hi = (
+            np.nan if not np.isfinite(f) else np.inf if f >= 1 else f / (1 - f)
+            for f in (f_lo, f_hi)
+        )
+    return HazardRatio(
+        float(ratio), lo, hi, lo_e, hi_e, float(r_on), float(r_off), int(k1), int(k2), len(arrs[0])
+    )
 
 
 class Front(NamedTuple):
@@ -300,8 +310,17 @@ def compaction_front(rho, start, stop, bottom, threshold, smooth=5, min_rise=5):
     return Front(float(fit.slope), float(fit.rvalue**2), height, top + 1, "ok")
 
 
-def band_waves(rho, bands, intervals, block=20, lags=10, coherence_lag=10, min_blocks=60,
-               nperseg=512, fit=(5 / 512, 0.05)):  # fmt: skip
+def band_waves(
+    rho,
+    bands,
+    intervals,
+    block=20,
+    lags=10,
+    coherence_lag=10,
+    min_blocks=60,
+    nperseg=512,
+    fit=(5 / 512, 0.05),
+):
     """Waves in bands of rows on the flowing stretches of one run.
 
     Parameters
@@ -345,10 +364,12 @@ def band_waves(rho, bands, intervals, block=20, lags=10, coherence_lag=10, min_b
             acc["amplitude"].append(float(np.sqrt(np.mean((xb - xb.mean(axis=0)) ** 2))))
             shift = abs(v.velocity) * coherence_lag * block
             acc["coherence"].append(
-                ridge_coherence(xb, lag=coherence_lag, velocity=v.velocity, periodic=False,
-                                dt=block)
-                if np.isfinite(shift) and shift < xb.shape[1] - 2 else np.nan  # pattern left the band
-            )  # fmt: skip
+                ridge_coherence(
+                    xb, lag=coherence_lag, velocity=v.velocity, periodic=False, dt=block
+                )
+                if np.isfinite(shift) and shift < xb.shape[1] - 2
+                else np.nan  # pattern left the band
+            )
             if n * block >= nperseg:
                 f, p = power_spectrum(seg.mean(axis=1), nperseg=nperseg)
                 acc["alpha"].append(spectrum_exponent(f, p, fmin=fit[0], fmax=fit[1]).alpha)
@@ -402,5 +423,13 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> LogisticGoF:
     ``p_pearson_chi2`` keep theirs).
     """
     g = stats_logistic_gof(density, jammed, n_resamples, seed)
-    return LogisticGoF(g["status"], g["deviance"], g["pearson"], g["df"], g["p_deviance_chi2"],
-                       g["p_pearson_chi2"], g["p"], g["n_replicates"])  # fmt: skip
+    return LogisticGoF(
+        g["status"],
+        g["deviance"],
+        g["pearson"],
+        g["df"],
+        g["p_deviance_chi2"],
+        g["p_pearson_chi2"],
+        g["p"],
+        g["n_replicates"],
+    )

@@ -220,8 +220,9 @@ def plug_gap_summary(
     mask = _plug_mask(xs, thr)
     nan = float("nan")
     if mask.all() or not mask.any():
-        return PlugGap(thr, nan, nan, float(mask.mean()), nan, nan, nan, nan, nan, nan,
-                       "flat", "flat", 0.0)  # fmt: skip
+        return PlugGap(
+            thr, nan, nan, float(mask.mean()), nan, nan, nan, nan, nan, nan, "flat", "flat", 0.0
+        )
     rho_plug, rho_gap = float(xb[mask].mean()), float(xb[~mask].mean())
     bc = bimodality_coefficient(xs)
     q_plug = q_gap = nan

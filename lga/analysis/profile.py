@@ -126,8 +126,12 @@ def profile_interval(
         raise ValueError(f"values have shape {vals.shape}, the grid {grid.shape}")
     last = grid.size - 1
     i = int(np.argmin(vals))
-    res = optimize.minimize_scalar(cost, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, last)]),
-                                   method="bounded", options={"xatol": xatol})  # fmt: skip
+    res = optimize.minimize_scalar(
+        cost,
+        bounds=(grid[max(i - 1, 0)], grid[min(i + 1, last)]),
+        method="bounded",
+        options={"xatol": xatol},
+    )
     if res.fun <= vals[i]:
         est, minimum = float(res.x), float(res.fun)
     else:

@@ -385,8 +385,12 @@ def logistic_gof(density, jammed, n_resamples=1000, seed=0) -> dict:
     pearson = float(
         np.sum(np.divide((k - n * p_fit) ** 2, var, out=np.zeros_like(var), where=var > 0))
     )
-    out.update(deviance=dev, pearson=pearson, p_deviance_chi2=float(stats.chi2.sf(dev, df)),
-               p_pearson_chi2=float(stats.chi2.sf(pearson, df)))  # fmt: skip
+    out.update(
+        deviance=dev,
+        pearson=pearson,
+        p_deviance_chi2=float(stats.chi2.sf(dev, df)),
+        p_pearson_chi2=float(stats.chi2.sf(pearson, df)),
+    )
     rng = np.random.default_rng(seed)
     kb = rng.binomial(n, p_fit, size=(check_resamples(n_resamples), dens.size))
     nb = np.broadcast_to(n, kb.shape)

@@ -154,12 +154,21 @@ class Probabilities:
         b = self.bits
         t = self.thresholds()
         load_from, load_t = self.load_table(h)
-        return kernels.Thresholds(bits=b, half=1 << (b - 1), third=t["t3"],
-                                  quarter=threshold(0.25, b), fifth=threshold(0.2, b),
-                                  sixth=threshold(1.0 / 6.0, b), g=t["tg"], p=t["tp"],
-                                  mu=t["tmu"], roughness=t["trough"],
-                                  landing=t["tland"], load_from=load_from,
-                                  load_t=load_t)  # fmt: skip
+        return kernels.Thresholds(
+            bits=b,
+            half=1 << (b - 1),
+            third=t["t3"],
+            quarter=threshold(0.25, b),
+            fifth=threshold(0.2, b),
+            sixth=threshold(1.0 / 6.0, b),
+            g=t["tg"],
+            p=t["tp"],
+            mu=t["tmu"],
+            roughness=t["trough"],
+            landing=t["tland"],
+            load_from=load_from,
+            load_t=load_t,
+        )
 
     def realised(self) -> dict[str, float]:
         """The probabilities the kernel actually uses."""
@@ -453,8 +462,12 @@ def simulate(
         clog_steps=int(clog_steps),
         aval=np.zeros((R, 4, max(int(max_avalanches), 1) if clog_steps > 0 else 1), np.int64),
     )
-    cnt = kernels.Counters(*(np.zeros(R, dtype=np.uint8 if name == "stopped" else np.int64)
-                             for name in kernels.Counters._fields))  # fmt: skip
+    cnt = kernels.Counters(
+        *(
+            np.zeros(R, dtype=np.uint8 if name == "stopped" else np.int64)
+            for name in kernels.Counters._fields
+        )
+    )
     initial = PARTICLES[cells].sum(axis=(1, 2), dtype=np.int64)
 
     if chunk is None:
@@ -483,8 +496,9 @@ def simulate(
     # jobs wait for one another's compile of the same kernel instead of compiling it too
     kernels.ensure_compiled(*args(0, R, 0, 1, 0))
 
-    def worker(i: int, todo: Iterator[tuple[int, int]], lock: threading.Lock, done: int,
-               n: int) -> None:  # fmt: skip
+    def worker(
+        i: int, todo: Iterator[tuple[int, int]], lock: threading.Lock, done: int, n: int
+    ) -> None:
         while True:
             with lock:
                 a, b = next(todo, (R, R))

@@ -88,8 +88,19 @@ class Param:
         return v
 
 
-def _common(g, p, H, W, density, mu=0.0, roughness=0.5, friction=False, landing=0.0,
-            load_ref=0.0, load_exponent=3.0) -> list[Param]:  # fmt: skip
+def _common(
+    g,
+    p,
+    H,
+    W,
+    density,
+    mu=0.0,
+    roughness=0.5,
+    friction=False,
+    landing=0.0,
+    load_ref=0.0,
+    load_exponent=3.0,
+) -> list[Param]:
     return [
         Param("H", int, H, 3, 100_000, help="grid rows (walls included)"),
         Param("W", int, W, 3, 100_000, help="grid columns (walls included)"),
@@ -177,8 +188,13 @@ def build_box(prm: dict) -> Geometry:
         solid = _walls(H, W)
         fill = np.zeros((H, W), dtype=bool)
         fill[1 : 1 + prm["fill_h"], 1 : 1 + prm["fill_w"]] = True
-    return Geometry(solid=solid, fill=fill & ~solid, friction_region=np.zeros_like(solid),
-                    periodic_y=prm["periodic"], periodic_x=prm["periodic"])  # fmt: skip
+    return Geometry(
+        solid=solid,
+        fill=fill & ~solid,
+        friction_region=np.zeros_like(solid),
+        periodic_y=prm["periodic"],
+        periodic_x=prm["periodic"],
+    )
 
 
 def _check_box(prm: dict) -> None:
@@ -249,8 +265,7 @@ def _check_funnel(prm: dict) -> None:
 def build_pipe(prm: dict) -> Geometry:
     H, W = prm["H"], prm["W"]
     solid = _walls(H, W, top=False, bottom=False)
-    return Geometry(solid=solid, fill=~solid, friction_region=np.zeros_like(solid),
-                    periodic_y=True)  # fmt: skip
+    return Geometry(solid=solid, fill=~solid, friction_region=np.zeros_like(solid), periodic_y=True)
 
 
 SCENES: dict[str, Scene] = {
@@ -309,7 +324,7 @@ SCENES: dict[str, Scene] = {
                 choices=("narrow", "all"),
                 help="where cells may lock: rows narrower than the container, or everywhere",
             ),
-        ),  # fmt: skip
+        ),
         build_funnel,
         5000,
         _check_funnel,

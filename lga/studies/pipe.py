@@ -71,8 +71,9 @@ def pipe_wave_summary(rho, block: int = PIPE_BLOCK, skip: int = PIPE_SKIP) -> di
         raise ValueError(f"need at least {skip + 12 * block} records, got {T + skip}")
     xb = x[:n].reshape(-1, block, H).mean(axis=1)
     v = wave_velocity(xb, lags=10, dt=block)
-    coh = ridge_coherence(xb, lag=max(1, PIPE_COHERENCE_LAG // block), velocity=v.velocity,
-                          dt=block)  # fmt: skip
+    coh = ridge_coherence(
+        xb, lag=max(1, PIPE_COHERENCE_LAG // block), velocity=v.velocity, dt=block
+    )
     trend = shock_trend(count_shocks(xb, smooth=5))
     freqs, power = power_spectrum(segment_density(x, PIPE_SEGMENT), nperseg=min(PIPE_NPERSEG, T))
     fit = spectrum_exponent(freqs, power, fmin=PIPE_FIT[0], fmax=PIPE_FIT[1])
@@ -133,8 +134,7 @@ def measure(scene: str, values: Mapping[str, str], run: PointRun) -> tuple[dict,
         crossings = boundary_flux(out.snaps[j])
         flux = crossings_flux(crossings[steady])  # vertical_flux of the steady grids
         waves = pipe_wave_summary(dens[1:])  # record 0 is the initial state
-        plugs = plug_gap_summary(dens[1:], out.snaps[j], out.snap_steps, fluid_row,
-                                 flux=crossings)  # fmt: skip
+        plugs = plug_gap_summary(dens[1:], out.snaps[j], out.snap_steps, fluid_row, flux=crossings)
         rows.append(
             {
                 "seed": int(seed),

@@ -67,15 +67,21 @@ def parse_slice(text: str | None, n: int) -> tuple[int, int]:
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="lga batch", description="Run sweep points.")
     ap.add_argument("scene", help=f"one of {', '.join(SCENES)}")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="scene parameter held fixed (repeatable)")  # fmt: skip
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="scene parameter held fixed (repeatable)",
+    )
     ap.add_argument("--axes", default="{}", help="JSON mapping axis -> list of values (text)")
     ap.add_argument("--slice", help="START:STOP of the expanded points (default: all)")
     ap.add_argument("--outputs", default="summary", help=f"comma list of {', '.join(OUTPUT_FILES)}")
     ap.add_argument("--root", required=True, help="folder of the point folders")
     ap.add_argument("--log-dir", help="one log POINT.log per point (default: stdout only)")
-    ap.add_argument("--skip-complete", action="store_true",
-                    help="skip a point whose output files all exist")  # fmt: skip
+    ap.add_argument(
+        "--skip-complete", action="store_true", help="skip a point whose output files all exist"
+    )
     ap.add_argument("--seeds", default="0")
     ap.add_argument("--steps", type=int)
     ap.add_argument("--master-seed", type=int, default=0)
@@ -99,8 +105,9 @@ def run(args) -> int:
     outputs = [kind for kind in args.outputs.split(",") if kind]
     unknown = [kind for kind in outputs if kind not in OUTPUT_FILES]
     if unknown or not outputs:
-        raise ParameterError(f"outputs={args.outputs!r}: must be a comma list of "
-                             f"{', '.join(OUTPUT_FILES)}")  # fmt: skip
+        raise ParameterError(
+            f"outputs={args.outputs!r}: must be a comma list of {', '.join(OUTPUT_FILES)}"
+        )
     seeds = parse_seeds(args.seeds)
     if "snapshots" in outputs and args.every < 1:
         raise ParameterError(f"every={args.every}: must be int in [1, inf] with snapshots")
@@ -229,11 +236,16 @@ def run_chunk(
             continue
         (folder / RECORD).unlink(missing_ok=True)
         opts = RunOptions.from_outputs(
-            outputs, steps=int(steps), seeds=list(range(int(seeds))),
-            master_seed=int(master_seed), precision_bits=int(precision_bits),
-            record_every=record_every, snapshot_every=snapshot_every,
-            quiet_steps=int(quiet_steps), threads=threads,
-        )  # fmt: skip
+            outputs,
+            steps=int(steps),
+            seeds=list(range(int(seeds))),
+            master_seed=int(master_seed),
+            precision_bits=int(precision_bits),
+            record_every=record_every,
+            snapshot_every=snapshot_every,
+            quiet_steps=int(quiet_steps),
+            threads=threads,
+        )
         res, wall = run_point(scene, params, opts, output_paths(folder, outputs), point=name)
         record = {"key": key, "files": {f: file_digest(folder / f) for f in files}}
         write_json(folder / RECORD, record)

@@ -127,13 +127,15 @@ def check_keys(block: Mapping[str, Any], where: str) -> None:
     ones; checked before the schema so that the message lists what is allowed."""
     for key in block:
         if key not in ADAPT_KEYS:
-            raise AdaptError(f"{where}: key 'adapt/{key}': unknown key "
-                             f"(allowed: {', '.join(ADAPT_KEYS)})")  # fmt: skip
+            raise AdaptError(
+                f"{where}: key 'adapt/{key}': unknown key (allowed: {', '.join(ADAPT_KEYS)})"
+            )
     backbone = block.get("backbone")
     for key in backbone if isinstance(backbone, dict) else ():
         if key not in ("step", "seeds"):
-            raise AdaptError(f"{where}: key 'adapt/backbone/{key}': unknown key "
-                             "(allowed: step, seeds)")  # fmt: skip
+            raise AdaptError(
+                f"{where}: key 'adapt/backbone/{key}': unknown key (allowed: step, seeds)"
+            )
 
 
 def check_block(sweep: Mapping[str, Any], params: Mapping[str, dict], where: str) -> Design:
@@ -151,17 +153,25 @@ def check_block(sweep: Mapping[str, Any], params: Mapping[str, dict], where: str
     check_keys(block, where)
     outputs = sweep.get("outputs", ["summary"])
     if "summary" not in outputs or not set(outputs) <= {"summary", "trace"}:
-        raise AdaptError(f"{where}: key 'outputs': {outputs} with 'adapt' must hold 'summary' "
-                         "and at most 'trace' besides")  # fmt: skip
+        raise AdaptError(
+            f"{where}: key 'outputs': {outputs} with 'adapt' must hold 'summary' "
+            "and at most 'trace' besides"
+        )
     axis = block["axis"]
     fragment = params.get(axis)
     if fragment is None or fragment.get("type") != "number":
         floats = [name for name, frag in params.items() if frag.get("type") == "number"]
-        fail("axis", f"'{axis}' is not a real-valued parameter of scene "
-                     f"'{sweep['scene']}' (one of {', '.join(floats)})")  # fmt: skip
+        fail(
+            "axis",
+            f"'{axis}' is not a real-valued parameter of scene "
+            f"'{sweep['scene']}' (one of {', '.join(floats)})",
+        )
     if OUTLET_PARAM not in params:
-        fail("axis", f"scene '{sweep['scene']}' has no outlet, so no jam outcome to fit "
-                     "(scenes with an outlet: hopper, jam)")  # fmt: skip
+        fail(
+            "axis",
+            f"scene '{sweep['scene']}' has no outlet, so no jam outcome to fit "
+            "(scenes with an outlet: hopper, jam)",
+        )
     if axis in sweep.get("axes", {}):
         fail("axis", f"'{axis}' is also in 'axes'; the adapted axis is chosen by the rounds")
     if axis in sweep.get("set", {}):
@@ -169,8 +179,10 @@ def check_block(sweep: Mapping[str, Any], params: Mapping[str, dict], where: str
     low, high = (float(v) for v in block["range"])
     lo_ok, hi_ok = fragment.get("minimum", -math.inf), fragment.get("maximum", math.inf)
     if not (lo_ok <= low < high <= hi_ok):
-        fail("range", f"[{low}, {high}] must be increasing and inside {axis}'s allowed "
-                      f"[{lo_ok}, {hi_ok}]")  # fmt: skip
+        fail(
+            "range",
+            f"[{low}, {high}] must be increasing and inside {axis}'s allowed [{lo_ok}, {hi_ok}]",
+        )
     halfwidth = float(block["halfwidth"])
     if not 0 < halfwidth < (high - low) / 2:
         fail("halfwidth", f"{halfwidth} must be in (0, {(high - low) / 2:g}) (half the range)")
@@ -197,12 +209,17 @@ def check_block(sweep: Mapping[str, Any], params: Mapping[str, dict], where: str
         compare=str(block.get("compare", "")),
     )
     if len(design.backbone) < 3:
-        fail("backbone/step", f"{step} gives {len(design.backbone)} values over the range; "
-                              "at least 3 are needed")  # fmt: skip
+        fail(
+            "backbone/step",
+            f"{step} gives {len(design.backbone)} values over the range; at least 3 are needed",
+        )
     if design.max_runs < design.backbone_runs:
-        fail("max_runs", f"{design.max_runs} is below the backbone's "
-                         f"{len(design.backbone)} values x {design.seeds} seeds = "
-                         f"{design.backbone_runs} runs")  # fmt: skip
+        fail(
+            "max_runs",
+            f"{design.max_runs} is below the backbone's "
+            f"{len(design.backbone)} values x {design.seeds} seeds = "
+            f"{design.backbone_runs} runs",
+        )
     return design
 
 

@@ -22,8 +22,11 @@ def test_box_entropy_rises_to_the_binomial_equilibrium_value():
     """Fig. 7: 50 runs x 600 steps. The plateau (mean of steps 500-600) matches the exact
     expectation for R = 50 runs within 1 % (the issue's bound). The run-to-run noise of the
     plateau is ~0.1 % (std of the last 100 steps / value), so 1 % is not met by chance."""
-    res = run_scene("box", {}, RunOptions(steps=600, seeds=list(range(50)), record_every=0,
-                                          entropy=True, threads=2))  # fmt: skip
+    res = run_scene(
+        "box",
+        {},
+        RunOptions(steps=600, seeds=list(range(50)), record_every=0, entropy=True, threads=2),
+    )
     e = res.entropy()
     h, hb = e["entropy"], e["binary_entropy"]
     assert h[0] == 0 and h[50] > 0.3 * h[-1]
@@ -43,8 +46,9 @@ def test_periodic_box_reaches_uniform_binomial_equilibrium():
     Tolerances: channel fractions within 5 binomial standard errors of the pooled samples;
     the cell-occupancy histogram passes a chi-square test at the 0.1 % level."""
     over = {"H": 64, "W": 64, "periodic": True, "density": 1.0, "fill_h": 64, "fill_w": 64}
-    res = run_scene("box", over, RunOptions(steps=400, seeds=list(range(8)), record_every=0,
-                                            threads=2))  # fmt: skip
+    res = run_scene(
+        "box", over, RunOptions(steps=400, seeds=list(range(8)), record_every=0, threads=2)
+    )
     final = res.output.final & 0x7F
     n_cells = final[0].size
     N = res.output.initial[0]
@@ -93,8 +97,9 @@ def test_hopper_discharge_is_steady_and_independent_of_fill_height():
     opts = dict(steps=1000, seeds=list(range(30)), record_every=1, threads=2)
     settled = {"fill_mode": "settled"}  # as in the workflow's hopper sweep (Figs. 8-9)
     full = _outflow_matrix(run_scene("hopper", settled, RunOptions(**opts)), 1000)
-    half = _outflow_matrix(run_scene("hopper", {**settled, "fill_top": 100, "density": 0.35},
-                                     RunOptions(**opts)), 1000)  # fmt: skip
+    half = _outflow_matrix(
+        run_scene("hopper", {**settled, "fill_top": 100, "density": 0.35}, RunOptions(**opts)), 1000
+    )
     pf = plateau_window(full, smooth=20)
     r_full = full[:, 150:300].mean(axis=1)
     r_half = half[:, 150:300].mean(axis=1)
@@ -122,8 +127,11 @@ def wave_speed(rows: np.ndarray, lag: int) -> float:
 def test_pipe_without_rest_particle_exclusion_falls_freely():
     """The earlier model (landing = 0): every particle ends in channel 4 and the pattern falls
     rigidly at 1 row per step, so no wave can form (docs/validation.md)."""
-    res = run_scene("pipe", {"landing": 0.0}, RunOptions(steps=3000, seeds=list(range(8)),
-                                                         record_every=1, spacetime=True))  # fmt: skip
+    res = run_scene(
+        "pipe",
+        {"landing": 0.0},
+        RunOptions(steps=3000, seeds=list(range(8)), record_every=1, spacetime=True),
+    )
     rows = res.output.rows[:, 1000:].astype(float)
     speeds = np.array([wave_speed(r, 20) for r in rows])
     assert np.allclose(speeds, 1.0)
@@ -143,8 +151,9 @@ def test_pipe_waves_travel_upward_coherently_and_merge():
     from lga.observables import row_density
     from lga.studies.pipe import pipe_wave_summary
 
-    res = run_scene("pipe", {}, RunOptions(steps=10_000, seeds=list(range(10)), record_every=0,
-                                           spacetime=True))  # fmt: skip
+    res = run_scene(
+        "pipe", {}, RunOptions(steps=10_000, seeds=list(range(10)), record_every=0, spacetime=True)
+    )
     dens = row_density(res.output.rows, res.fluid_per_row)
     runs = [pipe_wave_summary(d) for d in dens]
     v = velocity_ci([r["velocity"] for r in runs])
@@ -165,8 +174,12 @@ def test_pipe_waves_travel_upward_coherently_and_merge():
 def _jam_summary(seeds):
     import pandas as pd
 
-    grid = np.round(np.r_[np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01),
-                          np.arange(0.30, 1.001, 0.05)], 2)  # fmt: skip
+    grid = np.round(
+        np.r_[
+            np.arange(0.05, 0.15, 0.05), np.arange(0.15, 0.30, 0.01), np.arange(0.30, 1.001, 0.05)
+        ],
+        2,
+    )
     frames = []
     for rho in grid:
         res = run_scene(
@@ -175,8 +188,16 @@ def _jam_summary(seeds):
             RunOptions(steps=5000, seeds=list(seeds), record_every=0, threads=2),
         )
         s = res.summary()
-        frames.append(pd.DataFrame({"density": rho, "seed": s["seed"], "flow_rate": s["flow_rate"],
-                                    "jammed": s["jammed"]}))  # fmt: skip
+        frames.append(
+            pd.DataFrame(
+                {
+                    "density": rho,
+                    "seed": s["seed"],
+                    "flow_rate": s["flow_rate"],
+                    "jammed": s["jammed"],
+                }
+            )
+        )
     return pd.concat(frames, ignore_index=True)
 
 

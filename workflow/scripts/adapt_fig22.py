@@ -26,15 +26,28 @@ def draw(crit):
     for _, row in crit.iterrows():
         i, j = list(ps).index(row["p"]), list(gs).index(row["g"])
         mark = "" if row["target_met"] else "*"
-        left.text(j, i, f"{row['rho_c']:.3f}\n+-{row['rho_c_halfwidth']:.3f}{mark}",
-                  ha="center", va="center", fontsize=6, color="w")  # fmt: skip
+        left.text(
+            j,
+            i,
+            f"{row['rho_c']:.3f}\n+-{row['rho_c_halfwidth']:.3f}{mark}",
+            ha="center",
+            va="center",
+            fontsize=6,
+            color="w",
+        )
     left.set_title("rho_c(g, p), 95 % CI half-width")
     for k, p in enumerate(ps):
         part = crit[crit["p"] == p].sort_values("g")
         err = [part["rho_c"] - part["rho_c_low"], part["rho_c_high"] - part["rho_c"]]
-        right.errorbar(part["g"] + 0.002 * (k - len(ps) / 2), part["rho_c"],
-                       yerr=np.clip(np.asarray(err, float), 0, None), marker="o",
-                       markersize=3, capsize=2, label=f"p = {p:g}")  # fmt: skip
+        right.errorbar(
+            part["g"] + 0.002 * (k - len(ps) / 2),
+            part["rho_c"],
+            yerr=np.clip(np.asarray(err, float), 0, None),
+            marker="o",
+            markersize=3,
+            capsize=2,
+            label=f"p = {p:g}",
+        )
     right.set_xlabel("gravity g")
     right.set_ylabel("critical density rho_c")
     right.legend(fontsize=7)

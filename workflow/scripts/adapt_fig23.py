@@ -17,10 +17,16 @@ def draw(crit):
         if part.empty:
             continue
         err = [part["rho_c"] - part["rho_c_low"], part["rho_c_high"] - part["rho_c"]]
-        left.errorbar(part["outlet_width"], part["rho_c"],
-                      yerr=np.clip(np.asarray(err, float), 0, None), fmt=style, capsize=2,
-                      color="C0", mfc="C0" if met else "none",
-                      label="target met" if met else "target not met")  # fmt: skip
+        left.errorbar(
+            part["outlet_width"],
+            part["rho_c"],
+            yerr=np.clip(np.asarray(err, float), 0, None),
+            fmt=style,
+            capsize=2,
+            color="C0",
+            mfc="C0" if met else "none",
+            label="target met" if met else "target not met",
+        )
     left.plot(crit["outlet_width"], crit["rho_c"], color="C0", lw=0.6)
     left.set_xlabel("outlet width D (cells)")
     left.set_ylabel("critical density rho_c")

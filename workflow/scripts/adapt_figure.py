@@ -31,15 +31,22 @@ def draw(crit, rounds, summary, axis, compare, sweep):
     left.legend(fontsize=6, ncol=2 if n_rounds > 6 else 1)
 
     for name, part in rounds.groupby("slice", sort=True):
-        right.plot(part["runs"], part["rho_c_halfwidth"], marker="o", markersize=2,
-                   lw=0.8, label=name if crit.shape[0] <= 6 else None)  # fmt: skip
+        right.plot(
+            part["runs"],
+            part["rho_c_halfwidth"],
+            marker="o",
+            markersize=2,
+            lw=0.8,
+            label=name if crit.shape[0] <= 6 else None,
+        )
     target = float(crit["target_halfwidth"].iloc[0])
     right.axhline(target, color="k", ls="--", lw=0.8, label=f"target {target:g}")
     if compare is not None:
         for _, row in compare.iterrows():
             half = 0.5 * (row["rho_c_high"] - row["rho_c_low"])
-            right.plot([row["rho_c_n_runs"]], [half], "s", color="C3",
-                       label=f"fixed grid {row['sweep']}")  # fmt: skip
+            right.plot(
+                [row["rho_c_n_runs"]], [half], "s", color="C3", label=f"fixed grid {row['sweep']}"
+            )
     right.set_xscale("log")
     right.set_yscale("log")
     right.set_xlabel("runs")

@@ -43,11 +43,22 @@ def tables(av: pd.DataFrame, confidence: float, n_resamples: int, seed: int):
             # the tail: sizes at or above the median (the bulk below is not exponential)
             s_min = float(np.median(good))
             tail = fit_avalanche_tail(good, s_min=s_min, confidence=confidence)
-            row.update(mean=m.estimate, mean_low=m.low, mean_high=m.high, mean_method=m.method,
-                       mean_se=float(good.std(ddof=1) / np.sqrt(good.size)) if good.size > 1
-                       else float("nan"), tail_s_min=s_min, tail_rate=tail.rate,
-                       tail_low=tail.low, tail_high=tail.high, tail_n=tail.n_tail,
-                       tail_status=tail.status, tail_mean_excess=tail.mean_excess)  # fmt: skip
+            row.update(
+                mean=m.estimate,
+                mean_low=m.low,
+                mean_high=m.high,
+                mean_method=m.method,
+                mean_se=float(good.std(ddof=1) / np.sqrt(good.size))
+                if good.size > 1
+                else float("nan"),
+                tail_s_min=s_min,
+                tail_rate=tail.rate,
+                tail_low=tail.low,
+                tail_high=tail.high,
+                tail_n=tail.n_tail,
+                tail_status=tail.status,
+                tail_mean_excess=tail.mean_excess,
+            )
         rows.append(row)
     stats = pd.DataFrame(rows)
     groups = {
@@ -62,10 +73,20 @@ def tables(av: pd.DataFrame, confidence: float, n_resamples: int, seed: int):
         law_rows = []
         for fit in (cmp.exp_law, cmp.divergence):
             for name, ci in fit.params.items():
-                law_rows.append({"law": fit.name, "param": name, "estimate": ci.estimate,
-                                 "low": ci.low, "high": ci.high, "method": ci.method,
-                                 "chi2": fit.chi2, "dof": fit.dof, "aic": fit.aic,
-                                 "status": fit.status})  # fmt: skip
+                law_rows.append(
+                    {
+                        "law": fit.name,
+                        "param": name,
+                        "estimate": ci.estimate,
+                        "low": ci.low,
+                        "high": ci.high,
+                        "method": ci.method,
+                        "chi2": fit.chi2,
+                        "dof": fit.dof,
+                        "aic": fit.aic,
+                        "status": fit.status,
+                    }
+                )
         laws = pd.DataFrame(law_rows)
         laws["delta_aic"] = cmp.delta_aic
         laws["preferred"] = cmp.preferred
@@ -78,8 +99,9 @@ if __name__ == "__main__":
     smk = snakemake  # noqa: F821
     log_to(smk)
     av = load(list(smk.input), list(smk.params.points))
-    stats, collapse, laws = tables(av, smk.params.confidence, smk.params.n_resamples,
-                                   smk.params.seed)  # fmt: skip
+    stats, collapse, laws = tables(
+        av, smk.params.confidence, smk.params.n_resamples, smk.params.seed
+    )
     meta = {"sweep": smk.params.sweep, "confidence": smk.params.confidence}
     write_table(av, smk.output.runs, meta)
     write_table(stats, smk.output.stats, meta)

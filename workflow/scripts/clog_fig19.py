@@ -44,22 +44,41 @@ def plot(runs, stats, collapse, laws, png, pdf):
         hist, _ = np.histogram(s, bins=edges)
         centre = 0.5 * (edges[1:] + edges[:-1])
         dens = hist / (s.size * np.diff(edges))
-        a.semilogy(centre[hist > 0], dens[hist > 0], "o", ms=3, color=colour[w],
-                   label=f"D = {w} ({s.size})")  # fmt: skip
+        a.semilogy(
+            centre[hist > 0],
+            dens[hist > 0],
+            "o",
+            ms=3,
+            color=colour[w],
+            label=f"D = {w} ({s.size})",
+        )
         if row.get("tail_status") == "ok":
             x = np.linspace(row["tail_s_min"], edges[-1], 50)
             frac = row["tail_n"] / s.size
             lam = row["tail_rate"]
-            a.semilogy(x, frac * (1 - np.exp(-lam)) * np.exp(-lam * (x - row["tail_s_min"])), "-",
-                       color=colour[w], lw=1)  # fmt: skip
+            a.semilogy(
+                x,
+                frac * (1 - np.exp(-lam)) * np.exp(-lam * (x - row["tail_s_min"])),
+                "-",
+                color=colour[w],
+                lw=1,
+            )
     a.set_xlabel("avalanche size s (particles)")
     a.set_ylabel("n(s)")
     a.set_title("(a) size distribution; lines: exponential tail fits (s >= median)", fontsize=9)
     a.legend(fontsize=7, title="outlet width (avalanches)", title_fontsize=7)
     for w, g in col.groupby("group"):
         g = g[g["count"] > 0]
-        b.errorbar(g["x"], g["density"], yerr=g["density_se"], fmt="o-", ms=3, lw=0.8,
-                   color=colour.get(int(w), "k"), label=f"D = {int(w)}")  # fmt: skip
+        b.errorbar(
+            g["x"],
+            g["density"],
+            yerr=g["density_se"],
+            fmt="o-",
+            ms=3,
+            lw=0.8,
+            color=colour.get(int(w), "k"),
+            label=f"D = {int(w)}",
+        )
     x = np.linspace(0, 5, 50)
     b.semilogy(x, np.exp(-x), "k--", lw=1, label="exp(-x)")
     b.set_yscale("log")
@@ -67,8 +86,15 @@ def plot(runs, stats, collapse, laws, png, pdf):
     b.set_ylabel("P(s / <s>)")
     b.set_title("(b) collapse of the scaled sizes", fontsize=9)
     b.legend(fontsize=7, ncol=2)
-    c.errorbar(widths, st["mean"], yerr=[st["mean"] - st["mean_low"], st["mean_high"] - st["mean"]],
-               fmt="ko", ms=4, capsize=3, label="<s> (95 % CI)")  # fmt: skip
+    c.errorbar(
+        widths,
+        st["mean"],
+        yerr=[st["mean"] - st["mean_low"], st["mean_high"] - st["mean"]],
+        fmt="ko",
+        ms=4,
+        capsize=3,
+        label="<s> (95 % CI)",
+    )
     if len(lw):
         d = np.linspace(widths.min(), widths.max() + 0.5, 200)
         dd = lw["delta_aic"].iloc[0]
@@ -77,14 +103,17 @@ def plot(runs, stats, collapse, laws, png, pdf):
         pref = lw["preferred"].iloc[0]
         status = lw.loc[lw["law"] == "divergence", "status"].iloc[0]
         note = "" if status == "ok" else f"\ndivergence fit: {status} (best D_c at the search end)"
-        c.set_title(f"(c) mean avalanche; AIC(div) - AIC(exp) = {dd:.1f}, {pref} preferred"
-                    f"{note}", fontsize=8)  # fmt: skip
+        c.set_title(
+            f"(c) mean avalanche; AIC(div) - AIC(exp) = {dd:.1f}, {pref} preferred{note}",
+            fontsize=8,
+        )
     c.set_yscale("log")
     c.set_xlabel("outlet width D (cells)")
     c.set_ylabel("<s> (particles)")
     c.legend(fontsize=7)
-    fig.suptitle("Avalanches between clogs (recirculating inlet, clogs broken by an air pulse)",
-                 fontsize=10)  # fmt: skip
+    fig.suptitle(
+        "Avalanches between clogs (recirculating inlet, clogs broken by an air pulse)", fontsize=10
+    )
     plotting.save(fig, png, pdf)
 
 
@@ -92,5 +121,11 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     plotting.setup(smk)
-    plot(smk.input.runs, smk.input.stats, smk.input.collapse, smk.input.laws, smk.output.png,
-         smk.output.pdf)  # fmt: skip
+    plot(
+        smk.input.runs,
+        smk.input.stats,
+        smk.input.collapse,
+        smk.input.laws,
+        smk.output.png,
+        smk.output.pdf,
+    )

@@ -35,31 +35,70 @@ def main(snakemake):
         laws = read_frame(snakemake.input[f"{geom}_laws"])
         s = sizes.dropna(subset=["mean"])
         err = np.vstack([s["mean"] - s["mean_low"], s["mean_high"] - s["mean"]])
-        a.errorbar(s["outlet_width"], s["mean"], yerr=err, marker="o", ls="none", color=color,
-                   capsize=2, label=f"{geom} ({level} % CI)")  # fmt: skip
+        a.errorbar(
+            s["outlet_width"],
+            s["mean"],
+            yerr=err,
+            marker="o",
+            ls="none",
+            color=color,
+            capsize=2,
+            label=f"{geom} ({level} % CI)",
+        )
         if len(laws):
             D = np.linspace(s["outlet_width"].min(), s["outlet_width"].max(), 100)
             y, row = law_curve(laws, "power-n", D)
             nci = laws[(laws["law"] == "power-n") & (laws["param"] == "n")].iloc[0]
-            a.plot(D, y, color=color, lw=1,
-                   label=law_label(row, geom, f"n = {nci['estimate']:.2f} "
-                                   f"[{nci['low']:.2f}, {nci['high']:.2f}]"))  # fmt: skip
+            a.plot(
+                D,
+                y,
+                color=color,
+                lw=1,
+                label=law_label(
+                    row, geom, f"n = {nci['estimate']:.2f} [{nci['low']:.2f}, {nci['high']:.2f}]"
+                ),
+            )
             y2, row2 = law_curve(laws, "power-2", D)
             a.plot(D, y2, color=color, lw=1, ls="--", label=law_label(row2, geom, "n = 2"))
         t = sizes.dropna(subset=["tau"])
         err = np.vstack([t["tau"] - t["tau_low"], t["tau_high"] - t["tau"]])
-        b.errorbar(t["outlet_width"], t["tau"], yerr=err, marker="o", color=color, capsize=2,
-                   label=f"steady state, {geom}")  # fmt: skip
+        b.errorbar(
+            t["outlet_width"],
+            t["tau"],
+            yerr=err,
+            marker="o",
+            color=color,
+            capsize=2,
+            label=f"steady state, {geom}",
+        )
         ok = t[t["gof_status"] == "ok"]
         rej = ok["gof_p_value"] < 1 - snakemake.params.confidence
-        c.plot(ok["outlet_width"][rej], ok["weibull_shape"][rej], "o", color=color,
-               label=f"steady, {geom}: exponential rejected")  # fmt: skip
-        c.plot(ok["outlet_width"][~rej], ok["weibull_shape"][~rej], "o", color=color, mfc="none",
-               label=f"steady, {geom}: not rejected")  # fmt: skip
+        c.plot(
+            ok["outlet_width"][rej],
+            ok["weibull_shape"][rej],
+            "o",
+            color=color,
+            label=f"steady, {geom}: exponential rejected",
+        )
+        c.plot(
+            ok["outlet_width"][~rej],
+            ok["weibull_shape"][~rej],
+            "o",
+            color=color,
+            mfc="none",
+            label=f"steady, {geom}: not rejected",
+        )
     f = fresh[np.isfinite(fresh["tau_high"])]
     err = np.vstack([f["tau"] - f["tau_low"], f["tau_high"] - f["tau"]])
-    b.errorbar(f["outlet_width"], f["tau"], yerr=err, marker="s", color="k", capsize=2,
-               label=f"fresh fill (Fig. 15), funnel, rho = {rho:g}")  # fmt: skip
+    b.errorbar(
+        f["outlet_width"],
+        f["tau"],
+        yerr=err,
+        marker="s",
+        color="k",
+        capsize=2,
+        label=f"fresh fill (Fig. 15), funnel, rho = {rho:g}",
+    )
     fo = fresh[fresh["gof_status"] == "ok"]
     c.plot(fo["outlet_width"], fo["weibull_shape"], "s", color="k", label="fresh fill (Fig. 15)")
     c.axhline(1.0, color="0.6", ls=":", lw=1)

@@ -36,19 +36,36 @@ def main(smk):
                "n_clogged": int(rec["clogged"].sum()), "n_censored": int((~rec["clogged"]).sum()),
                **rec.attrs}  # fmt: skip
         if len(rec):
-            m = censored_mean_size(rec["size"], rec["clogged"], confidence=p.confidence,
-                                   n_resamples=p.n_resamples, seed=p.seed)  # fmt: skip
+            m = censored_mean_size(
+                rec["size"],
+                rec["clogged"],
+                confidence=p.confidence,
+                n_resamples=p.n_resamples,
+                seed=p.seed,
+            )
             done = rec[rec["clogged"]]["size"]
-            row.update(mean=m.estimate, mean_low=m.low, mean_high=m.high, mean_method=m.method,
-                       mean_se=(m.high - m.low) / (2 * Z95),
-                       mean_completed=float(done.mean()) if len(done) else np.nan)  # fmt: skip
+            row.update(
+                mean=m.estimate,
+                mean_low=m.low,
+                mean_high=m.high,
+                mean_method=m.method,
+                mean_se=(m.high - m.low) / (2 * Z95),
+                mean_completed=float(done.mean()) if len(done) else np.nan,
+            )
             times, flags = rec["time"].to_numpy(), rec["clogged"].to_numpy()
             tau = clog_time(times, flags, confidence=p.confidence)
             gof = exponential_gof(times, flags)
-            row.update(tau=tau.tau, tau_low=tau.low, tau_high=tau.high, tau_status=tau.status,
-                       exposure=tau.exposure, gof_statistic=gof.statistic,
-                       gof_p_value=gof.p_value, weibull_shape=gof.shape,
-                       gof_status=gof.status)  # fmt: skip
+            row.update(
+                tau=tau.tau,
+                tau_low=tau.low,
+                tau_high=tau.high,
+                tau_status=tau.status,
+                exposure=tau.exposure,
+                gof_statistic=gof.statistic,
+                gof_p_value=gof.p_value,
+                weibull_shape=gof.shape,
+                gof_status=gof.status,
+            )
         rows.append(row)
         logging.info("%s", row)
     sizes = pd.DataFrame(rows).sort_values("outlet_width", ignore_index=True)
@@ -58,12 +75,24 @@ def main(smk):
     if len(ok) >= 4:
         for law in fit_size_laws(ok["outlet_width"], ok["mean"], ok["mean_se"], p.confidence):
             for name, ci in law.params.items():
-                law_rows.append({"law": law.law, "param": name, "estimate": ci.estimate,
-                                 "low": ci.low, "high": ci.high, "method": ci.method,
-                                 "chi2": law.chi2, "dof": law.dof, "pvalue": law.pvalue,
-                                 "rejected": law.rejected, "aic": law.aic,
-                                 "lr_pvalue": law.lr_pvalue, "status": law.status,
-                                 "n_widths": len(ok)})  # fmt: skip
+                law_rows.append(
+                    {
+                        "law": law.law,
+                        "param": name,
+                        "estimate": ci.estimate,
+                        "low": ci.low,
+                        "high": ci.high,
+                        "method": ci.method,
+                        "chi2": law.chi2,
+                        "dof": law.dof,
+                        "pvalue": law.pvalue,
+                        "rejected": law.rejected,
+                        "aic": law.aic,
+                        "lr_pvalue": law.lr_pvalue,
+                        "status": law.status,
+                        "n_widths": len(ok),
+                    }
+                )
     laws = pd.DataFrame(law_rows)
     meta = {"sweep": p.sweep, "confidence": p.confidence, "steps": int(p.steps)}
     write_table(pd.concat(records, ignore_index=True), smk.output.records, meta)

@@ -21,8 +21,10 @@ def fit_label(row, name):
     if row["rejected"]:
         return f"{name}: rejected ({gof})"
     if row.name == "free":  # the row of a table indexed by fit
-        return (f"{name}: beta = {row['beta']:.3f} [{row['beta_low']:.3f}, "
-                f"{row['beta_high']:.3f}], k = {row['k']:.2f}; {gof}")  # fmt: skip
+        return (
+            f"{name}: beta = {row['beta']:.3f} [{row['beta_low']:.3f}, "
+            f"{row['beta_high']:.3f}], k = {row['k']:.2f}; {gof}"
+        )
     return f"{name}: k = {row['k']:.2f}; {gof}"
 
 
@@ -41,12 +43,20 @@ def main(snakemake):
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
 
     W0 = int(width["W"].iloc[0])
-    errorbars(ax, width["outlet_width"], width, marker="o", color="k",
-              label=f"W = {W0} ({level} % CI)")  # fmt: skip
+    errorbars(
+        ax, width["outlet_width"], width, marker="o", color="k", label=f"W = {W0} ({level} % CI)"
+    )
     for (W, grp), marker in zip(walls.groupby("W"), ("v", "^", "s", "D"), strict=False):
         grp = grp.sort_values("outlet_width")
-        errorbars(ax, grp["outlet_width"] + 0.25, grp, marker=marker, mfc="none", color="0.4",
-                  label=f"W = {W} (wall check)")  # fmt: skip
+        errorbars(
+            ax,
+            grp["outlet_width"] + 0.25,
+            grp,
+            marker=marker,
+            mfc="none",
+            color="0.4",
+            label=f"W = {W} (wall check)",
+        )
     D = np.linspace(width["outlet_width"].min() * 0.9, width["outlet_width"].max() * 1.03, 200)
     wall_free = fit[fit["range"] == "wall-free"].set_index("fit")
     every = fit[fit["range"] == "all"].set_index("fit")
@@ -56,11 +66,22 @@ def main(snakemake):
     free, fixed = shown.loc["free"], shown.loc["fixed"]
     where = f"D <= {D_max:g}" if len(wall_free) else "all D"
     ax.plot(Dfit, beverloo(Dfit, free), color="C0", label=fit_label(free, f"beta free, {where}"))
-    ax.plot(Dfit, beverloo(Dfit, fixed), color="C3", ls="--",
-            label=fit_label(fixed, f"beta = 3/2, {where}"))  # fmt: skip
+    ax.plot(
+        Dfit,
+        beverloo(Dfit, fixed),
+        color="C3",
+        ls="--",
+        label=fit_label(fixed, f"beta = 3/2, {where}"),
+    )
     if len(wall_free) and every["n_widths"].iloc[0] > free["n_widths"]:
-        ax.plot(D, beverloo(D, every.loc["free"]), color="C0", ls=":", lw=1,
-                label=fit_label(every.loc["free"], "beta free, all D (walls included)"))  # fmt: skip
+        ax.plot(
+            D,
+            beverloo(D, every.loc["free"]),
+            color="C0",
+            ls=":",
+            lw=1,
+            label=fit_label(every.loc["free"], "beta free, all D (walls included)"),
+        )
     if len(wall_free):
         ax.axvspan(D_max + 0.5, D.max(), color="0.92", zorder=0)
     ax.set_xlabel("outlet width D (cells)")

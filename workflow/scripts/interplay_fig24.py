@@ -38,16 +38,24 @@ def main(snakemake):
             s = pr[(pr.density == d) & (pr.kind == kind)]
             if not len(s):
                 continue
-            w = s.groupby("lag").apply(lambda x: np.average(x.outlet_density, weights=x["count"]),
-                                       include_groups=False)  # fmt: skip
-            a.plot(w.index, w.values, ls=ls, color=colors[d],
-                   label=f"fill {d:g}" if kind == "clog" else None)  # fmt: skip
+            w = s.groupby("lag").apply(
+                lambda x: np.average(x.outlet_density, weights=x["count"]), include_groups=False
+            )
+            a.plot(
+                w.index,
+                w.values,
+                ls=ls,
+                color=colors[d],
+                label=f"fill {d:g}" if kind == "clog" else None,
+            )
     a.set_xlabel("steps before the last exit of a clog (solid) / a random flowing time (dotted)")
     a.set_ylabel("outlet-region density (particles per cell)")
     a.set_title("(a) event-triggered outlet density")
     a.legend(fontsize=8)
-    for q, mk, lab in (("hazard_dense", "o", "dense outlet (upper quartile)"),
-                       ("hazard_calm", "s", "rest of the flowing time")):  # fmt: skip
+    for q, mk, lab in (
+        ("hazard_dense", "o", "dense outlet (upper quartile)"),
+        ("hazard_calm", "s", "rest of the flowing time"),
+    ):
         s = finite(st[st.quantity == q].sort_values("density"))
         s = s[s.estimate > 0]
         b.errorbar(s.density, s.estimate, yerr=err(s), marker=mk, capsize=3, label=lab)
@@ -60,15 +68,33 @@ def main(snakemake):
     vel["mid"] = vel.band.map(lambda t: np.mean([float(v) for v in t.split("-")]))
     for d in dens:
         s = finite(vel[vel.density == d].sort_values("mid"))
-        cc.errorbar(s.mid, s.estimate, yerr=err(s), marker="o", capsize=3, color=colors[d],
-                    label=f"fill {d:g}")  # fmt: skip
+        cc.errorbar(
+            s.mid,
+            s.estimate,
+            yerr=err(s),
+            marker="o",
+            capsize=3,
+            color=colors[d],
+            label=f"fill {d:g}",
+        )
     cc.axhline(c, color="k", ls="--", lw=1, label=f"free pipe c = {c:g}")
     fr = finite(st[st.quantity == "front_speed"])
     for _, r in fr.iterrows():
-        cc.errorbar([2], [r.estimate], yerr=[[r.estimate - r.low], [r.high - r.estimate]],
-                    marker="v", color=colors[r.density], capsize=3)  # fmt: skip
-    cc.annotate("compaction front\nfrom the arch", (2, fr.estimate.min()), xytext=(30, -0.07),
-                fontsize=8, arrowprops={"arrowstyle": "->", "lw": 0.5})  # fmt: skip
+        cc.errorbar(
+            [2],
+            [r.estimate],
+            yerr=[[r.estimate - r.low], [r.high - r.estimate]],
+            marker="v",
+            color=colors[r.density],
+            capsize=3,
+        )
+    cc.annotate(
+        "compaction front\nfrom the arch",
+        (2, fr.estimate.min()),
+        xytext=(30, -0.07),
+        fontsize=8,
+        arrowprops={"arrowstyle": "->", "lw": 0.5},
+    )
     cc.set_xlabel("distance of the band's centre from the outlet (rows)")
     cc.set_ylabel("speed (rows/step, negative = upward; 95 % CI over runs)")
     cc.set_title("(c) waves in the flowing column and the compaction front")
@@ -77,8 +103,14 @@ def main(snakemake):
         s = st[(st.quantity == q)]
         for band, g in s.groupby("band"):
             g = finite(g.sort_values("density"))
-            dd.errorbar(g.density, g.estimate, yerr=err(g), marker=mk, capsize=2,
-                        label=f"{q}, rows {band} above the outlet")  # fmt: skip
+            dd.errorbar(
+                g.density,
+                g.estimate,
+                yerr=err(g),
+                marker=mk,
+                capsize=2,
+                label=f"{q}, rows {band} above the outlet",
+            )
     dd.set_xlabel("fill density")
     dd.set_ylabel("amplitude (particles per cell) / coherence")
     dd.set_title("(d) wave amplitude and coherence")
@@ -101,10 +133,15 @@ def main(snakemake):
     # points whose band speed is not an upward wave (free fall mixed in) are left out
     both = both[np.isfinite(both.estimate_f) & (both.estimate_v < 0) & (both.high_v < 0)]
     for (lan, g_), r in both.iterrows():
-        ff.errorbar(r.estimate_v, r.estimate_f,
-                    xerr=[[r.estimate_v - r.low_v], [r.high_v - r.estimate_v]],
-                    yerr=[[r.estimate_f - r.low_f], [r.high_f - r.estimate_f]],
-                    marker="o", capsize=2, label=f"landing {lan:g}, g {g_:g}")  # fmt: skip
+        ff.errorbar(
+            r.estimate_v,
+            r.estimate_f,
+            xerr=[[r.estimate_v - r.low_v], [r.high_v - r.estimate_v]],
+            yerr=[[r.estimate_f - r.low_f], [r.high_f - r.estimate_f]],
+            marker="o",
+            capsize=2,
+            label=f"landing {lan:g}, g {g_:g}",
+        )
     for _, r in fr.iterrows():
         v = vel[(vel.density == r.density) & (vel.band == "100-200")]
         if len(v):
@@ -127,8 +164,15 @@ def time_and_speed_against_p(ax, par):
     """(g) Flowing steps per clog (exact interval) and the wave speed 100-200 rows up, vs p."""
     t = par[par.quantity == "time_to_clog"].sort_values("p")
     ok = finite(t)
-    ax.errorbar(ok.p, ok.estimate, yerr=err(ok), marker="o", capsize=3, color="C0",
-                label="flowing steps per clog")  # fmt: skip
+    ax.errorbar(
+        ok.p,
+        ok.estimate,
+        yerr=err(ok),
+        marker="o",
+        capsize=3,
+        color="C0",
+        label="flowing steps per clog",
+    )
     lb = t[~np.isfinite(t.estimate)]
     ax.scatter(lb.p, lb.low, marker="^", s=50, facecolors="none", edgecolors="C0")
     ax.set_yscale("log")
@@ -136,8 +180,15 @@ def time_and_speed_against_p(ax, par):
     ax.set_ylabel("flowing steps per clog (exact 95 % CI)", color="C0")
     tw = ax.twinx()
     v = finite(par[(par.quantity == "velocity") & (par.band == "100-200")].sort_values("p"))
-    tw.errorbar(v.p, v.estimate, yerr=err(v), marker="s", capsize=3, color="C3",
-                label="wave speed, rows 100-200")  # fmt: skip
+    tw.errorbar(
+        v.p,
+        v.estimate,
+        yerr=err(v),
+        marker="s",
+        capsize=3,
+        color="C3",
+        label="wave speed, rows 100-200",
+    )
     tw.set_ylabel("wave speed 100-200 rows up (rows/step)", color="C3")
     ax.set_title("(g) time to clog and wave speed against p")
 
@@ -152,9 +203,15 @@ def rho_c_panel(ax, rc):
         fitted = r.status == "ok"
         face = "none" if bool(r.rejected) or not fitted else f"C{int(r.g * 10) % 10}"
         yerr = None if bool(r.rejected) else [[r.rho_c - r.low], [r.high - r.rho_c]]
-        ax.errorbar([i], [r.rho_c], yerr=yerr,
-                    marker="o" if fitted else "s", mfc=face, color=f"C{int(r.g * 10) % 10}",
-                    capsize=3)  # fmt: skip
+        ax.errorbar(
+            [i],
+            [r.rho_c],
+            yerr=yerr,
+            marker="o" if fitted else "s",
+            mfc=face,
+            color=f"C{int(r.g * 10) % 10}",
+            capsize=3,
+        )
     ax.set_xticks(xs, labels, rotation=60, ha="right", fontsize=7)
     ax.set_ylabel("rho_c (95 % interval)")
     ax.set_title(

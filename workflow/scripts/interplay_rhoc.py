@@ -35,13 +35,31 @@ def main(snakemake):
     conf = float(prm.confidence)
     rows = []
     for key, grp in runs.groupby(GROUP):
-        rc = critical_density(grp[["density", "jammed"]], n_resamples=int(prm.n_resamples),
-                              confidence=conf, seed=int(prm.seed))  # fmt: skip
-        gof = logistic_gof(grp.density, grp.jammed, n_resamples=int(prm.n_resamples),
-                           seed=int(prm.seed))  # fmt: skip
+        rc = critical_density(
+            grp[["density", "jammed"]],
+            n_resamples=int(prm.n_resamples),
+            confidence=conf,
+            seed=int(prm.seed),
+        )
+        gof = logistic_gof(
+            grp.density, grp.jammed, n_resamples=int(prm.n_resamples), seed=int(prm.seed)
+        )
         row = dict(zip(GROUP, key, strict=True))
-        row.update({k: rc[k] for k in ("rho_c", "low", "high", "width", "status", "method",
-                                       "n_runs", "n_densities")})  # fmt: skip
+        row.update(
+            {
+                k: rc[k]
+                for k in (
+                    "rho_c",
+                    "low",
+                    "high",
+                    "width",
+                    "status",
+                    "method",
+                    "n_runs",
+                    "n_densities",
+                )
+            }
+        )
         row.update({f"gof_{k}": v for k, v in gof._asdict().items()})
         row["rejected"] = gof.status == "ok" and gof.p_value < 1 - conf
         for d, sub in grp.groupby("density"):

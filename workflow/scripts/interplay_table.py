@@ -18,8 +18,7 @@ from lga.analysis.waves import velocity_ci
 def main(snakemake):
     log_to(snakemake)
     p = snakemake.params
-    files = zip(snakemake.input.runs, snakemake.input.events, snakemake.input.profiles,
-                strict=True)  # fmt: skip
+    files = zip(snakemake.input.runs, snakemake.input.events, snakemake.input.profiles, strict=True)
     for name, sweep in p.sweeps.items():  # the inputs are in this order, point by point
         mine = [next(files) for _ in sweep["points"]]
         one_sweep(name, sweep, mine, p)
@@ -45,9 +44,18 @@ def one_sweep(name, sweep, files, p):
     rows = []
 
     def add(point, quantity, band, est, low, high, n, pvalue=np.nan):
-        rows.append({**point, "quantity": quantity, "band": band,
-                     "estimate": float(est), "low": float(low), "high": float(high),
-                     "n": int(n), "pvalue": float(pvalue)})  # fmt: skip
+        rows.append(
+            {
+                **point,
+                "quantity": quantity,
+                "band": band,
+                "estimate": float(est),
+                "low": float(low),
+                "high": float(high),
+                "n": int(n),
+                "pvalue": float(pvalue),
+            }
+        )
 
     for g, tests, _ in per_point:
         d = {axis: float(g[axis].iloc[0]) for axis in axes}
@@ -68,21 +76,54 @@ def one_sweep(name, sweep, files, p):
             add(
                 d, f"{prefix}event_density", "", *_ci(g[f"{prefix}event_density"], conf, seed, nres)
             )
-            add(d, f"{prefix}control_density", "",
-                *_ci(g[f"{prefix}control_density"], conf, seed, nres))  # fmt: skip
-            diff = velocity_ci(g[f"{prefix}event_density"] - g[f"{prefix}control_density"], conf,
-                               seed, nres, "omit")  # fmt: skip
+            add(
+                d,
+                f"{prefix}control_density",
+                "",
+                *_ci(g[f"{prefix}control_density"], conf, seed, nres),
+            )
+            diff = velocity_ci(
+                g[f"{prefix}event_density"] - g[f"{prefix}control_density"],
+                conf,
+                seed,
+                nres,
+                "omit",
+            )
             perm = tests[f"{prefix}clog"]
-            add(d, f"{prefix}triggered_difference", "", diff.estimate, diff.low, diff.high,
-                perm["n_events"], perm["pvalue"])  # fmt: skip
+            add(
+                d,
+                f"{prefix}triggered_difference",
+                "",
+                diff.estimate,
+                diff.low,
+                diff.high,
+                perm["n_events"],
+                perm["pvalue"],
+            )
             cols = [g[f"{prefix}{c}"] for c in ("clogs_on", "steps_on", "clogs_off", "steps_off")]
             hr = ip.hazard_ratio(*cols, conf, nres, seed)
-            add(d, f"{prefix}hazard_ratio", "", hr.ratio, hr.low, hr.high,
-                hr.clogs_on + hr.clogs_off)  # fmt: skip
-            add(d, f"{prefix}hazard_ratio_exact", "", hr.ratio, hr.exact_low, hr.exact_high,
-                hr.clogs_on + hr.clogs_off)  # fmt: skip
-            for hname, kk, tt in (("hazard_dense", hr.clogs_on, cols[1].sum()),
-                                 ("hazard_calm", hr.clogs_off, cols[3].sum())):  # fmt: skip
+            add(
+                d,
+                f"{prefix}hazard_ratio",
+                "",
+                hr.ratio,
+                hr.low,
+                hr.high,
+                hr.clogs_on + hr.clogs_off,
+            )
+            add(
+                d,
+                f"{prefix}hazard_ratio_exact",
+                "",
+                hr.ratio,
+                hr.exact_low,
+                hr.exact_high,
+                hr.clogs_on + hr.clogs_off,
+            )
+            for hname, kk, tt in (
+                ("hazard_dense", hr.clogs_on, cols[1].sum()),
+                ("hazard_calm", hr.clogs_off, cols[3].sum()),
+            ):
                 r, lo, hi = ip.poisson_rate_ci(kk, tt, conf)
                 add(d, f"{prefix}{hname}", "", r, lo, hi, kk)
         add(d, "front_predicted", "", *_ci(g.front_predicted, conf, seed, nres))

@@ -17,30 +17,54 @@ def main(snakemake):
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
 
     err = np.vstack([stats["q"] - stats["q_low"], stats["q_high"] - stats["q"]])
-    ax.errorbar(stats["density"], stats["q"], yerr=err, marker="o", ls="none", color="k",
-                capsize=2, label=f"measured ({level} % CI over runs)")  # fmt: skip
+    ax.errorbar(
+        stats["density"],
+        stats["q"],
+        yerr=err,
+        marker="o",
+        ls="none",
+        color="k",
+        capsize=2,
+        label=f"measured ({level} % CI over runs)",
+    )
     ax.plot(curve["density"], curve["q_fit"], color="C0", label="polynomial fit (AIC)")
-    ax.fill_between(curve["density"], curve["q_fit_low"], curve["q_fit_high"], color="C0",
-                    alpha=0.25, lw=0, label=f"fit {level} % band (bootstrap)")  # fmt: skip
+    ax.fill_between(
+        curve["density"],
+        curve["q_fit_low"],
+        curve["q_fit_high"],
+        color="C0",
+        alpha=0.25,
+        lw=0,
+        label=f"fit {level} % band (bootstrap)",
+    )
     ax.set_xlabel("density rho")
     ax.set_ylabel("flux q = J / cells per row (particles / cell / step)")
     ax.set_title("flux-density relation, positive = downward")
     ax.legend(fontsize=7)
 
     bx.plot(curve["density"], curve["slope"], color="C0", label="dq/drho of the fit")
-    bx.fill_between(curve["density"], curve["slope_low"], curve["slope_high"], color="C0",
-                    alpha=0.25, lw=0)  # fmt: skip
+    bx.fill_between(
+        curve["density"], curve["slope_low"], curve["slope_high"], color="C0", alpha=0.25, lw=0
+    )
     styles = (("waves", "o", "k", "density waves"), ("free fall", "^", "C2", "free-falling pattern"),
               ("none", "x", "C3", "no coherent waves"))  # fmt: skip
     for pattern, marker, colour, label in styles:
         sel = comp[comp["pattern"] == pattern]
         if sel.empty:
             continue
-        err = np.vstack([sel["velocity"] - sel["velocity_low"],
-                         sel["velocity_high"] - sel["velocity"]])  # fmt: skip
-        bx.errorbar(sel["density"], sel["velocity"], yerr=err, marker=marker, ls="none",
-                    color=colour, capsize=2,
-                    label=f"measured c, {label}")  # fmt: skip
+        err = np.vstack(
+            [sel["velocity"] - sel["velocity_low"], sel["velocity_high"] - sel["velocity"]]
+        )
+        bx.errorbar(
+            sel["density"],
+            sel["velocity"],
+            yerr=err,
+            marker=marker,
+            ls="none",
+            color=colour,
+            capsize=2,
+            label=f"measured c, {label}",
+        )
     bx.axhline(0, color="0.7", lw=0.8)
     bx.set_xlabel("density rho")
     bx.set_ylabel("speed (rows / step, positive = downward)")

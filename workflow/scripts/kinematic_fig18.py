@@ -27,8 +27,15 @@ def main(snakemake):
         i, j = np.searchsorted(land, r["landing"]), np.searchsorted(dens, r["density"])
         half = 0.5 * (r["alpha_high"] - r["alpha_low"])
         mark = "" if r["waves"] else f"\n{'no waves' if r['pattern'] == 'none' else r['pattern']}"
-        ax.text(j, i, f"{r['alpha']:.2f}\n+-{half:.2f}{mark}", ha="center", va="center",
-                fontsize=6, bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1})  # fmt: skip
+        ax.text(
+            j,
+            i,
+            f"{r['alpha']:.2f}\n+-{half:.2f}{mark}",
+            ha="center",
+            va="center",
+            fontsize=6,
+            bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1},
+        )
     ax.set_xticks(range(dens.size), [f"{d:g}" for d in dens])
     ax.set_yticks(range(land.size), [f"{v:g}" for v in land])
     ax.set_xlabel("density")
@@ -40,20 +47,46 @@ def main(snakemake):
     labels = [f"rho {r.density:g}\np {r.p:g}, r {r.wall_roughness:g}" for r in checks.itertuples()]
     x = np.arange(len(checks))
     err = np.vstack([checks["alpha"] - checks["alpha_low"], checks["alpha_high"] - checks["alpha"]])
-    bx.errorbar(x - 0.1, checks["alpha"], yerr=err, marker="o", ls="none", color="C0",
-                capsize=2, label="alpha")  # fmt: skip
+    bx.errorbar(
+        x - 0.1,
+        checks["alpha"],
+        yerr=err,
+        marker="o",
+        ls="none",
+        color="C0",
+        capsize=2,
+        label="alpha",
+    )
     bx.axhline(4 / 3, color="C0", ls=":", lw=1)
     cx = bx.twinx()
-    err = np.vstack([checks["coherence"] - checks["coherence_low"],
-                     checks["coherence_high"] - checks["coherence"]])  # fmt: skip
-    cx.errorbar(x + 0.1, checks["coherence"], yerr=err, marker="s", ls="none", color="C3",
-                capsize=2, label="coherence")  # fmt: skip
+    err = np.vstack(
+        [
+            checks["coherence"] - checks["coherence_low"],
+            checks["coherence_high"] - checks["coherence"],
+        ]
+    )
+    cx.errorbar(
+        x + 0.1,
+        checks["coherence"],
+        yerr=err,
+        marker="s",
+        ls="none",
+        color="C3",
+        capsize=2,
+        label="coherence",
+    )
     cx.axhline(snakemake.params.coherence_min, color="C3", ls=":", lw=1)
     cx.set_ylim(-0.05, 1.05)
     cx.set_ylabel("ridge coherence after 500 steps", color="C3")
     for xi, (_, r) in zip(x, checks.iterrows(), strict=True):
-        bx.text(xi, 0.02, f"{r['velocity']:+.3f}\n{r['pattern']}", transform=bx.get_xaxis_transform(),
-                ha="center", fontsize=6)  # fmt: skip
+        bx.text(
+            xi,
+            0.02,
+            f"{r['velocity']:+.3f}\n{r['pattern']}",
+            transform=bx.get_xaxis_transform(),
+            ha="center",
+            fontsize=6,
+        )
     bx.set_xticks(x, labels, fontsize=6)
     bx.set_ylabel("spectrum exponent alpha", color="C0")
     bx.set_title("dissipation p and wall roughness r (numbers: speed, rows/step)")

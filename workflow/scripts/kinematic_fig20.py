@@ -34,8 +34,16 @@ def main(snakemake):
     a.set_title("(a) plug and gap densities")
     a.legend(fontsize=8)
 
-    band(b, dens["density"], dens, "q", marker="o", color="k", ls="none",
-         label=f"mean flux q ({level} % CI)")  # fmt: skip
+    band(
+        b,
+        dens["density"],
+        dens,
+        "q",
+        marker="o",
+        color="k",
+        ls="none",
+        label=f"mean flux q ({level} % CI)",
+    )
     b.plot(fit["density"], fit["q_fit"], color="0.5", lw=1)
     for _, r in waves.iterrows():
         b.plot([r["rho_gap"], r["rho_plug"]], [r["q_gap"], r["q_plug"]], color="C2", lw=0.8)
@@ -47,12 +55,37 @@ def main(snakemake):
     b.legend(fontsize=8)
 
     band(c, waves["density"], waves, "velocity", marker="o", color="k", label="c (ridge)")
-    band(c, waves["density"] - 0.008, waves, "c_upper", marker="^", color="C3", ls="none",
-         label="upper front")  # fmt: skip
-    band(c, waves["density"] + 0.008, waves, "c_lower", marker="v", color="C0", ls="none",
-         label="lower front")  # fmt: skip
-    band(c, waves["density"], waves, "c_rh", marker="s", color="C2", ls="none", mfc="none",
-         label="(q_plug - q_gap) / (rho_plug - rho_gap)")  # fmt: skip
+    band(
+        c,
+        waves["density"] - 0.008,
+        waves,
+        "c_upper",
+        marker="^",
+        color="C3",
+        ls="none",
+        label="upper front",
+    )
+    band(
+        c,
+        waves["density"] + 0.008,
+        waves,
+        "c_lower",
+        marker="v",
+        color="C0",
+        ls="none",
+        label="lower front",
+    )
+    band(
+        c,
+        waves["density"],
+        waves,
+        "c_rh",
+        marker="s",
+        color="C2",
+        ls="none",
+        mfc="none",
+        label="(q_plug - q_gap) / (rho_plug - rho_gap)",
+    )
     cong = fit[fit["density"] >= waves["density"].min()]
     c.plot(cong["density"], cong["slope"], color="0.5", lw=1, label="dq/drho of the mean flux")
     c.axhline(0, color="0.8", lw=0.8)

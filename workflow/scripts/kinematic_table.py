@@ -31,22 +31,30 @@ def main(snakemake):
     log_to(snakemake)
     p = snakemake.params
     runs = pd.concat(
-        [read_frame(path).assign(point=point) for path, point in
-         zip(snakemake.input, p.points, strict=True)],
+        [
+            read_frame(path).assign(point=point)
+            for path, point in zip(snakemake.input, p.points, strict=True)
+        ],
         ignore_index=True,
-    )  # fmt: skip
+    )
     rows = []
     for point, grp in runs.groupby("point", sort=False):
         row = {"point": point, **{a: float(grp[a].iloc[0]) for a in p.axes}, "n_runs": len(grp)}
         for m in MEASURES:
-            ci = velocity_ci(grp[m], confidence=p.confidence, n_resamples=p.n_resamples,
-                             seed=p.seed)  # fmt: skip
+            ci = velocity_ci(
+                grp[m], confidence=p.confidence, n_resamples=p.n_resamples, seed=p.seed
+            )
             row.update({m: ci.estimate, f"{m}_low": ci.low, f"{m}_high": ci.high})
         for m in PLUG_MEASURES:
             if m not in grp:  # tables made before the plug analysis
                 continue
-            ci = velocity_ci(grp[m], confidence=p.confidence, n_resamples=p.n_resamples,
-                             seed=p.seed, nan_policy="omit")  # fmt: skip
+            ci = velocity_ci(
+                grp[m],
+                confidence=p.confidence,
+                n_resamples=p.n_resamples,
+                seed=p.seed,
+                nan_policy="omit",
+            )
             row.update({m: ci.estimate, f"{m}_low": ci.low, f"{m}_high": ci.high})
         row["alpha_fit_se"] = float(np.sqrt((grp["alpha_se"] ** 2).mean() / len(grp)))
         row["speed_ok_runs"] = int((grp["status"] == "ok").sum())
@@ -66,15 +74,22 @@ def main(snakemake):
     if "fit" in snakemake.output.keys():
         table = table.sort_values("density")
         per = [runs.loc[runs["point"] == pt, "q"].to_numpy() for pt in table["point"]]
-        fit = fit_flux(table["density"], per, n_resamples=p.n_resamples,
-                       confidence=p.confidence, seed=p.seed)  # fmt: skip
+        fit = fit_flux(
+            table["density"], per, n_resamples=p.n_resamples, confidence=p.confidence, seed=p.seed
+        )
         curve = pd.DataFrame(
             {"density": fit.grid, "q_fit": fit.value, "q_fit_low": fit.value_low,
              "q_fit_high": fit.value_high, "slope": fit.slope, "slope_low": fit.slope_low,
              "slope_high": fit.slope_high}
         )  # fmt: skip
-        at = fit_flux(table["density"], per, grid=table["density"], n_resamples=p.n_resamples,
-                      confidence=p.confidence, seed=p.seed)  # fmt: skip
+        at = fit_flux(
+            table["density"],
+            per,
+            grid=table["density"],
+            n_resamples=p.n_resamples,
+            confidence=p.confidence,
+            seed=p.seed,
+        )
         z = 1.959963984540054
         comp = table[
             ["point", "density", "velocity", "velocity_low", "velocity_high", "waves", "pattern"]

@@ -38,10 +38,20 @@ def spectrum(ax, grid):
     fit = spectra.spectrum_exponent(freqs, power, *protocol.PIPE_FIT)
     ax.loglog(freqs[1:], power[1:], lw=0.8, color="0.3", label="segment density, this run")
     f = np.geomspace(*protocol.PIPE_FIT, 20)
-    ax.loglog(f, fit.amplitude * f ** (-fit.alpha), "r-", lw=2,
-              label=f"fit: f^-{fit.alpha:.2f} (s.e. {fit.stderr:.2f})")  # fmt: skip
-    ax.loglog(f, fit.amplitude * f ** (-4 / 3) * (f[0] ** (4 / 3 - fit.alpha)), "b--", lw=1,
-              label="f^-4/3 (Peng and Herrmann)")  # fmt: skip
+    ax.loglog(
+        f,
+        fit.amplitude * f ** (-fit.alpha),
+        "r-",
+        lw=2,
+        label=f"fit: f^-{fit.alpha:.2f} (s.e. {fit.stderr:.2f})",
+    )
+    ax.loglog(
+        f,
+        fit.amplitude * f ** (-4 / 3) * (f[0] ** (4 / 3 - fit.alpha)),
+        "b--",
+        lw=1,
+        label="f^-4/3 (Peng and Herrmann)",
+    )
     ax.axvspan(*protocol.PIPE_FIT, color="r", alpha=0.07)
     ax.set_xlabel("frequency (1 / step)")
     ax.set_ylabel("power")

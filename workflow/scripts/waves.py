@@ -25,9 +25,19 @@ def waves(paths, points, sweep, out):
         params = read_meta(path).get("params", {})
         for seed, grid in spacetime_grids(path):
             summary = pipe_wave_summary(grid)
-            rows.append({"sweep": sweep, "point": point, "seed": seed, **summary,
-                         **{k: params[k] for k in ("density", "landing", "p", "g",
-                                                   "wall_roughness") if k in params}})  # fmt: skip
+            rows.append(
+                {
+                    "sweep": sweep,
+                    "point": point,
+                    "seed": seed,
+                    **summary,
+                    **{
+                        k: params[k]
+                        for k in ("density", "landing", "p", "g", "wall_roughness")
+                        if k in params
+                    },
+                }
+            )
             logging.info("%s seed %d: %s", point, seed, summary)
     frame = pd.DataFrame(rows)
     write_table(frame, out, {"sweep": sweep, "protocol": "lga.studies.pipe.pipe_wave_summary"})

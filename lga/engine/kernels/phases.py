@@ -528,8 +528,10 @@ def _cell(plane, r, c, npad):
 
 #: (row, column) offset of the neighbour in direction d of a cell in an even (0) or odd (1)
 #: column: lga.model.lattice.neighbour_offset as a table the compiled code reads
-OFFSETS = np.array([[(0, 0)] + [neighbour_offset(d, parity) for d in range(1, 7)]
-                    for parity in (0, 1)], dtype=np.int64)  # fmt: skip
+OFFSETS = np.array(
+    [[(0, 0)] + [neighbour_offset(d, parity) for d in range(1, 7)] for parity in (0, 1)],
+    dtype=np.int64,
+)
 
 
 @kernel

@@ -245,8 +245,22 @@ def run(rules, state, geo, thr, rec, cnt, work, dec, step0, nsteps, total_steps,
         done = step0 + nsteps
         for t in range(step0 + 1, step0 + nsteps + 1):
             S = work.buf[1 - cur]  # a view: no reference counting in run
-            o, rng = step(rules, thr, geo, work.buf[cur], S, work.act[cur], work.act[1 - cur],
-                          work, rng, dec, t - 1, lb0, lb1, ticks)  # fmt: skip
+            o, rng = step(
+                rules,
+                thr,
+                geo,
+                work.buf[cur],
+                S,
+                work.act[cur],
+                work.act[1 - cur],
+                work,
+                rng,
+                dec,
+                t - 1,
+                lb0,
+                lb1,
+                ticks,
+            )
             c4 = tsc() if timed else 0
             cur = 1 - cur
             if OUT and o > 0:

@@ -114,9 +114,17 @@ def load_journal(journal: Path, key: str):
     return plans, data
 
 
-def drive(spec: dict, journal: str, out: Mapping[str, str], *, workers: int = 1,
-          confidence: float = 0.95, n_resamples: int = 2000, seed: int = 0,
-          log=print) -> dict:  # fmt: skip
+def drive(
+    spec: dict,
+    journal: str,
+    out: Mapping[str, str],
+    *,
+    workers: int = 1,
+    confidence: float = 0.95,
+    n_resamples: int = 2000,
+    seed: int = 0,
+    log=print,
+) -> dict:
     """Run an adaptive sweep's rounds until every slice has stopped; write its tables.
 
     ``spec``: the sweep (keys ``name``, ``scene``, ``fixed``, ``slices``, ``design`` (a
@@ -139,9 +147,17 @@ def drive(spec: dict, journal: str, out: Mapping[str, str], *, workers: int = 1,
     plans, data = load_journal(folder, key)
     if not plans and folder.exists():
         shutil.rmtree(folder)  # rounds of another design, seed or model: start anew
-    common = dict(sweep=spec["name"], scene=spec["scene"], fixed=spec["fixed"],
-                  slices=spec["slices"], design=design, master_seed=spec["master_seed"],
-                  steps=spec["steps"], cells=spec["cells"], confidence=confidence)  # fmt: skip
+    common = dict(
+        sweep=spec["name"],
+        scene=spec["scene"],
+        fixed=spec["fixed"],
+        slices=spec["slices"],
+        design=design,
+        master_seed=spec["master_seed"],
+        steps=spec["steps"],
+        cells=spec["cells"],
+        confidence=confidence,
+    )
     if not plans:
         plan = {**make_plan(**common, round_index=0, data=None, previous=None), "key": key}
         data = pd.DataFrame({"slice": pd.Series([], dtype=object)})
@@ -156,12 +172,12 @@ def drive(spec: dict, journal: str, out: Mapping[str, str], *, workers: int = 1,
             plan = plans[-1]
             r = plan["round"]
             t0 = time.perf_counter()
-            tasks = [(plan, j, str(folder / f"r{r}" / f"job{j}"), spec)
-                     for j in range(len(plan["jobs"]))]  # fmt: skip
+            tasks = [
+                (plan, j, str(folder / f"r{r}" / f"job{j}"), spec) for j in range(len(plan["jobs"]))
+            ]
             if workers > 1 and len(tasks) > 1 and pool is None:
                 pool = multiprocessing.get_context("spawn").Pool(workers)
-            texts = pool.map(_run_task, tasks) if pool and len(tasks) > 1 else map(
-                _run_task, tasks)  # fmt: skip
+            texts = pool.map(_run_task, tasks) if pool and len(tasks) > 1 else map(_run_task, tasks)
             for text in texts:
                 if text:
                     log(text)
@@ -171,19 +187,30 @@ def drive(spec: dict, journal: str, out: Mapping[str, str], *, workers: int = 1,
             data = data.reset_index(drop=True)
             nxt = {**make_plan(**common, round_index=r + 1, data=data, previous=plan),
                    "key": key}  # fmt: skip
-            write_table(data, folder / f"data{r + 1}.parquet",
-                        {"sweep": spec["name"], "round": r + 1})  # fmt: skip
+            write_table(
+                data, folder / f"data{r + 1}.parquet", {"sweep": spec["name"], "round": r + 1}
+            )
             _write_json(folder / f"plan{r + 1}.json", nxt)
             plans.append(nxt)
             states = {name: sl["state"] for name, sl in nxt["slices"].items()}
-            log(f"round {r}: {plan['runs']} runs in {time.perf_counter() - t0:.2f} s; "
-                f"next {nxt['runs']} runs; slices {states}")  # fmt: skip
+            log(
+                f"round {r}: {plan['runs']} runs in {time.perf_counter() - t0:.2f} s; "
+                f"next {nxt['runs']} runs; slices {states}"
+            )
     finally:
         if pool is not None:
             pool.close()
             pool.join()
-    write_tables(plans[-1], data, design, spec, out, confidence=confidence,
-                 n_resamples=n_resamples, seed=seed)  # fmt: skip
+    write_tables(
+        plans[-1],
+        data,
+        design,
+        spec,
+        out,
+        confidence=confidence,
+        n_resamples=n_resamples,
+        seed=seed,
+    )
     return plans[-1]
 
 
@@ -208,8 +235,7 @@ def write_tables(plan, data, design: Design, spec, out, *, confidence, n_resampl
     crit = critical_rows(plan, design, confidence)
     for row in crit:
         runs = data[data["slice"] == row["slice"]].rename(columns={design.axis: "density"})
-        peak = peak_flow_density(runs, n_resamples=n_resamples, confidence=confidence,
-                                 seed=seed)  # fmt: skip
+        peak = peak_flow_density(runs, n_resamples=n_resamples, confidence=confidence, seed=seed)
         row.update({PEAK_NAMES.get(k, f"rho_peak_{k}"): v for k, v in peak.items()})
     # the slices' axis values with the types of the run table (the plans hold canonical text)
     first = data.drop_duplicates("slice").set_index("slice")
@@ -230,22 +256,34 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="lga adapt", description="Adaptive sweeps.")
     sub = ap.add_subparsers(dest="command", required=True)
     run = sub.add_parser("drive", help="run an adaptive sweep's rounds and write its tables")
-    run.add_argument("--spec", required=True,
-                     help="JSON of the sweep (see lga.sweeps.adapt.driver.drive)")  # fmt: skip
+    run.add_argument(
+        "--spec", required=True, help="JSON of the sweep (see lga.sweeps.adapt.driver.drive)"
+    )
     run.add_argument("--journal", required=True, help="folder of the rounds")
     for table in ("summary", "critical", "rounds"):
         run.add_argument(f"--{table}", required=True, help=f"path of the {table} table")
-    run.add_argument("--workers", type=int, default=1,
-                     help="worker processes that run a round's points (1: this process)")  # fmt: skip
+    run.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="worker processes that run a round's points (1: this process)",
+    )
     run.add_argument("--confidence", type=float, default=0.95)
     run.add_argument("--n-resamples", type=int, default=2000)
     run.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     out = {"summary": args.summary, "critical": args.critical, "rounds": args.rounds}
-    plan = drive(json.loads(args.spec), args.journal, out, workers=args.workers,
-                 confidence=args.confidence, n_resamples=args.n_resamples, seed=args.seed,
-                 log=lambda text: print(text, flush=True))  # fmt: skip
+    plan = drive(
+        json.loads(args.spec),
+        args.journal,
+        out,
+        workers=args.workers,
+        confidence=args.confidence,
+        n_resamples=args.n_resamples,
+        seed=args.seed,
+        log=lambda text: print(text, flush=True),
+    )
     states = {name: sl["state"] for name, sl in plan["slices"].items()}
     print(f"{plan['round']} rounds in {time.perf_counter() - t0:.2f} s; slices {states}")
     return 0

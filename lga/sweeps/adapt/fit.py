@@ -248,8 +248,9 @@ def fit_entry(x, y, design: Design, slice_round: int, confidence: float) -> dict
     """A slice's fit after a round: :func:`profile_ci` at :func:`interval_level`."""
     level = interval_level(confidence, design.calibration)
     scale = 1.0 + design.small_sample / max(len(x), 1)
-    fit = profile_ci(x, y, design.low, design.high, confidence=level,
-                     w_min=design.resolution, scale=scale)  # fmt: skip
+    fit = profile_ci(
+        x, y, design.low, design.high, confidence=level, w_min=design.resolution, scale=scale
+    )
     return {"round": slice_round, "runs": int(len(x)), **fit}
 
 

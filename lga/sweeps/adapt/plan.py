@@ -125,16 +125,26 @@ def critical_rows(plan: Mapping[str, Any], design: Design, confidence: float) ->
     for name, sl in plan["slices"].items():
         last = sl["history"][-1]
         met = decide(sl["history"], last["runs"], design) == "met"
-        rows.append({
-            "slice": name, **sl["values"],
-            "rho_c": last["rho_c"], "rho_c_low": last["low"], "rho_c_high": last["high"],
-            "rho_c_halfwidth": last["halfwidth"], "rho_c_width": last["width"],
-            "rho_c_status": last["status"], "rho_c_method": INTERVAL,
-            "rho_c_n_runs": last["runs"], "rho_c_n_densities": last["n_values"],
-            "target_halfwidth": design.halfwidth, "target_met": met,
-            "max_runs": design.max_runs, "rounds": len(sl["history"]),
-            "confidence": confidence,
-        })  # fmt: skip
+        rows.append(
+            {
+                "slice": name,
+                **sl["values"],
+                "rho_c": last["rho_c"],
+                "rho_c_low": last["low"],
+                "rho_c_high": last["high"],
+                "rho_c_halfwidth": last["halfwidth"],
+                "rho_c_width": last["width"],
+                "rho_c_status": last["status"],
+                "rho_c_method": INTERVAL,
+                "rho_c_n_runs": last["runs"],
+                "rho_c_n_densities": last["n_values"],
+                "target_halfwidth": design.halfwidth,
+                "target_met": met,
+                "max_runs": design.max_runs,
+                "rounds": len(sl["history"]),
+                "confidence": confidence,
+            }
+        )
     return rows
 
 
@@ -143,10 +153,18 @@ def round_rows(plan: Mapping[str, Any], design: Design) -> list[dict]:
     rows = []
     for name, sl in plan["slices"].items():
         for h in sl["history"]:
-            rows.append({
-                "slice": name, **sl["values"], "round": h["round"], "runs": h["runs"],
-                "rho_c": h["rho_c"], "rho_c_low": h["low"], "rho_c_high": h["high"],
-                "rho_c_halfwidth": h["halfwidth"], "met": h["halfwidth"] <= design.halfwidth,
-                "target_halfwidth": design.halfwidth,
-            })  # fmt: skip
+            rows.append(
+                {
+                    "slice": name,
+                    **sl["values"],
+                    "round": h["round"],
+                    "runs": h["runs"],
+                    "rho_c": h["rho_c"],
+                    "rho_c_low": h["low"],
+                    "rho_c_high": h["high"],
+                    "rho_c_halfwidth": h["halfwidth"],
+                    "met": h["halfwidth"] <= design.halfwidth,
+                    "target_halfwidth": design.halfwidth,
+                }
+            )
     return rows
