@@ -13,6 +13,8 @@ from lga.engine import simulate as engine
 from lga.options import RunOptions
 from lga.sim import run_scene
 
+from . import helpers
+
 CASES = {
     "jam, random fill": ("jam", {"H": 120, "density": 0.3}, 600),
     "jam, dense, stops when jammed": ("jam", {"H": 120, "density": 0.8}, 600),
@@ -126,3 +128,41 @@ def test_quiet_words_are_skipped_on_large_grids_without_wrap():
     assert not engine.rules_for(build("jam", resolve("jam", {})), probs, True).quiet  # 80 words
     pipe = build("pipe", resolve("pipe", {"H": 4000, "W": 400, "density": 0.1}))
     assert not engine.rules_for(pipe, probs, False).quiet  # periodic
+
+
+def _call_local_rules(rules, thr, S, L, F, Q, rng, pool, dec, h, w, nw):
+    return kernels.local_rules(rules, thr, S, L, F, Q, rng, pool, dec, 0, h, w, nw)
+
+
+def test_a_quiet_word_is_skipped_and_a_flagged_one_is_stepped():
+    """The skip itself, not only its result: a word of head-on pairs (channels 1 and 4 in all
+    64 cells: a pair always turns by +-60 degrees when stepped) is left as it is when its flags
+    say quiet, and marked in Q; the same word with a mover flag is stepped and changes. (The
+    tests above compare runs with and without the skip, which a skip that never happens would
+    pass.)"""
+    geo = helpers.walled_geometry(200, 8)
+    probs = engine.Probabilities(0.0, 0.0, 0.0, 0.5)
+    rules = engine.rules_for(geo, probs, False)._replace(quiet=True)
+    assert rules.quiet and rules.collisions and not (rules.periodic_y or rules.periodic_x)
+    thr = probs.kernel_thresholds(200)
+    nw = engine.words_per_column(200)
+    npad = nw + 2
+    x = (3 + 1) * npad + 1 + 1  # column 3, word 1: rows 64-127, all fluid
+    local = numba.njit(_call_local_rules)
+    results = {}
+    for flag in (0, kernels.A_MOVE):
+        S = np.zeros((7, (8 + 2) * npad), dtype=np.uint64)
+        S[1, x] = S[4, x] = np.uint64(0xFFFFFFFFFFFFFFFF)
+        F = np.zeros(S.shape[1], dtype=np.uint8)
+        F[x] = flag
+        Q = np.zeros(S.shape[1], dtype=np.uint8)
+        L = np.zeros(S.shape[1], dtype=np.uint64)
+        pool = np.zeros(kernels.RNG_WORDS - 1, dtype=np.uint64)
+        dec = np.zeros((1, 1, 1, 1), dtype=np.uint64)
+        local(rules, thr, S, L, F, Q, np.uint64(12345), pool, dec, 200, 8, nw)
+        results[flag] = (S[:, x].copy(), int(Q[x]))
+    skipped, stepped = results[0], results[kernels.A_MOVE]
+    assert skipped[1] == 1 and stepped[1] == 0
+    assert skipped[0][1] == skipped[0][4] == 0xFFFFFFFFFFFFFFFF  # untouched
+    assert stepped[0][1] != 0xFFFFFFFFFFFFFFFF and stepped[0][4] != 0xFFFFFFFFFFFFFFFF
+    assert int(sum(bin(int(v)).count("1") for v in stepped[0])) == 128  # mass kept
