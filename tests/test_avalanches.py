@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import stats
+from scipy import optimize, stats
 
 from lga.analysis.avalanches import (
     LawFit,
@@ -269,9 +269,15 @@ def test_compare_size_laws_prefers_exp_d2_for_exp_d2_data():
     assert r.delta_aic == pytest.approx(r.divergence.aic - r.exp_law.aic)
     assert r.exp_law.aic == pytest.approx(r.exp_law.chi2 + 4)
     assert r.divergence.aic == pytest.approx(r.divergence.chi2 + 6)
-    for name, truth in (("a", 1.0), ("c", 0.05)):
+    # the Wald s.e. the tolerance is built from, checked against (X' W X)^-1 of the linear
+    # model computed here, so that a wide reported interval cannot loosen the check
+    X = np.column_stack([np.ones(WIDTHS.size), WIDTHS**2])
+    cov = np.linalg.inv(X.T @ X / 0.03**2)
+    for i, (name, truth) in enumerate((("a", 1.0), ("c", 0.05))):
         ci = r.exp_law.params[name]
-        assert abs(ci.estimate - truth) < 4 * (ci.high - ci.low) / (2 * Z95)
+        se = (ci.high - ci.low) / (2 * Z95)
+        assert se == pytest.approx(np.sqrt(cov[i, i]), rel=1e-9)
+        assert abs(ci.estimate - truth) < 4 * se
 
 
 def test_compare_size_laws_prefers_divergence_for_divergence_data():
@@ -288,7 +294,19 @@ def test_compare_size_laws_prefers_divergence_for_divergence_data():
     assert dc.low <= 11.0 <= dc.high and abs(dc.estimate - 11.0) < dc.high - dc.low
     assert dc.low > WIDTHS.max()
     g = r.divergence.params["gamma"]
-    assert abs(g.estimate - 1.0) < 4 * (g.high - g.low) / (2 * Z95)
+    se = (g.high - g.low) / (2 * Z95)
+    # the s.e. of gamma against a three-parameter least-squares fit of the same law in ln <s>
+    # (scipy.optimize.curve_fit, absolute sigma 0.05): the same Jacobian, found independently
+    _, cov = optimize.curve_fit(
+        lambda x, lna, gamma, d_c: lna - gamma * np.log(d_c - x),
+        WIDTHS,
+        np.log(mm),
+        p0=(np.log(100.0), 1.0, 11.0),
+        sigma=np.full(WIDTHS.size, 0.05),
+        absolute_sigma=True,
+    )
+    assert se == pytest.approx(np.sqrt(cov[1, 1]), rel=1e-3)
+    assert abs(g.estimate - 1.0) < 4 * se
 
 
 def test_compare_size_laws_open_profile_and_errors():

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import stats
+from scipy import optimize, stats
 
 from lga.analysis.discharge import (
     BeverlooFit,
@@ -151,11 +151,43 @@ def beverloo_rates(C, k, beta, seeds=20, noise=0.05, seed=0, widths=WIDTHS):
     return [qi * (1 + noise * rng.standard_normal(seeds)) for qi in q]
 
 
-def check_param(p, truth, n_se=4.0):
-    """Estimate within n_se bootstrap s.e. of the truth; interval ordered and containing it."""
+def check_param(p, truth, n_se=4.0, se_expected=None):
+    """Estimate within n_se bootstrap s.e. of the truth; interval ordered and containing it.
+
+    With ``se_expected`` (the s.e. of the weighted least-squares fit, :func:`expected_se`) the
+    reported s.e. must agree with it within a third, so that an inflated s.e. cannot widen
+    the tolerance above: the bootstrap over 20 seeds with 200 resamples has a Monte Carlo error
+    of about 5 % on its s.e., and the fits here agree with the least-squares s.e. within 6 %.
+    """
     assert isinstance(p, Param) and p.method == "bootstrap-percentile"
     assert p.low <= p.estimate <= p.high and p.se > 0
     assert abs(p.estimate - truth) < n_se * p.se
+    if se_expected is not None:
+        assert 0.75 * se_expected < p.se < 1.33 * se_expected, (p.se, se_expected)
+
+
+def expected_se(widths, rates, beta=None):
+    """S.e. of C, k (and beta if ``beta`` is None: free) of Q = C (D - k)^beta fitted by
+    weighted least squares to the per-width mean rates, weights their standard errors
+    (``scipy.optimize.curve_fit`` with ``absolute_sigma``): an estimate independent of the
+    bootstrap of :func:`lga.analysis.discharge.fit_beverloo`."""
+    d = np.asarray(widths, dtype=float)
+    mean = np.array([np.mean(r) for r in rates])
+    sem = np.array([np.std(r, ddof=1) / np.sqrt(len(r)) for r in rates])
+    if beta is None:
+        _, cov = optimize.curve_fit(
+            lambda x, C, k, b: C * (x - k) ** b,
+            d,
+            mean,
+            p0=(0.5, 1.0, 1.2),
+            sigma=sem,
+            absolute_sigma=True,
+        )
+        return dict(zip(("C", "k", "beta"), np.sqrt(np.diag(cov)), strict=True))
+    _, cov = optimize.curve_fit(
+        lambda x, C, k: C * (x - k) ** beta, d, mean, p0=(0.5, 1.0), sigma=sem, absolute_sigma=True
+    )
+    return dict(zip(("C", "k"), np.sqrt(np.diag(cov)), strict=True))
 
 
 def test_fit_beverloo_beta_one():
@@ -183,10 +215,12 @@ def test_fit_beverloo_beta_three_halves():
     # Q = 0.5 (D - 1.2)^1.5: the free exponent is within 4 s.e. of 3/2 and the fixed fit
     # recovers C and k. Under beta = 3/2 the chi2 gain of the free fit is chi2(1), below 8.8
     # with probability 0.997, i.e. delta AIC = gain - 2 < 6.8.
-    r = fit_beverloo(WIDTHS, beverloo_rates(0.5, 1.2, 1.5, seed=4), n_resamples=200, seed=2)
-    check_param(r.free.beta, 1.5)
-    check_param(r.fixed.C, 0.5)
-    check_param(r.fixed.k, 1.2)
+    rates = beverloo_rates(0.5, 1.2, 1.5, seed=4)
+    r = fit_beverloo(WIDTHS, rates, n_resamples=200, seed=2)
+    free, fixed = expected_se(WIDTHS, rates), expected_se(WIDTHS, rates, beta=1.5)
+    check_param(r.free.beta, 1.5, se_expected=free["beta"])
+    check_param(r.fixed.C, 0.5, se_expected=fixed["C"])
+    check_param(r.fixed.k, 1.2, se_expected=fixed["k"])
     assert r.delta_aic < 6.8
     assert r.fixed.chi2 >= r.free.chi2  # nested: the free fit is never worse
     assert r.f_stat is not None and r.f_pvalue > 0.003
@@ -241,8 +275,9 @@ def test_fit_beverloo_goodness_of_fit_and_wall_free_range():
     assert wall_free.n_widths == 6 and wall_free.n_excluded == 4
     assert wall_free.free.dof == 3 and wall_free.fixed.dof == 4
     assert not wall_free.free.rejected and wall_free.free.pvalue > 0.05
-    check_param(wall_free.free.beta, 1.0)
-    check_param(wall_free.free.k, 1.2)
+    part = expected_se(WIDTHS[:6], rates[:6])  # the widths D <= 8
+    check_param(wall_free.free.beta, 1.0, se_expected=part["beta"])
+    check_param(wall_free.free.k, 1.2, se_expected=part["k"])
     # beta = 3/2 on linear data: rejected
     assert wall_free.fixed.rejected and wall_free.fixed.pvalue < 1e-6
     with pytest.raises(ValueError, match="max_width"):

@@ -610,8 +610,14 @@ def test_peak_flow_density_triangle():
     se = 0.05 / np.sqrt(30)
     assert abs(res["flow_peak"] - 0.5) < 4 * se
     assert res["flow_low"] <= res["flow_peak"] <= res["flow_high"]
-    # percentile interval of the peak mean ~ +-1.96 SE; allow a factor 2 either way
-    assert 2 * 1.96 * se / 2 < res["flow_high"] - res["flow_low"] < 2 * 1.96 * se * 2
+    # The percentile interval of the peak mean is about +-1.96 of the sample's own standard error
+    # (the bootstrap resamples the data, so its width follows the sample's spread, not the true
+    # sd); its Monte Carlo error with 1000 resamples is a few per cent. +-12 % keeps a 95 %
+    # interval and refuses a 90 % one (0.84 of the width) or a 68 % one (0.51).
+    peak = triangular_flow(30, seed=4).query("density == 0.2")["flow_rate"]
+    se_hat = peak.std(ddof=1) / np.sqrt(peak.size)
+    width = res["flow_high"] - res["flow_low"]
+    assert width == pytest.approx(2 * 1.96 * se_hat, rel=0.12)
     assert res["method"] == "stratified-bootstrap-percentile"
     assert (res["n_runs"], res["n_densities"]) == (600, 20)
 

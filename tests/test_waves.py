@@ -381,16 +381,18 @@ def test_velocity_ci_degenerate_cases_are_labelled():
 
 
 def test_velocity_ci_of_spread_values():
-    """30 values from N(-0.2, 0.05): the 95 % CI of the mean has half-width about
-    1.96 * 0.05 / sqrt(30) = 0.018 (the bootstrap's own error and the sample sd's put it within
-    +-30 %), contains the estimate, and the same seed gives the same interval."""
+    """30 values from N(-0.2, 0.05): the 95 % CI of the mean has half-width about 1.96 times the
+    bootstrap's standard error, the sample's sd x sqrt((n - 1) / n) / sqrt(n) (the bootstrap
+    resamples the sample); its Monte Carlo error with 2000 resamples is 2-3 %, so +-8 % holds a
+    95 % interval and refuses a 90 % one (0.84 of the half-width). It contains the estimate, and
+    the same seed gives the same interval."""
     v = np.random.default_rng(9).normal(-0.2, 0.05, 30)
     ci = velocity_ci(v, seed=1)
     assert ci.method == "bootstrap-bca" and ci.n == 30
     assert ci.low < ci.estimate < ci.high
     assert ci.estimate == pytest.approx(v.mean())
-    half = 1.96 * v.std(ddof=1) / np.sqrt(30)
-    assert (ci.high - ci.low) / 2 == pytest.approx(half, rel=0.3)
+    half = 1.96 * v.std(ddof=0) / np.sqrt(30)
+    assert (ci.high - ci.low) / 2 == pytest.approx(half, rel=0.08)
     assert velocity_ci(v, seed=1) == ci
 
 
