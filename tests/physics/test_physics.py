@@ -143,10 +143,14 @@ def test_pipe_waves_travel_upward_coherently_and_merge():
 
     Per run (lga.studies.pipe.pipe_wave_summary): the speed of the space-time ridge, its coherence
     after 500 steps, the shock counts early and late. The 95 % bootstrap CI of the mean speed
-    over runs must exclude 0 on the upward side; the mean coherence must exceed 0.3, where pure
-    noise gives |R| < 5 / sqrt(samples) ~ 0.01 (lga.analysis.waves tests) and a rigidly carried pattern
-    gives 1; shocks merge: the late count is below the early one, by more than 3 standard
-    errors of the paired difference over runs."""
+    over runs must exclude 0 on the upward side; the mean coherence must exceed that of a pipe
+    without waves (below), where pure noise gives |R| < 5 / sqrt(samples) ~ 0.01
+    (lga.analysis.waves tests) and a rigidly carried pattern gives 1; shocks merge: the late count is below the early one, by more than 3 standard
+    errors of the paired difference over runs.
+
+    The coherence bound is the pipe's documented no-wave case (rho 0.5: no coherent waves, the
+    speed's CI spans 0, coherence 0.43-0.46; docs/validation.md): the mean over runs must exceed
+    0.46 by 3 standard errors, so a pattern as incoherent as that case fails."""
     from lga.analysis.waves import velocity_ci
     from lga.observables import row_density
     from lga.studies.pipe import pipe_wave_summary
@@ -167,8 +171,16 @@ def test_pipe_waves_travel_upward_coherently_and_merge():
         f"+- {alpha.std(ddof=1) / np.sqrt(len(alpha)):.2f}"
     )
     assert v.high < 0
-    assert coh.mean() > 0.3
+    assert coh.mean() - 3 * coh.std(ddof=1) / np.sqrt(len(coh)) > NO_WAVE_COHERENCE
     assert change.mean() < -3 * change.std(ddof=1) / np.sqrt(len(change))
+
+
+#: coherence of the pipe's no-wave case (rho 0.5, p 0.1: 0.43-0.46, docs/validation.md)
+NO_WAVE_COHERENCE = 0.46
+
+#: master seed of the calibration checks: streams the calibration of the defaults never saw
+#: (it chose among candidates on master seed 0)
+FRESH_MASTER_SEED = 20270101
 
 
 def _jam_summary(seeds):
@@ -185,7 +197,13 @@ def _jam_summary(seeds):
         res = run_scene(
             "jam",
             {"density": float(rho)},
-            RunOptions(steps=5000, seeds=list(seeds), record_every=0, threads=2),
+            RunOptions(
+                steps=5000,
+                seeds=list(seeds),
+                master_seed=FRESH_MASTER_SEED,
+                record_every=0,
+                threads=2,
+            ),
         )
         s = res.summary()
         frames.append(
@@ -211,7 +229,8 @@ def test_jam_calibration_meets_the_paper():
     rho 0.9-1.0 <= 0.05 of the peak) is checked on 120 runs per density: a 30-run curve's RMSE
     scatters by 0.025 (standard deviation over disjoint seed sets, docs/validation.md) and is
     biased upward by that noise, so 30 runs cannot tell 0.07 from 0.10; at 120 runs the
-    scatter is about 0.012."""
+    scatter is about 0.012. Every run is on :data:`FRESH_MASTER_SEED`, whose streams the
+    calibration never saw (it selected the defaults on master seed 0, seeds 0-119)."""
     summary = _jam_summary(range(120))
     paper = summary[summary.seed < 30]
     crit = critical_density(paper, n_resamples=1000, seed=0)
