@@ -8,7 +8,8 @@
   ``lga_sweep``); :func:`read_frame` (:func:`read_arrow`, :func:`read_many`) its rows;
   :func:`read_npz` the arrays of an ``.npz``, :func:`read_snapshots` a snapshot file with its
   parsed metadata. Parquet files are written with page checksums and read with them verified:
-  a truncated or damaged file raises :class:`CorruptFileError` naming it.
+  a truncated or damaged file, or one written without checksums, raises
+  :class:`CorruptFileError` naming it.
 * :func:`check_output_path` checks, before any work, that a file can be written at a path.
 
 The workflow scripts use these too (``workflow/scripts``).
@@ -242,6 +243,40 @@ class CorruptFileError(ValueError):
         )
 
 
+def _has_page_checksum(path, metadata: pq.FileMetaData) -> bool:
+    """Whether the first page of ``path`` carries a CRC (field 4 of its Thrift page header).
+
+    pyarrow verifies a page's checksum when it has one and reads a page without one silently, so
+    a file written without checksums (by another writer, or a copy made elsewhere) would pass
+    unchecked. The page header is Thrift's compact protocol: fields 1-3 (type, sizes) are i32,
+    each a one-byte field header and a varint; a ``crc`` follows as field 4 when present. A file
+    without rows has nothing to check.
+    """
+    if metadata.num_rows == 0 or metadata.num_row_groups == 0 or metadata.num_columns == 0:
+        return True
+    column = metadata.row_group(0).column(0)
+    offset = column.dictionary_page_offset if column.has_dictionary_page else None
+    offset = column.data_page_offset if offset is None else offset
+    with open(path, "rb") as fh:
+        fh.seek(offset)
+        head = fh.read(64)
+    pos, field = 0, 0
+    while pos < len(head):
+        byte = head[pos]
+        pos += 1
+        if byte == 0 or byte & 0x0F != 5:  # stop, or a field that is not an i32: past the CRC
+            return False
+        field += byte >> 4
+        if byte >> 4 == 0 or field > 4:  # a long-form field id: not one of fields 1-4
+            return False
+        if field == 4:
+            return True
+        while pos < len(head) and head[pos] & 0x80:  # the field's varint
+            pos += 1
+        pos += 1
+    return False
+
+
 @contextmanager
 def _reading(path):
     """Turn a Parquet reader's error about ``path``'s content into :class:`CorruptFileError`
@@ -254,6 +289,12 @@ def _reading(path):
         raise CorruptFileError(path, err) from None
 
 
+def _require_checksums(path, metadata: pq.FileMetaData) -> None:
+    if not _has_page_checksum(path, metadata):
+        reason = "written without page checksums, so its pages cannot be verified"
+        raise CorruptFileError(path, reason)
+
+
 def read_meta(path, key: bytes | str = META_KEY) -> dict:
     """The JSON metadata stored under ``key`` in a Parquet file's schema ({} if absent)."""
     with _reading(path):
@@ -264,6 +305,7 @@ def read_arrow(path, columns=None, filters=None) -> pa.Table:
     """A Parquet file as a pyarrow table, every page checksum verified; raises
     :class:`CorruptFileError` naming the file if it is truncated or damaged."""
     with _reading(path):
+        _require_checksums(path, pq.ParquetFile(path).metadata)
         return pq.read_table(
             path, columns=columns, filters=filters, page_checksum_verification=True
         )
@@ -291,7 +333,9 @@ def read_many(paths, key: bytes | str = META_KEY):
     first = None
     for path in paths:
         with _reading(path):
-            tab = pq.ParquetFile(path, page_checksum_verification=True).read()
+            pf = pq.ParquetFile(path, page_checksum_verification=True)
+            _require_checksums(path, pf.metadata)
+            tab = pf.read()
         first = path if first is None else first
         if tables and tab.schema.names != tables[0].schema.names:
             want, names = tables[0].schema.names, tab.schema.names

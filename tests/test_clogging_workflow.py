@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from lga.analysis.clogging import critical_width_table
+from lga.io import write_parquet
 from lga.sweeps.spec import load_sweeps, merge, read_schema, read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +69,7 @@ def test_clog_times_tables(tmp_path, script):
     traces, summary = [], []
     for point, runs in zip(points, (a, b), strict=True):
         path = tmp_path / f"{point}.parquet"
-        pd.concat(runs).to_parquet(path)
+        write_parquet(pd.concat(runs, ignore_index=True), path, {})  # as lga run writes
         traces.append(path)
         for run in runs:
             exits = run["step"][run["outflow"] > 0]
@@ -82,7 +83,7 @@ def test_clog_times_tables(tmp_path, script):
                     "jammed": left > 0 and steps - last >= quiet,
                 }
             )
-    pd.DataFrame(summary).to_parquet(tmp_path / "summary.parquet")
+    write_parquet(pd.DataFrame(summary), tmp_path / "summary.parquet", {})
     out = {key: tmp_path / f"{key}.parquet" for key in ("runs", "fits", "survival")}
     clog_times.main(traces, tmp_path / "summary.parquet", "s", points, steps, quiet, 0.95, out)
 

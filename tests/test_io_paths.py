@@ -126,3 +126,26 @@ def test_lga_run_on_a_full_disk_leaves_no_output(tmp_path, monkeypatch, capsys):
     assert len(err) == 1 and "could not be written" in err[0] and "removed" in err[0], err
     assert len(calls) == 2
     assert not trace.exists() and not summary.exists() and not list(tmp_path.glob(".*"))
+
+
+# ------------------------------------------------------------------ files without checksums
+@pytest.mark.parametrize("kind", ["ints", "text", "empty"])
+def test_a_file_without_page_checksums_is_refused(tmp_path, kind):
+    """pyarrow verifies a page's CRC only where the page has one: a file written without them
+    was read unchecked. Every reader refuses it, naming the file; the same table with checksums
+    (lga's writer) reads back. An empty table has no page to check."""
+    import pyarrow as pa
+
+    data = {"ints": {"a": [1, 2, 3]}, "text": {"s": ["x", "y", "x"]}, "empty": {"a": []}}[kind]
+    tab = pa.table(data) if kind != "empty" else pa.table({"a": pa.array([], pa.int64())})
+    bare, good = tmp_path / "bare.parquet", tmp_path / "good.parquet"
+    pq.write_table(tab, bare, write_page_checksum=False)
+    io.write_parquet(tab, good, {"k": 1})
+    assert io.read_frame(good).shape[0] == tab.num_rows
+    if kind == "empty":
+        assert io.read_frame(bare).shape[0] == 0
+        return
+    with pytest.raises(io.CorruptFileError, match=f"{bare}: .*without page checksums"):
+        io.read_frame(bare)
+    with pytest.raises(io.CorruptFileError, match="without page checksums"):
+        io.read_many([good, bare])
