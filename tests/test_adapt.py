@@ -288,24 +288,35 @@ def test_driver_rounds_are_deterministic_resumable_and_continue(tmp_path):
     assert first["key"] == driver.journal_key(other) != driver.journal_key(tight)
 
 
-@pytest.mark.slow
-def test_coverage_of_the_adaptive_design():
-    """Coverage study: 1000 adaptive designs on a synthetic logistic truth.
+#: first seed of the coverage test's designs: the coverage study that fitted the small-sample
+#: factor (benchmarks/adaptive.py) used seeds from 10,000, so these streams are fresh
+FRESH_SEEDS = 2_000_000
 
-    The truth is the twin's transition (rho_c = 0.253, w = 0.025: the fit of 3200 runs on
-    Fig. 13's grid, docs/adaptive.md); the design is the twin of Fig. 13 (backbone 0.05 x 1,
-    pilot of 30, predicted rounds, resolution 0.005, target +-0.005, met once, the 95 %
-    profile interval with its small-sample factor). The interval must cover rho_c in at least 93 % of the repetitions: with
-    1000 repetitions a true coverage of 0.95 gives 0.93 or less with probability
-    P(Binomial(1000, 0.95) <= 930) = 0.2 %, so the test fails only if the coverage is really
-    below nominal.
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("truth", "reps", "low", "high"),
+    [((0.253, 0.025), 1000, 0.93, 0.97), ((0.24, 0.017), 500, 0.922, 0.978)],
+    ids=["the twin's truth", "a narrower truth"],
+)
+def test_coverage_of_the_adaptive_design(truth, reps, low, high):
+    """Coverage study on fresh seeds: adaptive designs on a synthetic logistic truth.
+
+    The design is the twin of Fig. 13 (backbone 0.05 x 1, pilot of 30, predicted rounds,
+    resolution 0.005, target +-0.005, met once, the 95 % profile interval with its small-sample
+    factor 1 + 45 / runs). The factor was fitted at the first truth (the twin's transition,
+    rho_c = 0.253, w = 0.025, docs/adaptive.md) on other seeds; the second (rho_c = 0.24,
+    w = 0.017) is a third narrower. The coverage must be near 0.95 on both sides: too narrow an
+    interval fails the lower bound, too wide a one the upper. Each bound is 2.9 binomial standard
+    deviations from 0.95 (1000 designs: [0.93, 0.97]; 500: [0.922, 0.978]), so a true coverage of
+    0.95 falls outside with probability 0.2 % on each side.
     """
     d = Design("density", 0.05, 1.0, 0.005, 0.05, 1, 30, 3000, resolution=0.005)
     hits = []
-    for seed in range(1000):
-        history, _, _ = simulate_slice(0.253, 0.025, d, seed=10_000 + seed)
-        hits.append(history[-1]["low"] <= 0.253 <= history[-1]["high"])
-    assert np.mean(hits) >= 0.93
+    for seed in range(reps):
+        history, _, _ = simulate_slice(*truth, d, seed=FRESH_SEEDS + seed)
+        hits.append(history[-1]["low"] <= truth[0] <= history[-1]["high"])
+    assert low <= np.mean(hits) <= high, np.mean(hits)
 
 
 def test_workflow_refuses_a_bad_block_before_any_job(tmp_path):
