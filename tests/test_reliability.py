@@ -456,6 +456,7 @@ def test_the_aggregate_job_names_the_damaged_point(tmp_path, monkeypatch):
             0,
             tmp_path / "summary.parquet",
             tmp_path / "stats.parquet",
+            expect=None,  # not reached: the damaged file is refused first
         )
     assert not (tmp_path / "summary.parquet").exists()
 

@@ -80,3 +80,86 @@ def expand_points(axes: Mapping[str, Sequence[Any]]) -> dict[str, dict[str, str]
 def seed_range(seeds: int) -> str:
     """``lga run --seeds`` text for replicates 0 .. seeds-1."""
     return "0" if seeds == 1 else f"0-{seeds - 1}"
+
+
+class PointFileError(ValueError):
+    """A per-point or per-run file whose metadata stand for another point (another scene,
+    parameter value, seeds, steps or master seed): a file copied or left from another run.
+    The message is one line naming the file, the first value that differs and the way out."""
+
+
+def _seeds_text(seeds: Any) -> str:
+    """``0-9`` for a run of consecutive seeds, else the list."""
+    if not isinstance(seeds, list | tuple) or not seeds:
+        return repr(seeds)
+    seeds = list(seeds)
+    if all(isinstance(s, int) for s in seeds) and seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return str(seeds[0]) if len(seeds) == 1 else f"{seeds[0]}-{seeds[-1]}"
+    return ",".join(map(str, seeds))
+
+
+def meta_mismatch(
+    meta: Mapping[str, Any],
+    *,
+    scene: str,
+    params: Mapping[str, str],
+    seeds: Sequence[int],
+    steps: int,
+    master_seed: int,
+) -> tuple[str, str, str] | None:
+    """The first value in which a file's metadata (``scene``, ``params``, ``seeds``,
+    ``steps``, ``master_seed`` as :func:`lga.io.write_result` writes them) differ from what
+    its point stands for: ``(name, text in the file, text for the point)``, or ``None``.
+
+    ``params`` are the parameters the point fixes (the sweep's ``set`` and the point's axis
+    values) as canonical text; the file's resolved values are compared through
+    :func:`format_value`, so ``0.1`` and ``0.10`` are one value."""
+    if not isinstance(meta, Mapping) or not meta:
+        return ("metadata", "missing", "a file of lga run")
+    if meta.get("scene") != scene:
+        return ("scene", str(meta.get("scene", "missing")), scene)
+    got = meta.get("params")
+    got = got if isinstance(got, Mapping) else {}
+    for key, text in params.items():
+        if key not in got:
+            return (key, "missing", text)
+        value = format_value(got[key])
+        if value != text:
+            return (key, value, text)
+    want = [int(s) for s in seeds]
+    if list(meta.get("seeds", [])) != want:
+        return ("seeds", _seeds_text(meta.get("seeds", "missing")), _seeds_text(want))
+    for key, value in (("steps", steps), ("master_seed", master_seed)):
+        if meta.get(key) != int(value):
+            return (key, str(meta.get(key, "missing")), str(int(value)))
+    return None
+
+
+def check_point_meta(path: Any, meta: Mapping[str, Any], **expected: Any) -> None:
+    """Raise :class:`PointFileError` when the metadata ``meta`` of the file ``path`` stand
+    for another point than ``expected`` (the keyword arguments of :func:`meta_mismatch`):
+    ``PATH: density is 0.3 in the file, 0.1 for this point; delete it and rerun``."""
+    found = meta_mismatch(meta, **expected)
+    if found is not None and found[0] == "metadata":
+        raise PointFileError(
+            f"{path}: has no run metadata (not a file of lga run), so it cannot stand for this "
+            "point; delete it and rerun"
+        )
+    if found is not None:
+        name, there, here = found
+        raise PointFileError(
+            f"{path}: {name} is {there} in the file, {here} for this point; delete it and rerun"
+        )
+
+
+def expected_meta(expect: Mapping[str, Any], point: str) -> dict[str, Any]:
+    """The keyword arguments of :func:`check_point_meta` for ``point`` of a sweep described by
+    ``expect``: ``scene``, ``fixed`` (``set`` as text), ``points`` (point -> {axis: text}),
+    ``seeds`` (a count), ``steps``, ``master_seed`` (the workflow's rules pass this mapping)."""
+    return {
+        "scene": expect["scene"],
+        "params": {**expect["fixed"], **expect["points"][point]},
+        "seeds": range(int(expect["seeds"])),
+        "steps": int(expect["steps"]),
+        "master_seed": int(expect["master_seed"]),
+    }

@@ -64,6 +64,7 @@ rule clog_times:
         steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
         quiet_steps=lambda wildcards: SWEEPS[wildcards.sweep].quiet_steps,
         confidence=config["confidence"],
+        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
     script:
         "../scripts/clog_times.py"
 
@@ -134,6 +135,7 @@ rule clog_avalanches:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
+        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
     script:
         "../scripts/clog_avalanches.py"
 
@@ -182,6 +184,7 @@ rule clog_steady:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
+        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
     script:
         "../scripts/clog_steady.py"
 

@@ -32,6 +32,7 @@ for role, sweep_name in DISCHARGE_SWEEPS.items():
             n_resamples=config["bootstrap_resamples"],
             seed=config["master_seed"],
             max_width=BEVERLOO_MAX_WIDTH,
+            expect=point_expect(SWEEPS[sweep_name]),
         script:
             "../scripts/discharge_stats.py"
 
@@ -62,6 +63,7 @@ for role, sweep_name in KINEMATIC_SWEEPS.items():
             n_resamples=config["bootstrap_resamples"],
             seed=config["master_seed"],
             coherence_min=COHERENCE_MIN,
+            expect=point_expect(SWEEPS[sweep_name]),
         script:
             "../scripts/kinematic_table.py"
 

@@ -60,6 +60,7 @@ rule interplay_table:
                 "axes": list(INTERPLAY[name].axes),
                 "steps": INTERPLAY[name].steps,
                 "tables": interplay_tables(name),
+                "expect": point_expect(INTERPLAY[name]),
             }
             for name in interplay_present()
         },
@@ -89,6 +90,7 @@ rule interplay_rhoc:
     params:
         runs=interplay_rhoc_runs(),
         seeds={name: SWEEPS[name].seeds for name in interplay_rhoc_present()},
+        expect={name: point_expect(SWEEPS[name]) for name in interplay_rhoc_present()},
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],

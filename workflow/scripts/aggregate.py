@@ -2,13 +2,15 @@
 
 The inputs are the summaries, or for a sweep run with chunk manifests the manifests
 (``chunks/chunkI.json``): then each point's summary is found in the sweep's folder and checked
-against the SHA-256 its manifest records."""
+against the SHA-256 its manifest records. Every summary's metadata must stand for its point
+(scene, the parameters the point fixes, seeds, steps, master seed: ``params.expect``), so a file
+copied from another point is refused, naming it, instead of being aggregated."""
 
 import logging
 from pathlib import Path
 
 import numpy as np
-from workflow_io import log_to
+from workflow_io import check_points, log_to
 
 from lga.analysis.stats import point_stats
 from lga.io import read_many, write_table
@@ -40,10 +42,13 @@ def summary_paths(inputs, points, root):
     return paths
 
 
-def aggregate(paths, points, sweep, by, confidence, n_resamples, seed, out_summary, out_stats):
+def aggregate(
+    paths, points, sweep, by, confidence, n_resamples, seed, out_summary, out_stats, expect
+):
     if len(paths) != len(points):
         raise ValueError(f"{len(paths)} summary files for {len(points)} points")
     summary, metas, rows = read_many(paths)
+    check_points(paths, points, expect, metas)
     summary.insert(0, "sweep", sweep)
     summary.insert(1, "point", np.repeat(np.array(points, dtype=object), rows))
     meta = {"sweep": sweep, "by": by, "points": dict(zip(points, metas, strict=True))}
@@ -71,4 +76,5 @@ if __name__ == "__main__":
         seed=smk.params.seed,
         out_summary=smk.output.summary,
         out_stats=smk.output.stats,
+        expect=smk.params.expect,
     )

@@ -9,7 +9,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to, read_meta, write_table
+from workflow_io import check_points, log_to, read_meta, write_table
 
 from lga.analysis.avalanches import (
     compare_size_laws,
@@ -98,6 +98,7 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     log_to(smk)
+    check_points(smk.input, smk.params.points, smk.params.expect)
     av = load(list(smk.input), list(smk.params.points))
     stats, collapse, laws = tables(
         av, smk.params.confidence, smk.params.n_resamples, smk.params.seed

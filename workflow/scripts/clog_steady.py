@@ -11,7 +11,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to, read_meta, write_table
+from workflow_io import check_points, log_to, read_meta, write_table
 
 from lga.analysis.avalanches import avalanche_records, censored_mean_size, fit_size_laws
 from lga.analysis.clogging import clog_time, exponential_gof
@@ -22,6 +22,7 @@ Z95 = 1.959963984540054
 
 def main(smk):
     p = smk.params
+    check_points(smk.input.avalanches, p.points, p.expect)
     summary = read_frame(smk.input.summary)
     records, rows = [], []
     for path, point in zip(smk.input.avalanches, p.points, strict=True):

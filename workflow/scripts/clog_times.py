@@ -22,7 +22,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to, write_table
+from workflow_io import check_points, log_to, write_table
 
 from lga.analysis.clogging import clog_time, exponential_gof, first_clog, kaplan_meier
 from lga.io import read_frame
@@ -128,6 +128,7 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     log_to(smk)
+    check_points(smk.input.traces, smk.params.points, smk.params.expect)
     main(
         traces=list(smk.input.traces),
         summary_path=smk.input.summary,

@@ -12,7 +12,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to, read_meta, write_table
+from workflow_io import check_points, log_to, read_meta, write_table
 
 from lga.analysis.discharge import discharge_rate, fit_beverloo
 from lga.io import read_frame
@@ -21,6 +21,7 @@ from lga.io import read_frame
 def main(snakemake):
     log_to(snakemake)
     p = snakemake.params
+    check_points(snakemake.input, p.points, p.expect)
     points, runs = [], []
     for path, point in zip(snakemake.input, p.points, strict=True):
         trace = read_frame(path)

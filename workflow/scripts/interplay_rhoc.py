@@ -10,7 +10,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to
+from workflow_io import check_points, log_to
 
 from lga import io
 from lga.analysis.interplay import logistic_gof
@@ -23,6 +23,8 @@ GROUP = ["landing", "g", "p"]
 def main(snakemake):
     log_to(snakemake)
     prm = snakemake.params
+    for path, (sweep, point, _values) in zip(snakemake.input.avalanches, prm.runs, strict=True):
+        check_points([path], [point], prm.expect[sweep])
     runs = []
     for path, (sweep, _point, values) in zip(snakemake.input.avalanches, prm.runs, strict=True):
         av = io.read_frame(path)

@@ -8,7 +8,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to
+from workflow_io import check_points, log_to
 
 from lga import io
 from lga.analysis import interplay as ip
@@ -32,6 +32,8 @@ def one_sweep(name, sweep, files, p):
     seed = int(p.seed)
     axes = sweep["axes"]
     per_point = []
+    for kind in range(3):  # each point's runs, events and profiles stand for the point
+        check_points([f[kind] for f in files], sweep["points"], sweep["expect"])
     for fr, fe, fp in files:
         # the point job's permutation tests of its pooled windows (interplay_point.py)
         g, tests, pr = io.read_frame(fr), io.read_meta(fe)["triggered"], io.read_frame(fp)

@@ -12,7 +12,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to, write_table
+from workflow_io import check_points, log_to, write_table
 
 from lga.analysis.waves import velocity_ci
 from lga.io import read_frame
@@ -30,6 +30,7 @@ FREE_FALL = 0.9
 def main(snakemake):
     log_to(snakemake)
     p = snakemake.params
+    check_points(snakemake.input, p.points, p.expect)
     runs = pd.concat(
         [
             read_frame(path).assign(point=point)

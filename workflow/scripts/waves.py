@@ -5,7 +5,7 @@ import logging
 
 import numpy as np
 import pandas as pd
-from workflow_io import log_to, read_meta, write_table
+from workflow_io import check_points, log_to, read_meta, write_table
 
 from lga.io import read_frame
 from lga.studies.pipe import pipe_wave_summary
@@ -19,10 +19,12 @@ def spacetime_grids(path):
         yield int(seed), grid.to_numpy(dtype=float)
 
 
-def waves(paths, points, sweep, out):
+def waves(paths, points, sweep, out, expect):
     rows = []
-    for path, point in zip(paths, points, strict=True):
-        params = read_meta(path).get("params", {})
+    metas = [read_meta(path) for path in paths]
+    check_points(paths, points, expect, metas)
+    for path, point, meta in zip(paths, points, metas, strict=True):
+        params = meta.get("params", {})
         for seed, grid in spacetime_grids(path):
             summary = pipe_wave_summary(grid)
             rows.append(
@@ -48,4 +50,4 @@ if __name__ == "__main__":
     # `snakemake` is defined by Snakemake's script directive.
     smk = snakemake  # noqa: F821
     log_to(smk)
-    waves(list(smk.input), smk.params.points, smk.params.sweep, smk.output[0])
+    waves(list(smk.input), smk.params.points, smk.params.sweep, smk.output[0], smk.params.expect)

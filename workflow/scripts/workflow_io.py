@@ -9,8 +9,25 @@ import logging
 import sys
 
 from lga.io import CorruptFileError, read_meta, remove_written, write_table
+from lga.sweeps.points import PointFileError, check_point_meta, expected_meta
 
-__all__ = ["fit_job", "log_to", "read_meta", "write_table"]
+__all__ = ["check_points", "fit_job", "log_to", "read_meta", "write_table"]
+
+
+def check_points(paths, points, expect, metas=None):
+    """Refuse a per-point file whose metadata stand for another point than the one it is read
+    for (a file copied from another point's folder, or left by another sweep): one line naming
+    the file and the first value that differs (:func:`lga.sweeps.points.check_point_meta`).
+
+    ``expect``: what the sweep's points stand for (the rule's param ``expect``: scene, fixed,
+    points, seeds, steps, master_seed); ``metas``: the files' metadata if already read."""
+    paths, points = list(paths), list(points)
+    if len(paths) != len(points):
+        raise ValueError(f"{len(paths)} files for {len(points)} points")
+    if metas is None:
+        metas = [read_meta(path) for path in paths]
+    for path, point, meta in zip(paths, points, metas, strict=True):
+        check_point_meta(path, meta, **expected_meta(expect, point))
 
 
 def log_to(snakemake):
@@ -29,7 +46,7 @@ def log_to(snakemake):
             logging.getLogger().error("interrupted; removed %s", [str(p) for p in removed])
             print("interrupted", file=sys.stderr)
             return
-        if isinstance(value, CorruptFileError):  # one line: the file and the way out
+        if isinstance(value, CorruptFileError | PointFileError):  # one line: file, way out
             logging.getLogger().error("%s", value)
             print(f"error: {value}", file=sys.stderr)
             return
