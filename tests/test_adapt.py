@@ -288,6 +288,107 @@ def test_driver_rounds_are_deterministic_resumable_and_continue(tmp_path):
     assert first["key"] == driver.journal_key(other) != driver.journal_key(tight)
 
 
+@pytest.fixture(scope="module")
+def fresh_journal(tmp_path_factory):
+    """A tiny adaptive sweep run once uninterrupted: its folder and its tables' paths."""
+    folder = tmp_path_factory.mktemp("fresh")
+    _, out = run_tiny(folder, tiny_spec(0.1))
+    return folder, out
+
+
+def resumed(fresh_journal, tmp_path, damage):
+    """A copy of the fresh journal, changed by ``damage(rounds folder)``, run again: the log."""
+    folder, _ = fresh_journal
+    shutil.copytree(folder / "rounds", tmp_path / "rounds")
+    damage(tmp_path / "rounds")
+    out = {t: str(tmp_path / f"{t}.parquet") for t in ("summary", "critical", "rounds")}
+    lines = []
+    drive(tiny_spec(0.1), str(tmp_path / "rounds"), out, n_resamples=20, log=lines.append)
+    return "\n".join(lines), out
+
+
+def same_tables(fresh_journal, out):
+    for table, path in fresh_journal[1].items():
+        same_file(Path(path), Path(out[table]))
+
+
+def last_round(rounds):
+    return max(int(p.stem[4:]) for p in rounds.glob("plan*.json"))
+
+
+def test_a_run_file_of_another_point_is_rerun_on_resume(fresh_journal, tmp_path):
+    """A complete run file of round 2 replaced by another point's (the journal then resumed at
+    round 2): it is named in the log and run again, and the tables are the uninterrupted
+    run's (before, it was kept: one seed twice, all three tables different)."""
+
+    def damage(rounds):
+        for r in range(3, last_round(rounds) + 1):
+            (rounds / f"plan{r}.json").unlink()
+            (rounds / f"data{r}.parquet").unlink()
+        files = sorted(rounds.glob("r2/job*/*/summary.parquet"))
+        shutil.copy(files[0], files[1])
+
+    log, out = resumed(fresh_journal, tmp_path, damage)
+    same_tables(fresh_journal, out)
+    assert "is 0.058 in the file" in log and "; run again" in log
+
+
+@pytest.mark.parametrize("how", ["missing", "truncated"])
+def test_a_damaged_last_data_file_reruns_its_round(fresh_journal, tmp_path, how):
+    """The journal's last data file missing or damaged: the journal ends before its plan and
+    that round reruns (before: FileNotFoundError or 'damaged Parquet file' on every rerun,
+    until the plan was deleted too)."""
+
+    def damage(rounds):
+        path = rounds / f"data{last_round(rounds)}.parquet"
+        if how == "missing":
+            path.unlink()
+        else:
+            path.write_bytes(path.read_bytes()[:200])
+
+    log, out = resumed(fresh_journal, tmp_path, damage)
+    assert "parquet is missing or damaged" in log and "the journal ends before round" in log
+    same_tables(fresh_journal, out)
+
+
+def test_a_torn_plan_ends_the_journal_before_it(fresh_journal, tmp_path):
+    """A plan cut in the middle (not JSON): the journal ends before it, no JSONDecodeError."""
+
+    def damage(rounds):
+        path = rounds / f"plan{last_round(rounds) - 1}.json"
+        path.write_text(path.read_text()[:300])
+
+    log, out = resumed(fresh_journal, tmp_path, damage)
+    assert "cannot be read" in log and len(log.splitlines()) >= 1
+    same_tables(fresh_journal, out)
+
+
+def test_a_hand_edited_plan_fails_its_digest_and_steers_nothing(fresh_journal, tmp_path):
+    """A plan edited by hand (valid JSON, another density for a run) fails its digest: the
+    journal ends before it with a one-line note, and the rounds are the uninterrupted run's
+    (before, the edited plan steered the remaining rounds)."""
+    r = []
+
+    def damage(rounds):
+        r.append(last_round(rounds) - 1)
+        for name in (f"plan{r[0] + 1}.json", f"data{r[0] + 1}.parquet"):  # killed after plan r
+            (rounds / name).unlink()
+        path = rounds / f"plan{r[0]}.json"
+        plan = json.loads(path.read_text())
+        run = plan["jobs"][0][0]
+        run["point"] = run["point"].replace(f"density={run['value']}", "density=0.999")
+        run["value"] = "0.999"
+        path.write_text(json.dumps(plan, indent=1, sort_keys=True) + "\n")
+
+    log, out = resumed(fresh_journal, tmp_path, damage)
+    same_tables(fresh_journal, out)
+    note = [line for line in log.splitlines() if "digest" in line]
+    assert note == [
+        f"journal {tmp_path / 'rounds'}: plan{r[0]}.json does not match its digest (torn or "
+        f"changed by hand); the journal ends before round {r[0]}"
+    ]
+
+
 @pytest.mark.slow
 def test_coverage_of_the_adaptive_design():
     """Coverage study: 1000 adaptive designs on a synthetic logistic truth.

@@ -19,18 +19,20 @@ from typing import Any
 
 import numpy as np
 
-from lga.io import atomic_path, read_frame, read_many, write_table
+from lga.io import CorruptFileError, atomic_path, read_frame, read_many, read_meta, write_table
 from lga.options import RunOptions
 from lga.sweeps.adapt.plan import critical_rows, finished, make_plan, round_rows
 from lga.sweeps.design import INTERVAL, Design
-from lga.sweeps.points import OUTPUT_FILES
+from lga.sweeps.points import OUTPUT_FILES, meta_mismatch
 from lga.sweeps.runner import output_paths, report_lines, run_point
 
 
 def run_job(plan: dict, job: int, root: str, spec: dict) -> str:
     """Run the points of task ``job`` of a round's plan; each point's files go to
     ``ROOT/POINT/`` as ``lga batch`` writes them (:func:`lga.sweeps.runner.run_point`). A point
-    whose files all exist is skipped (files are renamed into place only when complete).
+    whose files all exist and stand for it (:func:`stale_file`: scene, parameters, the plan's
+    seeds, steps, master seed; files are renamed into place only when complete) is skipped;
+    a file damaged or made for another point is named in the log and the point runs again.
     Returns the log lines."""
     outputs = spec["outputs"]
     lines = []
@@ -38,8 +40,18 @@ def run_job(plan: dict, job: int, root: str, spec: dict) -> str:
         values = {**plan["slices"][run["slice"]]["values"], plan["axis"]: run["value"]}
         paths = output_paths(Path(root) / run["point"], outputs)
         if all(path.exists() for path in paths.values()):
-            lines.append(f"{run['point']} (slice {run['slice']}): complete, skipped")
-            continue
+            expected = {
+                "scene": spec["scene"],
+                "params": {**spec["fixed"], **values},
+                "seeds": run["seeds"],
+                "steps": spec["steps"],
+                "master_seed": spec["master_seed"],
+            }
+            stale = stale_file(paths.values(), expected)
+            if stale is None:
+                lines.append(f"{run['point']} (slice {run['slice']}): complete, skipped")
+                continue
+            lines.append(f"{stale}; run again")
         # outputs are summary and at most trace (lga.sweeps.design.check_block)
         opts = RunOptions.from_outputs(
             outputs,
@@ -55,6 +67,22 @@ def run_job(plan: dict, job: int, root: str, spec: dict) -> str:
         lines.append(f"{run['point']} (slice {run['slice']})")
         lines += report_lines(res, wall)
     return "\n".join(lines)
+
+
+def stale_file(paths, expected: Mapping[str, Any]) -> str | None:
+    """Why one of a run's existing files cannot be kept (one line naming it: damaged, or its
+    metadata stand for another point or other seeds, :func:`lga.sweeps.points.meta_mismatch`),
+    or ``None`` when every file is the run's own."""
+    for path in paths:
+        try:
+            meta = read_meta(path)
+        except (CorruptFileError, OSError) as err:
+            return f"{path}: {' '.join(str(err).split())}"
+        found = meta_mismatch(meta, **expected)
+        if found is not None:
+            name, there, here = found
+            return f"{path}: {name} is {there} in the file, {here} for this run"
+    return None
 
 
 def _run_task(args):
@@ -96,22 +124,76 @@ def round_runs(plan: Mapping[str, Any], journal: Path):
     return frame
 
 
-def load_journal(journal: Path, key: str):
-    """The rounds already run: ``(plans, data)`` of the last complete round (a plan is written
-    after its data, so an existing plan marks a complete round), or ``([], None)``."""
+def plan_digest(plan: Mapping[str, Any]) -> str:
+    """SHA-256 of a plan without its own ``digest`` (canonical JSON): written into each plan
+    and checked when the journal is read, so a plan changed after it was written is seen."""
+    body = {k: v for k, v in plan.items() if k != "digest"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
-    plans = []
+
+def _read_plan(path: Path, key: str) -> tuple[dict | None, str]:
+    """A journal's plan, or ``None`` and why it cannot be used: unreadable, torn (not JSON),
+    its digest does not match (changed after it was written), or made under another key."""
+    try:
+        plan = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as err:
+        return None, f"{path.name} cannot be read ({' '.join(str(err).split())})"
+    if not isinstance(plan, dict) or plan.get("digest") != plan_digest(plan):
+        return None, f"{path.name} does not match its digest (torn or changed by hand)"
+    if plan.get("key") != key:
+        return None, ""  # another design, seed or model: the journal starts anew
+    return plan, ""
+
+
+def load_journal(journal: Path, key: str, log=print):
+    """The rounds already run: ``(plans, data)`` of the last complete round, or ``([], None)``.
+
+    A plan is written after its data, so a plan marks a complete round; the journal ends before
+    the first plan that is torn, fails its digest (:func:`plan_digest`) or whose data
+    (``data{r}.parquet``) is missing or damaged, with a one-line note in ``log``, and the
+    files of the rounds after it are removed: the round before reruns (its run files are
+    kept where they stand for their runs, :func:`run_job`)."""
+
+    plans: list[dict] = []
+    datas: list = []
     r = 0
     while (journal / f"plan{r}.json").exists():
-        plan = json.loads((journal / f"plan{r}.json").read_text())
-        if plan.get("key") != key:
+        plan, why = _read_plan(journal / f"plan{r}.json", key)
+        if plan is None:
+            if why:
+                log(f"journal {journal}: {why}; the journal ends before round {r}")
+            break
+        try:
+            data = read_frame(journal / f"data{r}.parquet")  # page checksums verified
+        except (CorruptFileError, OSError) as err:
+            log(
+                f"journal {journal}: data{r}.parquet is missing or damaged "
+                f"({' '.join(str(err).split())}); the journal ends before round {r}"
+            )
             break
         plans.append(plan)
+        datas.append(data)
         r += 1
+    if plans:
+        _remove_after(journal, len(plans))
     if not plans:
         return [], None
-    data = read_frame(journal / f"data{len(plans) - 1}.parquet")  # page checksums verified
-    return plans, data
+    return plans, datas[-1]
+
+
+def _remove_after(journal: Path, n: int) -> None:
+    """Remove the plans and data of rounds ``n`` and later, and the run files of rounds after
+    ``n - 1`` (round ``n - 1`` reruns from its plan, keeping its files that stand for it)."""
+    for path in journal.glob("*"):
+        name = path.name
+        for prefix, suffix, first in (("plan", ".json", n), ("data", ".parquet", n), ("r", "", n)):
+            number = name[len(prefix) : len(name) - len(suffix) or None]
+            if name.startswith(prefix) and name.endswith(suffix) and number.isdigit():
+                if int(number) >= first:
+                    if path.is_dir():
+                        shutil.rmtree(path)
+                    else:
+                        path.unlink()
 
 
 def drive(
@@ -144,7 +226,7 @@ def drive(
     design = Design(**{**spec["design"], **spec["settings"]})
     key = journal_key(spec)
     folder = Path(journal)
-    plans, data = load_journal(folder, key)
+    plans, data = load_journal(folder, key, log)
     if not plans and folder.exists():
         shutil.rmtree(folder)  # rounds of another design, seed or model: start anew
     common = dict(
@@ -160,6 +242,7 @@ def drive(
     )
     if not plans:
         plan = {**make_plan(**common, round_index=0, data=None, previous=None), "key": key}
+        plan["digest"] = plan_digest(plan)
         data = pd.DataFrame({"slice": pd.Series([], dtype=object)})
         write_table(data, folder / "data0.parquet", {"sweep": spec["name"], "round": 0})
         _write_json(folder / "plan0.json", plan)
@@ -187,6 +270,7 @@ def drive(
             data = data.reset_index(drop=True)
             nxt = {**make_plan(**common, round_index=r + 1, data=data, previous=plan),
                    "key": key}  # fmt: skip
+            nxt["digest"] = plan_digest(nxt)
             write_table(
                 data, folder / f"data{r + 1}.parquet", {"sweep": spec["name"], "round": r + 1}
             )
