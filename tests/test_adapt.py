@@ -7,8 +7,10 @@ import copy
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -427,6 +429,39 @@ def test_workflow_runs_an_adaptive_sweep_and_reruns_nothing(tmp_path):
     assert crit["rho_c_low"].iloc[0] <= crit["rho_c"].iloc[0] <= crit["rho_c_high"].iloc[0]
     again = snakemake(tmp_path, "-n", "--cores", "1", "results/sweeps/tiny/critical.parquet")
     assert "Nothing to be done" in again.stdout + again.stderr
+
+
+def test_a_sigterm_during_the_adaptive_job_leaves_no_stale_figure(tmp_path):
+    """SIGTERM to the workflow (its process group, as a scheduler sends it) while a rerun of
+    the adaptive job (a tighter target) runs: Snakemake removes the job's tables, and the
+    figure drawn from the old tables must not be taken for up to date (before: the next run
+    of the figure said "Nothing to be done"); the job removes it when it starts."""
+    from .test_workflow import make_workflow, snakemake
+
+    make_workflow(tmp_path, {"tiny": changed(("adapt", "halfwidth"), 0.1)})
+    figure = "results/figures/adapt_tiny.png"
+    first = snakemake(tmp_path, "-j2", figure)
+    assert first.returncode == 0, first.stderr[-3000:]
+    path = tmp_path / "config" / "sweeps" / "tiny.yaml"
+    path.write_text(path.read_text().replace("halfwidth: 0.1", "halfwidth: 0.04"))
+    log = tmp_path / "results" / "logs" / "adapt" / "tiny.log"
+    log.unlink()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "snakemake", "--workflow-profile", "none", "-j2", figure],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 300
+    while not log.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert proc.poll() is None, "the workflow ended before the adaptive job started"
+    os.killpg(proc.pid, signal.SIGTERM)  # the job has just started: it is still running
+    proc.wait(timeout=300)
+    again = snakemake(tmp_path, "-n", "--cores", "1", figure)
+    text = again.stdout + again.stderr
+    assert "Nothing to be done" not in text and "adapt_figure" in text
 
 
 def test_the_workflow_start_does_not_import_scipy_stats():

@@ -8,6 +8,19 @@
 # job holding two cores left one idle for most of its time (docs/performance.md).
 
 
+# A rerun of the job (a changed target, a killed journal) first removes the figures drawn from
+# the sweep's tables (adapt_figure, and Figs. 22-23 when they draw this sweep): Snakemake
+# removes the tables of a job that fails (a SIGTERM, a kill) and then takes an existing figure
+# whose inputs are missing for up to date ("Nothing to be done"), so a figure left beside
+# tables about to change would be kept, drawn from tables that are no more.
+
+
+def adapt_figure_files(sweep):
+    """The figures drawn from an adaptive sweep's tables: removed when its job starts."""
+    figures = [f"adapt_{sweep}"] + [f for f, name in ADAPT_FIGURES.items() if name == sweep]
+    return [f"results/figures/{fig}.{ext}" for fig in figures for ext in ("png", "pdf")]
+
+
 rule adapt_sweep:
     output:
         summary="results/sweeps/{sweep}/summary.parquet",
@@ -31,8 +44,9 @@ rule adapt_sweep:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
+        stale=lambda wildcards: adapt_figure_files(wildcards.sweep),
     shell:
-        "lga adapt drive --spec {params.spec} --journal {params.journal}"
+        "rm -f {params.stale}; lga adapt drive --spec {params.spec} --journal {params.journal}"
         " --summary {output.summary} --critical {output.critical} --rounds {output.rounds}"
         " --workers {threads} --confidence {params.confidence}"
         " --n-resamples {params.n_resamples} --seed {params.seed} > {log} 2>&1"
