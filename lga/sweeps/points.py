@@ -152,10 +152,25 @@ def check_point_meta(path: Any, meta: Mapping[str, Any], **expected: Any) -> Non
         )
 
 
+def sweep_expectation(sweep: Any, master_seed: int) -> dict[str, Any]:
+    """What the points of a sweep (a :class:`lga.sweeps.spec.Sweep`) stand for, as the
+    workflow's rules pass it to the scripts that read per-point files (param ``expect``):
+    scene, fixed parameters, every point's axis values (the sweep's own mapping, not a copy,
+    so that a large sweep's dry run pays nothing for it), seeds, steps and the master seed."""
+    return {
+        "scene": sweep.scene,
+        "fixed": sweep.fixed,
+        "points": sweep.points,
+        "seeds": sweep.seeds,
+        "steps": sweep.steps,
+        "master_seed": int(master_seed),
+    }
+
+
 def expected_meta(expect: Mapping[str, Any], point: str) -> dict[str, Any]:
     """The keyword arguments of :func:`check_point_meta` for ``point`` of a sweep described by
     ``expect``: ``scene``, ``fixed`` (``set`` as text), ``points`` (point -> {axis: text}),
-    ``seeds`` (a count), ``steps``, ``master_seed`` (the workflow's rules pass this mapping)."""
+    ``seeds`` (a count), ``steps``, ``master_seed`` (:func:`sweep_expectation`)."""
     return {
         "scene": expect["scene"],
         "params": {**expect["fixed"], **expect["points"][point]},

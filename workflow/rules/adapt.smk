@@ -9,18 +9,10 @@
 
 
 # A rerun of the job (a changed target, a killed journal) first removes the figures drawn from
-# the sweep's tables (adapt_figure, and Figs. 22-23 when they draw this sweep): Snakemake
-# removes the tables of a job that fails (a SIGTERM, a kill) and then takes an existing figure
-# whose inputs are missing for up to date ("Nothing to be done"), so a figure left beside
-# tables about to change would be kept, drawn from tables that are no more.
-
-
-def adapt_figure_files(sweep):
-    """The figures drawn from an adaptive sweep's tables: removed when its job starts."""
-    figures = [f"adapt_{sweep}"] + [f for f, name in ADAPT_FIGURES.items() if name == sweep]
-    return [f"results/figures/{fig}.{ext}" for fig in figures for ext in ("png", "pdf")]
-
-
+# the sweep's tables (param `stale`: adapt_figure, and Figs. 22-23 when they draw this sweep):
+# Snakemake removes the tables of a job that fails (a SIGTERM, a kill) and then takes an
+# existing figure whose inputs are missing for up to date ("Nothing to be done"), so a figure
+# left beside tables about to change would be kept, drawn from tables that are no more.
 rule adapt_sweep:
     output:
         summary="results/sweeps/{sweep}/summary.parquet",
@@ -44,7 +36,12 @@ rule adapt_sweep:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
-        stale=lambda wildcards: adapt_figure_files(wildcards.sweep),
+        stale=lambda wildcards: [
+            f"results/figures/{fig}.{ext}"
+            for fig in [f"adapt_{wildcards.sweep}"]
+            + [f for f, name in ADAPT_FIGURES.items() if name == wildcards.sweep]
+            for ext in ("png", "pdf")
+        ],
     shell:
         "rm -f {params.stale}; lga adapt drive --spec {params.spec} --journal {params.journal}"
         " --summary {output.summary} --critical {output.critical} --rounds {output.rounds}"

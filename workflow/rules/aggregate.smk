@@ -1,22 +1,10 @@
 # Per-sweep tables: all summaries, per-point statistics, critical density and peak flow, and
 # the density-wave numbers of sweeps with space-time output. The summaries of a sweep run with
 # chunk manifests are found through its manifests (the aggregate job's inputs).
-# Every script that reads per-point files gets the param `expect` (point_expect): what each
-# point stands for, against which it checks each file's metadata (lga.sweeps.points).
+# Every script that reads per-point files gets the param `expect`: what each point stands for
+# (lga.sweeps.points.sweep_expectation), against which it checks each file's metadata.
 
-
-def point_expect(sweep):
-    """What the points of a sweep (lga.sweeps.spec.Sweep) stand for: scene, fixed parameters,
-    every point's axis values (the sweep's own mapping, not a copy: a 100,000-point sweep adds
-    nothing to the dry run), seeds, steps and the master seed."""
-    return {
-        "scene": sweep.scene,
-        "fixed": sweep.fixed,
-        "points": sweep.points,
-        "seeds": sweep.seeds,
-        "steps": sweep.steps,
-        "master_seed": config["master_seed"],
-    }
+from lga.sweeps.points import sweep_expectation
 
 
 rule aggregate:
@@ -38,7 +26,9 @@ rule aggregate:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
-        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
+        expect=lambda wildcards: sweep_expectation(
+            SWEEPS[wildcards.sweep], config["master_seed"]
+        ),
     script:
         "../scripts/aggregate.py"
 
@@ -76,6 +66,8 @@ rule waves:
     params:
         sweep="{sweep}",
         points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
-        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
+        expect=lambda wildcards: sweep_expectation(
+            SWEEPS[wildcards.sweep], config["master_seed"]
+        ),
     script:
         "../scripts/waves.py"

@@ -64,7 +64,9 @@ rule clog_times:
         steps=lambda wildcards: SWEEPS[wildcards.sweep].steps,
         quiet_steps=lambda wildcards: SWEEPS[wildcards.sweep].quiet_steps,
         confidence=config["confidence"],
-        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
+        expect=lambda wildcards: sweep_expectation(
+            SWEEPS[wildcards.sweep], config["master_seed"]
+        ),
     script:
         "../scripts/clog_times.py"
 
@@ -135,7 +137,9 @@ rule clog_avalanches:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
-        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
+        expect=lambda wildcards: sweep_expectation(
+            SWEEPS[wildcards.sweep], config["master_seed"]
+        ),
     script:
         "../scripts/clog_avalanches.py"
 
@@ -184,7 +188,9 @@ rule clog_steady:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
-        expect=lambda wildcards: point_expect(SWEEPS[wildcards.sweep]),
+        expect=lambda wildcards: sweep_expectation(
+            SWEEPS[wildcards.sweep], config["master_seed"]
+        ),
     script:
         "../scripts/clog_steady.py"
 

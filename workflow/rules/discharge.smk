@@ -32,7 +32,7 @@ for role, sweep_name in DISCHARGE_SWEEPS.items():
             n_resamples=config["bootstrap_resamples"],
             seed=config["master_seed"],
             max_width=BEVERLOO_MAX_WIDTH,
-            expect=point_expect(SWEEPS[sweep_name]),
+            expect=sweep_expectation(SWEEPS[sweep_name], config["master_seed"]),
         script:
             "../scripts/discharge_stats.py"
 
@@ -63,7 +63,7 @@ for role, sweep_name in KINEMATIC_SWEEPS.items():
             n_resamples=config["bootstrap_resamples"],
             seed=config["master_seed"],
             coherence_min=COHERENCE_MIN,
-            expect=point_expect(SWEEPS[sweep_name]),
+            expect=sweep_expectation(SWEEPS[sweep_name], config["master_seed"]),
         script:
             "../scripts/kinematic_table.py"
 

@@ -60,7 +60,7 @@ rule interplay_table:
                 "axes": list(INTERPLAY[name].axes),
                 "steps": INTERPLAY[name].steps,
                 "tables": interplay_tables(name),
-                "expect": point_expect(INTERPLAY[name]),
+                "expect": sweep_expectation(INTERPLAY[name], config["master_seed"]),
             }
             for name in interplay_present()
         },
@@ -90,7 +90,10 @@ rule interplay_rhoc:
     params:
         runs=interplay_rhoc_runs(),
         seeds={name: SWEEPS[name].seeds for name in interplay_rhoc_present()},
-        expect={name: point_expect(SWEEPS[name]) for name in interplay_rhoc_present()},
+        expect={
+            name: sweep_expectation(SWEEPS[name], config["master_seed"])
+            for name in interplay_rhoc_present()
+        },
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
