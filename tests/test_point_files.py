@@ -4,6 +4,7 @@ file taken from another point is refused in one line naming the file and the val
 (``lga.sweeps.points.check_point_meta``, shared by every reader of the workflow's scripts)."""
 
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -81,3 +82,18 @@ def test_a_summary_copied_from_another_point_stops_the_aggregate(tmp_path):
     assert want in log and want in again.stderr
     assert "Traceback" not in log
     assert not (sweep / "stats.parquet").exists() or (sweep / "stats.parquet").read_bytes() == stats
+
+
+READERS = ["aggregate", "waves", "clog_times", "clog_avalanches", "clog_steady",
+           "discharge_stats", "kinematic_table", "interplay_table", "interplay_rhoc"]  # fmt: skip
+
+
+@pytest.mark.parametrize("script", READERS)
+def test_every_reader_of_point_files_checks_them(script):
+    """Each workflow script that reads per-point files checks them against the rule's param
+    `expect` through the one shared function (workflow_io.check_points)."""
+    root = Path(__file__).resolve().parents[1] / "workflow"
+    text = (root / "scripts" / f"{script}.py").read_text()
+    assert "check_points(" in text and "expect" in text
+    rules = "".join(p.read_text() for p in (root / "rules").glob("*.smk"))
+    assert f'"../scripts/{script}.py"' in rules
