@@ -1,6 +1,10 @@
 # Per-sweep tables: all summaries, per-point statistics, critical density and peak flow, and
 # the density-wave numbers of sweeps with space-time output. The summaries of a sweep run with
 # chunk manifests are found through its manifests (the aggregate job's inputs).
+# Every script that reads per-point files gets the param `expect`: what each point stands for
+# (lga.sweeps.points.sweep_expectation), against which it checks each file's metadata.
+
+from lga.sweeps.points import sweep_expectation
 
 
 rule aggregate:
@@ -22,6 +26,9 @@ rule aggregate:
         confidence=config["confidence"],
         n_resamples=config["bootstrap_resamples"],
         seed=config["master_seed"],
+        expect=lambda wildcards: sweep_expectation(
+            SWEEPS[wildcards.sweep], config["master_seed"]
+        ),
     script:
         "../scripts/aggregate.py"
 
@@ -59,5 +66,8 @@ rule waves:
     params:
         sweep="{sweep}",
         points=lambda wildcards: list(SWEEPS[wildcards.sweep].points),
+        expect=lambda wildcards: sweep_expectation(
+            SWEEPS[wildcards.sweep], config["master_seed"]
+        ),
     script:
         "../scripts/waves.py"
