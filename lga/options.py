@@ -218,7 +218,12 @@ def parse_sets(items: list[str]) -> dict[str, str]:
         if "=" not in item:
             raise ParameterError(f"--set {item!r}: must be KEY=VALUE")
         key, value = item.split("=", 1)
-        out[key.strip()] = value.strip()
+        key, value = key.strip(), value.strip()
+        if key in out:
+            raise ParameterError(
+                f"--set {key}: given twice ({out[key]!r} and {value!r}); give each parameter once"
+            )
+        out[key] = value
     return out
 
 

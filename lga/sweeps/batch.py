@@ -41,7 +41,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from lga import io
-from lga.errors import ParameterError
+from lga.errors import ParameterError, SweepError
 from lga.model.scenes import SCENES, get_scene
 from lga.options import RunOptions, parse_seeds, parse_sets
 from lga.sweeps.jobs import point_key
@@ -100,8 +100,10 @@ def run(args) -> int:
         axes = json.loads(args.axes)
     except json.JSONDecodeError as err:
         raise ParameterError(f"axes: not JSON ({err})") from None
-    if not isinstance(axes, dict):
-        raise ParameterError("axes: must be a JSON mapping axis -> list of values")
+    if not isinstance(axes, dict) or not all(
+        isinstance(values, list) and values for values in axes.values()
+    ):
+        raise ParameterError("axes: must be a JSON mapping axis -> non-empty list of values")
     outputs = [kind for kind in args.outputs.split(",") if kind]
     unknown = [kind for kind in outputs if kind not in OUTPUT_FILES]
     if unknown or not outputs:
@@ -113,7 +115,10 @@ def run(args) -> int:
         raise ParameterError(f"every={args.every}: must be int in [1, inf] with snapshots")
     if "trace" in outputs and args.record_every < 1:
         raise ParameterError(f"record_every={args.record_every}: must be int in [1, inf]")
-    points = list(expand_points(axes).items())
+    try:
+        points = list(expand_points(axes).items())
+    except SweepError as err:
+        raise ParameterError(f"axes: {err}; list each value of an axis once") from None
     start, stop = parse_slice(args.slice, len(points))
     root = Path(args.root)
     log_dir = Path(args.log_dir) if args.log_dir else None

@@ -8,7 +8,7 @@
 
 The functions take a checked sweep (:class:`lga.sweeps.spec.Sweep`, which checks its rule names
 through this module, so this module names the fields it reads in :class:`SweepWork` instead of
-importing it). Nothing here simulates or imports more than the standard library.
+importing it). Nothing here simulates or imports more than the standard library and :mod:`lga.errors`.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ import hashlib
 import json
 from collections.abc import Mapping
 from typing import Any, Protocol
+
+from lga.errors import SweepError
 
 # Automatic chunking (sweep key `points_per_job: auto`): a job starts one process (about a
 # second: Python, NumPy, Numba, loading the kernel from its cache), so it should carry at least
@@ -33,6 +35,13 @@ MIN_JOBS = 4
 # Sweeps of more points than this declare one manifest per chunk job instead of every point's
 # files (key `manifests: auto`, manifest_chunks): Snakemake's cost is per declared file.
 MANIFEST_POINTS = 2000
+
+# Most simulation jobs a sweep may have: Snakemake's dry run costs about 1.7 ms and 20 kB per
+# job (a 100,000-point sweep at `points_per_job: 1`, 69,769 chunk jobs: 123 s and 1.5 GB). A
+# number `points_per_job` that makes more is refused (check_jobs); `auto` puts more points in a
+# job instead. At least MANIFEST_POINTS, so that one point per job stays possible for every
+# sweep that declares its points' files.
+MAX_JOBS = 2048
 
 
 class SweepWork(Protocol):
@@ -58,7 +67,23 @@ def points_per_job(sweep: SweepWork) -> int:
     n = len(sweep.points)
     if sweep.job_points != "auto":
         return max(1, min(int(sweep.job_points), n))
-    return job_size(n, point_seconds(sweep))
+    return max(job_size(n, point_seconds(sweep)), -(-n // MAX_JOBS))
+
+
+def check_jobs(sweep: SweepWork) -> None:
+    """Refuse a number ``points_per_job`` that gives ``sweep`` more than :data:`MAX_JOBS`
+    simulation jobs, naming the key, the count and the smallest number allowed
+    (:class:`lga.errors.SweepError`)."""
+    n = len(sweep.points)
+    if sweep.job_points == "auto" or n <= MAX_JOBS:
+        return
+    jobs = -(-n // points_per_job(sweep))
+    if jobs > MAX_JOBS:
+        raise SweepError(
+            f"key 'points_per_job': {sweep.job_points} makes {jobs:,} simulation jobs for "
+            f"{n:,} points, more than the {MAX_JOBS:,} a sweep may have (each costs the dry "
+            f"run time and memory); use at least {-(-n // MAX_JOBS):,}, or auto"
+        )
 
 
 def job_size(n_points: int, seconds_per_point: float) -> int:

@@ -28,7 +28,9 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 import re
+import stat
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -39,7 +41,7 @@ from lga.errors import AdaptError, ParameterError, SweepError
 from lga.model.scenes import SCENES, resolve, scene_schemas
 from lga.options import MAX_SEEDS, OPTION_RANGES, RunOptions, available_memory, check_memory
 from lga.sweeps.design import Design, check_block, check_keys
-from lga.sweeps.jobs import chunks, points_per_job, wants_manifests
+from lga.sweeps.jobs import check_jobs, chunks, points_per_job, wants_manifests
 from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, expand_points, format_value
 
 # Limits of a sweep file, checked before anything is expanded (docs/reliability.md). A YAML
@@ -191,26 +193,132 @@ def yaml_values(root, limit: int = MAX_YAML_VALUES, depth: int = MAX_YAML_DEPTH)
     return sizes[id(root)]
 
 
+# Integers of a YAML file: at most this many digits (Python's int() refuses more than 4300 with
+# a message naming neither file nor key; no sweep or config value needs more than 19).
+MAX_INT_DIGITS = 100
+_INT_TAG = "tag:yaml.org,2002:int"
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+def _check_scalar(node, where: str) -> None:
+    """Refuse a plain integer YAML 1.1 misreads or Python cannot convert: a leading zero
+    (``010`` is octal, 8) and more than :data:`MAX_INT_DIGITS` digits."""
+    if node.tag != _INT_TAG or node.style not in (None, ""):  # plain (libyaml says "")
+        return
+    text = node.value
+    at = (
+        f"key '{where}' (line {node.start_mark.line + 1})"
+        if where
+        else (f"line {node.start_mark.line + 1}")
+    )
+    digits = sum(ch.isdigit() for ch in text)
+    if digits > MAX_INT_DIGITS:
+        raise SweepError(
+            f"{at}: an integer of {digits:,} digits, more than the {MAX_INT_DIGITS} a value "
+            "may have here (integers go up to 2**63 - 1, 19 digits)"
+        )
+    if re.fullmatch(r"[-+]?0[0-7_]+", text):
+        plain = text.replace("_", "").lstrip("+-").lstrip("0") or "0"
+        raise SweepError(
+            f"{at}: {text} has a leading zero, which YAML reads as an octal number "
+            f"({int(text.replace('_', ''), 8)}); write {plain}, or {int(text.replace('_', ''), 8)} if "
+            "the octal value was meant"
+        )
+
+
+def check_nodes(root) -> None:
+    """Refuse what a composed YAML document says that its loaded data would silently lose or
+    misread: a mapping key written twice (the last would win; the message names the key and
+    both lines) and the integers of :func:`_check_scalar`. Each distinct node is visited once
+    (aliases are not followed again), in file order; run after :func:`yaml_values`, which
+    bounds the graph."""
+    from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+
+    seen: set[int] = set()
+    stack = [(root, "")]
+    while stack:
+        node, where = stack.pop()
+        if isinstance(node, ScalarNode):
+            _check_scalar(node, where)
+            continue
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        children = []
+        if isinstance(node, MappingNode):
+            lines: dict[tuple[str, str], int] = {}
+            for key, value in node.value:
+                if key.tag == _MERGE_TAG:  # '<<: *base': keys merged in, overridden by design
+                    children.append((value, where))
+                    continue
+                if isinstance(key, ScalarNode):
+                    _check_scalar(key, where)
+                    path = f"{where}/{key.value}" if where else key.value
+                    ident = (key.tag, key.value)
+                    line = key.start_mark.line + 1
+                    if ident in lines:
+                        raise SweepError(
+                            f"key '{_one_line(path, 80)}' is written twice (lines {lines[ident]} "
+                            f"and {line}); YAML keeps only the last: keep one"
+                        )
+                    lines[ident] = line
+                else:
+                    path = f"{where}/?"
+                children.append((value, path))
+        elif isinstance(node, SequenceNode):
+            children = [
+                (item, f"{where}/{i}" if where else str(i)) for i, item in enumerate(node.value)
+            ]
+        stack.extend(reversed(children))
+
+
+_KINDS = {stat.S_IFIFO: "a FIFO (named pipe)", stat.S_IFSOCK: "a socket",
+          stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device"}  # fmt: skip
+
+
+def read_bytes(path: str | Path, where: str) -> bytes:
+    """The bytes of the regular file ``path`` (a symbolic link to one is followed), at most
+    :data:`MAX_FILE_BYTES`; :class:`SweepError` starting with ``where`` for a folder, a FIFO,
+    a device or a socket (opened without blocking and refused before any read), a larger or
+    an unreadable file."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except IsADirectoryError:
+        raise SweepError(f"{where}: is a folder, not a file") from None
+    except OSError as err:
+        raise SweepError(f"{where}: cannot be read ({err.strerror or err})") from None
+    with os.fdopen(fd, "rb") as fh:
+        try:
+            mode = os.fstat(fd).st_mode
+            if stat.S_ISDIR(mode):
+                raise SweepError(f"{where}: is a folder, not a file")
+            if not stat.S_ISREG(mode):
+                kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
+                raise SweepError(f"{where}: is {kind}, not a regular file")
+            size = os.fstat(fd).st_size
+            if size > MAX_FILE_BYTES:
+                raise SweepError(f"{where}: {size:,} bytes, more than {MAX_FILE_BYTES:,} bytes")
+            data = fh.read(MAX_FILE_BYTES + 1)
+        except OSError as err:
+            raise SweepError(f"{where}: cannot be read ({err.strerror or err})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise SweepError(f"{where}: more than {MAX_FILE_BYTES:,} bytes")
+    return data
+
+
 def read_yaml(path: str | Path, what: str = "YAML file") -> Any:
     """The data of the YAML file ``path`` (``yaml.safe_load``), or :class:`SweepError`: one
-    line starting with ``what`` and the path, for a file that cannot be read, is not UTF-8,
-    is not valid YAML (tags such as ``!!python/...`` included), is larger than
-    :data:`MAX_FILE_BYTES` or holds more than :data:`MAX_YAML_VALUES` values with its aliases
-    expanded. The checks come before the data is built, so memory stays bounded.
+    line starting with ``what`` and the path, for a file that is not a regular file (a folder,
+    a FIFO, a device), cannot be read, is not UTF-8, is not valid YAML (tags such as
+    ``!!python/...`` included), is larger than :data:`MAX_FILE_BYTES`, holds more than
+    :data:`MAX_YAML_VALUES` values with its aliases expanded, writes a key twice in one
+    mapping or holds an integer YAML misreads (:func:`check_nodes`). The checks come before
+    the data is built, so memory stays bounded.
     """
     import yaml
 
     where = f"{what} {path}"
-    path = Path(path)
-    try:
-        if path.is_dir():
-            raise SweepError(f"{where}: is a folder, not a file")
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise SweepError(f"{where}: {size:,} bytes, more than {MAX_FILE_BYTES:,} bytes")
-        data = path.read_bytes()
-    except OSError as err:
-        raise SweepError(f"{where}: cannot be read ({err.strerror or err})") from None
+    data = read_bytes(path, where)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as err:
@@ -225,6 +333,7 @@ def read_yaml(path: str | Path, what: str = "YAML file") -> Any:
         if node is None:
             return None
         yaml_values(node)
+        check_nodes(node)
         return loader.construct_document(node)
     except SweepError as err:
         raise SweepError(f"{where}: {err}") from None
@@ -237,6 +346,18 @@ def read_yaml(path: str | Path, what: str = "YAML file") -> Any:
         raise SweepError(f"{where}: values nested too deeply") from None
     finally:
         loader.dispose()
+
+
+def check_config_files(paths: Sequence[str | Path]) -> None:
+    """The guards of :func:`read_yaml` on the workflow's config files (``configfile:`` and
+    ``--configfile``): each file that exists is read as a sweep file is (:class:`SweepError`
+    naming it: not a regular file, too large, an alias bomb, too deep, a key written twice, an
+    integer with a leading zero or too many digits). The workflow calls it before Snakemake
+    loads ``config/config.yaml`` and, for the ``--configfile`` files Snakemake loaded before
+    the workflow ran, before their values are used."""
+    for path in paths:
+        if os.path.lexists(path):
+            read_yaml(path, "config file")
 
 
 def read_schema(path: str | Path) -> dict[str, Any]:
@@ -277,17 +398,62 @@ def validate(sweep: dict[str, Any], schema: Mapping[str, Any]) -> None:
             sweep["axes"] = axes
     if error is not None:
         where = "/".join(str(part) for part in error.absolute_path)
-        message = _one_line(error.message)
-        if error.validator == "type" and isinstance(error.instance, str):
-            try:
-                float(error.instance)
-                message += (
-                    " (YAML reads a number such as 1e-05, without a decimal point, as text;"
-                    " write 1.0e-05)"
-                )
-            except ValueError:
-                pass
+        message = schema_message(error)
         raise SweepError(f"key '{where}': {message}" if where else message)
+
+
+def yaml_number(text: str) -> str | None:
+    """How to write the number ``text`` so that YAML 1.1 (PyYAML) reads it as a float: a
+    decimal point and a signed exponent (``1e-05`` -> ``1.0e-05``, ``1.0e6`` -> ``1.0e+6``);
+    None when ``text`` is not a number with an exponent."""
+    match = re.fullmatch(r"([-+]?)(\d*)(\.\d*)?(?:[eE]([-+]?)(\d+))?", text.strip())
+    if (
+        match is None
+        or match[5] is None
+        or not any(c.isdigit() for c in match[2] + (match[3] or ""))
+    ):
+        return None
+    sign, whole, frac, esign, exp = match.groups()
+    mantissa = f"{sign}{whole or '0'}{frac if frac and frac != '.' else '.0'}"
+    return f"{mantissa}e{esign or '+'}{exp}"
+
+
+def _alternative(schema: Any) -> str:
+    """One alternative of a ``oneOf`` / ``anyOf``, in words."""
+    if not isinstance(schema, Mapping):
+        return str(schema)
+    if "const" in schema:
+        return json.dumps(schema["const"])
+    if "enum" in schema:
+        return "one of " + ", ".join(json.dumps(v) for v in schema["enum"])
+    kind = schema.get("type", "value")
+    words = {"integer": "an integer", "number": "a number", "boolean": "true or false",
+             "string": "text", "object": "a mapping", "array": "a list"}  # fmt: skip
+    text = words.get(kind, str(kind)) if isinstance(kind, str) else " or ".join(map(str, kind))
+    bounds = []
+    for key, word in (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="),
+                      ("exclusiveMaximum", "<")):  # fmt: skip
+        if key in schema:
+            bounds.append(f"{word} {schema[key]}")
+    return f"{text} {' and '.join(bounds)}" if bounds else text
+
+
+def schema_message(error) -> str:
+    """The message of a jsonschema error on one line, with what is allowed where jsonschema
+    does not say it (``oneOf``/``anyOf``: each alternative) and the way to write a number
+    YAML read as text."""
+    message = _one_line(error.message)
+    if error.validator in ("oneOf", "anyOf") and isinstance(error.validator_value, list):
+        allowed = " or ".join(_alternative(sub) for sub in error.validator_value)
+        message = f"{_one_line(repr(error.instance))} is not allowed: must be {allowed}"
+    elif error.validator == "type" and isinstance(error.instance, str):
+        fix = yaml_number(error.instance)
+        if fix is not None and fix != error.instance:
+            message += (
+                f" (YAML reads {_one_line(error.instance, 40)} as text: a number needs a"
+                f" decimal point and a signed exponent; write {fix})"
+            )
+    return message
 
 
 # Axes shorter than this are left to jsonschema whole.
@@ -492,7 +658,7 @@ def expand(
         check_run(sweep, shapes, recirculates)
     except SweepError as err:
         raise SweepError(f"{where}: {err}") from None
-    return Sweep(
+    out = Sweep(
         name=sweep_name,
         scene=sweep["scene"],
         file=file,
@@ -514,6 +680,12 @@ def expand(
         manifests=sweep.get("manifests", "auto"),
         adapt=design,
     )
+    if design is None:  # an adaptive sweep's jobs are its rounds' (lga.sweeps.adapt)
+        try:
+            check_jobs(out)
+        except SweepError as err:
+            raise SweepError(f"{where}: {err}") from None
+    return out
 
 
 def adapt_design(sweep: dict[str, Any], where: str) -> Design:

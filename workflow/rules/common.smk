@@ -21,7 +21,7 @@ from lga.sweeps.jobs import (
     wants_manifests,
 )
 from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, OUTPUT_FLAGS, seed_range
-from lga.sweeps.spec import load_sweeps, read_schema
+from lga.sweeps.spec import check_config_files, load_sweeps, read_schema
 
 # The sweep output each figure reads.
 FIGURE_NEEDS = {
@@ -395,6 +395,13 @@ def paper_targets():
 
 
 # ---- parse time: validate and expand --------------------------------------------------------
+
+# The --configfile files: Snakemake loaded them before the workflow ran (an alias bomb there is
+# Snakemake's to refuse), and its loader takes a key written twice or `010` (octal) silently.
+try:
+    check_config_files(list(workflow.overwrite_configfiles or []))
+except SweepError as err:
+    raise WorkflowError(str(err)) from None
 
 try:
     validate(config, "../schemas/config.schema.yaml")

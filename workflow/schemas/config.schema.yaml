@@ -30,6 +30,7 @@ properties:
   master_seed:
     type: integer
     minimum: 0
+    maximum: 9223372036854775807  # 2**63 - 1, as `lga run --master-seed`
     default: 0
     description: Master seed passed to every `lga run`; with the replicate number it fixes a run.
   threads:

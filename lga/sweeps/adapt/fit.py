@@ -207,9 +207,13 @@ def runs_to_target(x, new, fit: dict, halfwidth: float, level: float) -> int:
 
 def decide(history: list[dict], n_runs: int, design: Design) -> str:
     """State of a slice after its fits ``history``: ``"met"`` (the target in the last
-    ``confirm`` fits), ``"max_runs"`` (out of runs), else ``"open"``."""
+    ``confirm`` fits, each with status ``ok``: an interval that ends at an end of the range
+    (``range``) or a flat profile (``no-trend``) has not located rho_c, however narrow),
+    ``"max_runs"`` (out of runs), else ``"open"``."""
     last = history[-design.confirm :]
-    if len(last) == design.confirm and all(h["halfwidth"] <= design.halfwidth for h in last):
+    if len(last) == design.confirm and all(
+        h["halfwidth"] <= design.halfwidth and h.get("status", "ok") == "ok" for h in last
+    ):
         return "met"
     if n_runs >= design.max_runs:
         return "max_runs"
