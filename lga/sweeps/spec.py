@@ -723,6 +723,46 @@ def check_rule_names(sweeps: Mapping[str, Sweep]) -> None:
             owner[rule] = sweep
 
 
+def check_reserved(sweeps: Mapping[str, Sweep], reserved: Mapping[str, Mapping[str, Any]]) -> None:
+    """Refuse a sweep whose name the workflow treats specially but which is not what that
+    treatment needs, at parse time instead of at job time.
+
+    ``reserved`` maps a sweep name to ``use`` (what the workflow does with it, for the
+    message), ``scene``, and optionally ``outputs`` (which it must write), ``axes`` (which it
+    must sweep) and ``group`` (names that must all be sweeps too, or it never runs). A
+    reserved name cannot be an adaptive sweep. :class:`SweepError` names the file, the name and
+    the reason, and says to rename the sweep (key ``name``).
+    """
+    for name, need in reserved.items():
+        sweep = sweeps.get(name)
+        if sweep is None:
+            continue
+        problem = None
+        missing_outputs = [k for k in need.get("outputs", ()) if k not in sweep.outputs]
+        missing_axes = [k for k in need.get("axes", ()) if k not in sweep.axes]
+        group = [k for k in need.get("group", ()) if k != name]
+        missing_group = [k for k in group if k not in sweeps]
+        if sweep.scene != need["scene"]:
+            problem = f"it needs scene {need['scene']}, not {sweep.scene}"
+        elif sweep.adapt is not None:
+            problem = "it cannot be adaptive (key 'adapt')"
+        elif missing_outputs:
+            problem = f"it needs key 'outputs' to include {', '.join(missing_outputs)}"
+        elif missing_axes:
+            problem = f"it needs the axis {', '.join(missing_axes)} (key 'axes')"
+        elif missing_group:
+            problem = (
+                f"it runs only beside the sweeps {', '.join(group)}, and "
+                f"{', '.join(missing_group)} missing here, so it would never run"
+            )
+        if problem:
+            raise SweepError(
+                f"sweep file {sweep.file or name}: the sweep name '{name}' is reserved: the "
+                f"workflow {need['use']}; {problem}. Rename the sweep (key 'name'; reserved "
+                "names: config/README.md)"
+            )
+
+
 def load_sweeps(
     folder: str | Path,
     schema: Mapping[str, Any],

@@ -21,7 +21,12 @@ from lga.sweeps.jobs import (
     wants_manifests,
 )
 from lga.sweeps.points import NAME_PATTERN, OUTPUT_FILES, OUTPUT_FLAGS, seed_range
-from lga.sweeps.spec import check_config_files, load_sweeps, read_schema
+from lga.sweeps.spec import (
+    check_config_files,
+    check_reserved,
+    load_sweeps,
+    read_schema,
+)
 
 # The sweep output each figure reads.
 FIGURE_NEEDS = {
@@ -440,13 +445,7 @@ KINEMATIC_SWEEPS = {
 # The pipe sweeps are simulated only by their in-memory jobs (rules/discharge.smk), which
 # write the points' run summaries too: simulate.smk has no jobs for them, so they can have no
 # output but `summary`.
-MEASURED_IN_MEMORY = set(KINEMATIC_SWEEPS.values())
-for _name in sorted(MEASURED_IN_MEMORY & set(SWEEPS)):
-    if set(SWEEPS[_name].outputs) - {"summary"}:
-        raise WorkflowError(
-            f"sweep file config/sweeps/{_name}.yaml: key 'outputs': "
-            f"{SWEEPS[_name].outputs}; a pipe sweep measured in memory writes only [summary]"
-        )
+MEASURED_IN_MEMORY = set(KINEMATIC_SWEEPS.values())  # (checked at the end of this file)
 BEYOND_FIGURES = {
     "fig16": [DISCHARGE_SWEEPS[key] for key in ("width", "walls", "height")],
     "fig17": [KINEMATIC_SWEEPS["density"]],
@@ -647,3 +646,48 @@ def interplay_targets():
         "results/figures/fig24.png",
         "results/figures/fig24.pdf",
     ]
+
+
+# ---- reserved sweep names -------------------------------------------------------------------
+
+# The sweep names the rules above treat specially (config/README.md, "Reserved sweep names"),
+# with what that treatment needs: a sweep of such a name that does not fit is refused here,
+# naming its file, instead of failing at job time or never running (lga.sweeps.spec.check_reserved).
+_HOPPER = {"scene": "hopper", "outputs": ["trace"]}
+_PIPE = {"scene": "pipe"}
+_MEASURED = {"scene": "jam", "group": [*INTERPLAY_SWEEPS.values(), INTERPLAY_RHOC]}
+RESERVED_SWEEPS = {
+    **{
+        name: {**_HOPPER, "use": f"measures its discharge ({role}, Fig. 16) from the trace"}
+        for role, name in DISCHARGE_SWEEPS.items()
+    },
+    **{
+        name: {**_PIPE, "use": f"measures the pipe's flux and waves in memory ({role}, Figs. 17, 18, 20)"}
+        for role, name in KINEMATIC_SWEEPS.items()
+    },
+    **{
+        name: {**_MEASURED, "use": f"measures it in memory for Fig. 24 ({role} scan)"}
+        for role, name in INTERPLAY_SWEEPS.items()
+    },
+    **{
+        name: {"scene": "jam", "outputs": ["avalanches"], "use": "pools its clog records for Fig. 24's rho_c"}
+        for name in INTERPLAY_RHOC_SWEEPS
+    },
+    AVALANCHE_FLAT: {
+        "scene": "jam",
+        "outputs": ["avalanches"],
+        "use": "compares its avalanches with the funnel's (Fig. 21)",
+    },
+}
+RESERVED_SWEEPS[DISCHARGE_SWEEPS["width"]]["axes"] = ["outlet_width"]
+RESERVED_SWEEPS[KINEMATIC_SWEEPS["density"]]["axes"] = ["density"]
+try:
+    check_reserved({**SWEEPS, **ADAPTIVE, **INTERPLAY}, RESERVED_SWEEPS)
+except SweepError as err:
+    raise WorkflowError(str(err)) from None
+for _name in sorted(MEASURED_IN_MEMORY & set(SWEEPS)):
+    if set(SWEEPS[_name].outputs) - {"summary"}:
+        raise WorkflowError(
+            f"sweep file {SWEEPS[_name].file}: key 'outputs': "
+            f"{SWEEPS[_name].outputs}; a pipe sweep measured in memory writes only [summary]"
+        )
