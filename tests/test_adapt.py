@@ -142,6 +142,17 @@ def test_stopping_rule_needs_the_target_twice():
     assert decide(hist[:1], 130, once) == "open"
 
 
+def test_a_narrow_interval_at_the_end_of_the_range_has_not_met_the_target():
+    d = Design("density", 0.05, 0.3, 0.01, 0.05, 1, 30, 400)
+    assert decide([{"halfwidth": 0.001, "status": "range"}], 100, d) == "open"
+    assert decide([{"halfwidth": 0.001, "status": "no-trend"}], 400, d) == "max_runs"
+    assert decide([{"halfwidth": 0.001, "status": "ok"}], 100, d) == "met"
+    # a truth beyond the range: every fit sits at its end, narrow, and is never a target met
+    history, x, y = simulate_slice(0.4, 0.01, d, seed=5)
+    assert history[-1]["status"] == "range" and history[-1]["halfwidth"] <= d.halfwidth
+    assert decide(history, len(x), d) == "max_runs" and len(x) == d.max_runs
+
+
 def test_placement_is_deterministic_and_near_the_transition():
     d = Design("density", 0.05, 1.0, 0.005, 0.05, 5, 30, 3000)
     x, y = synthetic(0.24, 0.017, d.backbone, 5, seed=3)

@@ -85,6 +85,19 @@ def test_bad_input_exits_2(tmp_path, capsys, extra, message):
     assert not (tmp_path / "out").exists() or extra[0] == "--set"
 
 
+def test_a_repeated_axis_value_exits_2_in_one_line(tmp_path, capsys):
+    args = batch_args(tmp_path / "out", outputs="summary")
+    at = args.index("--axes")
+    args[at + 1] = '{"density": ["0.1", "0.1"]}'
+    assert batch.main(args) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == (
+        "lga batch: error: axes: two axis values give the same point 'density=0.1'; "
+        "list each value of an axis once"
+    )
+    assert not (tmp_path / "out").exists()
+
+
 def test_module_runs_as_a_program(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "lga", "batch", *batch_args(tmp_path, "--slice", "0:1", outputs="summary")],

@@ -699,3 +699,228 @@ def test_the_dry_run_refuses_in_one_line(tmp_path, name, text, says):
     assert "Traceback" not in out and says in out, out[-3000:]
     (line,) = [line for line in out.splitlines() if says in line]
     assert f"config/sweeps/{name}" in line and len(line) < 400
+
+
+# ---------------------------------------------------------------- issue 39: misread sweep files
+def read_in_a_child(path, timeout=30):
+    """``read_yaml(path)`` in a process of at most 2 GB that must end within ``timeout``: a
+    read without bound (of /dev/zero) or a blocking one (a FIFO) fails the test, not the
+    suite."""
+    code = textwrap.dedent(
+        f"""
+        import resource, sys
+        resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+        from lga.errors import SweepError
+        from lga.sweeps.spec import read_yaml
+        try:
+            read_yaml({str(path)!r}, "sweep file")
+        except SweepError as err:
+            print(err)
+            sys.exit(3)
+        """
+    )
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout
+        )
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"reading {path} did not end within {timeout} s")
+    assert proc.returncode == 3, proc.stderr[-2000:]
+    return one_line(proc.stdout.strip())
+
+
+@pytest.mark.parametrize(
+    ("make", "kind"),
+    [
+        (lambda path: path.symlink_to("/dev/zero"), "a character device"),
+        (lambda path: os.mkfifo(path), "a FIFO (named pipe)"),
+    ],
+    ids=["symlink-to-dev-zero", "fifo"],
+)
+def test_a_sweep_file_that_is_not_a_regular_file_is_refused(tmp_path, make, kind):
+    path = tmp_path / "d.yaml"
+    make(path)
+    assert read_in_a_child(path) == f"sweep file {path}: is {kind}, not a regular file"
+
+
+def test_a_symlink_to_a_sweep_file_is_read(tmp_path):
+    real = tmp_path / "real.yaml"
+    real.write_text("scene: jam\n")
+    (tmp_path / "d.yaml").symlink_to(real)
+    assert read_yaml(tmp_path / "d.yaml") == {"scene": "jam"}
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "lines"),
+    [
+        ("scene: jam\nsteps: 10\nscene: box\n", "scene", (1, 3)),
+        ("scene: jam\naxes: {density: [0.2], density: [0.3]}\n", "axes/density", (2, 2)),
+        ("scene: jam\nset:\n  g: 0.1\n  p: 0.1\n  g: 0.3\n", "set/g", (3, 5)),
+        ("scene: jam\nadapt:\n  axis: density\n  target: 0.01\n  target: 0.02\n",
+         "adapt/target", (4, 5)),
+    ],
+    ids=["top-level", "axes", "set", "adapt"],
+)  # fmt: skip
+def test_a_key_written_twice_is_refused_naming_it_and_its_lines(tmp_path, text, key, lines):
+    folder = sweep_folder(tmp_path, {"d.yaml": text})
+    message = refused(folder)
+    assert message == (
+        f"sweep file {folder / 'd.yaml'}: key '{key}' is written twice (lines {lines[0]} and "
+        f"{lines[1]}); YAML keeps only the last: keep one"
+    )
+
+
+def test_merged_keys_are_not_keys_written_twice(tmp_path):
+    text = "base: &b {g: 0.1, p: 0.1}\nset:\n  <<: *b\n  g: 0.2\n"
+    assert read_yaml(sweep_folder(tmp_path, {"d.yaml": text}) / "d.yaml")["set"] == {
+        "g": 0.2,
+        "p": 0.1,
+    }
+
+
+def test_an_integer_of_5000_digits_names_the_file_and_the_key(tmp_path):
+    folder = sweep_folder(tmp_path, {"d.yaml": "scene: jam\nset:\n  W: " + "1" * 5000 + "\n"})
+    message = refused(folder)
+    assert message.startswith(f"sweep file {folder / 'd.yaml'}: key 'set/W' (line 3): ")
+    assert "5,000 digits" in message and "4300" not in message
+
+
+@pytest.mark.parametrize(("text", "octal"), [("010", 8), ("-07", -7), ("0_12", 10)])
+def test_a_leading_zero_integer_is_refused(tmp_path, text, octal):
+    folder = sweep_folder(tmp_path, {"d.yaml": f"scene: jam\nset:\n  outlet_width: {text}\n"})
+    message = refused(folder)
+    assert message.startswith(f"sweep file {folder / 'd.yaml'}: key 'set/outlet_width' (line 3)")
+    assert f"{text} has a leading zero" in message and f"octal number ({octal})" in message
+
+
+@pytest.mark.parametrize("text", ["0", "10", "0x10", "'010'", "0.10"])
+def test_integers_without_a_leading_zero_are_read(tmp_path, text):
+    path = sweep_folder(tmp_path, {"d.yaml": f"w: {text}\n"}) / "d.yaml"
+    assert read_yaml(path) == {"w": {"0": 0, "10": 10, "0x10": 16, "'010'": "010"}.get(text, 0.1)}
+
+
+@pytest.mark.parametrize(
+    ("text", "fix"), [("1.0e6", "1.0e+6"), ("1e-05", "1.0e-05"), ("2E3", "2.0e+3")]
+)
+def test_a_number_read_as_text_gets_a_hint_that_yaml_reads(text, fix):
+    import yaml
+
+    with pytest.raises(SweepError) as err:
+        expand({**TINY_JAM, "set": {**TINY_JAM["set"], "mu": text}}, SCHEMA, name="x")
+    message = one_line(err.value)
+    assert f"key 'set/mu': '{text}' is not of type 'number'" in message
+    assert message.endswith(f"write {fix})")
+    assert isinstance(yaml.safe_load(fix), float)  # the hint is what YAML 1.1 reads as a number
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "allowed"),
+    [
+        ("points_per_job", 0, 'must be an integer >= 1 or "auto"'),
+        ("manifests", "yes", 'must be true or false or "auto"'),
+    ],
+)
+def test_a_key_of_alternatives_names_them(key, value, allowed):
+    with pytest.raises(SweepError) as err:
+        expand({**TINY_JAM, key: value}, SCHEMA, name="x")
+    assert one_line(err.value) == f"sweep: key '{key}': {value!r} is not allowed: {allowed}"
+
+
+def test_too_many_jobs_are_refused_naming_the_key_and_the_count(monkeypatch):
+    import lga.sweeps.jobs as jobs
+
+    monkeypatch.setattr(jobs, "MAX_JOBS", 8)
+    many = {**TINY_JAM, "axes": {"density": [round(0.1 + 0.01 * i, 2) for i in range(20)]}}
+    with pytest.raises(SweepError) as err:
+        expand({**many, "points_per_job": 2}, SCHEMA, name="x")
+    assert one_line(err.value) == (
+        "sweep: key 'points_per_job': 2 makes 10 simulation jobs for 20 points, more than the "
+        "8 a sweep may have (each costs the dry run time and memory); use at least 3, or auto"
+    )
+    assert len(jobs.chunks(expand({**many, "points_per_job": 3}, SCHEMA, name="x"))) == 7
+    # auto puts more points in a job instead of making more jobs
+    slow = {**many, "steps": 10**6, "seeds": 100}
+    assert len(jobs.chunks(expand(slow, SCHEMA, name="x"))) == 7
+
+
+def test_one_point_per_job_on_a_100000_point_sweep_is_refused():
+    axis = [round(0.05 + 1e-6 * i, 7) for i in range(100_000)]
+    with pytest.raises(SweepError) as err:
+        expand({**TINY_JAM, "axes": {"density": axis}, "points_per_job": 1}, SCHEMA, name="x")
+    assert "key 'points_per_job': 1 makes 100,000 simulation jobs" in one_line(err.value)
+    assert "use at least 49, or auto" in str(err.value)
+
+
+# ---------------------------------------------------------------- issue 39: config files, names
+def config_schema():
+    import yaml
+
+    return yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+
+
+@pytest.mark.parametrize(("seed", "ok"), [(2**63 - 1, True), (2**63, False)])
+def test_master_seed_beyond_int64_is_refused_by_the_config_schema(seed, ok):
+    import jsonschema
+
+    errors = list(
+        jsonschema.Draft202012Validator(config_schema()).iter_errors({"master_seed": seed})
+    )
+    master = [e for e in errors if list(e.absolute_path) == ["master_seed"]]
+    assert not master if ok else "maximum" in master[0].message
+
+
+@pytest.mark.parametrize(
+    ("text", "says"),
+    [
+        ("master_seed: 1\nmaster_seed: 2\n", "key 'master_seed' is written twice (lines 1 and 2)"),
+        (alias_bomb(9), "more than 1,000,000 values"),
+        ("master_seed: 010\n", "010 has a leading zero"),
+    ],
+    ids=["key-twice", "alias-bomb", "octal"],
+)
+def test_config_files_get_the_sweep_file_guards(tmp_path, text, says):
+    path = tmp_path / "extra.yaml"
+    path.write_text(text)
+    with pytest.raises(SweepError) as err:
+        lga.sweeps.spec.check_config_files([tmp_path / "absent.yaml", path])
+    message = one_line(err.value)
+    assert message.startswith(f"config file {path}: ") and says in message
+
+
+def reserved_case(name, **change):
+    from lga.sweeps.spec import Sweep
+
+    base = expand(TINY_JAM, SCHEMA, name=name, file=f"config/sweeps/{name}.yaml")
+    return {name: Sweep(**{**base.__dict__, **change})}
+
+
+RESERVED = {
+    "kinematic_density": {"scene": "pipe", "axes": ["density"], "use": "measures the pipe"},
+    "discharge_width": {"scene": "jam", "outputs": ["trace"], "use": "measures discharge"},
+    "interplay": {"scene": "jam", "group": ["interplay", "interplay_p"], "use": "Fig. 24"},
+}
+
+
+@pytest.mark.parametrize(
+    ("name", "change", "says"),
+    [
+        ("kinematic_density", {}, "it needs scene pipe, not jam"),
+        ("kinematic_density", {"scene": "pipe", "axes": {}}, "it needs the axis density"),
+        ("discharge_width", {}, "it needs key 'outputs' to include trace"),
+        ("interplay", {}, "interplay_p missing here, so it would never run"),
+    ],
+)
+def test_a_reserved_sweep_name_that_does_not_fit_is_refused(name, change, says):
+    with pytest.raises(SweepError) as err:
+        lga.sweeps.spec.check_reserved(reserved_case(name, **change), RESERVED)
+    message = one_line(err.value)
+    assert message.startswith(
+        f"sweep file config/sweeps/{name}.yaml: the sweep name '{name}' is reserved: the workflow"
+    )
+    assert says in message and "Rename the sweep (key 'name'" in message
+
+
+def test_a_reserved_name_that_fits_is_accepted():
+    sweeps = reserved_case("discharge_width", outputs=["trace", "summary"])
+    lga.sweeps.spec.check_reserved(sweeps, RESERVED)
+    lga.sweeps.spec.check_reserved(reserved_case("any_name"), RESERVED)

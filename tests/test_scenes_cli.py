@@ -104,6 +104,16 @@ def test_bad_input_exits_2_naming_the_key(argv, key, capsys, tmp_path):
     assert not (tmp_path / "t.parquet").exists()
 
 
+def test_a_parameter_set_twice_exits_2_naming_both_values(capsys, tmp_path):
+    out = tmp_path / "t.parquet"
+    rc = cli.main(["run", "jam", "--set", "g=0.1", "--set", "g=0.3", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and not out.exists()
+    assert err.strip() == (
+        "lga: error: --set g: given twice ('0.1' and '0.3'); give each parameter once"
+    )
+
+
 # Bad run options and output paths: (arguments, with {tmp} for the test's folder; the option
 # the message names; what the message says is allowed). None of them may simulate anything.
 HUGE = ["--seeds", "0-999", "--steps", "100000000"]

@@ -272,3 +272,53 @@ def test_tiny_workflow_end_to_end(tmp_path):
     again = snakemake(tmp_path, "-n", "--cores", "1")
     assert again.returncode == 0
     assert "Nothing to be done" in again.stdout + again.stderr
+
+
+# Config files get the sweep files' YAML guards (lga.sweeps.spec.check_config_files):
+# config/config.yaml before Snakemake loads it, a --configfile (which Snakemake loads before the
+# workflow runs: an alias bomb there is Snakemake's to refuse) before its values are used.
+@pytest.mark.parametrize(
+    ("where", "text", "says"),
+    [
+        ("config", "bomb", "holds more than 1,000,000 values once its aliases"),
+        ("configfile", "master_seed: 1\nmaster_seed: 2\n",
+         "key 'master_seed' is written twice (lines 1 and 2)"),
+        ("configfile", "master_seed: 010\n", "010 has a leading zero"),
+        ("config", "master_seed: 9223372036854775808\n",
+         "key 'master_seed': 9223372036854775808 is greater than the maximum"),
+    ],
+    ids=["config-alias-bomb", "configfile-key-twice", "configfile-octal", "master-seed-int64"],
+)  # fmt: skip
+def test_config_files_are_guarded_like_sweep_files(tmp_path, where, text, says):
+    from .test_reliability import alias_bomb
+
+    make_workflow(tmp_path, {"tiny_jam": TINY_JAM})
+    text = alias_bomb(9) if text == "bomb" else text  # the issue's 537-byte file, as keys
+    config = tmp_path / "config" / "config.yaml"
+    if where == "config":
+        config.write_text(config.read_text() + text)
+    args = ["-n", "--cores", "1"]
+    if where == "configfile":
+        (tmp_path / "extra.yaml").write_text(text)
+        args += ["--configfile", "extra.yaml"]
+    result = snakemake(tmp_path, *args, timeout=60)
+    out = result.stdout + result.stderr
+    assert result.returncode != 0 and "Traceback" not in out and says in out, out[-3000:]
+
+
+# A sweep named as one the workflow treats specially must be fit for it (config/README.md,
+# "Reserved sweep names"; every case of lga.sweeps.spec.check_reserved: test_reliability.py).
+@pytest.mark.parametrize(
+    ("name", "says"),
+    [
+        ("kinematic_density", "it needs scene pipe, not jam"),
+        ("discharge_width", "it needs scene hopper, not jam"),
+        ("interplay", "so it would never run"),
+        ("clog_avalanches_flat", "it needs key 'outputs' to include avalanches"),
+    ],
+)
+def test_a_reserved_sweep_name_is_refused_by_the_dry_run(tmp_path, name, says):
+    make_workflow(tmp_path, {name: TINY_JAM})
+    message = dry_run_error(tmp_path)
+    assert f"config/sweeps/{name}.yaml: the sweep name '{name}' is reserved" in message
+    assert says in message and "Traceback" not in message
