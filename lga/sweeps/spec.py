@@ -287,20 +287,21 @@ def read_bytes(path: str | Path, where: str) -> bytes:
         raise SweepError(f"{where}: is a folder, not a file") from None
     except OSError as err:
         raise SweepError(f"{where}: cannot be read ({err.strerror or err})") from None
-    with os.fdopen(fd, "rb") as fh:
-        try:
-            mode = os.fstat(fd).st_mode
-            if stat.S_ISDIR(mode):
-                raise SweepError(f"{where}: is a folder, not a file")
-            if not stat.S_ISREG(mode):
-                kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
-                raise SweepError(f"{where}: is {kind}, not a regular file")
-            size = os.fstat(fd).st_size
-            if size > MAX_FILE_BYTES:
-                raise SweepError(f"{where}: {size:,} bytes, more than {MAX_FILE_BYTES:,} bytes")
+    try:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise SweepError(f"{where}: is a folder, not a file")
+        if not stat.S_ISREG(info.st_mode):
+            kind = _KINDS.get(stat.S_IFMT(info.st_mode), "not a regular file")
+            raise SweepError(f"{where}: is {kind}, not a regular file")
+        if info.st_size > MAX_FILE_BYTES:
+            raise SweepError(f"{where}: {info.st_size:,} bytes, more than {MAX_FILE_BYTES:,} bytes")
+        with os.fdopen(fd, "rb", closefd=False) as fh:
             data = fh.read(MAX_FILE_BYTES + 1)
-        except OSError as err:
-            raise SweepError(f"{where}: cannot be read ({err.strerror or err})") from None
+    except OSError as err:
+        raise SweepError(f"{where}: cannot be read ({err.strerror or err})") from None
+    finally:
+        os.close(fd)
     if len(data) > MAX_FILE_BYTES:
         raise SweepError(f"{where}: more than {MAX_FILE_BYTES:,} bytes")
     return data

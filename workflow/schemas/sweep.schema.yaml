@@ -104,7 +104,9 @@ properties:
       Sweep points run by one simulation job (one process). `auto`: enough points for about 10 s
       of simulation per job (estimated from steps x seeds x cells), with at least 4 jobs when
       the sweep has 4 points or more; 1: one job per point. Each point still writes its own
-      files (results/sweeps/NAME/POINT/...); a job that is stopped reruns whole.
+      files (results/sweeps/NAME/POINT/...); a job that is stopped reruns whole. A sweep has at
+      most 2,048 jobs (lga.sweeps.jobs.MAX_JOBS): a number that makes more is refused, and
+      `auto` puts more points in a job.
   manifests:
     oneOf:
       - type: boolean
