@@ -205,12 +205,8 @@ def _check_scalar(node, where: str) -> None:
     (``010`` is octal, 8) and more than :data:`MAX_INT_DIGITS` digits."""
     if node.tag != _INT_TAG or node.style not in (None, ""):  # plain (libyaml says "")
         return
-    text = node.value
-    at = (
-        f"key '{where}' (line {node.start_mark.line + 1})"
-        if where
-        else (f"line {node.start_mark.line + 1}")
-    )
+    text, line = node.value, node.start_mark.line + 1
+    at = f"key '{where}' (line {line})" if where else f"line {line}"
     digits = sum(ch.isdigit() for ch in text)
     if digits > MAX_INT_DIGITS:
         raise SweepError(
@@ -218,11 +214,12 @@ def _check_scalar(node, where: str) -> None:
             "may have here (integers go up to 2**63 - 1, 19 digits)"
         )
     if re.fullmatch(r"[-+]?0[0-7_]+", text):
-        plain = text.replace("_", "").lstrip("+-").lstrip("0") or "0"
+        sign = "-" if text.startswith("-") else ""
+        decimal = sign + (text.replace("_", "").lstrip("+-").lstrip("0") or "0")
+        octal = int(text.replace("_", ""), 8)
         raise SweepError(
-            f"{at}: {text} has a leading zero, which YAML reads as an octal number "
-            f"({int(text.replace('_', ''), 8)}); write {plain}, or {int(text.replace('_', ''), 8)} if "
-            "the octal value was meant"
+            f"{at}: {text} has a leading zero, which YAML reads as an octal number ({octal}); "
+            f"write {decimal}, or {octal} if the octal value was meant"
         )
 
 
