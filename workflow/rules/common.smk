@@ -658,11 +658,17 @@ _PIPE = {"scene": "pipe"}
 _MEASURED = {"scene": "jam", "group": [*INTERPLAY_SWEEPS.values(), INTERPLAY_RHOC]}
 RESERVED_SWEEPS = {
     **{
-        name: {**_HOPPER, "use": f"measures its discharge ({role}, Fig. 16) from the trace"}
+        name: {
+            **_HOPPER,
+            "use": f"measures its discharge ({role}, Fig. 16) from the trace",
+        }
         for role, name in DISCHARGE_SWEEPS.items()
     },
     **{
-        name: {**_PIPE, "use": f"measures the pipe's flux and waves in memory ({role}, Figs. 17, 18, 20)"}
+        name: {
+            **_PIPE,
+            "use": f"measures the pipe's flux and waves in memory ({role}, Figs. 17, 18, 20)",
+        }
         for role, name in KINEMATIC_SWEEPS.items()
     },
     **{
@@ -670,7 +676,11 @@ RESERVED_SWEEPS = {
         for role, name in INTERPLAY_SWEEPS.items()
     },
     **{
-        name: {"scene": "jam", "outputs": ["avalanches"], "use": "pools its clog records for Fig. 24's rho_c"}
+        name: {
+            "scene": "jam",
+            "outputs": ["avalanches"],
+            "use": "pools its clog records for Fig. 24's rho_c",
+        }
         for name in INTERPLAY_RHOC_SWEEPS
     },
     AVALANCHE_FLAT: {
