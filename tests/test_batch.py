@@ -68,7 +68,8 @@ def test_slice_and_skip_complete(tmp_path, capsys):
     [
         (["--slice", "3:9"], "slice"),
         (["--slice", "x"], "START:STOP"),
-        (["--set", "g=1.5"], "g="),
+        (["--set", "landing=1.5"], "landing="),
+        (["--set", "g=1.5"], "--set g: given twice ('0.2' and '1.5')"),  # g is in FIXED
         (["--axes", "[1]"], "axes"),
         (["--outputs", "summary,movie"], "outputs"),
         (["--seeds", "3-1"], "seeds"),
