@@ -71,6 +71,7 @@ def test_slice_and_skip_complete(tmp_path, capsys):
         (["--set", "landing=1.5"], "landing="),
         (["--set", "g=1.5"], "--set g: given twice ('0.2' and '1.5')"),  # g is in FIXED
         (["--axes", "[1]"], "axes"),
+        (["--axes", '{"g": ["0.1"]}'], "--set g: also an axis in --axes; give it once"),
         (["--outputs", "summary,movie"], "outputs"),
         (["--seeds", "3-1"], "seeds"),
     ],

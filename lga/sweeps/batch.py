@@ -115,6 +115,9 @@ def run(args) -> int:
         raise ParameterError(f"every={args.every}: must be int in [1, inf] with snapshots")
     if "trace" in outputs and args.record_every < 1:
         raise ParameterError(f"record_every={args.record_every}: must be int in [1, inf]")
+    both = sorted(set(fixed) & set(axes))
+    if both:
+        raise ParameterError(f"--set {both[0]}: also an axis in --axes; give it once")
     try:
         points = list(expand_points(axes).items())
     except SweepError as err:
