@@ -68,8 +68,10 @@ def test_slice_and_skip_complete(tmp_path, capsys):
     [
         (["--slice", "3:9"], "slice"),
         (["--slice", "x"], "START:STOP"),
-        (["--set", "g=1.5"], "g="),
+        (["--set", "landing=1.5"], "landing="),
+        (["--set", "g=1.5"], "--set g: given twice ('0.2' and '1.5')"),  # g is in FIXED
         (["--axes", "[1]"], "axes"),
+        (["--axes", '{"g": ["0.1"]}'], "--set g: also an axis in --axes; give it once"),
         (["--outputs", "summary,movie"], "outputs"),
         (["--seeds", "3-1"], "seeds"),
     ],
@@ -83,6 +85,19 @@ def test_bad_input_exits_2(tmp_path, capsys, extra, message):
     err = capsys.readouterr().err
     assert err.startswith("lga batch: error:") and message in err
     assert not (tmp_path / "out").exists() or extra[0] == "--set"
+
+
+def test_a_repeated_axis_value_exits_2_in_one_line(tmp_path, capsys):
+    args = batch_args(tmp_path / "out", outputs="summary")
+    at = args.index("--axes")
+    args[at + 1] = '{"density": ["0.1", "0.1"]}'
+    assert batch.main(args) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == (
+        "lga batch: error: axes: two axis values give the same point 'density=0.1'; "
+        "list each value of an axis once"
+    )
+    assert not (tmp_path / "out").exists()
 
 
 def test_module_runs_as_a_program(tmp_path):
