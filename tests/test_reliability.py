@@ -30,9 +30,6 @@ from lga.sweeps.spec import expand, load_sweeps, read_schema, read_yaml
 from .helpers import TINY_JAM, default_sigint
 from .test_sweep import SCHEMA, cli_door, workflow_door
 
-pytest.importorskip("jsonschema")
-pytest.importorskip("yaml")
-
 ROOT = Path(__file__).resolve().parents[1]
 
 

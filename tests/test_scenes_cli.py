@@ -70,27 +70,30 @@ def test_full_density_puts_one_particle_in_every_cell():
     assert not (cells & 1).any()  # moving directions only
 
 
+# (arguments, what the one error line says first after "lga: error: "): the key itself, so a
+# message that names another key, or none, fails (a bare `key in err` could not fail for `g`:
+# every message starts with "lga: error:")
 BAD = [
-    (["run", "jam", "--set", "g=1.2"], "g"),
-    (["run", "jam", "--set", "p=-0.1"], "p"),
-    (["run", "jam", "--set", "mu=2"], "mu"),
-    (["run", "jam", "--set", "density=-0.5"], "density"),
-    (["run", "jam", "--set", "density=1.5"], "density"),
-    (["run", "jam", "--set", "H=0"], "H"),
-    (["run", "jam", "--set", "W=abc"], "W"),
-    (["run", "jam", "--set", "outlet_width=19"], "outlet_width"),
-    (["run", "jam", "--set", "colour=red"], "colour"),
-    (["run", "jam", "--set", "friction_region=some"], "friction_region"),
-    (["run", "box", "--set", "periodic=true", "--set", "W=51"], "W"),
-    (["run", "box", "--set", "fill_h=200"], "fill_h"),
-    (["run", "nosuchscene"], "scene"),
-    (["run", "jam", "--seeds", "5-2"], "seeds"),
-    (["run", "jam", "--seeds", "a"], "seeds"),
-    (["run", "jam", "--steps", "0"], "steps"),
-    (["run", "jam", "--precision-bits", "0"], "precision_bits"),
-    (["run", "jam", "--snapshots", "x.npz", "--snapshot-every", "0"], "every"),
-    (["run", "jam", "--set", "g"], "g"),
-    (["run", "jam", "--bogus-flag"], "bogus"),
+    (["run", "jam", "--set", "g=1.2"], "g="),
+    (["run", "jam", "--set", "p=-0.1"], "p="),
+    (["run", "jam", "--set", "mu=2"], "mu="),
+    (["run", "jam", "--set", "density=-0.5"], "density="),
+    (["run", "jam", "--set", "density=1.5"], "density="),
+    (["run", "jam", "--set", "H=0"], "H="),
+    (["run", "jam", "--set", "W=abc"], "W="),
+    (["run", "jam", "--set", "outlet_width=19"], "outlet_width="),
+    (["run", "jam", "--set", "colour=red"], "unknown parameter 'colour'"),
+    (["run", "jam", "--set", "friction_region=some"], "friction_region="),
+    (["run", "box", "--set", "periodic=true", "--set", "W=51"], "W="),
+    (["run", "box", "--set", "fill_h=200"], "fill_h="),
+    (["run", "nosuchscene"], "scene="),
+    (["run", "jam", "--seeds", "5-2"], "seeds="),
+    (["run", "jam", "--seeds", "a"], "seeds="),
+    (["run", "jam", "--steps", "0"], "steps="),
+    (["run", "jam", "--precision-bits", "0"], "precision_bits="),
+    (["run", "jam", "--snapshots", "x.npz", "--snapshot-every", "0"], "snapshot_every="),
+    (["run", "jam", "--set", "g"], "--set 'g'"),
+    (["run", "jam", "--bogus-flag"], "unrecognized arguments: --bogus-flag"),
 ]
 
 
@@ -99,7 +102,7 @@ def test_bad_input_exits_2_naming_the_key(argv, key, capsys, tmp_path):
     rc = cli.main(argv + ["--out", str(tmp_path / "t.parquet")] if argv[0] == "run" else argv)
     err = capsys.readouterr().err
     assert rc == 2
-    assert key in err
+    assert err.startswith(f"lga: error: {key}"), err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "t.parquet").exists()
 

@@ -48,9 +48,6 @@ from lga.sweeps.spec import (
 
 from .helpers import TINY_JAM
 
-pytest.importorskip("jsonschema")
-pytest.importorskip("yaml")
-
 ROOT = Path(__file__).resolve().parents[1]
 BASE_SCHEMA = ROOT / "workflow" / "schemas" / "sweep.schema.yaml"
 SCHEMA = read_schema(BASE_SCHEMA)
