@@ -151,7 +151,7 @@ def coverage(reps: int, out: Path, only: list[int] | None = None) -> dict:
     (out / f"adapt_coverage{tag}.json").write_text(json.dumps(result, indent=1))
     lines = [
         "Coverage of the 95 % profile-likelihood interval of the adaptive design "
-        "(lga.sweeps.adapt.simulate_slice) against a synthetic logistic truth.",
+        "(lga.sweeps.adapt.fit.simulate_slice) against a synthetic logistic truth.",
         "",
         "| rule | truth (rho_c, w) | repetitions | coverage [95 % CI] | truth below / above "
         "| mean runs (90th percentile) | mean rounds | mean half-width |",
