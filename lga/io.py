@@ -305,7 +305,10 @@ def read_arrow(path, columns=None, filters=None) -> pa.Table:
     """A Parquet file as a pyarrow table, every page checksum verified; raises
     :class:`CorruptFileError` naming the file if it is truncated or damaged."""
     with _reading(path):
-        _require_checksums(path, pq.ParquetFile(path).metadata)
+        pf = pq.ParquetFile(path, page_checksum_verification=True)
+        _require_checksums(path, pf.metadata)
+        if filters is None:  # the file opened once: its footer is read for the check already
+            return pf.read(columns=columns)
         return pq.read_table(
             path, columns=columns, filters=filters, page_checksum_verification=True
         )
